@@ -1,0 +1,121 @@
+"""The ``adcs-mj`` command: one module per subcommand, sharing the options of
+``spec/interface.md``.
+
+Each subcommand module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
+``run(args, cfg) -> dict``. ``run`` returns the JSON-able result; this module prints
+it (strict JSON with ``--json``, else the module's ``summary(result)`` text) and
+turns every user error into one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+from adcs_mj.errors import ConfigError, RenderBackendError, ScenarioError, SimulationDiverged
+
+__all__ = ["main", "strict_json", "to_jsonable", "SUBCOMMANDS"]
+
+#: Subcommand modules under adcs_mj.cli, in the order ``--help`` lists them.
+SUBCOMMANDS = [
+    "analyze", "simulate", "validate", "seek_stats", "render", "reproduce", "demo",
+    "bench", "sweep",
+]
+
+
+def to_jsonable(obj: Any) -> Any:
+    """Convert numpy types and non-finite floats to strict-JSON values (NaN/inf -> None)."""
+    if isinstance(obj, dict):
+        return {str(k): to_jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [to_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return to_jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer, int)):
+        return int(obj)
+    if isinstance(obj, (np.floating, float)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, complex):
+        return [to_jsonable(obj.real), to_jsonable(obj.imag)]
+    return obj
+
+
+def strict_json(obj: Any) -> str:
+    """Serialise to strict JSON: no NaN or Infinity anywhere."""
+    return json.dumps(to_jsonable(obj), allow_nan=False)
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE.toml", default=None,
+                   help="drive parameters (default: the shipped thesis drive)")
+    p.add_argument("--json", action="store_true",
+                   help="print one strict JSON object on stdout and nothing else")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse that reports usage errors as one line and exit status 2."""
+
+    def error(self, message):  # noqa: D401 - argparse API
+        sys.stderr.write(f"adcs-mj: error: {message}\n")
+        raise SystemExit(2)
+
+
+def build_parser() -> tuple[argparse.ArgumentParser, dict]:
+    """The argument parser and the subcommand modules by name."""
+    parser = _Parser(prog="adcs-mj", description=__doc__.splitlines()[0])
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    sub.required = True
+    modules = {}
+    for modname in SUBCOMMANDS:
+        try:
+            mod = importlib.import_module(f"adcs_mj.cli.{modname}")
+        except ModuleNotFoundError as exc:  # a subcommand not built yet
+            if exc.name == f"adcs_mj.cli.{modname}":
+                continue
+            raise
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        _add_common(p)
+        mod.add_arguments(p)
+        modules[mod.NAME] = mod
+    return parser, modules
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    parser, modules = build_parser()
+    args = parser.parse_args(argv)
+    mod = modules[args.command]
+    try:
+        from adcs_mj.config import load_config
+
+        cfg = load_config(args.config)
+        result = mod.run(args, cfg)
+    except (ConfigError, ScenarioError) as exc:
+        sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
+        return 2
+    except SimulationDiverged as exc:
+        sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
+        return 3
+    except RenderBackendError as exc:
+        sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
+        return 4
+    except KeyboardInterrupt:
+        sys.stderr.write(f"adcs-mj {args.command}: interrupted\n")
+        return 130
+    if args.json:
+        sys.stdout.write(strict_json(result) + "\n")
+    else:
+        summary = getattr(mod, "summary", None)
+        sys.stdout.write((summary(result) if summary else strict_json(result)) + "\n")
+    status = getattr(mod, "exit_status", None)
+    return int(status(result)) if status else 0

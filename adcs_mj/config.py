@@ -1,0 +1,546 @@
+"""Drive configuration: frozen dataclasses in SI units, loaded from TOML and validated once.
+
+The defaults are the 5.25-inch drive of D. B. Davies (MIT, 1991) as restated in
+``spec/physics.md``; the same numbers are shipped as ``models/thesis_drive.toml``
+for users to copy and edit. Everything downstream (analytic model, MuJoCo model,
+controllers) trusts a :class:`DriveConfig`: validation happens here, at the edge.
+
+Field names carry their units (``mass_kg``, ``freq_hz``); dimensionless fields say
+what they are (``damping_ratio``, ``coupling``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields, replace
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from adcs_mj.errors import ConfigError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "HDAConfig",
+    "ActuatorConfig",
+    "ServoConfig",
+    "SensorConfig",
+    "FrameConfig",
+    "SimulationConfig",
+    "DriveConfig",
+    "default_config",
+    "load_config",
+    "config_from_dict",
+    "config_to_dict",
+    "with_overrides",
+    "config_fields",
+    "FILTER_CORNERS_HZ",
+]
+
+#: Named sensor filters of the source: two-pole low-pass corner frequencies in Hz.
+FILTER_CORNERS_HZ = {"none": None, "lp200": 200.0, "lp400": 400.0}
+
+
+@dataclass(frozen=True)
+class HDAConfig:
+    """Head/disk assembly on its shock mounts (planar, 3 DOF about the mount centre).
+
+    Attributes
+    ----------
+    mass_kg : float
+        Mass of the whole HDA, circuit board and actuator included, kg.
+    inertia_kg_m2 : float
+        Moment of inertia about the mount centre (z axis), kg m^2.
+    com_x_m, com_y_m : float
+        Centre-of-mass position relative to the mount centre, m. The source's mass
+        matrix ``[[m,0,-m r],[0,m,-m r],[-m r,-m r,I]]`` corresponds to the CoM at
+        ``(-r, +r)`` with r = 5 mm, since ``M13 = -m y_c`` and ``M23 = +m x_c``.
+    translation_freq_hz, rotation_freq_hz : float
+        Measured (damped) natural frequencies of the translational (x and y) and
+        rotational (about z) mount modes, Hz.
+    translation_damping_ratio, rotation_damping_ratio : float
+        Modal damping ratios, dimensionless, in (0, 1).
+    stiffness_coupling, damping_coupling : float
+        x-y coupling factors ``c_k`` and ``c_b`` of K and B (off-diagonal ``-c k``).
+    frequency_convention : str
+        ``"damped"`` (the source's matrices: ``w = 2 pi f``) or ``"natural"``
+        (``w_n = 2 pi f / sqrt(1 - zeta^2)``, so that f is the damped frequency).
+    """
+
+    mass_kg: float = 2.54
+    inertia_kg_m2: float = 9.34e-4
+    com_x_m: float = -5.0e-3
+    com_y_m: float = 5.0e-3
+    translation_freq_hz: float = 35.0
+    rotation_freq_hz: float = 75.0
+    translation_damping_ratio: float = 0.20
+    rotation_damping_ratio: float = 0.225
+    stiffness_coupling: float = 0.05
+    damping_coupling: float = 0.035
+    frequency_convention: str = "damped"
+
+    def _omega(self, freq_hz: float, zeta: float) -> float:
+        w = 2.0 * math.pi * freq_hz
+        if self.frequency_convention == "natural":
+            w /= math.sqrt(1.0 - zeta * zeta)
+        return w
+
+    @property
+    def translation_omega_rad_s(self) -> float:
+        """Angular frequency used in the translational K and B, rad/s."""
+        return self._omega(self.translation_freq_hz, self.translation_damping_ratio)
+
+    @property
+    def rotation_omega_rad_s(self) -> float:
+        """Angular frequency used in the rotational K and B, rad/s."""
+        return self._omega(self.rotation_freq_hz, self.rotation_damping_ratio)
+
+    @property
+    def translation_stiffness_n_per_m(self) -> float:
+        """k = w_t^2 m, N/m."""
+        return self.translation_omega_rad_s**2 * self.mass_kg
+
+    @property
+    def rotation_stiffness_n_m_per_rad(self) -> float:
+        """k_r = w_r^2 I, N m/rad."""
+        return self.rotation_omega_rad_s**2 * self.inertia_kg_m2
+
+    @property
+    def translation_damping_n_s_per_m(self) -> float:
+        """b = 2 zeta_t w_t m, N s/m."""
+        return 2.0 * self.translation_damping_ratio * self.translation_omega_rad_s * self.mass_kg
+
+    @property
+    def rotation_damping_n_m_s_per_rad(self) -> float:
+        """b_r = 2 zeta_r w_r I, N m s/rad."""
+        return 2.0 * self.rotation_damping_ratio * self.rotation_omega_rad_s * self.inertia_kg_m2
+
+
+@dataclass(frozen=True)
+class ActuatorConfig:
+    """Balanced rotary actuator and its voice-coil motor.
+
+    Attributes
+    ----------
+    inertia_kg_m2 : float
+        Arm inertia about its bearing, kg m^2.
+    torque_constant_n_m_per_a : float
+        VCM torque constant K_t, N m/A.
+    amplifier_a_per_v : float
+        Power-amplifier transconductance, A/V.
+    mass_kg : float
+        Arm mass, kg. Part of ``hda.mass_kg``; only splits the MuJoCo bodies (the arm
+        is balanced, so its mass sits on the bearing axis).
+    pivot_x_m, pivot_y_m : float
+        Bearing position relative to the mount centre, m (geometry of the MuJoCo
+        model; the analytic model does not depend on it).
+    """
+
+    inertia_kg_m2: float = 9.8122e-5
+    torque_constant_n_m_per_a: float = 0.25839
+    amplifier_a_per_v: float = 1.0
+    mass_kg: float = 0.03
+    pivot_x_m: float = 0.045
+    pivot_y_m: float = -0.035
+
+
+@dataclass(frozen=True)
+class ServoConfig:
+    """Digital head-positioning servo: detent (track following) and seek (velocity loop).
+
+    Attributes
+    ----------
+    sample_rate_hz : float
+        Servo sample rate, Hz (zero-order hold on the amplifier input).
+    tracks_per_rad : float
+        Position-error gain K_tpd: tracks per radian of arm-to-HDA angle.
+    detent_gain : float
+        K_p,det, amplifier volts per (lead-filtered) track of error.
+    detent_lead_num, detent_lead_den : tuple of float
+        Lead compensator C_det(s) = num(s)/den(s), descending powers of s (s in rad/s).
+    seek_gain_a_per_rad_s : float
+        K_p,seek, amplifier input per rad/s of velocity error (C_seek = 1).
+    current_limit_a : float
+        Coil-current limit during seeks (and the actuator's ctrlrange), A.
+    seek_decel_fraction : float
+        The velocity profile decelerates at this fraction of the arm's maximum
+        acceleration ``K_t I_lim / I_act``; the margin keeps the loop out of saturation.
+    coast_velocity_rad_s : float
+        Cap of the velocity profile (coast), rad/s of arm-to-HDA angle.
+    detent_switch_tracks : float
+        Distance to go below which the servo switches from seek to detent, tracks.
+    """
+
+    sample_rate_hz: float = 20000.0
+    tracks_per_rad: float = 3.4277e4
+    detent_gain: float = 0.210
+    detent_lead_num: tuple[float, ...] = (0.61693, 841.86)
+    detent_lead_den: tuple[float, ...] = (1.0, 4628.9)
+    seek_gain_a_per_rad_s: float = 1.667
+    current_limit_a: float = 0.4
+    seek_decel_fraction: float = 0.7
+    coast_velocity_rad_s: float = 6.0
+    detent_switch_tracks: float = 0.5
+
+    @property
+    def sample_period_s(self) -> float:
+        """Servo sample period, s."""
+        return 1.0 / self.sample_rate_hz
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """Angular-acceleration sensor Q: two linear accelerometers on the HDA.
+
+    Attributes
+    ----------
+    gain_v_per_rad_s2 : float
+        Nominal sensor gain Q, V per rad/s^2 (after the difference amplifier).
+    gain_error : float
+        Relative error of the real sensor gain: the sensor outputs ``(1 + e) Q``
+        while ``L_opt`` is computed from the nominal Q. Dimensionless, > -1.
+    separation_m : float
+        Distance between the two accelerometers, m.
+    filter : str
+        Default anti-noise filter: ``"none"``, ``"lp200"`` or ``"lp400"``.
+    filter_damping_ratio : float
+        Damping ratio of the two-pole low-pass filters (0.7 in the source).
+    noise_rms_g : float
+        White measurement noise of each accelerometer at the servo rate, g rms
+        (0 = ideal; the source's quartz units resolve 0.002 g).
+    """
+
+    gain_v_per_rad_s2: float = 1.0
+    gain_error: float = 0.0
+    separation_m: float = 0.05
+    filter: str = "none"
+    filter_damping_ratio: float = 0.7
+    noise_rms_g: float = 0.0
+
+
+@dataclass(frozen=True)
+class FrameConfig:
+    """Supporting frame when it is free to move (shaker table or ``--frame mounted``).
+
+    Attributes
+    ----------
+    mass_kg : float
+        Moving mass of frame plus table, kg. Driven scenarios push it with
+        ``mass * a_cmd``; a large mass makes it an acceleration source.
+    inertia_kg_m2 : float
+        Its moment of inertia about the mount centre, kg m^2.
+    """
+
+    mass_kg: float = 1.0e5
+    inertia_kg_m2: float = 1.0e3
+
+
+@dataclass(frozen=True)
+class SimulationConfig:
+    """Physics settings of the MuJoCo model (the servo rate is ``servo.sample_rate_hz``).
+
+    Attributes
+    ----------
+    timestep_s : float
+        Physics timestep, s. Must divide the servo sample period into a whole number.
+    integrator : str
+        MuJoCo integrator: ``"Euler"``, ``"implicitfast"``, ``"implicit"`` or ``"RK4"``.
+    """
+
+    timestep_s: float = 1.0e-5
+    integrator: str = "implicitfast"
+
+    def steps_per_sample(self, sample_rate_hz: float) -> int:
+        """Physics steps per servo sample (exact by validation)."""
+        return int(round(1.0 / (sample_rate_hz * self.timestep_s)))
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """Complete configuration of one simulated drive.
+
+    The derived optimal ADCS gain is :attr:`l_opt`.
+    """
+
+    hda: HDAConfig = field(default_factory=HDAConfig)
+    actuator: ActuatorConfig = field(default_factory=ActuatorConfig)
+    servo: ServoConfig = field(default_factory=ServoConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    frame: FrameConfig = field(default_factory=FrameConfig)
+    simulation: SimulationConfig = field(default_factory=SimulationConfig)
+
+    def __post_init__(self):
+        _validate(self)
+
+    @property
+    def l_opt(self) -> float:
+        """Optimal ADCS gain ``L_opt = I_act / (K_t K_amp Q)``, V per V of sensor output.
+
+        Computed from the *nominal* sensor gain: a sensor gain error is exactly what
+        a production drive cannot see.
+        """
+        a = self.actuator
+        return a.inertia_kg_m2 / (
+            a.torque_constant_n_m_per_a * a.amplifier_a_per_v * self.sensor.gain_v_per_rad_s2
+        )
+
+    @property
+    def steps_per_sample(self) -> int:
+        """Physics steps per servo sample."""
+        return self.simulation.steps_per_sample(self.servo.sample_rate_hz)
+
+
+_SECTIONS = {
+    "hda": HDAConfig,
+    "actuator": ActuatorConfig,
+    "servo": ServoConfig,
+    "sensor": SensorConfig,
+    "frame": FrameConfig,
+    "simulation": SimulationConfig,
+}
+
+_CHOICES = {
+    "hda.frequency_convention": ("damped", "natural"),
+    "sensor.filter": tuple(FILTER_CORNERS_HZ),
+    "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
+}
+
+#: Fields that must be strictly positive.
+_POSITIVE = {
+    "hda.mass_kg", "hda.inertia_kg_m2", "hda.translation_freq_hz", "hda.rotation_freq_hz",
+    "actuator.inertia_kg_m2", "actuator.torque_constant_n_m_per_a",
+    "actuator.amplifier_a_per_v", "actuator.mass_kg",
+    "servo.sample_rate_hz", "servo.tracks_per_rad", "servo.detent_gain",
+    "servo.seek_gain_a_per_rad_s", "servo.current_limit_a", "servo.coast_velocity_rad_s",
+    "servo.detent_switch_tracks",
+    "sensor.gain_v_per_rad_s2", "sensor.separation_m",
+    "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
+}
+
+#: Fields that are ratios in the open interval (0, 1).
+_UNIT_INTERVAL = {
+    "hda.translation_damping_ratio", "hda.rotation_damping_ratio",
+    "servo.seek_decel_fraction", "sensor.filter_damping_ratio",
+}
+
+#: Lowest servo rate accepted: ten times the ~400 Hz position-loop bandwidth.
+MIN_SAMPLE_RATE_HZ = 4000.0
+
+
+def config_fields() -> dict[str, type]:
+    """Every configuration field by dotted TOML name, with its Python type.
+
+    Returns
+    -------
+    dict
+        ``{"hda.mass_kg": float, ..., "sensor.filter": str, ...}``.
+    """
+    out = {}
+    for sec, cls in _SECTIONS.items():
+        for f in fields(cls):
+            out[f"{sec}.{f.name}"] = type(getattr(cls(), f.name))
+    return out
+
+
+def _check_number(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(name, value, "a number")
+    if not math.isfinite(value):
+        raise ConfigError(name, value, "a finite number")
+    return float(value)
+
+
+def _coerce(name: str, default: Any, value: Any) -> Any:
+    """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(name, value, f"one of {list(_CHOICES.get(name, ()))}")
+        return value
+    if isinstance(default, tuple):
+        if not isinstance(value, (list, tuple)) or len(value) == 0:
+            raise ConfigError(name, value, "a non-empty list of finite numbers")
+        return tuple(_check_number(f"{name}[{i}]", v) for i, v in enumerate(value))
+    return _check_number(name, value)
+
+
+def _validate(cfg: DriveConfig) -> None:
+    """Check every range and cross-field constraint; raise ConfigError on the first failure."""
+    for sec in _SECTIONS:
+        part = getattr(cfg, sec)
+        for f in fields(part):
+            name = f"{sec}.{f.name}"
+            v = getattr(part, f.name)
+            if name in _CHOICES:
+                if v not in _CHOICES[name]:
+                    raise ConfigError(name, v, f"one of {list(_CHOICES[name])}")
+                continue
+            if isinstance(v, tuple):
+                for i, x in enumerate(v):
+                    _check_number(f"{name}[{i}]", x)
+                continue
+            _check_number(name, v)
+            if name in _POSITIVE and not v > 0:
+                raise ConfigError(name, v, "a finite number > 0")
+            if name in _UNIT_INTERVAL and not 0 < v < 1:
+                raise ConfigError(name, v, "a number in the open interval (0, 1)")
+
+    h = cfg.hda
+    # K and B have x-y blocks [[k, -c k], [-c k, k]]: positive definite iff |c| < 1.
+    for name, c, what in (
+        ("hda.stiffness_coupling", h.stiffness_coupling, "K"),
+        ("hda.damping_coupling", h.damping_coupling, "B"),
+    ):
+        if not -1 < c < 1:
+            raise ConfigError(name, c, f"|c| < 1 so that the mount matrix {what} is positive definite")
+    r2 = h.com_x_m**2 + h.com_y_m**2
+    if not h.inertia_kg_m2 > h.mass_kg * r2:
+        raise ConfigError(
+            "hda.inertia_kg_m2", h.inertia_kg_m2,
+            f"> mass_kg * |com|^2 = {h.mass_kg * r2:.6g} kg m^2 "
+            "(the inertia about the mount centre includes the CoM's parallel-axis term)",
+        )
+    a = cfg.actuator
+    if not a.mass_kg < h.mass_kg:
+        raise ConfigError("actuator.mass_kg", a.mass_kg, f"< hda.mass_kg = {h.mass_kg} (the arm is part of the HDA)")
+    s = cfg.servo
+    if len(s.detent_lead_den) < len(s.detent_lead_num):
+        raise ConfigError("servo.detent_lead_num", list(s.detent_lead_num),
+                          "a proper lead compensator: no more numerator than denominator coefficients")
+    if s.detent_lead_den[0] == 0:
+        raise ConfigError("servo.detent_lead_den", list(s.detent_lead_den), "a non-zero leading coefficient")
+    if s.sample_rate_hz < MIN_SAMPLE_RATE_HZ:
+        raise ConfigError(
+            "servo.sample_rate_hz", s.sample_rate_hz,
+            f">= {MIN_SAMPLE_RATE_HZ:g} Hz (ten times the ~400 Hz position-loop bandwidth)",
+        )
+    n = 1.0 / (s.sample_rate_hz * cfg.simulation.timestep_s)
+    if round(n) < 1 or abs(n - round(n)) > 1e-6 * n:
+        raise ConfigError(
+            "simulation.timestep_s", cfg.simulation.timestep_s,
+            f"a whole fraction of the servo sample period {1.0 / s.sample_rate_hz:.6g} s "
+            f"(got {n:.6g} physics steps per sample)",
+        )
+    if cfg.sensor.gain_error <= -1:
+        raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
+    if cfg.sensor.noise_rms_g < 0:
+        raise ConfigError("sensor.noise_rms_g", cfg.sensor.noise_rms_g, "a number >= 0")
+
+
+def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None) -> DriveConfig:
+    """Build a validated configuration from a nested mapping (as parsed from TOML).
+
+    Parameters
+    ----------
+    data : mapping
+        ``{"hda": {"mass_kg": 2.6}, ...}``; missing sections and fields keep the
+        values of ``base``.
+    base : DriveConfig, optional
+        Starting point; default the thesis drive.
+
+    Returns
+    -------
+    DriveConfig
+
+    Raises
+    ------
+    ConfigError
+        On an unknown section or key, a wrong type, or a value out of range.
+    """
+    base = base or DriveConfig()
+    if not isinstance(data, Mapping):
+        raise ConfigError("<config>", data, "a table of sections")
+    parts = {}
+    for sec, table in data.items():
+        if sec not in _SECTIONS:
+            raise ConfigError(sec, table, f"a known section, one of {list(_SECTIONS)}")
+        if not isinstance(table, Mapping):
+            raise ConfigError(sec, table, "a table of fields")
+        cls = _SECTIONS[sec]
+        known = {f.name for f in fields(cls)}
+        current = getattr(base, sec)
+        updates = {}
+        for key, value in table.items():
+            name = f"{sec}.{key}"
+            if key not in known:
+                raise ConfigError(name, value, f"a known field of [{sec}], one of {sorted(known)}")
+            updates[key] = _coerce(name, getattr(current, key), value)
+        parts[sec] = replace(current, **updates)
+    return replace(base, **parts)
+
+
+def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfig:
+    """Return a copy of ``cfg`` with fields changed by dotted name.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    overrides : mapping
+        ``{"hda.mass_kg": 2.6, "sensor.filter": "lp400"}``.
+
+    Raises
+    ------
+    ConfigError
+        If a name is not a configuration field or a value is invalid.
+    """
+    nested: dict[str, dict[str, Any]] = {}
+    for name, value in overrides.items():
+        sec, _, key = name.partition(".")
+        if not key:
+            raise ConfigError(name, value, f"a dotted field name such as 'hda.mass_kg'; known: {sorted(config_fields())}")
+        nested.setdefault(sec, {})[key] = value
+    return config_from_dict(nested, base=cfg)
+
+
+def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
+    """The configuration as a nested dict of plain Python values (TOML/JSON ready)."""
+    out = {}
+    for sec in _SECTIONS:
+        d = dataclasses.asdict(getattr(cfg, sec))
+        out[sec] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+    return out
+
+
+def default_config() -> DriveConfig:
+    """The shipped thesis drive, read from ``models/thesis_drive.toml``."""
+    return load_config(None)
+
+
+def _shipped_toml() -> Path:
+    return Path(str(resources.files("adcs_mj.models").joinpath("thesis_drive.toml")))
+
+
+def load_config(path: str | Path | None = None) -> DriveConfig:
+    """Load and validate a drive configuration from TOML.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        A TOML file with any subset of the sections of ``models/thesis_drive.toml``.
+        Fields it omits keep the thesis drive's values. ``None`` loads the shipped file.
+
+    Returns
+    -------
+    DriveConfig
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, is not valid TOML, or any field is invalid.
+    """
+    p = _shipped_toml() if path is None else Path(path)
+    try:
+        text = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text.decode("utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    return config_from_dict(data)

@@ -1,0 +1,62 @@
+"""Exceptions of adcs-mj.
+
+Every error a user can provoke subclasses a builtin, so ordinary ``except
+ValueError`` code keeps working, and carries a message that names the offending
+field, the value that arrived and what is allowed.
+"""
+
+from __future__ import annotations
+
+__all__ = ["ConfigError", "ScenarioError", "SimulationDiverged", "RenderBackendError"]
+
+
+class ConfigError(ValueError):
+    """A drive configuration field is missing, unknown, of the wrong type or out of range.
+
+    Parameters
+    ----------
+    field : str
+        Dotted TOML name of the field, e.g. ``"hda.mass_kg"``.
+    value : object
+        The value that arrived.
+    allowed : str
+        What is allowed, in words (``"a finite number > 0"``).
+    """
+
+    def __init__(self, field: str, value: object, allowed: str):
+        self.field = field
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{field} = {value!r} is not allowed: expected {allowed}")
+
+
+class ScenarioError(ValueError):
+    """A scenario or command-line option has a bad value (same message shape as ConfigError)."""
+
+    def __init__(self, option: str, value: object, allowed: str):
+        self.option = option
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
+
+
+class SimulationDiverged(RuntimeError):
+    """A simulation left its physical range or produced non-finite numbers.
+
+    Parameters
+    ----------
+    time_s : float
+        Simulated time at which the divergence was detected, in seconds.
+    cause : str
+        The likely cause, in words (a gain beyond the stability limit, too large a
+        timestep, ...).
+    """
+
+    def __init__(self, time_s: float, cause: str):
+        self.time_s = float(time_s)
+        self.cause = cause
+        super().__init__(f"simulation diverged at t = {self.time_s:.6g} s: {cause}")
+
+
+class RenderBackendError(RuntimeError):
+    """No headless OpenGL back-end (EGL or OSMesa) could be started."""

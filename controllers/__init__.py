@@ -1,0 +1,1 @@
+"""Servo and ADCS controllers (installed as ``adcs_mj.controllers``)."""
