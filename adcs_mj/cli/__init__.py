@@ -11,14 +11,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
-import math
 import sys
-from typing import Any
-
-import numpy as np
 
 from adcs_mj.errors import ConfigError, RenderBackendError, ScenarioError, SimulationDiverged
+from adcs_mj.jsonio import strict_json, to_jsonable
 
 __all__ = ["main", "strict_json", "to_jsonable", "SUBCOMMANDS"]
 
@@ -27,31 +23,6 @@ SUBCOMMANDS = [
     "analyze", "simulate", "validate", "seek_stats", "render", "reproduce", "demo",
     "bench", "sweep",
 ]
-
-
-def to_jsonable(obj: Any) -> Any:
-    """Convert numpy types and non-finite floats to strict-JSON values (NaN/inf -> None)."""
-    if isinstance(obj, dict):
-        return {str(k): to_jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [to_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return to_jsonable(obj.tolist())
-    if isinstance(obj, (np.bool_, bool)):
-        return bool(obj)
-    if isinstance(obj, (np.integer, int)):
-        return int(obj)
-    if isinstance(obj, (np.floating, float)):
-        f = float(obj)
-        return f if math.isfinite(f) else None
-    if isinstance(obj, complex):
-        return [to_jsonable(obj.real), to_jsonable(obj.imag)]
-    return obj
-
-
-def strict_json(obj: Any) -> str:
-    """Serialise to strict JSON: no NaN or Infinity anywhere."""
-    return json.dumps(to_jsonable(obj), allow_nan=False)
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:

@@ -1,0 +1,232 @@
+"""Simulation results: the recorded signals, their metrics, and how they are saved.
+
+Every saved file records the drive configuration, the scenario, the seed and the
+package versions, and is written atomically (to a temporary name, then renamed), so
+an interrupted save never leaves a half-written file.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from adcs_mj.config import DriveConfig, config_to_dict
+from adcs_mj.jsonio import to_jsonable
+from adcs_mj.provenance import package_versions
+from adcs_mj.simulation.scenarios import Scenario
+
+__all__ = ["SimulationResult", "compute_metrics", "steady_amplitude", "atomic_write"]
+
+ARRIVAL_BAND_TRACKS = 0.5
+
+
+def steady_amplitude(t_s: np.ndarray, x: np.ndarray, freq_hz: float) -> float:
+    """Amplitude of the component of ``x`` at ``freq_hz`` by least squares (with a mean term).
+
+    Parameters
+    ----------
+    t_s : ndarray
+        Sample times, s.
+    x : ndarray
+        Signal at those times.
+    freq_hz : float
+        Frequency of the fundamental, Hz.
+
+    Returns
+    -------
+    float
+        ``sqrt(a^2 + b^2)`` of the fit ``x ~ a sin(w t) + b cos(w t) + c``.
+    """
+    w = 2 * np.pi * freq_hz
+    basis = np.column_stack([np.sin(w * t_s), np.cos(w * t_s), np.ones_like(t_s)])
+    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+    return float(np.hypot(coef[0], coef[1]))
+
+
+def _first_time(t_ms: np.ndarray, mask: np.ndarray) -> float | None:
+    idx = np.flatnonzero(mask)
+    return float(t_ms[idx[0]]) if idx.size else None
+
+
+def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[str, Any]:
+    """Metrics of ``spec/interface.md`` from the recorded signals.
+
+    Periodic scenarios (``steady_from_s`` set) measure peak and RMS over the steady
+    part; seeks add ``arrival_ms`` (first time within 0.5 track of the target),
+    ``settle_ms`` (time after which ``|PES|`` stays inside the settle band until the
+    end; ``None`` if it never settles) and the peak error after arrival.
+    """
+    t = signals["time_s"]
+    pes = signals["pes_tracks"]
+    window = t >= scenario.steady_from_s if scenario.steady_from_s is not None else np.ones_like(t, bool)
+    out: dict[str, Any] = {
+        "pes_peak_tracks": float(np.max(np.abs(pes[window]))),
+        "pes_rms_tracks": float(np.sqrt(np.mean(pes[window] ** 2))),
+        "hda_theta_peak_rad": float(np.max(np.abs(signals["hda_theta_rad"]))),
+        "current_peak_a": float(np.max(np.abs(signals["current_a"]))),
+    }
+    t_ms = t * 1e3
+    if scenario.target_tracks:
+        arrived = np.abs(pes) <= ARRIVAL_BAND_TRACKS
+        out["arrival_ms"] = _first_time(t_ms, arrived)
+        outside = np.flatnonzero(np.abs(pes) >= scenario.settle_tracks)
+        if outside.size == 0:
+            out["settle_ms"] = 0.0
+        elif outside[-1] + 1 < len(t):
+            out["settle_ms"] = float(t_ms[outside[-1] + 1])
+        else:
+            out["settle_ms"] = None  # still outside the band at the end of the run
+        if out["arrival_ms"] is not None:
+            after = t_ms >= out["arrival_ms"]
+            out["pes_peak_after_arrival_tracks"] = float(np.max(np.abs(pes[after])))
+        else:
+            out["pes_peak_after_arrival_tracks"] = None
+    freqs = [m.freq_hz for m in scenario.frame_motion if hasattr(m, "freq_hz")]
+    if len(freqs) == 1 and scenario.steady_from_s is not None and not scenario.target_tracks:
+        out["pes_amplitude_tracks"] = steady_amplitude(t[window], pes[window], freqs[0])
+    if scenario.open_loop is not None:
+        end = scenario.open_loop.start_s + scenario.open_loop.seek_s
+        late = t >= end
+        out["hda_theta_residual_peak_rad"] = (
+            float(np.max(np.abs(signals["hda_theta_rad"][late]))) if late.any() else None)
+    return out
+
+
+def atomic_write(path: str | Path, write) -> Path:
+    """Call ``write(tmp_path)`` and rename the result to ``path`` only if it succeeded."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def _scenario_record(scenario: Scenario) -> dict[str, Any]:
+    def plain(obj):
+        if dataclasses.is_dataclass(obj):
+            return {"type": type(obj).__name__, **{k: plain(v) for k, v in dataclasses.asdict(obj).items()}}
+        if isinstance(obj, (list, tuple)):
+            return [plain(v) for v in obj]
+        if isinstance(obj, dict):
+            return {k: plain(v) for k, v in obj.items()}
+        return obj
+
+    rec = {f.name: plain(getattr(scenario, f.name)) for f in dataclasses.fields(scenario)}
+    rec["frame_motion"] = [
+        {"type": type(m).__name__, **dataclasses.asdict(m)} for m in scenario.frame_motion]
+    rec["impulses"] = [dataclasses.asdict(i) for i in scenario.impulses]
+    rec["open_loop"] = dataclasses.asdict(scenario.open_loop) if scenario.open_loop else None
+    return rec
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """One simulated run.
+
+    Attributes
+    ----------
+    config : DriveConfig
+        The drive that was simulated.
+    scenario : Scenario
+        What it was subjected to.
+    gain : float
+        ADCS gain L that was used (V/V).
+    filter : str
+        ADCS sensor filter name.
+    seed : int
+        Seed of every random stream (sensor noise).
+    signals : dict of ndarray
+        Sampled at the servo instants ``time_s`` (s): ``pes_tracks``, ``current_a``,
+        ``mode`` (0 seek, 1 detent, -1 open loop), ``hda_x_m``, ``hda_y_m``,
+        ``hda_theta_rad`` (HDA relative to the frame), ``frame_x_m``, ``frame_y_m``,
+        ``frame_theta_rad``, ``arm_angle_rad`` (arm relative to the HDA),
+        ``accel_a_m_s2``, ``accel_b_m_s2`` (the accelerometers as the servo saw them),
+        ``hda_theta_dd_sensed_rad_s2``, ``frame_accel_sensed`` (n x 3: m/s^2, m/s^2,
+        rad/s^2, the frame's actual acceleration) and ``frame_accel_cmd`` (n x 3).
+    metrics : dict
+        See :func:`compute_metrics`.
+    wall_time_s : float
+        Wall-clock time of the run, s (not part of any saved comparison).
+    """
+
+    config: DriveConfig
+    scenario: Scenario
+    gain: float
+    filter: str
+    seed: int
+    signals: dict
+    metrics: dict
+    wall_time_s: float = 0.0
+
+    @property
+    def sample_rate_hz(self) -> float:
+        """Servo sample rate of the run, Hz."""
+        return self.config.servo.sample_rate_hz
+
+    def record(self) -> dict[str, Any]:
+        """JSON-able description: scenario, gain, filter, seed, metrics, configuration, versions."""
+        return {
+            "scenario": self.scenario.name,
+            "gain": self.gain,
+            "filter": self.filter,
+            "sample_rate_hz": self.sample_rate_hz,
+            "timestep_s": self.config.simulation.timestep_s,
+            "duration_s": self.scenario.duration_s,
+            "seed": self.seed,
+            **self.metrics,
+            "scenario_options": self.scenario.options,
+            "scenario_record": _scenario_record(self.scenario),
+            "config": config_to_dict(self.config),
+            "versions": package_versions(),
+        }
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Save signals plus a JSON record (configuration, seed, versions) to ``.npz``."""
+        meta = json.dumps(to_jsonable(self.record()))
+
+        def write(tmp):
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, metadata=np.array(meta), **self.signals)
+
+        return atomic_write(path, write)
+
+    def save_csv(self, path: str | Path) -> Path:
+        """Save the signals as CSV; the JSON record goes in ``# `` comment lines on top."""
+        cols, names = [], []
+        for key, val in self.signals.items():
+            arr = np.asarray(val)
+            if arr.ndim == 1:
+                cols.append(arr)
+                names.append(key)
+            else:
+                for j in range(arr.shape[1]):
+                    cols.append(arr[:, j])
+                    names.append(f"{key}_{('x', 'y', 'theta')[j] if arr.shape[1] == 3 else j}")
+        meta = json.dumps(to_jsonable(self.record()))
+
+        def write(tmp):
+            with open(tmp, "w", newline="") as fh:
+                fh.write(f"# {meta}\n")
+                w = csv.writer(fh)
+                w.writerow(names)
+                for row in np.column_stack(cols):
+                    w.writerow([repr(float(v)) for v in row])
+
+        return atomic_write(path, write)
+
+
