@@ -1,0 +1,378 @@
+"""The detent loop with ADCS at the servo sample rate, exactly as the simulator runs it.
+
+Follows the digital-servo timing contract (``notes/timing.md``): the continuous plant
+(HDA + arm) is discretised with a zero-order hold at the physics step ``h`` and lifted
+over the ``N`` sub-steps of one servo period ``T = N h`` with the coil current and the
+disturbances held. The controller at sample ``k`` sees the track error at ``t_k`` and
+the HDA angular acceleration at ``t_k - h`` (computed with the previous sample's
+inputs, as MuJoCo's acceleration sensors report it), filtered by the Tustin
+discretisations (at ``T``) of the lead and of the sensor filter.
+
+.. math::
+
+    x_{k+1} = A_h^N x_k + \\sum_{i<N} A_h^i B_h w_k, \\qquad
+    m_{k+1} = C_a \\Big(A_h^{N-1} x_k + \\sum_{i<N-1} A_h^i B_h w_k\\Big) + D_a w_k
+
+with ``w_k = [d_k, u_k]`` and ``m_k`` the measured ``theta_hda_dd(t_k - h)``, a state of
+the sampled plant. As ``T`` shrinks the sampled loop approaches the continuous one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import control
+import numpy as np
+from scipy.linalg import expm
+from scipy.signal import tf2ss
+
+from adcs_mj.analytic.hda import FRAME_STATE_SLICE
+from adcs_mj.analytic.loop import (
+    LOOP_INPUTS,
+    LOOP_OUTPUTS,
+    PLANT_OUTPUTS,
+    _check_gain,
+    plant_matrices,
+    resolve_filter,
+)
+from adcs_mj.analytic.response import check_freqs, freqresp
+from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.controllers.discretize import tustin
+from adcs_mj.errors import ScenarioError
+
+__all__ = [
+    "SAMPLED_OUTPUTS",
+    "SampledRun",
+    "sampled_config",
+    "sampled_closed_loop",
+    "sampled_closed_loop_matrices",
+    "sampled_closed_loop_poles",
+    "sampled_track_error_response",
+    "simulate_sampled_loop",
+]
+
+#: Outputs of the sampled loop at the sample instants: those of the continuous loop
+#: plus the measurement the controller used, ``theta_hda_dd(t_k - h)`` (rad/s^2).
+SAMPLED_OUTPUTS = LOOP_OUTPUTS + ("theta_hda_dd_meas",)
+
+
+def sampled_config(cfg: DriveConfig, *, sample_rate_hz: float | None = None,
+                   timestep_s: float | None = None) -> DriveConfig:
+    """The configuration with the servo rate and physics step replaced (validated).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    sample_rate_hz : float, optional
+        Servo sample rate, Hz. Given alone, the number of physics steps per sample
+        ``N = cfg.steps_per_sample`` is kept and the timestep becomes ``1 / (N rate)``.
+    timestep_s : float, optional
+        Physics step h, s; must divide the servo period.
+
+    Returns
+    -------
+    DriveConfig
+
+    Raises
+    ------
+    ConfigError
+        If the rate is below the configured minimum or h does not divide T.
+    """
+    over = {}
+    if sample_rate_hz is not None:
+        over["servo.sample_rate_hz"] = sample_rate_hz
+        if timestep_s is None and isinstance(sample_rate_hz, (int, float)) \
+                and not isinstance(sample_rate_hz, bool) and sample_rate_hz > 0:
+            timestep_s = 1.0 / (cfg.steps_per_sample * sample_rate_hz)
+    if timestep_s is not None:
+        over["simulation.timestep_s"] = timestep_s
+    return with_overrides(cfg, over) if over else cfg
+
+
+def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
+    n, m = B.shape
+    E = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * h)
+    return E[:n, :n], E[:n, n:]
+
+
+def _discrete_ss(num, den, T: float):
+    b, a = tustin(num, den, T)
+    if len(a) == 1:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[b[0] / a[0]]])
+    A, B, C, D = tf2ss(b, a)
+    n = A.shape[0]
+    return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
+
+
+class _SampledBuilder:
+    """The gain-independent pieces of the sampled loop."""
+
+    def __init__(self, cfg: DriveConfig, filter):
+        self.cfg = cfg
+        self.filter = resolve_filter(cfg.sensor.filter if filter is None else filter,
+                                     damping_ratio=cfg.sensor.filter_damping_ratio)
+        h = cfg.simulation.timestep_s
+        N = cfg.steps_per_sample
+        self.T = N * h
+        p = plant_matrices(cfg)
+        self.plant = p
+        Bw = np.hstack([p.Bd, p.Bu])                 # w = [d (6), u]
+        Ad, Bdd = _zoh(p.A, Bw, h)
+        n = p.A.shape[0]
+        # Powers and partial sums over the N sub-steps with w held.
+        AN1, SN1 = np.eye(n), np.zeros_like(Bdd)     # A^(N-1), sum_{i<N-1} A^i B
+        for _ in range(N - 1):
+            SN1 = Ad @ SN1 + Bdd
+            AN1 = Ad @ AN1
+        self.AT = Ad @ AN1
+        self.BT = Ad @ SN1 + Bdd
+        ia = PLANT_OUTPUTS.index("theta_hda_dd")
+        Ca, Da = p.C[ia:ia + 1], np.hstack([p.Dd[ia:ia + 1], p.Du[ia:ia + 1]])
+        self.Cm = Ca @ AN1
+        self.Dm = Ca @ SN1 + Da
+        self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
+        self.filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
+        nl, nf = self.lead[0].shape[0], self.filt[0].shape[0]
+        self.states = p.states + ("theta_dd_meas",) + tuple(
+            f"lead_{i + 1}" for i in range(nl)) + tuple(f"filt_{i + 1}" for i in range(nf))
+
+    def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
+        cfg, p = self.cfg, self.plant
+        n = p.A.shape[0]
+        amp = cfg.actuator.amplifier_a_per_v
+        kp = cfg.servo.detent_gain
+        lq = gain * cfg.sensor.gain_v_per_rad_s2 * (1.0 + cfg.sensor.gain_error)
+        Al, Bl, Cl, Dl = self.lead
+        Af, Bf, Cf, Df = self.filt
+        nl, nf = Al.shape[0], Af.shape[0]
+        nz = n + 1
+        ixe = PLANT_OUTPUTS.index("Xe")
+        # Controller inputs y_k = [m_k, Xe_k], both functions of the state z_k = [x_k, m_k].
+        Cy = np.zeros((2, nz))
+        Cy[0, n] = 1.0
+        Cy[1, :n] = p.C[ixe]
+        Ak = np.block([[Al, np.zeros((nl, nf))], [np.zeros((nf, nl)), Af]])
+        Bk = np.block([[np.zeros((nl, 1)), Bl], [Bf, np.zeros((nf, 1))]])
+        Ck = amp * np.hstack([-kp * Cl, lq * Cf])
+        Dk = amp * np.array([[lq * Df[0, 0], -kp * Dl[0, 0]]])
+        Uz, Uk = Dk @ Cy, Ck                         # u_k = Uz z_k + Uk xk_k (current, A)
+        Bd, Bu = self.BT[:, :6], self.BT[:, 6:]
+        Dmd, Dmu = self.Dm[:, :6], self.Dm[:, 6:]
+        Az = np.block([[self.AT, np.zeros((n, 1))], [self.Cm, np.zeros((1, 1))]])
+        Bzu = np.vstack([Bu, Dmu])
+        A = np.block([[Az + Bzu @ Uz, Bzu @ Uk], [Bk @ Cy, Ak]])
+        B = np.vstack([np.vstack([Bd, Dmd]), np.zeros((nl + nf, 6))])
+        rows_c, rows_d = [], []
+        for name in outputs:
+            if name == "current":
+                rows_c.append(np.hstack([Uz, Uk])[0])
+                rows_d.append(np.zeros(6))
+            elif name == "theta_hda_dd_meas":
+                c = np.zeros(nz + nl + nf)
+                c[n] = 1.0
+                rows_c.append(c)
+                rows_d.append(np.zeros(6))
+            elif name in PLANT_OUTPUTS:
+                i = PLANT_OUTPUTS.index(name)
+                cz = np.concatenate([p.C[i], [0.0]])
+                rows_c.append(np.concatenate([cz + p.Du[i] @ Uz, (p.Du[i:i + 1] @ Uk)[0]]))
+                rows_d.append(p.Dd[i])
+            else:
+                raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
+        return A, B, np.array(rows_c), np.array(rows_d)
+
+    def poles(self, gain: float) -> np.ndarray:
+        A = self.matrices(gain, outputs=("Xe",))[0]
+        keep = np.ones(A.shape[0], dtype=bool)
+        keep[FRAME_STATE_SLICE] = False
+        return np.linalg.eigvals(A[np.ix_(keep, keep)])
+
+
+def sampled_closed_loop_matrices(cfg: DriveConfig, gain: float, filter="none", *,
+                                 sample_rate_hz=None, timestep_s=None,
+                                 outputs=SAMPLED_OUTPUTS):
+    """``A, B, C, D`` and the sample period ``T`` of the sampled loop.
+
+    Parameters
+    ----------
+    cfg, gain, filter, sample_rate_hz, timestep_s
+        As for :func:`sampled_closed_loop`.
+    outputs : sequence of str
+        Names from :data:`SAMPLED_OUTPUTS`.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+    T : float
+        Sample period, s.
+    """
+    cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
+    b = _SampledBuilder(cfg, filter)
+    return (*b.matrices(_check_gain(gain), tuple(outputs)), b.T)
+
+
+def sampled_closed_loop(cfg: DriveConfig, gain: float, filter="none", *,
+                        sample_rate_hz: float | None = None,
+                        timestep_s: float | None = None) -> control.StateSpace:
+    """The digital detent loop with ADCS as a discrete-time ``control.StateSpace`` (dt = T).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    gain : float
+        ADCS gain L, V per V of sensor output.
+    filter : see :func:`adcs_mj.analytic.loop.resolve_filter`
+        Discretised with Tustin at T, like the lead.
+    sample_rate_hz : float, optional
+        Servo rate, Hz (default ``cfg.servo.sample_rate_hz``); see :func:`sampled_config`.
+    timestep_s : float, optional
+        Physics step h, s (default ``cfg.simulation.timestep_s``).
+
+    Returns
+    -------
+    control.StateSpace
+        Inputs :data:`LOOP_INPUTS`, held over each sample (m/s^2, rad/s^2, N, N m);
+        outputs :data:`SAMPLED_OUTPUTS` at the sample instants ``t_k`` (``Xe`` in
+        tracks, ``current`` in A); states the 14 plant states, ``theta_dd_meas``, the
+        lead's and the filter's.
+
+    Examples
+    --------
+    >>> from adcs_mj.config import DriveConfig
+    >>> sys = sampled_closed_loop(DriveConfig(), 0.0)
+    >>> float(sys.dt)
+    5e-05
+    """
+    cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
+    b = _SampledBuilder(cfg, filter)
+    A, B, C, D = b.matrices(_check_gain(gain))
+    return control.ss(A, B, C, D, b.T, inputs=list(LOOP_INPUTS), outputs=list(SAMPLED_OUTPUTS),
+                      states=list(b.states), name=f"sampled_detent_adcs_{b.filter.label}")
+
+
+def sampled_closed_loop_poles(cfg: DriveConfig, gain: float, filter="none", *,
+                              sample_rate_hz=None, timestep_s=None) -> np.ndarray:
+    """Poles ``z`` of the sampled loop, frame-kinematics states left out (they sit at z = 1).
+
+    Returns
+    -------
+    ndarray of complex
+        Sorted by modulus; the loop is stable when all ``|z| < 1``.
+    """
+    cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
+    z = _SampledBuilder(cfg, filter).poles(_check_gain(gain))
+    return z[np.lexsort((z.imag, np.abs(z)))]
+
+
+def sampled_track_error_response(cfg: DriveConfig, gain: float, filter, freqs_hz,
+                                 input="xs_dd", *, output="Xe", sample_rate_hz=None,
+                                 timestep_s=None) -> np.ndarray:
+    """Frequency response of the sampled loop from one held disturbance to ``output``.
+
+    Parameters
+    ----------
+    cfg, gain, filter, sample_rate_hz, timestep_s
+        As for :func:`sampled_closed_loop`.
+    freqs_hz : array_like of float
+        Frequencies > 0, Hz (below Nyquist for a meaningful answer).
+    input : str
+        One of :data:`LOOP_INPUTS`.
+    output : str
+        One of :data:`SAMPLED_OUTPUTS`.
+
+    Returns
+    -------
+    ndarray of complex, shape (n_freqs,)
+        ``C (zI - A)^-1 B + D`` at ``z = exp(j w T)``: the steady-state ratio of the
+        sampled output to a sampled sinusoidal input (held between samples).
+    """
+    if input not in LOOP_INPUTS:
+        raise ScenarioError("input", input, f"one of {list(LOOP_INPUTS)}")
+    freqs = check_freqs(freqs_hz)
+    A, B, C, D, T = sampled_closed_loop_matrices(cfg, gain, filter, sample_rate_hz=sample_rate_hz,
+                                                 timestep_s=timestep_s, outputs=(output,))
+    j = LOOP_INPUTS.index(input)
+    z = np.exp(2j * np.pi * freqs * T)
+    return freqresp(A, B[:, j:j + 1], C, D[:, j:j + 1], z)[:, 0, 0]
+
+
+@dataclass(frozen=True)
+class SampledRun:
+    """Outputs of :func:`simulate_sampled_loop` at the sample instants.
+
+    Attributes
+    ----------
+    time_s : ndarray
+        ``t_k = k T``, s.
+    sample_period_s : float
+        T, s.
+    outputs : dict of str to ndarray
+        Every name of :data:`SAMPLED_OUTPUTS`: ``Xe`` (tracks), ``current`` (A),
+        ``theta_hda_dd`` and ``theta_hda_dd_meas`` (rad/s^2), angles (rad), ``x_dd``,
+        ``y_dd`` (m/s^2).
+    """
+
+    time_s: np.ndarray
+    sample_period_s: float
+    outputs: dict
+
+    @property
+    def xe_tracks(self) -> np.ndarray:
+        """Track position error at the samples, tracks."""
+        return self.outputs["Xe"]
+
+    @property
+    def current_a(self) -> np.ndarray:
+        """Coil current commanded at the samples, A."""
+        return self.outputs["current"]
+
+
+def simulate_sampled_loop(cfg: DriveConfig, gain: float, filter, disturbance_samples, *,
+                          sample_rate_hz=None, timestep_s=None) -> SampledRun:
+    """Run the sampled loop from rest on held disturbance samples.
+
+    Parameters
+    ----------
+    cfg, gain, filter, sample_rate_hz, timestep_s
+        As for :func:`sampled_closed_loop`.
+    disturbance_samples : array_like, shape (n, 6), or mapping
+        ``d_k`` per sample in the order of :data:`LOOP_INPUTS`, or
+        ``{"xs_dd": array (n,), ...}`` (missing inputs are zero). Units: m/s^2, rad/s^2,
+        N, N m. Sample ``k`` is held over ``[t_k, t_k + T)``.
+
+    Returns
+    -------
+    SampledRun
+    """
+    if isinstance(disturbance_samples, dict):
+        unknown = set(disturbance_samples) - set(LOOP_INPUTS)
+        if unknown:
+            raise ScenarioError("disturbance_samples", sorted(unknown),
+                                f"input names from {list(LOOP_INPUTS)}")
+        lengths = {len(np.atleast_1d(v)) for v in disturbance_samples.values()}
+        if len(lengths) != 1:
+            raise ScenarioError("disturbance_samples", sorted(lengths),
+                                "arrays of one common length")
+        n = lengths.pop()
+        d = np.zeros((n, 6))
+        for name, v in disturbance_samples.items():
+            d[:, LOOP_INPUTS.index(name)] = np.asarray(v, dtype=float)
+    else:
+        d = np.asarray(disturbance_samples, dtype=float)
+        if d.ndim != 2 or d.shape[1] != 6:
+            raise ScenarioError("disturbance_samples", d.shape,
+                                "an array of shape (n_samples, 6) or a dict of input arrays")
+    if not np.all(np.isfinite(d)):
+        raise ScenarioError("disturbance_samples", "non-finite values", "finite numbers")
+    A, B, C, D, T = sampled_closed_loop_matrices(cfg, gain, filter, sample_rate_hz=sample_rate_hz,
+                                                 timestep_s=timestep_s)
+    x = np.zeros(A.shape[0])
+    y = np.empty((len(d), C.shape[0]))
+    for k, dk in enumerate(d):
+        y[k] = C @ x + D @ dk
+        x = A @ x + B @ dk
+    if not math.isfinite(float(np.abs(y).max(initial=0.0))):
+        raise ScenarioError("gain", gain, "a gain at which the sampled loop stays bounded")
+    return SampledRun(np.arange(len(d)) * T, T,
+                      {name: y[:, i] for i, name in enumerate(SAMPLED_OUTPUTS)})
