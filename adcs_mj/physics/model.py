@@ -1,0 +1,330 @@
+"""The MuJoCo model of the drive, built from the shipped MJCF and a :class:`DriveConfig`.
+
+``models/drive/drive.xml`` holds the mechanism (frame -> HDA -> arm) with the thesis
+drive's numbers; :func:`build_spec` loads it with :class:`mujoco.MjSpec` and overwrites
+every physics number from the configuration, so a changed TOML changes the simulated
+drive and no number is kept twice by hand:
+
+- inertials of the HDA body and the arm, split so that the assembly has exactly the
+  analytic mass matrix :func:`adcs_mj.analytic.hda.mass_matrix` (see
+  :func:`hda_body_inertial`);
+- mount stiffness and damping on the joints ``hda_x``, ``hda_y``, ``hda_theta`` and the
+  x-y coupling on the fixed tendon ``mount_xy`` (see :func:`mount_split`);
+- VCM gear (K_t: the control is coil current in A) and ctrlrange (+-current limit);
+- the accelerometer sites' separation; the frame's mass and inertia; timestep and
+  integrator.
+
+``frame="rigid"`` deletes the frame's three joints and motors (the frame is welded to the
+world); ``frame="mounted"`` keeps them, and the frame moves under the motor forces.
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ConfigError, ScenarioError
+
+__all__ = [
+    "FRAME_MODES",
+    "FRAME_JOINTS",
+    "FRAME_ACTUATORS",
+    "MIN_MUJOCO_VERSION",
+    "HDABodyInertial",
+    "MountSplit",
+    "hda_body_inertial",
+    "mount_split",
+    "build_spec",
+    "build_model",
+]
+
+#: Accepted values of the ``frame`` option.
+FRAME_MODES = ("rigid", "mounted")
+#: Joints of the supporting frame (present in "mounted" mode only).
+FRAME_JOINTS = ("frame_x", "frame_y", "frame_theta")
+#: Motors on the frame joints (present in "mounted" mode only).
+FRAME_ACTUATORS = ("frame_fx", "frame_fy", "frame_tz")
+#: Oldest MuJoCo whose MJCF and bindings this module is written for: polynomial joint
+#: stiffness/damping vectors (``stiffness="k 0 0"``), ``light type=``, ``mj_fullM(m, d, dst)``.
+MIN_MUJOCO_VERSION = "4.0.0"
+
+_INTEGRATORS = {
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+class HDABodyInertial(NamedTuple):
+    """Inertial of the HDA body *without* the arm, about its own centre of mass.
+
+    Attributes
+    ----------
+    mass_kg : float
+        ``m_h = m - m_arm``, kg.
+    com_m : ndarray, shape (2,)
+        In-plane CoM ``c_h`` relative to the mount centre, m.
+    izz_kg_m2 : float
+        Moment of inertia about the z axis through ``c_h``, kg m^2.
+    """
+
+    mass_kg: float
+    com_m: np.ndarray
+    izz_kg_m2: float
+
+
+class MountSplit(NamedTuple):
+    """How the mount matrices K and B are divided between joints and tendons.
+
+    Attributes
+    ----------
+    joint_stiffness : tuple of float
+        Stiffness of ``hda_x``, ``hda_y`` (N/m) and ``hda_theta`` (N m/rad).
+    joint_damping : tuple of float
+        Damping of ``hda_x``, ``hda_y`` (N s/m) and ``hda_theta`` (N m s/rad).
+    tendons : tuple of (name, coef_y, stiffness, damping)
+        Fixed tendons ``l = x + coef_y * y`` with their stiffness (N/m) and damping
+        (N s/m); the first is always ``mount_xy``.
+    """
+
+    joint_stiffness: tuple[float, float, float]
+    joint_damping: tuple[float, float, float]
+    tendons: tuple[tuple[str, float, float, float], ...]
+
+
+def hda_body_inertial(cfg: DriveConfig) -> HDABodyInertial:
+    """Split the HDA assembly into the HDA body and the balanced arm.
+
+    With the arm's CoM on its bearing axis at ``p`` and the arm angle taken as
+    absolute, the assembly's kinetic energy is that of the HDA body plus a point mass
+    ``m_arm`` at ``p`` (in x, y, theta) plus ``I_act / 2 psi_dot^2``. Matching the analytic
+    mass matrix (total mass ``m``, CoM ``c``, inertia ``I`` about the mount centre) gives
+
+    .. math::
+
+        m_h = m - m_a, \\quad c_h = (m c - m_a p) / m_h, \\quad
+        I_h = I - m_a |p|^2 - m_h |c_h|^2 .
+
+    Raises
+    ------
+    ConfigError
+        If ``I_h <= 0``: the configured inertia is too small for the configured CoM,
+        arm mass and bearing position.
+    """
+    h, a = cfg.hda, cfg.actuator
+    p = np.array([a.pivot_x_m, a.pivot_y_m])
+    c = np.array([h.com_x_m, h.com_y_m])
+    m_h = h.mass_kg - a.mass_kg
+    c_h = (h.mass_kg * c - a.mass_kg * p) / m_h
+    i_h = h.inertia_kg_m2 - a.mass_kg * float(p @ p) - m_h * float(c_h @ c_h)
+    if not i_h > 0.0:
+        floor = h.inertia_kg_m2 - i_h
+        raise ConfigError(
+            "hda.inertia_kg_m2", h.inertia_kg_m2,
+            f"> actuator.mass_kg * |pivot|^2 + (m - m_arm) * |c_h|^2 = {floor:.6g} kg m^2 "
+            f"(the HDA body without the arm, CoM c_h = ({c_h[0]:.6g}, {c_h[1]:.6g}) m, "
+            "needs a positive inertia about its own CoM; lower actuator.mass_kg, move "
+            "actuator.pivot_x_m/pivot_y_m closer to the mount centre, or raise the inertia)",
+        )
+    return HDABodyInertial(m_h, c_h, i_h)
+
+
+def _sign(x: float) -> float:
+    return math.copysign(1.0, x) if x != 0.0 else 0.0
+
+
+def mount_split(cfg: DriveConfig) -> MountSplit:
+    """Divide K and B between the mount joints and fixed tendons over ``hda_x``, ``hda_y``.
+
+    A fixed tendon ``l = x - s y`` (``s = +-1``) with stiffness ``k_t`` stores
+    ``k_t / 2 (x - s y)^2``: ``+k_t`` on both diagonal entries and ``-s k_t`` off the
+    diagonal. With ``k_t = |c| k``, ``s = sign(c)`` and the joints at ``k (1 - |c|)`` the
+    realised block is ``[[k, -c k], [-c k, k]]``; the same holds for damping. One tendon
+    ``mount_xy`` carries both when ``c_k`` and ``c_b`` share a sign (or one is zero);
+    otherwise the damping coupling goes on a second tendon ``mount_xy_damping``.
+
+    Returns
+    -------
+    MountSplit
+    """
+    h = cfg.hda
+    k, b = h.translation_stiffness_n_per_m, h.translation_damping_n_s_per_m
+    ck, cb = h.stiffness_coupling, h.damping_coupling
+    s = _sign(ck) or _sign(cb) or 1.0
+    joint_k = (k * (1.0 - abs(ck)),) * 2 + (h.rotation_stiffness_n_m_per_rad,)
+    joint_b = (b * (1.0 - abs(cb)),) * 2 + (h.rotation_damping_n_m_s_per_rad,)
+    if _sign(cb) * s >= 0.0:
+        tendons = (("mount_xy", -s, abs(ck) * k, abs(cb) * b),)
+    else:
+        tendons = (("mount_xy", -s, abs(ck) * k, 0.0),
+                   ("mount_xy_damping", s, 0.0, abs(cb) * b))
+    return MountSplit(joint_k, joint_b, tendons)
+
+
+def _shipped_xml(scene: bool) -> mujoco.MjSpec:
+    drive_dir = resources.files("adcs_mj.models") / "drive"
+    drive = (drive_dir / "drive.xml").read_text(encoding="utf-8")
+    if not scene:
+        return mujoco.MjSpec.from_string(drive)
+    top = (drive_dir / "scene.xml").read_text(encoding="utf-8")
+    # Pass the included file by content: works from a wheel or zip as well as a checkout.
+    return mujoco.MjSpec.from_string(top, include={"drive.xml": drive.encode("utf-8")})
+
+
+def _scaled_inertia(body: mujoco.MjsBody, izz: float) -> list[float]:
+    """fullinertia with izz replaced and the out-of-plane terms scaled alike.
+
+    Scaling all six terms by one factor keeps the triangle inequality of the shipped
+    values; the out-of-plane terms are never exercised (no out-of-plane DOFs).
+    """
+    full = np.asarray(body.fullinertia, dtype=float)
+    return list(full * (izz / full[2]))
+
+
+def _set_polynomial(current, linear: float) -> list[float]:
+    """Joint/tendon stiffness and damping are polynomials in MuJoCo 4; keep only the linear term."""
+    out = [0.0] * len(current)
+    out[0] = float(linear)
+    return out
+
+
+def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -> mujoco.MjSpec:
+    """The drive as an editable :class:`mujoco.MjSpec`, every physics number from ``cfg``.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive.
+    frame : {"rigid", "mounted"}
+        ``"rigid"``: the frame is welded to the world (its joints and motors are
+        deleted). ``"mounted"``: the frame slides and turns in the plane under the
+        motors ``frame_fx``, ``frame_fy``, ``frame_tz`` (N, N, N m).
+    scene : bool
+        ``True`` loads ``scene.xml`` (plate, lights, cameras); ``False`` the mechanism
+        ``drive.xml`` alone.
+
+    Returns
+    -------
+    mujoco.MjSpec
+
+    Raises
+    ------
+    ScenarioError
+        If ``frame`` is not one of :data:`FRAME_MODES`.
+    ConfigError
+        If the configuration cannot be realised (see :func:`hda_body_inertial`).
+    """
+    if frame not in FRAME_MODES:
+        raise ScenarioError("frame", frame, f"one of {list(FRAME_MODES)}")
+    spec = _shipped_xml(scene)
+    a = cfg.actuator
+
+    # HDA body and arm: together exactly the analytic M (absolute arm angle).
+    hb = hda_body_inertial(cfg)
+    hda = spec.body("hda")
+    hda.explicitinertial = True
+    hda.mass = hb.mass_kg
+    hda.ipos = [hb.com_m[0], hb.com_m[1], hda.ipos[2]]
+    hda.fullinertia = _scaled_inertia(hda, hb.izz_kg_m2)
+
+    arm = spec.body("arm")
+    arm.pos = [a.pivot_x_m, a.pivot_y_m, arm.pos[2]]
+    arm.explicitinertial = True
+    arm.mass = a.mass_kg
+    arm.ipos = [0.0, 0.0, arm.ipos[2]]  # balanced: CoM on the bearing axis
+    arm.fullinertia = _scaled_inertia(arm, a.inertia_kg_m2)
+
+    fr = spec.body("frame")
+    fr.explicitinertial = True
+    fr.mass = cfg.frame.mass_kg
+    fr.ipos = [0.0, 0.0, fr.ipos[2]]
+    fr.fullinertia = _scaled_inertia(fr, cfg.frame.inertia_kg_m2)
+
+    # Mounts: joints carry the diagonal minus the tendon part; tendons the x-y coupling.
+    split = mount_split(cfg)
+    for name, kj, bj in zip(("hda_x", "hda_y", "hda_theta"),
+                            split.joint_stiffness, split.joint_damping, strict=True):
+        j = spec.joint(name)
+        j.stiffness = _set_polynomial(j.stiffness, kj)
+        j.damping = _set_polynomial(j.damping, bj)
+        j.springref = 0.0
+    # MjsWrap.coef is read-only: replace the shipped tendon by one with the signs needed.
+    spec.delete(spec.tendon("mount_xy"))
+    for name, coef_y, kt, bt in split.tendons:
+        t = spec.add_tendon(name=name)
+        t.wrap_joint("hda_x", 1.0)
+        t.wrap_joint("hda_y", coef_y)
+        t.springlength = [0.0, 0.0]  # rest length: mounts undeflected
+        t.stiffness = _set_polynomial(t.stiffness, kt)
+        t.damping = _set_polynomial(t.damping, bt)
+
+    # VCM: control = coil current (A), torque = K_t * current.
+    vcm = spec.actuator("vcm")
+    gear = [0.0] * len(vcm.gear)
+    gear[0] = a.torque_constant_n_m_per_a
+    vcm.gear = gear
+    vcm.ctrlrange = [-cfg.servo.current_limit_a, cfg.servo.current_limit_a]
+
+    # Accelerometers: keep the shipped midpoint and direction, set the separation.
+    sa, sb = spec.site("accel_a"), spec.site("accel_b")
+    pa, pb = np.asarray(sa.pos, dtype=float), np.asarray(sb.pos, dtype=float)
+    mid, u = 0.5 * (pa + pb), (pa - pb) / np.linalg.norm(pa - pb)
+    half = 0.5 * cfg.sensor.separation_m
+    sa.pos, sb.pos = list(mid + half * u), list(mid - half * u)
+
+    spec.option.timestep = cfg.simulation.timestep_s
+    spec.option.integrator = _INTEGRATORS[cfg.simulation.integrator]
+
+    if frame == "rigid":
+        _weld_frame(spec)
+    return spec
+
+
+def _weld_frame(spec: mujoco.MjSpec) -> None:
+    """Delete the frame's joints and motors; cut the keyframes down to what remains."""
+    joints = [j.name for j in spec.joints]
+    actuators = [u.name for u in spec.actuators]
+    keys = []
+    for key in spec.keys:
+        qpos, qvel, ctrl = (np.asarray(v, dtype=float) for v in (key.qpos, key.qvel, key.ctrl))
+        keys.append((key, dict(zip(joints, qpos, strict=True)) if qpos.size else None,
+                     dict(zip(joints, qvel, strict=True)) if qvel.size else None,
+                     dict(zip(actuators, ctrl, strict=True)) if ctrl.size else None))
+    for name in FRAME_ACTUATORS:
+        spec.delete(spec.actuator(name))
+    for name in FRAME_JOINTS:
+        spec.delete(spec.joint(name))
+    kept_j = [n for n in joints if n not in FRAME_JOINTS]
+    kept_u = [n for n in actuators if n not in FRAME_ACTUATORS]
+    for key, qpos, qvel, ctrl in keys:
+        if qpos is not None:
+            key.qpos = [qpos[n] for n in kept_j]
+        if qvel is not None:
+            key.qvel = [qvel[n] for n in kept_j]
+        if ctrl is not None:
+            key.ctrl = [ctrl[n] for n in kept_u]
+
+
+def build_model(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -> mujoco.MjModel:
+    """Compile the drive for ``cfg`` (see :func:`build_spec` for the options).
+
+    Returns
+    -------
+    mujoco.MjModel
+
+    Examples
+    --------
+    >>> from adcs_mj.config import DriveConfig
+    >>> m = build_model(DriveConfig(), frame="rigid")
+    >>> m.nv, m.nu
+    (4, 1)
+    >>> build_model(DriveConfig(), frame="mounted").nv
+    7
+    """
+    return build_spec(cfg, frame=frame, scene=scene).compile()
