@@ -184,7 +184,7 @@ class ServoConfig:
     detent_lead_num: tuple[float, ...] = (0.61693, 841.86)
     detent_lead_den: tuple[float, ...] = (1.0, 4628.9)
     seek_gain_a_per_rad_s: float = 1.667
-    current_limit_a: float = 0.4
+    current_limit_a: float = 0.35
     seek_decel_fraction: float = 0.7
     coast_velocity_rad_s: float = 6.0
     detent_switch_tracks: float = 0.5

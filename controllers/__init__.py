@@ -1,1 +1,32 @@
-"""Servo and ADCS controllers (installed as ``adcs_mj.controllers``)."""
+"""Servo and ADCS controllers (installed as ``adcs_mj.controllers``).
+
+Controllers map measurements to a coil current and know nothing of MuJoCo; any object
+following :class:`Controller` can drive the simulated drive. See ``controllers/README.md``.
+
+- :mod:`~adcs_mj.controllers.protocol` -- the controller protocol.
+- :mod:`~adcs_mj.controllers.adcs` -- the ADCS path (sensor, gain, filter, noise).
+- :mod:`~adcs_mj.controllers.servo` -- the drive's seek/detent servo with ADCS.
+- :mod:`~adcs_mj.controllers.reference_plant` -- the bare arm as a test plant.
+- :mod:`~adcs_mj.controllers.discretize` -- Tustin discretisation shared with the
+  sampled analytic model.
+"""
+
+from .adcs import AdcsPath, resolve_filter, resolve_gain
+from .discretize import tustin
+from .protocol import (
+    MODE_DETENT,
+    MODE_OPEN_LOOP,
+    MODE_SEEK,
+    Controller,
+    check_controller,
+)
+from .reference_plant import PureInertiaArm, ReferenceRun, run_reference
+from .servo import DriveServo, SeekProfile, detent_lead_coefficients
+
+__all__ = [
+    "Controller", "check_controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP",
+    "AdcsPath", "resolve_gain", "resolve_filter",
+    "DriveServo", "SeekProfile", "detent_lead_coefficients",
+    "PureInertiaArm", "ReferenceRun", "run_reference",
+    "tustin",
+]

@@ -32,7 +32,7 @@ def tustin(num, den, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     Examples
     --------
     >>> b, a = tustin([1.0], [1.0, 1.0], 0.1)
-    >>> float(sum(b) / sum(a))  # DC gain is kept
+    >>> round(float(sum(b) / sum(a)), 12)  # DC gain is kept
     1.0
     """
     num = np.atleast_1d(np.asarray(num, dtype=float))

@@ -1,0 +1,437 @@
+"""The ADCS path: measured HDA angular acceleration, filtered and scaled, in volts.
+
+Per servo sample, from the two accelerometer readings ``a_A``, ``a_B`` (m/s^2):
+
+.. math::
+
+    \\ddot\\theta_{meas} = \\frac{(a_A + n_A) - (a_B + n_B)}{s}, \\qquad
+    v_{ADCS} = F(z)\\,[\\,L\\, Q (1 + e)\\, \\ddot\\theta_{meas}\\,]
+
+with ``s = cfg.sensor.separation_m``, ``Q = cfg.sensor.gain_v_per_rad_s2``, ``e`` the
+sensor's relative gain error (``cfg.sensor.gain_error``), ``L`` the ADCS gain, ``n_A``,
+``n_B`` optional white noise (``cfg.sensor.noise_rms_g`` per accelerometer) and ``F`` the
+optional two-pole low-pass ``wc^2 / (s^2 + 2 zeta wc s + wc^2)`` (unity DC gain,
+``zeta = cfg.sensor.filter_damping_ratio``) discretised with
+:func:`~adcs_mj.controllers.discretize.tustin` at the servo period and run as a
+direct-form-II-transposed difference equation. ``F`` is linear, so scaling its input by
+``L Q (1 + e)`` equals the source's ``L * F(Q theta_dd)``; doing it first saves one
+multiplication per sample. Unfiltered, ``v_ADCS = (L Q (1 + e)) * theta_dd`` exactly.
+
+The same object serves one drive (floats) or N drives at once (``(N,)`` arrays): the
+per-sample arithmetic has no branch, so world i of a batch is bit-identical to the
+scalar run with world i's parameters. Gain, gain error, filter and seed can be given
+per world.
+
+Noise stream
+------------
+World ``i`` owns ``numpy.random.default_rng(seed_i)``; the noise of accelerometer A at
+sample k is ``sigma * z[2k]`` and of B ``sigma * z[2k + 1]``, ``z`` that Generator's
+standard-normal stream and ``sigma = noise_rms_g * 9.80665`` m/s^2. The stream is drawn
+in blocks (a Generator fills arrays element by element, so blocks do not change it).
+With one integer ``seed`` for N worlds, world i uses ``seed + i``: world i of a batch
+then equals a single-drive run with ``seed + i``.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Integral, Real
+
+import numpy as np
+
+from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
+from adcs_mj.errors import ScenarioError
+
+from .discretize import tustin
+
+__all__ = [
+    "STANDARD_GRAVITY_M_S2",
+    "AdcsPath",
+    "resolve_gain",
+    "resolve_filter",
+    "sensor_filter_coefficients",
+]
+
+#: Standard gravity, m/s^2 (converts the accelerometers' g ratings).
+STANDARD_GRAVITY_M_S2 = 9.80665
+
+#: Noise samples drawn per refill (per accelerometer and world).
+_NOISE_BLOCK = 1024
+
+_GAIN_ALLOWED = "'opt', a finite number >= 0, or a 1-D sequence of them (one per world)"
+
+
+def _per_world_array(option: str, value, allowed: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim != 1 or arr.size == 0:
+        raise ScenarioError(option, value, f"{allowed}; got an array of shape {arr.shape}")
+    return arr
+
+
+def resolve_gain(cfg: DriveConfig, gain) -> float | np.ndarray:
+    """The ADCS gain L as a number (or one per world).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (for ``L_opt``).
+    gain : "opt", float, or sequence
+        ``"opt"`` is ``cfg.l_opt``; ``0`` turns ADCS off; a 1-D sequence gives one gain
+        per world.
+
+    Returns
+    -------
+    float or ndarray
+        L in V per V of sensor output.
+
+    Raises
+    ------
+    ScenarioError
+        If ``gain`` is another string, not finite, negative, or not 1-D.
+    """
+    if isinstance(gain, str):
+        if gain == "opt":
+            return cfg.l_opt
+        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
+    if isinstance(gain, bool):
+        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
+    if isinstance(gain, Real):
+        g = float(gain)
+        if not (math.isfinite(g) and g >= 0):
+            raise ScenarioError("gain", gain, _GAIN_ALLOWED)
+        return g
+    try:
+        arr = _per_world_array("gain", gain, _GAIN_ALLOWED)
+    except (TypeError, ValueError) as exc:
+        if isinstance(exc, ScenarioError):
+            raise
+        raise ScenarioError("gain", gain, _GAIN_ALLOWED) from None
+    if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
+        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
+    return arr
+
+
+def _filter_allowed(cfg: DriveConfig) -> str:
+    nyq = 0.5 * cfg.servo.sample_rate_hz
+    return (f"one of {list(FILTER_CORNERS_HZ)}, a corner frequency in Hz with "
+            f"0 < f < {nyq:g} (half the servo rate), or a sequence of these (one per world)")
+
+
+def _one_filter(cfg: DriveConfig, spec) -> float | None:
+    """Corner frequency in Hz of one filter spec, or None for no filter."""
+    if isinstance(spec, str):
+        if spec in FILTER_CORNERS_HZ:
+            return FILTER_CORNERS_HZ[spec]
+        raise ScenarioError("filter", spec, _filter_allowed(cfg))
+    if isinstance(spec, Real) and not isinstance(spec, bool):
+        f = float(spec)
+        if math.isfinite(f) and 0 < f < 0.5 * cfg.servo.sample_rate_hz:
+            return f
+    raise ScenarioError("filter", spec, _filter_allowed(cfg))
+
+
+def resolve_filter(cfg: DriveConfig, filter=None) -> float | None | list:
+    """Corner frequency of the sensor low-pass (or one per world).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive.
+    filter : str, float, sequence or None
+        ``"none"``, ``"lp200"``, ``"lp400"``, a corner in Hz below half the servo rate,
+        or a sequence of these (one per world); ``None`` takes ``cfg.sensor.filter``.
+
+    Returns
+    -------
+    float, None or list
+        Corner in Hz, ``None`` for no filter, or a list of those per world.
+
+    Raises
+    ------
+    ScenarioError
+        On an unknown name, a corner <= 0 or at/above half the servo rate, or an
+        empty or nested sequence.
+    """
+    if filter is None:
+        filter = cfg.sensor.filter
+    if isinstance(filter, (str, Real)) and not isinstance(filter, bool):
+        return _one_filter(cfg, filter)
+    if isinstance(filter, (list, tuple, np.ndarray)):
+        items = list(filter)
+        if not items or isinstance(filter, np.ndarray) and filter.ndim != 1:
+            raise ScenarioError("filter", filter, _filter_allowed(cfg))
+        return [_one_filter(cfg, f) for f in items]
+    raise ScenarioError("filter", filter, _filter_allowed(cfg))
+
+
+def sensor_filter_coefficients(cfg: DriveConfig, corner_hz: float | None):
+    """Tustin coefficients of the two-pole sensor low-pass at the servo period.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (servo rate and ``sensor.filter_damping_ratio``).
+    corner_hz : float or None
+        Corner frequency ``wc / 2 pi``, Hz; ``None`` gives the identity filter.
+
+    Returns
+    -------
+    b, a : ndarray
+        Length-3 coefficients in descending powers of z, ``a[0] == 1``.
+
+    Notes
+    -----
+    .. math:: F(s) = \\frac{\\omega_c^2}{s^2 + 2 \\zeta \\omega_c s + \\omega_c^2}
+    """
+    if corner_hz is None:
+        return np.array([1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
+    wc = 2.0 * math.pi * corner_hz
+    zeta = cfg.sensor.filter_damping_ratio
+    return tustin([wc * wc], [1.0, 2.0 * zeta * wc, wc * wc], cfg.servo.sample_period_s)
+
+
+def _per_world_len(**params) -> tuple[int | None, str | None]:
+    """Common number of worlds of the per-world parameters, checking they agree."""
+    n, who = None, None
+    for name, value in params.items():
+        if isinstance(value, (list, np.ndarray)):
+            m = len(value)
+            if n is not None and m != n:
+                raise ScenarioError(name, value, f"{n} per-world values, like {who}; got {m}")
+            n, who = m, name
+    return n, who
+
+
+def _check_n_worlds(n_worlds, per_world: int | None, who: str | None) -> int | None:
+    """Validate reset()'s n_worlds against the per-world parameters."""
+    if n_worlds is None:
+        if per_world is not None:
+            raise ScenarioError("n_worlds", None,
+                                f"{per_world} ({who} has one value per world)")
+        return None
+    if isinstance(n_worlds, bool) or not isinstance(n_worlds, Integral) or n_worlds < 1:
+        raise ScenarioError("n_worlds", n_worlds, "None (one drive) or an integer >= 1")
+    if per_world is not None and n_worlds != per_world:
+        raise ScenarioError("n_worlds", n_worlds,
+                            f"{per_world} ({who} has one value per world)")
+    return int(n_worlds)
+
+
+def _resolve_seeds(seed, n_worlds: int | None):
+    allowed = "an integer >= 0, or a sequence of them (one per world)"
+    if isinstance(seed, (list, tuple, np.ndarray)):
+        seeds = list(seed)
+        if not seeds:
+            raise ScenarioError("seed", seed, allowed)
+    else:
+        seeds = [seed]
+    for s in seeds:
+        if isinstance(s, bool) or not isinstance(s, Integral) or s < 0:
+            raise ScenarioError("seed", seed, allowed)
+    seeds = [int(s) for s in seeds]
+    if n_worlds is None:
+        if len(seeds) != 1:
+            raise ScenarioError("seed", seed, "a single integer for a single drive")
+        return seeds[0]
+    if len(seeds) == 1 and not isinstance(seed, (list, tuple, np.ndarray)):
+        return [seeds[0] + i for i in range(n_worlds)]
+    if len(seeds) != n_worlds:
+        raise ScenarioError("seed", seed, f"{n_worlds} seeds (one per world); got {len(seeds)}")
+    return seeds
+
+
+class AdcsPath:
+    """The ADCS feed-forward: accelerometer readings in, amplifier-input volts out.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive: sensor gain, gain error, separation, filter damping, noise, servo rate.
+    gain : "opt", float or sequence
+        ADCS gain L (see :func:`resolve_gain`); default ``"opt"`` = ``cfg.l_opt``.
+    filter : str, float, sequence or None
+        Sensor low-pass (see :func:`resolve_filter`); default ``cfg.sensor.filter``.
+    gain_error : float or sequence, optional
+        Relative sensor-gain error e (> -1); default ``cfg.sensor.gain_error``.
+    seed : int or sequence of int
+        Seed(s) of the noise streams (used only if ``cfg.sensor.noise_rms_g > 0``).
+
+    Attributes
+    ----------
+    gain : float or ndarray
+        L, V/V.
+    gain_error : float or ndarray
+        e, dimensionless.
+    corner_hz : float, None or list
+        Filter corner(s), Hz.
+    filter_b, filter_a : ndarray or None
+        Tustin coefficients, shape (3,) (one filter) or (N, 3) (per world); ``None``
+        when unfiltered.
+    noise_rms_m_s2 : float
+        Noise per accelerometer, m/s^2 rms.
+
+    Examples
+    --------
+    >>> from adcs_mj.config import DriveConfig
+    >>> path = AdcsPath(DriveConfig(), gain=1e-3)
+    >>> path.reset()
+    >>> round(path.voltage(0.05, 0.0), 12)   # 1 rad/s^2 over 5 cm, Q = 1 V/(rad/s^2)
+    0.001
+    """
+
+    __slots__ = (
+        "cfg", "gain", "gain_error", "corner_hz", "filter_b", "filter_a", "noise_rms_m_s2",
+        "seed", "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
+        "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2",
+        "_rngs", "_noise", "_j", "_jend", "_zero",
+    )
+
+    def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, gain_error=None, seed=0):
+        self.cfg = cfg
+        self.gain = resolve_gain(cfg, gain)
+        self.corner_hz = resolve_filter(cfg, filter)
+        ge = cfg.sensor.gain_error if gain_error is None else gain_error
+        self.gain_error = _resolve_gain_error(ge)
+        self.noise_rms_m_s2 = cfg.sensor.noise_rms_g * STANDARD_GRAVITY_M_S2
+        self._per_world, self._who = _per_world_len(
+            gain=self.gain, filter=self.corner_hz, gain_error=self.gain_error,
+            seed=list(seed) if isinstance(seed, (tuple, np.ndarray)) else seed)
+        _resolve_seeds(seed, self._per_world)  # validate now, not at the first reset
+        self.seed = seed
+        if isinstance(self.corner_hz, list):
+            bs, as_ = zip(*(sensor_filter_coefficients(cfg, c) for c in self.corner_hz),
+                          strict=True)
+            if all(c is None for c in self.corner_hz):
+                self.filter_b = self.filter_a = None
+            else:
+                self.filter_b, self.filter_a = np.array(bs), np.array(as_)
+        elif self.corner_hz is None:
+            self.filter_b = self.filter_a = None
+        else:
+            self.filter_b, self.filter_a = sensor_filter_coefficients(cfg, self.corner_hz)
+        self.n_worlds = None
+        self.reset(n_worlds=self._per_world)
+
+    @property
+    def filtered(self) -> bool:
+        """Whether a low-pass runs on the sensor signal (in any world)."""
+        return self.filter_b is not None
+
+    def reset(self, n_worlds: int | None = None) -> None:
+        """Clear the filter state and restart the noise streams.
+
+        Parameters
+        ----------
+        n_worlds : int, optional
+            ``None`` for one drive (floats), ``N`` for ``(N,)`` arrays.
+
+        Raises
+        ------
+        ScenarioError
+            If ``n_worlds`` disagrees with a per-world parameter.
+        """
+        n = _check_n_worlds(n_worlds, self._per_world, self._who)
+        self.n_worlds = n
+        q = self.cfg.sensor.gain_v_per_rad_s2
+        if n is None:
+            self._gq = self.gain * ((1.0 + self.gain_error) * q)
+            zero = 0.0
+        else:
+            # numpy multiplies element by element with the same rounding as floats
+            self._gq = self.gain * ((1.0 + self.gain_error) * q)
+            zero = np.zeros(n)
+        self._zero = zero
+        self._sep = self.cfg.sensor.separation_m
+        if self.filter_b is not None:
+            b, a = self.filter_b, self.filter_a
+            if b.ndim == 1:
+                self._b0, self._b1, self._b2 = (float(x) for x in b)
+                self._a1, self._a2 = float(a[1]), float(a[2])
+            else:
+                self._b0, self._b1, self._b2 = (b[:, i].copy() for i in range(3))
+                self._a1, self._a2 = a[:, 1].copy(), a[:, 2].copy()
+            self._s1 = zero
+            self._s2 = zero
+        noisy = self.noise_rms_m_s2 > 0
+        if noisy:
+            seeds = _resolve_seeds(self.seed, n)
+            self._rngs = ([np.random.default_rng(seeds)] if n is None
+                          else [np.random.default_rng(s) for s in seeds])
+            self._refill()
+        else:
+            self._rngs = None
+            self._noise = None
+        if self.filter_b is None:
+            self._impl = self._noisy_plain if noisy else self._plain
+        else:
+            self._impl = self._noisy_filtered if noisy else self._filtered
+
+    def _refill(self) -> None:
+        """Draw the next block of noise: a flat list [n_A0, n_B0, n_A1, n_B1, ...]."""
+        sigma = self.noise_rms_m_s2
+        if self.n_worlds is None:
+            z = self._rngs[0].standard_normal(2 * _NOISE_BLOCK)
+            self._noise = (sigma * z).tolist()
+        else:
+            z = np.stack([g.standard_normal(2 * _NOISE_BLOCK) for g in self._rngs], axis=1)
+            self._noise = list(sigma * z)  # rows: (N,) views, one per reading
+        self._j = 0
+        self._jend = 2 * _NOISE_BLOCK
+
+    def voltage(self, accel_a_m_s2, accel_b_m_s2):
+        """ADCS amplifier-input voltage for this sample, V (advances filter and noise).
+
+        Parameters
+        ----------
+        accel_a_m_s2, accel_b_m_s2 : float or ndarray
+            Tangential readings of accelerometers A and B, m/s^2.
+
+        Returns
+        -------
+        float or ndarray
+            ``F[L Q (1 + e) theta_dd_meas]``, V.
+        """
+        return self._impl(accel_a_m_s2, accel_b_m_s2)
+
+    # -- the four per-sample variants (chosen in reset) -------------------------
+    def _plain(self, accel_a_m_s2, accel_b_m_s2):
+        return self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
+
+    def _filtered(self, accel_a_m_s2, accel_b_m_s2):
+        x = self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
+        # direct form II transposed, in scipy.signal.lfilter's order of operations
+        y = self._s1 + self._b0 * x
+        self._s1 = (self._s2 + x * self._b1) - y * self._a1
+        self._s2 = x * self._b2 - y * self._a2
+        return y
+
+    def _noise_pair(self):
+        j = self._j
+        if j == self._jend:
+            self._refill()
+            j = 0
+        self._j = j + 2
+        buf = self._noise
+        return buf[j], buf[j + 1]
+
+    def _noisy_plain(self, accel_a_m_s2, accel_b_m_s2):
+        na, nb = self._noise_pair()
+        return self._plain(accel_a_m_s2 + na, accel_b_m_s2 + nb)
+
+    def _noisy_filtered(self, accel_a_m_s2, accel_b_m_s2):
+        na, nb = self._noise_pair()
+        return self._filtered(accel_a_m_s2 + na, accel_b_m_s2 + nb)
+
+
+def _resolve_gain_error(ge):
+    allowed = "a relative sensor-gain error > -1, or a 1-D sequence of them (one per world)"
+    if isinstance(ge, Real) and not isinstance(ge, bool):
+        e = float(ge)
+        if math.isfinite(e) and e > -1:
+            return e
+        raise ScenarioError("gain_error", ge, allowed)
+    if isinstance(ge, (list, tuple, np.ndarray)):
+        arr = _per_world_array("gain_error", ge, allowed)
+        if np.all(np.isfinite(arr)) and np.all(arr > -1):
+            return arr
+    raise ScenarioError("gain_error", ge, allowed)
