@@ -183,7 +183,7 @@
   <actuator>
     <!-- VCM: control = coil current in A, torque = K_t i on the arm, reaction -K_t i on
          the HDA (the hinge joins them). ctrlrange = +-cfg.servo.current_limit_a. -->
-    <motor name="vcm" joint="arm_hinge" gear="0.25839" ctrlrange="-0.4 0.4"/>
+    <motor name="vcm" joint="arm_hinge" gear="0.25839" ctrlrange="-0.35 0.35"/>
     <!-- Frame drive (mounted frame only): force in N, torque in N m at the mount centre. -->
     <motor name="frame_fx" joint="frame_x" gear="1"/>
     <motor name="frame_fy" joint="frame_y" gear="1"/>
