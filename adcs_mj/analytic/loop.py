@@ -1,7 +1,7 @@
 """The detent-mode closed loop with ADCS, in continuous time.
 
 The plant is the 12-state HDA of :mod:`adcs_mj.analytic.hda` plus the rigid, balanced
-arm (absolute angle ``theta_act``); the controller is the detent lead on the track
+arm (state: its angle ``phi`` relative to the HDA); the controller is the detent lead on the track
 error and the ADCS path on the (optionally low-pass filtered) HDA angular
 acceleration:
 
@@ -155,7 +155,8 @@ def resolve_filter(filter, *, damping_ratio: float = 0.7) -> SensorFilter:
             A, B, C, D = (np.asarray(x, dtype=float) for x in (filter.A, filter.B, filter.C,
                                                                   filter.D))
             num, den = signal.ss2tf(A, B, C, D) if A.size else (D[0], np.ones(1))
-            num = np.atleast_1d(np.squeeze(num))
+            num = np.trim_zeros(np.atleast_1d(np.squeeze(num)), "f")
+            num = num if num.size else np.zeros(1)
         A, B, C, D = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (A, B, C, D))
         n = A.shape[0] if A.size else 0
         A, B, C = A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n)
@@ -218,7 +219,13 @@ class LoopPlant:
 
 
 def plant_matrices(cfg: DriveConfig) -> LoopPlant:
-    """HDA (12 states) plus arm (``theta_act``, ``theta_act_d``) with the coil current as input.
+    """HDA (12 states) plus arm (``phi``, ``phi_d``) with the coil current as input.
+
+    The arm's state is its angle relative to the HDA, ``phi = theta_act - theta_hda``
+    (the hinge angle the simulator reads; ``Xe = K_tpd phi``), so the track error is a
+    state, not a difference of two large absolute angles:
+
+    .. math:: \\ddot\\phi = K_t i / I_{act} - \\ddot\\theta_{hda}
 
     Parameters
     ----------
@@ -236,14 +243,16 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
     iact = cfg.actuator.inertia_kg_m2
     ktpd = cfg.servo.tracks_per_rad
     tau = HDA_INPUTS.index("tau")
+    row = {name: HDA_OUTPUTS.index(name) for name in ("theta_dd", "x_dd", "y_dd")}
+    th = HDA_STATES.index("theta")
+    c_thdd, d_thdd = Ch[row["theta_dd"]], Dh[row["theta_dd"]]
     A = np.zeros((14, 14))
     A[:12, :12] = Ah
     A[12, 13] = 1.0
-    Bd = np.vstack([Bh, np.zeros((2, 6))])
+    A[13, :12] = -c_thdd
+    Bd = np.vstack([Bh, np.zeros((1, 6)), -d_thdd[None, :]])
     # The motor torque K_t i drives the arm; its reaction -K_t i acts on the HDA.
-    Bu = np.concatenate([-kt * Bh[:, tau], [0.0, kt / iact]])[:, None]
-    row = {name: HDA_OUTPUTS.index(name) for name in ("theta_dd", "x_dd", "y_dd")}
-    th = HDA_STATES.index("theta")
+    Bu = np.concatenate([-kt * Bh[:, tau], [0.0, kt / iact + kt * d_thdd[tau]]])[:, None]
     C = np.zeros((len(PLANT_OUTPUTS), 14))
     Dd = np.zeros((len(PLANT_OUTPUTS), 6))
     Du = np.zeros((len(PLANT_OUTPUTS), 1))
@@ -252,12 +261,10 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
         C[i, :12] = Ch[row[src]]
         Dd[i] = Dh[row[src]]
         Du[i, 0] = -kt * Dh[row[src], tau]
-    i = PLANT_OUTPUTS.index("Xe")
-    C[i, th] = -ktpd
-    C[i, 12] = ktpd
+    C[PLANT_OUTPUTS.index("Xe"), 12] = ktpd
     C[PLANT_OUTPUTS.index("theta_hda"), th] = 1.0
-    C[PLANT_OUTPUTS.index("theta_act"), 12] = 1.0
-    return LoopPlant(A, Bd, Bu, C, Dd, Du, HDA_STATES + ("theta_act", "theta_act_d"))
+    C[PLANT_OUTPUTS.index("theta_act"), [th, 12]] = 1.0
+    return LoopPlant(A, Bd, Bu, C, Dd, Du, HDA_STATES + ("phi", "phi_d"))
 
 
 def _lead_ss(cfg: DriveConfig):
@@ -331,7 +338,21 @@ class _LoopBuilder:
         f = self.filter
         Ck = amp * np.hstack([-kp * Cl, lq * f.C])
         Dk = amp * np.array([[lq * f.D[0, 0], -kp * Dl[0, 0]]])
-        return _close(self.plant, self.Ak, self.Bk, Ck, Dk, outputs)
+        A, B, C, D = _close(self.plant, self.Ak, self.Bk, Ck, Dk, outputs)
+        # The arm-relative acceleration depends on the HDA's motion through
+        # (lambda F_inf - 1) / Delta, lambda = L Q (1 + e) K_t K_amp / I_act, F_inf = F(inf).
+        # _close forms it as -1 + (...) / Delta, leaving an eps-sized residue where the
+        # cancellation at L_opt is exact; rewrite it with lambda - 1 taken from L - L_opt
+        # so that L = cfg.l_opt cancels exactly in floating point too.
+        p, df = self.plant, f.D[0, 0]
+        iphi = p.states.index("phi_d")
+        delta = 1.0 - (Dk @ p.Du[:2])[0, 0]
+        lam_m1 = (gain - cfg.l_opt) / cfg.l_opt * (1.0 + cfg.sensor.gain_error) \
+            + cfg.sensor.gain_error
+        coef = (lam_m1 * df + (df - 1.0)) / delta
+        A[iphi, :12] = coef * -p.A[iphi, :12]
+        B[iphi, :] = coef * -p.Bd[iphi, :]
+        return A, B, C, D
 
     def poles(self, gain: float) -> np.ndarray:
         A = self.matrices(gain, outputs=("Xe",))[0]
@@ -380,7 +401,8 @@ def closed_loop(cfg: DriveConfig, gain: float, filter="none") -> control.StateSp
     control.StateSpace
         Inputs :data:`LOOP_INPUTS` (frame accelerations m/s^2, rad/s^2; forces N and
         torque N m on the HDA); outputs :data:`LOOP_OUTPUTS`; states the 12 HDA states,
-        ``theta_act``, ``theta_act_d``, the lead's and the filter's.
+        ``phi``, ``phi_d`` (arm angle relative to the HDA, rad, rad/s), the lead's and the
+        filter's.
 
     Raises
     ------
