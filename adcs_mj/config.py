@@ -252,10 +252,14 @@ class SimulationConfig:
         Physics timestep, s. Must divide the servo sample period into a whole number.
     integrator : str
         MuJoCo integrator: ``"Euler"``, ``"implicitfast"``, ``"implicit"`` or ``"RK4"``.
+        RK4 by default: a first-order integrator shifts the phase of the HDA's
+        response by about ``w h / 2``, which at ``L_opt`` is comparable to the ADCS
+        residual itself (measured: 8-20 % error in the 40-150 Hz residual with
+        ``implicitfast``, 3e-5 with RK4, both at h = 1e-5 s).
     """
 
     timestep_s: float = 1.0e-5
-    integrator: str = "implicitfast"
+    integrator: str = "RK4"
 
     def steps_per_sample(self, sample_rate_hz: float) -> int:
         """Physics steps per servo sample (exact by validation)."""
@@ -398,7 +402,8 @@ def _validate(cfg: DriveConfig) -> None:
         ("hda.damping_coupling", h.damping_coupling, "B"),
     ):
         if not -1 < c < 1:
-            raise ConfigError(name, c, f"|c| < 1 so that the mount matrix {what} is positive definite")
+            raise ConfigError(name, c,
+                              f"|c| < 1 so that the mount matrix {what} is positive definite")
     r2 = h.com_x_m**2 + h.com_y_m**2
     if not h.inertia_kg_m2 > h.mass_kg * r2:
         raise ConfigError(
@@ -408,13 +413,16 @@ def _validate(cfg: DriveConfig) -> None:
         )
     a = cfg.actuator
     if not a.mass_kg < h.mass_kg:
-        raise ConfigError("actuator.mass_kg", a.mass_kg, f"< hda.mass_kg = {h.mass_kg} (the arm is part of the HDA)")
+        raise ConfigError("actuator.mass_kg", a.mass_kg,
+                          f"< hda.mass_kg = {h.mass_kg} (the arm is part of the HDA)")
     s = cfg.servo
     if len(s.detent_lead_den) < len(s.detent_lead_num):
         raise ConfigError("servo.detent_lead_num", list(s.detent_lead_num),
-                          "a proper lead compensator: no more numerator than denominator coefficients")
+                          "a proper lead compensator: no more numerator than denominator "
+                          "coefficients")
     if s.detent_lead_den[0] == 0:
-        raise ConfigError("servo.detent_lead_den", list(s.detent_lead_den), "a non-zero leading coefficient")
+        raise ConfigError("servo.detent_lead_den", list(s.detent_lead_den),
+                          "a non-zero leading coefficient")
     if s.sample_rate_hz < MIN_SAMPLE_RATE_HZ:
         raise ConfigError(
             "servo.sample_rate_hz", s.sample_rate_hz,
@@ -493,7 +501,8 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
     for name, value in overrides.items():
         sec, _, key = name.partition(".")
         if not key:
-            raise ConfigError(name, value, f"a dotted field name such as 'hda.mass_kg'; known: {sorted(config_fields())}")
+            raise ConfigError(name, value, "a dotted field name such as 'hda.mass_kg'; "
+                              f"known: {sorted(config_fields())}")
         nested.setdefault(sec, {})[key] = value
     return config_from_dict(nested, base=cfg)
 

@@ -31,7 +31,8 @@ class Progress:
         self.done = 0
         self.min_interval_s = min_interval_s
         self._t0 = time.monotonic()
-        self._last = -1e9
+        # stay silent for short work: the first update waits one interval
+        self._last = self._t0
 
     def __enter__(self) -> Progress:
         return self
@@ -56,11 +57,14 @@ class Progress:
         elapsed = now - self._t0
         if self.total:
             eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-            msg = f"{self.done}/{self.total} ({100 * self.done / self.total:.0f} %), ETA {eta:.0f} s"
+            pct = 100 * self.done / self.total
+            msg = f"{self.done}/{self.total} ({pct:.0f} %), ETA {eta:.0f} s"
         else:
             msg = f"{self.done} done, {elapsed:.1f} s"
         self.log(f"{msg} {note}".rstrip())
 
     def finish(self) -> None:
-        """Print the total elapsed time."""
-        self.log(f"finished in {time.monotonic() - self._t0:.1f} s")
+        """Print the total elapsed time (only for work that printed updates)."""
+        elapsed = time.monotonic() - self._t0
+        if elapsed >= self.min_interval_s:
+            self.log(f"finished in {elapsed:.1f} s")

@@ -66,7 +66,10 @@ def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[
     """
     t = signals["time_s"]
     pes = signals["pes_tracks"]
-    window = t >= scenario.steady_from_s if scenario.steady_from_s is not None else np.ones_like(t, bool)
+    if scenario.steady_from_s is not None:
+        window = t >= scenario.steady_from_s
+    else:
+        window = np.ones_like(t, bool)
     out: dict[str, Any] = {
         "pes_peak_tracks": float(np.max(np.abs(pes[window]))),
         "pes_rms_tracks": float(np.sqrt(np.mean(pes[window] ** 2))),
@@ -119,7 +122,8 @@ def atomic_write(path: str | Path, write) -> Path:
 def _scenario_record(scenario: Scenario) -> dict[str, Any]:
     def plain(obj):
         if dataclasses.is_dataclass(obj):
-            return {"type": type(obj).__name__, **{k: plain(v) for k, v in dataclasses.asdict(obj).items()}}
+            fields = dataclasses.asdict(obj)
+            return {"type": type(obj).__name__, **{k: plain(v) for k, v in fields.items()}}
         if isinstance(obj, (list, tuple)):
             return [plain(v) for v in obj]
         if isinstance(obj, dict):

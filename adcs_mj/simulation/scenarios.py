@@ -162,19 +162,6 @@ class HDAImpulse:
     at_m: tuple[float, float] = (0.0, 0.0)
     time_s: float = 0.0
 
-    def generalized_impulse(self) -> np.ndarray:
-        """Impulse on (x, y, theta) of the HDA: N s, N s, N m s."""
-        p = np.zeros(3)
-        if self.axis == "theta":
-            p[2] = self.amp
-        else:
-            i = AXES.index(self.axis)
-            p[i] = self.amp
-            # torque of the force about the mount centre: r x F (planar, z component)
-            fx, fy = p[0], p[1]
-            p[2] = self.at_m[0] * fy - self.at_m[1] * fx
-        return p
-
 
 @dataclass(frozen=True)
 class BangBangCurrent:

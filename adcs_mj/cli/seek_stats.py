@@ -1,0 +1,54 @@
+"""``adcs-mj seek-stats``: average seek time over a seeded mix, with and without ADCS."""
+
+from __future__ import annotations
+
+from adcs_mj.cli.simulate import config_for_run
+from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ScenarioError
+
+NAME = "seek-stats"
+HELP = "average seek time over a seeded mix of seek lengths, with and without ADCS"
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary"]
+
+
+def _lengths(text: str) -> list[int]:
+    try:
+        return [int(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ScenarioError("--lengths", text,
+                            "a comma-separated list of whole track counts") from None
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--lengths", default=None, metavar="N1,N2,...",
+                   help="explicit seek lengths, tracks")
+    p.add_argument("--mix", type=int, default=32, metavar="N", help="number of random lengths")
+    p.add_argument("--max-tracks", type=int, default=2000, metavar="N")
+    p.add_argument("--seed", type=int, default=0, metavar="N")
+    p.add_argument("--gain", default="opt", metavar="{opt,FLOAT}",
+                   help="ADCS gain of the 'with' runs")
+    p.add_argument("--filter", default=None, choices=["none", "lp200", "lp400"])
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ")
+    p.add_argument("--timestep", type=float, default=None, metavar="S")
+    p.add_argument("--settle-tracks", type=float, default=0.1, metavar="TRACKS")
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.simulation.seek_stats import seek_mix, seek_stats
+
+    cfg = config_for_run(cfg, args)
+    if args.lengths:
+        lengths = _lengths(args.lengths)
+    else:
+        lengths = seek_mix(args.mix, args.max_tracks, args.seed)
+    out = seek_stats(cfg, lengths, gain=args.gain, filter=args.filter or cfg.sensor.filter,
+                     settle_tracks=args.settle_tracks, quiet=args.quiet)
+    out["seed"] = args.seed
+    return out
+
+
+def summary(rec: dict) -> str:
+    m = rec["mean_settle_ms"]
+    return (f"{len(rec['lengths_tracks'])} seeks: mean seek time {m['without']:.3f} ms "
+            f"without ADCS, {m['with']:.3f} ms with ADCS ({rec['improvement_pct']:.1f} % faster)")
