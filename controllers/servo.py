@@ -44,7 +44,7 @@ decelerates at ``a_d``: with it the arm itself, not its reference, follows
 slope and makes the final approach a well-damped (zeta = 0.707) second-order loop.
 ``profile="sqrt"`` is the bare ``v_ref = sign(d) min(sqrt(2 a_d |d| / K_tpd), v_coast)``;
 with the thesis gains its lag brings the arm in at ~0.4 rad/s and it overshoots
-by ~3 tracks (see ``controllers/README.md``).
+by ~2.5 tracks (see ``controllers/README.md``).
 
 Scalar and batched use
 ----------------------
