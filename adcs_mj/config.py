@@ -386,6 +386,8 @@ def _validate(cfg: DriveConfig) -> None:
                     raise ConfigError(name, v, f"one of {list(_CHOICES[name])}")
                 continue
             if isinstance(v, tuple):
+                if len(v) == 0:  # direct construction bypasses _coerce's check
+                    raise ConfigError(name, list(v), "a non-empty list of finite numbers")
                 for i, x in enumerate(v):
                     _check_number(f"{name}[{i}]", x)
                 continue
