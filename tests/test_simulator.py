@@ -96,7 +96,7 @@ def test_gain_beyond_stability_limit_raises_with_time_and_cause():
     (lambda: scenarios.seek(0), "--tracks"),
     (lambda: scenarios.windup(-1), "--seek-ms"),
     (lambda: Simulator(CFG, scenarios.seek(10), gain="best"), "--gain"),
-    (lambda: Simulator(CFG, scenarios.seek(10), gain=-1e-4), "--gain"),
+    (lambda: Simulator(CFG, scenarios.seek(10), gain=-1e-4), "gain"),
     (lambda: Simulator(CFG, scenarios.seek(10), seed=-1), "--seed"),
     (lambda: scenarios.Scenario("x", 0.01, frame="rigid",
                                 frame_motion=(scenarios.FrameSine("x", 80, 1.0),)), "--frame"),

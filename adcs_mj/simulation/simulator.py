@@ -22,6 +22,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.plant import DrivePlant
 from adcs_mj.progress import Progress
@@ -41,22 +42,19 @@ _CHECK_EVERY = 200
 def resolve_gain(cfg: DriveConfig, gain) -> float:
     """The ADCS gain L as a number: ``"opt"`` is the drive's ``L_opt``, ``0`` turns ADCS off.
 
+    Accepts the command line's strings too (``"0.0004"``).
+
     Raises
     ------
     ScenarioError
         If ``gain`` is neither ``"opt"`` nor a finite number >= 0.
     """
-    if isinstance(gain, str):
-        if gain == "opt":
-            return cfg.l_opt
+    if isinstance(gain, str) and gain != "opt":
         try:
             gain = float(gain)
         except ValueError:
             raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
-    if isinstance(gain, bool) or not isinstance(gain, (int, float)) or not math.isfinite(gain) \
-            or gain < 0:
-        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0")
-    return float(gain)
+    return _resolve_gain(cfg, gain)
 
 
 class OpenLoopController:
@@ -199,6 +197,8 @@ class Simulator:
         m, d = plant.model, plant.data
         n, nstep = self.n_samples, cfg.steps_per_sample
         qpos, qvel, sens, ctrl = d.qpos, d.qvel, d.sensordata, d.ctrl
+        # .item() reads Python floats: the controller's arithmetic is 2-3x cheaper on them
+        qpos_at, qvel_at, sens_at = qpos.item, qvel.item, sens.item
         ia, iv = plant.arm_qpos_adr, plant.arm_dof_adr
         sa, sb = plant.accel_a_adr, plant.accel_b_adr
         ivcm = plant.vcm_ctrl_adr
@@ -226,7 +226,7 @@ class Simulator:
                 if k in impulses:
                     for imp in impulses[k]:
                         plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
-                i = update(ktpd * qpos[ia] - target, qvel[iv], sens[sa], sens[sb])
+                i = update(ktpd * qpos_at(ia) - target, qvel_at(iv), sens_at(sa), sens_at(sb))
                 ctrl[ivcm] = i
                 if drive is not None:
                     ctrl[ifr] = drive[k]
