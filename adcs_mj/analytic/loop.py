@@ -185,8 +185,8 @@ def sensor_filter(filter, *, damping_ratio: float = 0.7) -> control.StateSpace:
     --------
     >>> import numpy as np
     >>> F = sensor_filter("lp200")
-    >>> abs(complex(F(2j * np.pi * 200.0)))  # |F| = 1 / (2 zeta) at the corner
-    0.7142857142857144
+    >>> round(abs(complex(F(2j * np.pi * 200.0))), 12)  # |F| = 1 / (2 zeta) at the corner
+    0.714285714286
     """
     f = resolve_filter(filter, damping_ratio=damping_ratio)
     return control.ss(f.A, f.B, f.C, f.D, inputs=["theta_dd_meas"], outputs=["theta_dd_filt"],
