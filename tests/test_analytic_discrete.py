@@ -18,6 +18,7 @@ from adcs_mj.analytic import (
     sampled_closed_loop_poles,
     sampled_config,
     sampled_track_error_response,
+    sampled_vs_continuous,
     simulate_sampled_loop,
     track_error_response,
 )
@@ -131,6 +132,9 @@ def test_sampled_response_converges_to_the_continuous_one(fixed):
         assert diffs[0] > diffs[1] > diffs[2], f"L = {gain}: {diffs}"
         assert diffs[1] < diffs[0] / 3 and diffs[2] < diffs[1] / 3, f"L = {gain}: {diffs}"
         assert diffs[2] < 5e-3
+        table = sampled_vs_continuous(CFG, gain, "none", f, [10e3, 40e3, 160e3],
+                                      timestep="fixed_n" if fixed == "N" else "T")
+        assert_allclose(table[:, 0], diffs, rtol=1e-12)
 
 
 def test_sampled_poles_inside_unit_circle_and_near_exp_pT():

@@ -35,6 +35,7 @@ from adcs_mj.analytic.loop import (
     _check_gain,
     plant_matrices,
     resolve_filter,
+    track_error_response,
 )
 from adcs_mj.analytic.response import check_freqs, freqresp
 from adcs_mj.config import DriveConfig, with_overrides
@@ -50,6 +51,7 @@ __all__ = [
     "sampled_closed_loop_poles",
     "sampled_track_error_response",
     "simulate_sampled_loop",
+    "sampled_vs_continuous",
 ]
 
 #: Outputs of the sampled loop at the sample instants: those of the continuous loop
@@ -376,3 +378,43 @@ def simulate_sampled_loop(cfg: DriveConfig, gain: float, filter, disturbance_sam
         raise ScenarioError("gain", gain, "a gain at which the sampled loop stays bounded")
     return SampledRun(np.arange(len(d)) * T, T,
                       {name: y[:, i] for i, name in enumerate(SAMPLED_OUTPUTS)})
+
+
+def sampled_vs_continuous(cfg: DriveConfig, gain: float, filter, freqs_hz, sample_rates_hz, *,
+                          timestep: str = "fixed_n", input="xs_dd") -> np.ndarray:
+    """How far the sampled track-error response is from the continuous one, per rate.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    gain : float
+        ADCS gain L.
+    filter : see :func:`adcs_mj.analytic.loop.resolve_filter`
+    freqs_hz : array_like of float
+        Disturbance frequencies, Hz.
+    sample_rates_hz : array_like of float
+        Servo rates to compare, Hz.
+    timestep : {"fixed_n", "T"}
+        ``"fixed_n"``: h = T / N with ``N = cfg.steps_per_sample``; ``"T"``: h = T.
+    input : str
+        Disturbance input.
+
+    Returns
+    -------
+    ndarray, shape (n_rates, n_freqs)
+        ``|Xe_sampled - Xe_continuous| / |Xe_continuous(L = 0)|`` (dimensionless;
+        normalised by the uncompensated error so that it stays meaningful at ``L_opt``,
+        where the continuous error vanishes). It falls about as ``T``.
+    """
+    if timestep not in ("fixed_n", "T"):
+        raise ScenarioError("timestep", timestep, "'fixed_n' or 'T'")
+    freqs = check_freqs(freqs_hz)
+    cont = track_error_response(cfg, gain, filter, freqs, input)
+    ref = np.abs(track_error_response(cfg, 0.0, filter, freqs, input))
+    out = []
+    for rate in np.atleast_1d(np.asarray(sample_rates_hz, dtype=float)):
+        h = 1.0 / rate if timestep == "T" else None
+        samp = sampled_track_error_response(cfg, gain, filter, freqs, input,
+                                            sample_rate_hz=float(rate), timestep_s=h)
+        out.append(np.abs(samp - cont) / ref)
+    return np.array(out)
