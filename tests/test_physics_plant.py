@@ -152,7 +152,8 @@ def test_hammer_impulse_is_exact(plants, frame, axis, at):
     gen = {"x": [p, 0.0, -at[1] * p], "y": [0.0, p, at[0] * p], "theta": [0.0, 0.0, p]}[axis]
     frame_dv = [dv[plant.frame_dof_adr[i]] if plant.frame_dof_adr else 0.0 for i in range(3)]
     hda_abs = np.array([dv[plant.hda_dof_adr[i]] + frame_dv[i] for i in range(3)])
-    # The frame takes its share through the mounts only later: tiny but not zero (mass 5e4 kg).
+    # The frame touches the HDA only through the compliant mounts: no velocity jump.
+    np.testing.assert_allclose(frame_dv, 0.0, rtol=0, atol=1e-15, err_msg="frame velocity")
     np.testing.assert_allclose(hda_abs, np.linalg.solve(mass_matrix(MODIFIED), gen), rtol=1e-9,
                                err_msg="delta X_dot = M^-1 J^T p")
     assert hda_abs[2] + dv[plant.arm_dof_adr] == pytest.approx(0.0, abs=1e-12), \
@@ -251,8 +252,9 @@ def test_warnings_are_reported_and_raised():
     plant.check_warnings()
     plant.data.ctrl[plant.vcm_ctrl_adr] = math.nan  # bypasses set_coil_current's check
     plant.step(1)
-    assert plant.warnings() == [("mjWARN_BADCTRL", 1)]
-    with pytest.raises(SimulationDiverged, match=r"mjWARN_BADCTRL x1"):
+    (name, count), = plant.warnings()  # RK4 meets the bad control once per stage
+    assert name == "mjWARN_BADCTRL" and count >= 1
+    with pytest.raises(SimulationDiverged, match=rf"mjWARN_BADCTRL x{count}"):
         plant.check_warnings()
 
 

@@ -167,7 +167,18 @@ def mount_split(cfg: DriveConfig) -> MountSplit:
     return MountSplit(joint_k, joint_b, tendons)
 
 
+def _check_mujoco_version() -> None:
+    major = int(mujoco.__version__.split(".")[0])
+    if major < int(MIN_MUJOCO_VERSION.split(".")[0]):
+        raise RuntimeError(
+            f"the drive model needs MuJoCo >= {MIN_MUJOCO_VERSION} (polynomial joint "
+            f"stiffness/damping, 4.x bindings), found mujoco {mujoco.__version__}; "
+            "run `pip install -U 'mujoco>=4'`"
+        )
+
+
 def _shipped_xml(scene: bool) -> mujoco.MjSpec:
+    _check_mujoco_version()
     drive_dir = resources.files("adcs_mj.models") / "drive"
     drive = (drive_dir / "drive.xml").read_text(encoding="utf-8")
     if not scene:

@@ -19,13 +19,14 @@
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
 
   <!-- h = 10 us (cfg.simulation.timestep_s): 5 steps per 50 us servo sample.
-       implicitfast integrates joint and tendon damping implicitly.
+       RK4 (cfg.simulation.integrator): a first-order integrator would shift the phase of
+       the mount modes by about w h / 2, as large as the ADCS residual under study.
        Gravity acts along z, normal to the disk plane: it does no work on any DOF
        (slides x, y and hinges about z), so it leaves the in-plane dynamics untouched;
        the accelerometers read it only on their z axes, which are never used.
        No contacts: the mechanism has none, and switching collision off skips the
        broad phase every step. -->
-  <option timestep="1e-05" integrator="implicitfast" gravity="0 0 -9.81">
+  <option timestep="1e-05" integrator="RK4" gravity="0 0 -9.81">
     <flag contact="disable"/>
   </option>
 
@@ -198,7 +199,7 @@
     <jointpos name="hda_x_pos" joint="hda_x"/>
     <jointpos name="hda_y_pos" joint="hda_y"/>
     <jointpos name="hda_theta_pos" joint="hda_theta"/>
-    <actuatorfrc name="vcm_torque" actuator="vcm"/>
+    <actuatorfrc name="vcm_current" actuator="vcm"/>
     <!-- World-frame linear and angular acceleration of the frame at the mount centre. -->
     <framelinacc name="frame_acc" objtype="site" objname="frame_site"/>
     <frameangacc name="frame_angacc" objtype="site" objname="frame_site"/>

@@ -33,7 +33,7 @@
     <geom name="plate" type="box" size="0.15 0.17 0.005" pos="0 0 -0.025" material="plate"
           contype="0" conaffinity="0" group="2"/>
     <camera name="top" pos="0 0 0.55" xyaxes="1 0 0 0 1 0" fovy="35"/>
-    <camera name="perspective" pos="0.30 -0.36 0.28" xyaxes="0.7682 0.6402 0 -0.3196 0.3835 0.8665"
+    <camera name="perspective" pos="0.19 -0.24 0.23" xyaxes="0.7776 0.6287 0 -0.3808 0.471 0.7957"
             fovy="40"/>
     <camera name="closeup" pos="0.14 -0.05 0.12" xyaxes="0.6247 0.7809 0 -0.4951 0.3961 0.7733"
             fovy="30"/>
