@@ -69,7 +69,7 @@ def analysis_report(cfg: DriveConfig) -> dict:
     -------
     dict
         Keys ``L_opt``, ``filters``, ``gain_error_improvement``, ``hda_tf`` (the
-        contract of ``spec/interface.md``) plus ``modes``, ``sampled``,
+        contract of ``spec/interface.md``) plus ``modes``, ``sampled``, ``poles_note``,
         ``gain_error_measure``, ``config`` and ``versions``. Poles in rad/s as
         ``[re, im]``; gains in V/V; a vanished error's factor is ``None``.
     """
@@ -99,6 +99,9 @@ def analysis_report(cfg: DriveConfig) -> dict:
         "filters": filters,
         "gain_error_improvement": [[e, _finite_or_none(f)] for e, f in zip(GAIN_ERRORS, ge,
                                                                            strict=True)],
+        "poles_note": (
+            "loop poles in rad/s; the six frame-kinematics integrators at s = 0 (exogenous "
+            "frame acceleration, uncontrollable from the coil current) are left out"),
         "gain_error_measure": (
             f"peak |Xe/xs_dd| over {DEFAULT_BAND_HZ[0]:g}-{DEFAULT_BAND_HZ[-1]:g} Hz "
             f"({len(DEFAULT_BAND_HZ)} points), unfiltered, L = (1 + e) L_opt; "
