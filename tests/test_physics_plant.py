@@ -245,7 +245,8 @@ def test_determinism(frame):
 
 
 # ---------------------------------------------------------------- health and linearisation
-def test_warnings_are_reported_and_raised():
+def test_warnings_are_reported_and_raised(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo appends the warning to ./MUJOCO_LOG.TXT
     plant = DrivePlant(DEFAULT, scene=False)
     plant.step(10)
     assert plant.warnings() == []
