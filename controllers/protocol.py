@@ -9,7 +9,7 @@ simulated disk drive::
     from adcs_mj.simulation.simulator import Simulator
     Simulator(cfg, scenario, controller=my_controller).run()
 
-Call sequence (see ``notes/timing.md``, the digital-servo timing contract)::
+Call sequence (see ``docs/timing.md``, the digital-servo timing contract)::
 
     ctl.reset(target_tracks=1300.0)               # once, before sample 0
     for k in range(n_samples):                    # t_k = k T, T = 1 / sample_rate_hz

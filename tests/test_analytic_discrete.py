@@ -47,7 +47,7 @@ class _DirectForm:
 
 
 def _literal_timing_contract(cfg, gain, corner_hz, d):
-    """notes/timing.md, step by step: ZOH at h, N sub-steps, accelerometer at t_k - h."""
+    """docs/timing.md, step by step: ZOH at h, N sub-steps, accelerometer at t_k - h."""
     p = plant_matrices(cfg)
     h, n_sub = cfg.simulation.timestep_s, cfg.steps_per_sample
     T = h * n_sub

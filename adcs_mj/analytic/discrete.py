@@ -1,6 +1,6 @@
 """The detent loop with ADCS at the servo sample rate, exactly as the simulator runs it.
 
-Follows the digital-servo timing contract (``notes/timing.md``): the continuous plant
+Follows the digital-servo timing contract (``docs/timing.md``): the continuous plant
 (HDA + arm) is discretised with a zero-order hold at the physics step ``h`` and lifted
 over the ``N`` sub-steps of one servo period ``T = N h`` with the coil current and the
 disturbances held. The controller at sample ``k`` sees the track error at ``t_k`` and

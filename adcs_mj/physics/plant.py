@@ -13,7 +13,7 @@ is perpendicular to the line from ``accel_b`` to ``accel_a`` and turned +90 degr
 it, so that ``(a_A - a_B) / s`` is the HDA's inertial angular acceleration (positive
 counter-clockwise about +z) with every centripetal term cancelled.
 
-Timing (see ``notes/timing.md``): MuJoCo evaluates acceleration sensors inside
+Timing (see ``docs/timing.md``): MuJoCo evaluates acceleration sensors inside
 ``mj_step`` before integrating, so after :meth:`DrivePlant.step` they hold the
 acceleration one physics step before :attr:`DrivePlant.time_s`.
 """

@@ -161,7 +161,9 @@ class SimulationResult:
         ``frame_theta_rad``, ``arm_angle_rad`` (arm relative to the HDA),
         ``accel_a_m_s2``, ``accel_b_m_s2`` (the accelerometers as the servo saw them),
         ``hda_theta_dd_sensed_rad_s2``, ``frame_accel_sensed`` (n x 3: m/s^2, m/s^2,
-        rad/s^2, the frame's actual acceleration) and ``frame_accel_cmd`` (n x 3).
+        rad/s^2, the frame's actual acceleration), ``frame_accel_cmd`` (n x 3), ``qpos``
+        (n x nq, MuJoCo's full position, for replay) and ``ctl_<name>`` for every
+        attribute the controller lists in its ``telemetry``.
     metrics : dict
         See :func:`compute_metrics`.
     wall_time_s : float

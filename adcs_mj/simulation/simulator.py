@@ -213,6 +213,8 @@ class Simulator:
         sens_log = np.empty((n, m.nsensordata))
         cur_log = np.empty(n)
         mode_log = np.empty(n)
+        # optional controller telemetry (protocol: a tuple of attribute names)
+        tele = [(name, np.empty(n)) for name in getattr(ctl, "telemetry", ())]
         progress = Progress(f"simulate {scn.name}", total=n, quiet=self.quiet, min_interval_s=1.0)
         # open loop, the arm is free to travel: only non-finite states count as divergence
         limit = math.inf if scn.open_loop is not None else DIVERGENCE_PES_TRACKS + abs(target)
@@ -232,6 +234,8 @@ class Simulator:
                     ctrl[ifr] = drive[k]
                 cur_log[k] = i
                 mode_log[k] = ctl.mode
+                for name, log in tele:
+                    log[k] = getattr(ctl, name)
                 step(m, d, nstep)
                 k += 1
             self._check(qpos, qvel, ktpd, target, limit)
@@ -240,7 +244,8 @@ class Simulator:
         signals = _named_signals(plant, qpos_log, qvel_log, sens_log)
         signals = {"time_s": self.t_s.copy(),
                    "pes_tracks": ktpd * qpos_log[:, ia] - target,
-                   "current_a": cur_log, "mode": mode_log, **signals}
+                   "current_a": cur_log, "mode": mode_log, **signals,
+                   **{f"ctl_{name}": log for name, log in tele}}
         if drive is not None:
             signals["frame_accel_cmd"] = frame_acceleration(scn, self.t_s)
         else:
