@@ -33,6 +33,7 @@ class Progress:
         self._t0 = time.monotonic()
         # stay silent for short work: the first update waits one interval
         self._last = self._t0
+        self._printed = False
 
     def __enter__(self) -> Progress:
         return self
@@ -51,8 +52,11 @@ class Progress:
         """Record ``n`` more units done and print an update if enough time has passed."""
         self.done += n
         now = time.monotonic()
-        if self.quiet or (now - self._last < self.min_interval_s and self.done != self.total):
-            return
+        if self.quiet or now - self._last < self.min_interval_s:
+            # the closing 100 % line is printed only for work long enough to have shown
+            # progress before
+            if not (self.done == self.total and self._printed):
+                return
         self._last = now
         elapsed = now - self._t0
         if self.total:
@@ -61,6 +65,7 @@ class Progress:
             msg = f"{self.done}/{self.total} ({pct:.0f} %), ETA {eta:.0f} s"
         else:
             msg = f"{self.done} done, {elapsed:.1f} s"
+        self._printed = True
         self.log(f"{msg} {note}".rstrip())
 
     def finish(self) -> None:

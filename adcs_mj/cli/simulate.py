@@ -156,8 +156,12 @@ def _fmt(v, unit="", digits=4):
 
 
 def summary(rec: dict) -> str:
-    lines = [f"scenario {rec['scenario']}  L = {rec['gain']:.4g}  filter {rec['filter']}  "
-             f"{rec['sample_rate_hz']:g} Hz servo, {rec['duration_s'] * 1e3:.1f} ms simulated",
+    if rec["controller"] == "open-loop current":
+        how = "open-loop current (no servo)"
+    else:
+        how = f"{rec['controller']}  L = {rec['gain']:.4g}  filter {rec['filter']}"
+    lines = [f"scenario {rec['scenario']}  {how}  {rec['sample_rate_hz']:g} Hz servo, "
+             f"{rec['duration_s'] * 1e3:.1f} ms simulated",
              f"  PES peak {_fmt(rec['pes_peak_tracks'], ' tracks')}, "
              f"rms {_fmt(rec['pes_rms_tracks'], ' tracks')}",
              f"  HDA angle peak {_fmt(rec['hda_theta_peak_rad'], ' rad')}"]

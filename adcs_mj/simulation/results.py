@@ -178,6 +178,7 @@ class SimulationResult:
     signals: dict
     metrics: dict
     wall_time_s: float = 0.0
+    controller_name: str = "DriveServo"
 
     @property
     def sample_rate_hz(self) -> float:
@@ -190,6 +191,8 @@ class SimulationResult:
             "scenario": self.scenario.name,
             "gain": self.gain,
             "filter": self.filter,
+            "controller": ("open-loop current" if self.scenario.open_loop is not None
+                           else self.controller_name),
             "sample_rate_hz": self.sample_rate_hz,
             "timestep_s": self.config.simulation.timestep_s,
             "duration_s": self.scenario.duration_s,

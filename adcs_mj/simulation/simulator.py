@@ -252,7 +252,8 @@ class Simulator:
             signals["frame_accel_cmd"] = np.zeros((n, 3))
         metrics = compute_metrics(signals, scn)
         return SimulationResult(cfg, scn, self.gain, self.filter, self.seed, signals, metrics,
-                                wall_time_s=time.perf_counter() - wall0)
+                                wall_time_s=time.perf_counter() - wall0,
+                                controller_name=type(ctl).__name__)
 
     def _check(self, qpos, qvel, ktpd, target, limit) -> None:
         t = self.plant.data.time
