@@ -104,3 +104,31 @@ def test_gain_beyond_stability_limit_raises_with_time_and_cause():
 def test_bad_scenario_arguments_are_named(make, match):
     with pytest.raises(ScenarioError, match=match):
         make()
+
+
+def test_seek_during_vibration_composes_and_adcs_rejects_both():
+    seek = scenarios.seek(400, duration_s=0.04)
+    vib = scenarios.vibration("x", 80.0, 0.5, duration_s=0.04)
+    both = scenarios.compose(seek, vib)
+    assert both.frame == "mounted" and both.target_tracks == 400
+    alone = Simulator(CFG, seek, gain=0.0).run().metrics
+    shaken = Simulator(CFG, both, gain=0.0).run().metrics
+    shaken_adcs = Simulator(CFG, both, gain="opt").run().metrics
+    # the vibration adds track error after arrival unless ADCS cancels it
+    assert shaken["pes_peak_after_arrival_tracks"] > alone["pes_peak_after_arrival_tracks"]
+    assert shaken_adcs["settle_ms"] < shaken["settle_ms"]
+    with pytest.raises(ScenarioError, match="at most one seek"):
+        scenarios.compose(seek, scenarios.seek(10))
+
+
+def test_cli_seek_with_vibration_json(capsys):
+    from adcs_mj.cli import main
+
+    assert main(["simulate", "seek", "--tracks", "200", "--vibration", "x,80,0.5",
+                 "--duration", "0.03", "--json", "--quiet"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["scenario"] == "seek+vibration"
+    for key in ("gain", "filter", "sample_rate_hz", "pes_peak_tracks", "pes_rms_tracks",
+                "arrival_ms", "settle_ms", "pes_peak_after_arrival_tracks",
+                "hda_theta_peak_rad"):
+        assert key in rec, key

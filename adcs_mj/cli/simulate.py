@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 
 from adcs_mj.config import DriveConfig, with_overrides
@@ -24,6 +25,20 @@ def parse_point(text: str) -> tuple[float, float]:
         raise argparse.ArgumentTypeError(
             f"--at = {text!r} is not allowed: expected X,Y in metres, e.g. 0.05,0") from None
     return x, y
+
+
+def parse_vibration(text: str) -> tuple[str, float, float]:
+    """Parse ``"AXIS,HZ,AMP"`` for ``seek --vibration``."""
+    parts = text.split(",")
+    try:
+        axis, freq, amp = parts[0].strip(), float(parts[1]), float(parts[2])
+        if len(parts) != 3:
+            raise ValueError
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(
+            f"--vibration = {text!r} is not allowed: expected AXIS,HZ,AMP, e.g. x,80,0.5"
+        ) from None
+    return axis, freq, amp
 
 
 def add_sim_options(p: argparse.ArgumentParser, *, suppress: bool = False) -> None:
@@ -78,6 +93,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     sp = scenario_parser("seek", "servo seek from rest on track 0")
     sp.add_argument("--tracks", type=float, default=1300.0, metavar="N")
     sp.add_argument("--frame", choices=["rigid", "mounted"], default="rigid")
+    sp.add_argument("--vibration", type=parse_vibration, default=None, metavar="AXIS,HZ,AMP",
+                    help="seek during a sinusoidal frame vibration (amp in g, or rad/s^2 "
+                         "for theta), e.g. x,80,0.5; the frame is then mounted")
     sp = scenario_parser("impulse", "hammer impulse on the HDA")
     sp.add_argument("--axis", choices=axes, default="theta")
     sp.add_argument("--amp", type=float, default=1e-4, metavar="J",
@@ -116,6 +134,12 @@ def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:
     elif name == "seek":
         scn = scenarios.seek(args.tracks, frame=args.frame, duration_s=dur,
                              settle_tracks=args.settle_tracks)
+        if args.vibration is not None:
+            axis, freq, amp = args.vibration
+            vib = scenarios.vibration(axis, freq, amp, duration_s=scn.duration_s,
+                                      max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
+            # the seek's metrics (arrival, settle) stay those of the whole run
+            scn = dataclasses.replace(scenarios.compose(scn, vib), steady_from_s=None)
     elif name == "impulse":
         scn = scenarios.impulse(args.axis, args.amp, at_m=args.at,
                                 **({"duration_s": dur} if dur else {}))
