@@ -29,14 +29,29 @@ from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult, compute_metrics
 from adcs_mj.simulation.scenarios import Scenario, frame_acceleration
 
-__all__ = ["Simulator", "simulate", "resolve_gain", "OpenLoopController", "DIVERGENCE_PES_TRACKS"]
+__all__ = [
+    "Simulator",
+    "simulate",
+    "resolve_gain",
+    "OpenLoopController",
+    "DIVERGENCE_PES_TRACKS",
+    "CHECK_EVERY_SAMPLES",
+    "run_config",
+    "sample_count",
+    "frame_drive_forces",
+    "set_initial_state",
+    "impulse_schedule",
+    "divergence_limit_tracks",
+    "assemble_signals",
+]
 
 #: A track error this many tracks beyond the seek length means the loop has lost the
 #: track: unstable, or saturated by a disturbance it cannot hold (the coil current is
 #: clipped, so an unstable loop shows as a bounded but huge oscillation, not as NaN).
 DIVERGENCE_PES_TRACKS = 100.0
 #: How many servo samples pass between two divergence checks.
-_CHECK_EVERY = 200
+CHECK_EVERY_SAMPLES = 200
+_CHECK_EVERY = CHECK_EVERY_SAMPLES
 
 
 def resolve_gain(cfg: DriveConfig, gain) -> float:
@@ -88,6 +103,132 @@ def _default_controller(cfg: DriveConfig, gain: float, filter: str, seed: int):
     return DriveServo(cfg, gain=gain, filter=filter, seed=seed)
 
 
+# -- set-up shared with the batched engine (adcs_mj.scale.batch) ----------------------
+def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:
+    """The configuration a run uses: an open-loop current may exceed the servo's limit.
+
+    The bang-bang amplitude of :func:`~adcs_mj.simulation.scenarios.windup` is let
+    through the actuator by raising ``servo.current_limit_a`` to it.
+    """
+    if scenario.open_loop is not None:
+        need = scenario.open_loop.amp_a
+        if need > cfg.servo.current_limit_a:
+            return with_overrides(cfg, {"servo.current_limit_a": need})
+    return cfg
+
+
+def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
+    """Number of servo samples of a run, ``round(duration * rate)``.
+
+    Raises
+    ------
+    ScenarioError
+        If the run is shorter than one servo period.
+    """
+    n = int(round(scenario.duration_s * cfg.servo.sample_rate_hz))
+    if n < 1:
+        raise ScenarioError("--duration", scenario.duration_s,
+                            f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
+    return n
+
+
+def frame_drive_forces(plant: DrivePlant, scenario: Scenario,
+                       t_s: np.ndarray) -> np.ndarray | None:
+    """Generalised force on the frame joints per sample, shape (n, 3); None if none moves.
+
+    The force that gives the whole assembly (frame + HDA + arm) the commanded
+    acceleration as a rigid body: the frame joints' diagonal of the mass matrix at the
+    plant's current configuration (call after ``plant.reset()``).
+    """
+    if not scenario.frame_motion:
+        return None
+    acc = frame_acceleration(scenario, t_s)
+    mujoco.mj_forward(plant.model, plant.data)
+    full = np.zeros((plant.model.nv, plant.model.nv))
+    mujoco.mj_fullM(plant.model, plant.data, full)
+    dofs = list(plant.frame_dof_adr)
+    return acc * np.diag(full)[dofs][None, :]
+
+
+def set_initial_state(plant: DrivePlant, scenario: Scenario) -> np.ndarray | None:
+    """Reset the plant for a run and return the frame drive (see :func:`frame_drive_forces`).
+
+    The plant goes to its ``rest`` keyframe; a moving frame gets the initial velocity
+    that makes a sine a pure sinusoid; ``mj_forward`` makes the sensors valid at t = 0.
+    """
+    plant.reset()
+    t_s = np.arange(sample_count(plant.cfg, scenario)) * plant.cfg.servo.sample_period_s
+    drive = frame_drive_forces(plant, scenario, t_s)
+    if scenario.frame_motion:
+        v0 = sum(m.initial_velocity() for m in scenario.frame_motion)
+        plant.data.qvel[list(plant.frame_dof_adr)] = v0
+        mujoco.mj_forward(plant.model, plant.data)
+    return drive
+
+
+def impulse_schedule(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> dict[int, list]:
+    """Hammer impulses by the servo sample they are applied at (the next one at or after).
+
+    Raises
+    ------
+    ScenarioError
+        If an impulse falls outside the run.
+    """
+    period = cfg.servo.sample_period_s
+    out: dict[int, list] = {}
+    for imp in scenario.impulses:
+        k = int(math.ceil(imp.time_s / period - 1e-9))
+        if not 0 <= k < n_samples:
+            raise ScenarioError("impulse time", imp.time_s,
+                                f"a time within the run (0 to {scenario.duration_s:g} s)")
+        out.setdefault(k, []).append(imp)
+    return out
+
+
+def divergence_limit_tracks(scenario: Scenario) -> float:
+    """|PES| beyond which a run has lost the track (infinite open loop: the arm travels)."""
+    if scenario.open_loop is not None:
+        return math.inf
+    return DIVERGENCE_PES_TRACKS + abs(float(scenario.target_tracks))
+
+
+def assemble_signals(plant: DrivePlant, scenario: Scenario, t_s: np.ndarray,
+                     qpos_log: np.ndarray, qvel_log: np.ndarray, sens_log: np.ndarray,
+                     current_a: np.ndarray, mode: np.ndarray, drive: np.ndarray | None,
+                     telemetry: dict[str, np.ndarray] | None = None) -> dict[str, np.ndarray]:
+    """The named signals of :class:`SimulationResult` from the raw per-sample logs.
+
+    Parameters
+    ----------
+    plant : DrivePlant
+        The plant the logs come from (its addresses name the columns).
+    scenario : Scenario
+    t_s : ndarray, shape (n,)
+        Sample times, s.
+    qpos_log, qvel_log, sens_log : ndarray
+        ``qpos``, ``qvel`` and ``sensordata`` at every sample, shapes (n, nq), (n, nv),
+        (n, nsensordata).
+    current_a, mode : ndarray, shape (n,)
+        Commanded coil current (A) and controller mode per sample.
+    drive : ndarray or None
+        Frame drive forces (only whether the frame was driven matters here).
+    telemetry : dict, optional
+        Controller telemetry by attribute name, recorded as ``ctl_<name>``.
+    """
+    ktpd = plant.cfg.servo.tracks_per_rad
+    target = float(scenario.target_tracks)
+    signals = _named_signals(plant, qpos_log, qvel_log, sens_log)
+    signals = {"time_s": t_s.copy(),
+               "pes_tracks": ktpd * qpos_log[:, plant.arm_qpos_adr] - target,
+               "current_a": current_a, "mode": mode, **signals,
+               **{f"ctl_{name}": log for name, log in (telemetry or {}).items()}}
+    if drive is not None:
+        signals["frame_accel_cmd"] = frame_acceleration(scenario, t_s)
+    else:
+        signals["frame_accel_cmd"] = np.zeros((len(t_s), 3))
+    return signals
+
+
 class Simulator:
     """One drive, one scenario, one controller.
 
@@ -120,11 +261,7 @@ class Simulator:
 
     def __init__(self, cfg: DriveConfig, scenario: Scenario, *, gain="opt", filter: str = "none",
                  seed: int = 0, controller=None, quiet: bool = True):
-        if scenario.open_loop is not None:
-            # let the bang-bang amplitude through the actuator's current limit
-            need = scenario.open_loop.amp_a
-            if need > cfg.servo.current_limit_a:
-                cfg = with_overrides(cfg, {"servo.current_limit_a": need})
+        cfg = run_config(cfg, scenario)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
             raise ScenarioError("--seed", seed, "an integer >= 0")
         self.cfg = cfg
@@ -133,10 +270,7 @@ class Simulator:
         self.filter = filter
         self.seed = int(seed)
         self.quiet = quiet
-        self.n_samples = int(round(scenario.duration_s * cfg.servo.sample_rate_hz))
-        if self.n_samples < 1:
-            raise ScenarioError("--duration", scenario.duration_s,
-                                f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
+        self.n_samples = sample_count(cfg, scenario)
         self.plant = DrivePlant(cfg, frame=scenario.frame)
         self.t_s = np.arange(self.n_samples) * cfg.servo.sample_period_s
         if scenario.open_loop is not None:
@@ -149,28 +283,10 @@ class Simulator:
     # -- set-up -----------------------------------------------------------------
     def _frame_drive(self) -> np.ndarray | None:
         """Generalised force on the frame joints per sample (n, 3), or None if none moves."""
-        if not self.scenario.frame_motion:
-            return None
-        acc = frame_acceleration(self.scenario, self.t_s)
-        # The force that gives the whole assembly (frame + HDA + arm) the commanded
-        # acceleration as a rigid body: the frame joints' diagonal of the mass matrix.
-        plant = self.plant
-        mujoco.mj_forward(plant.model, plant.data)
-        full = np.zeros((plant.model.nv, plant.model.nv))
-        mujoco.mj_fullM(plant.model, plant.data, full)
-        dofs = list(plant.frame_dof_adr)
-        return acc * np.diag(full)[dofs][None, :]
+        return frame_drive_forces(self.plant, self.scenario, self.t_s)
 
     def _impulse_schedule(self) -> dict[int, list]:
-        period = self.cfg.servo.sample_period_s
-        out: dict[int, list] = {}
-        for imp in self.scenario.impulses:
-            k = int(math.ceil(imp.time_s / period - 1e-9))
-            if not 0 <= k < self.n_samples:
-                raise ScenarioError("impulse time", imp.time_s,
-                                    f"a time within the run (0 to {self.scenario.duration_s:g} s)")
-            out.setdefault(k, []).append(imp)
-        return out
+        return impulse_schedule(self.cfg, self.scenario, self.n_samples)
 
     # -- the run ----------------------------------------------------------------
     def run(self) -> SimulationResult:
@@ -184,72 +300,70 @@ class Simulator:
         """
         wall0 = time.perf_counter()
         plant, cfg, scn = self.plant, self.cfg, self.scenario
-        plant.reset()
-        drive = self._frame_drive()
-        if scn.frame_motion:
-            v0 = sum(m.initial_velocity() for m in scn.frame_motion)
-            plant.data.qvel[list(plant.frame_dof_adr)] = v0
-            mujoco.mj_forward(plant.model, plant.data)
+        drive = set_initial_state(plant, scn)
         impulses = self._impulse_schedule()
         ctl = self.controller
         ctl.reset(target_tracks=float(scn.target_tracks))
 
         m, d = plant.model, plant.data
         n, nstep = self.n_samples, cfg.steps_per_sample
-        qpos, qvel, sens, ctrl = d.qpos, d.qvel, d.sensordata, d.ctrl
-        # .item() reads Python floats: the controller's arithmetic is 2-3x cheaper on them
-        qpos_at, qvel_at, sens_at = qpos.item, qvel.item, sens.item
+        nq, nv, ns = m.nq, m.nv, m.nsensordata
+        qpos, qvel = d.qpos, d.qvel
+        # Memoryviews of MjData's buffers: indexing one yields a Python float (the
+        # controller's arithmetic is 2-3x cheaper on floats than on numpy scalars) and
+        # slice assignment copies a row without numpy's per-call overhead.
+        qmv, vmv = memoryview(qpos), memoryview(qvel)
+        smv, cmv = memoryview(d.sensordata), memoryview(d.ctrl)
         ia, iv = plant.arm_qpos_adr, plant.arm_dof_adr
         sa, sb = plant.accel_a_adr, plant.accel_b_adr
         ivcm = plant.vcm_ctrl_adr
-        ifr = _as_index(plant.frame_ctrl_adr)
         ktpd = cfg.servo.tracks_per_rad
         target = float(scn.target_tracks)
         update = ctl.update
         step = mujoco.mj_step
 
-        qpos_log = np.empty((n, m.nq))
-        qvel_log = np.empty((n, m.nv))
-        sens_log = np.empty((n, m.nsensordata))
-        cur_log = np.empty(n)
-        mode_log = np.empty(n)
+        # flat logs, one row per sample, written through memoryviews
+        qpos_log, qvel_log, sens_log = np.empty(n * nq), np.empty(n * nv), np.empty(n * ns)
+        qlog, vlog, slog = memoryview(qpos_log), memoryview(qvel_log), memoryview(sens_log)
+        cur_log, mode_log = np.empty(n), np.empty(n)
+        ilog, mlog = memoryview(cur_log), memoryview(mode_log)
+        if drive is not None:
+            f0, nf = plant.frame_ctrl_adr[0], len(plant.frame_ctrl_adr)
+            if tuple(plant.frame_ctrl_adr) != tuple(range(f0, f0 + nf)):
+                raise RuntimeError("the frame motors' controls must be contiguous")
+            dlog = memoryview(np.ascontiguousarray(drive, dtype=float).reshape(-1))
+            f1 = f0 + nf
         # optional controller telemetry (protocol: a tuple of attribute names)
         tele = [(name, np.empty(n)) for name in getattr(ctl, "telemetry", ())]
+        tlog = [(name, memoryview(log)) for name, log in tele]
         progress = Progress(f"simulate {scn.name}", total=n, quiet=self.quiet, min_interval_s=1.0)
-        # open loop, the arm is free to travel: only non-finite states count as divergence
-        limit = math.inf if scn.open_loop is not None else DIVERGENCE_PES_TRACKS + abs(target)
+        limit = divergence_limit_tracks(scn)
         k = 0
         while k < n:
             stop = min(n, k + _CHECK_EVERY)
             while k < stop:
-                qpos_log[k] = qpos
-                qvel_log[k] = qvel
-                sens_log[k] = sens
+                qlog[k * nq:(k + 1) * nq] = qmv
+                vlog[k * nv:(k + 1) * nv] = vmv
+                slog[k * ns:(k + 1) * ns] = smv
                 if k in impulses:
                     for imp in impulses[k]:
                         plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
-                i = update(ktpd * qpos_at(ia) - target, qvel_at(iv), sens_at(sa), sens_at(sb))
-                ctrl[ivcm] = i
+                i = update(ktpd * qmv[ia] - target, vmv[iv], smv[sa], smv[sb])
+                cmv[ivcm] = i
                 if drive is not None:
-                    ctrl[ifr] = drive[k]
-                cur_log[k] = i
-                mode_log[k] = ctl.mode
-                for name, log in tele:
+                    cmv[f0:f1] = dlog[k * nf:(k + 1) * nf]
+                ilog[k] = i
+                mlog[k] = ctl.mode
+                for name, log in tlog:
                     log[k] = getattr(ctl, name)
                 step(m, d, nstep)
                 k += 1
             self._check(qpos, qvel, ktpd, target, limit)
             progress.advance(stop - progress.done)
         plant.check_warnings()
-        signals = _named_signals(plant, qpos_log, qvel_log, sens_log)
-        signals = {"time_s": self.t_s.copy(),
-                   "pes_tracks": ktpd * qpos_log[:, ia] - target,
-                   "current_a": cur_log, "mode": mode_log, **signals,
-                   **{f"ctl_{name}": log for name, log in tele}}
-        if drive is not None:
-            signals["frame_accel_cmd"] = frame_acceleration(scn, self.t_s)
-        else:
-            signals["frame_accel_cmd"] = np.zeros((n, 3))
+        signals = assemble_signals(plant, scn, self.t_s, qpos_log.reshape(n, nq),
+                                   qvel_log.reshape(n, nv), sens_log.reshape(n, ns),
+                                   cur_log, mode_log, drive, dict(tele))
         metrics = compute_metrics(signals, scn)
         return SimulationResult(cfg, scn, self.gain, self.filter, self.seed, signals, metrics,
                                 wall_time_s=time.perf_counter() - wall0,
@@ -263,8 +377,9 @@ class Simulator:
         if pes > limit:
             raise SimulationDiverged(
                 t, f"the track error reached {pes:.3g} tracks; " + self._likely_cause())
-        warn = self.plant.warnings()
-        if warn:
+        # the counters are a live view: test them before building the named list (~70 us)
+        if self.plant.data.warning.number.any():
+            warn = self.plant.warnings()
             raise SimulationDiverged(t, f"MuJoCo warned {warn}; " + self._likely_cause())
 
     def _likely_cause(self) -> str:
@@ -280,14 +395,6 @@ class Simulator:
         return (f"the loop or integration is unstable at timestep "
                 f"{self.cfg.simulation.timestep_s:g} s and sample rate "
                 f"{self.cfg.servo.sample_rate_hz:g} Hz (try a smaller timestep or a lower gain)")
-
-
-def _as_index(adrs):
-    """A slice for contiguous addresses (cheap to assign to), else a list."""
-    adrs = list(adrs)
-    if adrs and adrs == list(range(adrs[0], adrs[0] + len(adrs))):
-        return slice(adrs[0], adrs[0] + len(adrs))
-    return adrs
 
 
 def _named_signals(plant: DrivePlant, qpos: np.ndarray, qvel: np.ndarray,
