@@ -292,6 +292,72 @@ class DriveServo:
         self._k2a, self._vlag, self._vc = p.sqrt_coef, p.lag_rad_s, p.coast_rad_s
         self.reset(target_tracks=0.0, n_worlds=self.adcs._per_world)
 
+    #: Scalar constants of the servo law that :meth:`for_worlds` makes per-world arrays.
+    _PER_WORLD_CONSTANTS = ("_b0", "_b1", "_a1", "_nkpd", "_amp", "_lim", "_nlim", "_kps",
+                            "_thr", "_x0", "_klin", "_k2a", "_vlag", "_vc")
+    #: Sensor fields a batch must share (the ADCS path holds them once).
+    _SHARED_SENSOR_FIELDS = ("gain_v_per_rad_s2", "separation_m", "filter_damping_ratio",
+                             "noise_rms_g")
+
+    @classmethod
+    def for_worlds(cls, cfgs, *, gain, filter=None, seed=0, profile: str = "ptos",
+                   start: str = "seek") -> DriveServo:
+        """One batched servo for N drives that differ in their actuator and servo settings.
+
+        World i computes, bit for bit, what ``DriveServo(cfgs[i], gain=gain[i], ...)``
+        computes alone: every constant of the servo law (lead coefficients, gains,
+        current limit, seek profile) becomes an ``(N,)`` array, and the ADCS path
+        takes each world's gain, filter, seed and ``sensor.gain_error``.
+
+        Parameters
+        ----------
+        cfgs : sequence of DriveConfig
+            One per world. They must share ``servo.sample_rate_hz`` and the sensor's
+            gain, separation, filter damping and noise (fields the ADCS path holds once).
+        gain : sequence of float
+            ADCS gain L per world (resolve ``"opt"`` per drive first: ``cfgs[i].l_opt``).
+        filter, seed
+            As for the constructor, one per world or one for all.
+        profile, start
+            As for the constructor.
+
+        Returns
+        -------
+        DriveServo
+            To be used with ``reset(..., n_worlds=len(cfgs))``; its ``seek_profile``
+            and ``lead_coefficients`` are tuples, one per world.
+
+        Raises
+        ------
+        ScenarioError
+            If ``cfgs`` is empty, ``gain`` has another length, or the drives disagree
+            in a shared field.
+        """
+        cfgs = list(cfgs)
+        if not cfgs:
+            raise ScenarioError("cfgs", cfgs, "at least one drive configuration")
+        gains = np.asarray(gain, dtype=float)
+        if gains.shape != (len(cfgs),):
+            raise ScenarioError("gain", gain, f"{len(cfgs)} per-world gains; got shape "
+                                f"{gains.shape}")
+        first = cfgs[0]
+        shared = [("servo.sample_rate_hz", lambda c: c.servo.sample_rate_hz)] + [
+            (f"sensor.{f}", lambda c, f=f: getattr(c.sensor, f))
+            for f in cls._SHARED_SENSOR_FIELDS]
+        for name, get in shared:
+            for i, c in enumerate(cfgs):
+                if get(c) != get(first):
+                    raise ScenarioError(name, get(c), f"{get(first)!r} as in world 0 (world {i} "
+                                        "differs; simulate it in another batch)")
+        servo = cls(first, gain=gains, filter=filter, seed=seed, profile=profile, start=start,
+                    gain_error=np.array([c.sensor.gain_error for c in cfgs]))
+        parts = [cls(c, gain=0.0, filter="none", profile=profile, start=start) for c in cfgs]
+        for name in cls._PER_WORLD_CONSTANTS:
+            setattr(servo, name, np.array([getattr(p, name) for p in parts]))
+        servo.seek_profile = tuple(p.seek_profile for p in parts)
+        servo.lead_coefficients = tuple(p.lead_coefficients for p in parts)
+        return servo
+
     # -- protocol ---------------------------------------------------------------
     def reset(self, *, target_tracks, n_worlds=None) -> None:
         """Start a run: seek (or detent, per ``start``), lead at rest, ADCS cleared.
