@@ -1,0 +1,89 @@
+"""``adcs-mj validate``: the MuJoCo testbed against the analytic model, on one configured drive.
+
+Four checks (see :mod:`adcs_mj.validation`): mount modes of MuJoCo linearised at rest;
+stepped-sine frequency responses from frame acceleration to the HDA's accelerations,
+10-500 Hz; closed-loop track error under frame vibration at ``L = 0`` and ``L_opt``
+against the sampled analytic loop; hammer-test identification of the mount modes.
+Exit status 1 if any check fails.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.validation import validate
+
+NAME = "validate"
+HELP = "MuJoCo against the analytic model: modes, FRFs, closed-loop error, hammer tests"
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """``--quick``: fewer frequencies and cases, every check still made."""
+    p.add_argument("--quick", action="store_true",
+                   help="FRF from frame x only at 6 frequencies, closed loop at 80 Hz on x "
+                        "and theta only (every check is still made)")
+
+
+def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
+    """Run :func:`adcs_mj.validation.validate`."""
+    return validate(cfg, quick=args.quick, quiet=args.quiet)
+
+
+def exit_status(result: dict) -> int:
+    """0 when every check passed, else 1."""
+    return 0 if result["pass"] else 1
+
+
+def _ok(flag: bool) -> str:
+    return "ok" if flag else "FAIL"
+
+
+def summary(result: dict) -> str:
+    """A readable table of :func:`adcs_mj.validation.validate`'s result."""
+    tol = result["tolerances"]
+    lines = [f"Mount modes (tolerance {tol['mode_freq_rel']:.1%} in frequency, "
+             f"{tol['mode_zeta_rel']:.0%} in damping ratio):",
+             "  kind          analytic Hz  MuJoCo Hz   error     analytic zeta  MuJoCo zeta  "
+             "error"]
+    for m in result["modes"]:
+        lines.append(f"  {m['kind']:12s} {m['analytic_hz']:11.4f} {m['mujoco_hz']:10.4f} "
+                     f"{m['rel_error_hz']:9.2e} {m['analytic_zeta']:14.5f} "
+                     f"{m['mujoco_zeta']:12.5f} {m['rel_error_zeta']:9.2e}  {_ok(m['pass'])}")
+    freqs = result["frf"][0]["freqs_hz"]
+    lines += ["", f"Frequency responses, {freqs[0]:g}-{freqs[-1]:g} Hz, {len(freqs)} "
+              f"frequencies (tolerance {tol['frf_db']:g} dB, {tol['frf_deg']:g} deg):",
+              "  input      output     max error dB  max error deg"]
+    for f in result["frf"]:
+        lines.append(f"  {f['input']:10s} {f['output']:10s} {f['max_error_db']:12.2e} "
+                     f"{f['max_error_deg']:14.2e}  {_ok(f['pass'])}")
+    lines += ["", f"Closed-loop track error amplitude (tolerance {tol['closed_loop_rel']:.0%} "
+              "against the sampled analytic loop):",
+              "  case                                sampled     MuJoCo      rel error  "
+              "continuous"]
+    for c in result["closed_loop"]:
+        lines.append(f"  {c['case']:35s} {c['analytic_tracks']:10.5g} {c['mujoco_tracks']:10.5g} "
+                     f"{c['rel_error']:10.2e} {c['continuous_tracks']:10.4g}  {_ok(c['pass'])}")
+    idn = result["identification"]
+    an, cf = idn["analytic"], idn["configuration"]
+    ea, ec = idn["rel_error_vs_analytic"], idn["rel_error_vs_configuration"]
+    lines += ["", f"Hammer-test identification (tolerance {tol['identification_rel']:.0%} "
+              "against the analytic coupled modes):",
+              "  quantity             impact test   analytic (error)       configured (error)"]
+    rows = [("fd translation, Hz", "fd_translation_hz", "fd_translation", "translation_freq_hz"),
+            ("zeta translation", "zeta_translation", "zeta_translation", "zeta_translation"),
+            ("fd rotation, Hz", "fd_rotation_hz", "fd_rotation", "rotation_freq_hz"),
+            ("zeta rotation", "zeta_rotation", "zeta_rotation", "zeta_rotation")]
+    for label, key, err, cfg_key in rows:
+        lines.append(f"  {label:20s} {idn[key]:11.4f}   {an[key]:8.4f} ({ea[err]:+.2%})"
+                     f"     {cf[cfg_key]:8.4f} ({ec[err]:+.2%})")
+    lines.append(f"  {_ok(idn['pass'])} against the analytic modes; "
+                 + ("matches" if idn["matches_configuration"] else "does not match")
+                 + " the configured values within the tolerance (mass coupling of the CoM "
+                 "offset)")
+    checks = ", ".join(f"{k} {_ok(v)}" for k, v in result["checks"].items())
+    lines += ["", f"{'PASS' if result['pass'] else 'FAIL'}: {checks} "
+              f"({'quick, ' if result['quick'] else ''}{result['wall_time_s']:.1f} s)"]
+    return "\n".join(lines)
