@@ -137,7 +137,8 @@ def closed_loop_case(cfg: DriveConfig, case: ClosedLoopCase, *,
         The drive simulated in MuJoCo.
     case : ClosedLoopCase
     analytic_cfg : DriveConfig, optional
-        Drive of the analytic reference (default ``cfg``).
+        Drive of the analytic reference (default ``cfg``); it runs the same gain as
+        the simulated drive (``cfg.l_opt`` for ``"opt"``).
 
     Returns
     -------
@@ -160,11 +161,10 @@ def closed_loop_case(cfg: DriveConfig, case: ClosedLoopCase, *,
     gain = cfg.l_opt if case.gain == "opt" else 0.0
     res = Simulator(cfg, scn, gain=gain, filter="none").run()
     amp_si = abs(case.amp) * (scenarios.STANDARD_GRAVITY_M_S2 if case.axis != "theta" else 1.0)
-    # The reference's own L_opt: a mismatched drive is compared at its nominal gain.
-    ref_gain = ref.l_opt if case.gain == "opt" else 0.0
+    # The same controller on both plants: the gain of the simulated drive.
     inp = _INPUTS[case.axis]
-    sampled = sampled_track_error_response(ref, ref_gain, "none", [case.freq_hz], inp)[0]
-    cont = track_error_response(ref, ref_gain, "none", [case.freq_hz], inp)[0]
+    sampled = sampled_track_error_response(ref, gain, "none", [case.freq_hz], inp)[0]
+    cont = track_error_response(ref, gain, "none", [case.freq_hz], inp)[0]
     return ClosedLoopComparison(
         case=case, gain=gain, amp_si=amp_si,
         mujoco_tracks=float(res.metrics["pes_amplitude_tracks"]),

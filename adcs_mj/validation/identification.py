@@ -87,7 +87,7 @@ class ImpactTest:
     time_s : ndarray
         Sample times from the impulse, one per physics step, s.
     signal : ndarray
-        The recorded signal.
+        The recorded signal, its sign chosen so that its largest swing is positive.
     peak_times_s, peak_values : ndarray
         Every positive peak found (parabolic interpolation), s and signal unit.
     first_peak, n_pairs : int
@@ -315,7 +315,7 @@ def impact_test(plant: DrivePlant, axis: str, impulse: float, signal_name: str, 
         cols = {"x": qpos[:, hx], "y": qpos[:, hy], "theta": qpos[:, ht]}
         cols["x+y"], cols["x-y"] = cols["x"] + cols["y"], cols["x"] - cols["y"]
         sig = cols[signal_name]
-    # A decay can start with a negative swing: use whichever sign rings positive first.
+    # Peaks are taken on the sign of the largest swing (a decay may start negative).
     sign = 1.0 if np.max(sig) >= -np.min(sig) else -1.0
     sig = sign * sig
     tp, ap = find_peaks(t, sig)

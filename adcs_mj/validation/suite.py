@@ -155,6 +155,7 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
         ``frf``: one entry per input/output pair (``max_error_db``, ``max_error_deg``,
         per-frequency errors); ``closed_loop``: one entry per case (``analytic_tracks``
         from the sampled loop, ``mujoco_tracks``, ``rel_error``, ``continuous_tracks``);
+        ``modes_count``: how many modes each model has;
         ``identification``: ``fd_*_hz``, ``zeta_*`` and their references;
         ``tolerances``, ``checks`` (pass per check), ``quick``, ``wall_time_s`` and
         ``pass`` (every check passed).
