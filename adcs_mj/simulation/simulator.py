@@ -42,6 +42,7 @@ __all__ = [
     "set_initial_state",
     "impulse_schedule",
     "divergence_limit_tracks",
+    "likely_divergence_cause",
     "assemble_signals",
 ]
 
@@ -150,14 +151,21 @@ def frame_drive_forces(plant: DrivePlant, scenario: Scenario,
     return acc * np.diag(full)[dofs][None, :]
 
 
-def set_initial_state(plant: DrivePlant, scenario: Scenario) -> np.ndarray | None:
+def set_initial_state(plant: DrivePlant, scenario: Scenario,
+                      t_s: np.ndarray) -> np.ndarray | None:
     """Reset the plant for a run and return the frame drive (see :func:`frame_drive_forces`).
 
     The plant goes to its ``rest`` keyframe; a moving frame gets the initial velocity
     that makes a sine a pure sinusoid; ``mj_forward`` makes the sensors valid at t = 0.
+
+    Parameters
+    ----------
+    plant : DrivePlant
+    scenario : Scenario
+    t_s : ndarray
+        The run's servo sample times, s (for the frame drive).
     """
     plant.reset()
-    t_s = np.arange(sample_count(plant.cfg, scenario)) * plant.cfg.servo.sample_period_s
     drive = frame_drive_forces(plant, scenario, t_s)
     if scenario.frame_motion:
         v0 = sum(m.initial_velocity() for m in scenario.frame_motion)
@@ -300,7 +308,7 @@ class Simulator:
         """
         wall0 = time.perf_counter()
         plant, cfg, scn = self.plant, self.cfg, self.scenario
-        drive = set_initial_state(plant, scn)
+        drive = set_initial_state(plant, scn, self.t_s)
         impulses = self._impulse_schedule()
         ctl = self.controller
         ctl.reset(target_tracks=float(scn.target_tracks))
@@ -383,18 +391,24 @@ class Simulator:
             raise SimulationDiverged(t, f"MuJoCo warned {warn}; " + self._likely_cause())
 
     def _likely_cause(self) -> str:
-        from adcs_mj.analytic import stability_limit
+        return likely_divergence_cause(self.cfg, self.gain, self.filter)
 
-        try:
-            limit = stability_limit(self.cfg, self.filter)
-        except Exception:  # noqa: BLE001 - the diagnosis must not hide the divergence
-            limit = None
-        if limit is not None and self.gain >= limit:
-            return (f"the ADCS gain L = {self.gain:.4g} is above the closed loop's stability "
-                    f"limit {limit:.4g} for filter {self.filter!r}")
-        return (f"the loop or integration is unstable at timestep "
-                f"{self.cfg.simulation.timestep_s:g} s and sample rate "
-                f"{self.cfg.servo.sample_rate_hz:g} Hz (try a smaller timestep or a lower gain)")
+
+def likely_divergence_cause(cfg: DriveConfig, gain: float, filter) -> str:
+    """Why a run probably diverged: a gain above the analytic stability limit, or else
+    the timestep or sample rate (in words, for :class:`SimulationDiverged`)."""
+    from adcs_mj.analytic import stability_limit
+
+    try:
+        limit = stability_limit(cfg, filter)
+    except Exception:  # noqa: BLE001 - the diagnosis must not hide the divergence
+        limit = None
+    if limit is not None and gain >= limit:
+        return (f"the ADCS gain L = {gain:.4g} is above the closed loop's stability "
+                f"limit {limit:.4g} for filter {filter!r}")
+    return (f"the loop or integration is unstable at timestep "
+            f"{cfg.simulation.timestep_s:g} s and sample rate "
+            f"{cfg.servo.sample_rate_hz:g} Hz (try a smaller timestep or a lower gain)")
 
 
 def _named_signals(plant: DrivePlant, qpos: np.ndarray, qvel: np.ndarray,
