@@ -13,6 +13,9 @@ Modules, by concept:
 - :mod:`adcs_mj.cli` -- the ``adcs-mj`` command.
 """
 
+# First, before anything imports mujoco: an invalid MUJOCO_GL would make `import mujoco`
+# fail for every command; adcs_mj.viz.gl reports it when a video is asked for.
+from adcs_mj import _glenv  # noqa: F401, I001
 from adcs_mj.config import DriveConfig, default_config, load_config
 from adcs_mj.errors import ConfigError, ScenarioError, SimulationDiverged
 
