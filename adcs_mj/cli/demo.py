@@ -96,6 +96,9 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
     from adcs_mj.viz.report import sampled_stability_limit
 
     t0 = time.perf_counter()
+    scn = scenarios.seek(tracks)  # validates --tracks before any work
+    if vib_filter not in ("none", "lp200", "lp400"):
+        raise ScenarioError("--vib-filter", vib_filter, "one of ['none', 'lp200', 'lp400']")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     lopt = cfg.l_opt
@@ -105,7 +108,6 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
     digital = sampled_stability_limit(cfg, filt)
 
     _log(quiet, f"{tracks:g}-track seek without and with ADCS (MuJoCo) ...")
-    scn = scenarios.seek(tracks)
     seek_runs = [Simulator(cfg, scn, gain=g, filter=filt, seed=seed).run() for g in (0.0, lopt)]
     settle = [r.metrics["settle_ms"] for r in seek_runs]
     if None in settle:
