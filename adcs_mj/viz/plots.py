@@ -632,7 +632,12 @@ def plot_vibration(runs: Sequence, *, window_ms: float = 50.0, analytic: Mapping
         ax[0, 0].set_ylabel("track error, tracks")
         ax[1, 0].set_xlabel("time, ms")
         ax[0, 0].set_xlim(t_end - window_ms, t_end)
-        ax[0, 0].legend(loc="upper right", fontsize=7.5)
+        # head room for the legend above the steady-state swing
+        top = max(float(np.max(np.abs(r.signals["pes_tracks"][
+            r.signals["time_s"] * 1e3 >= t_end - window_ms]))) for r in runs)
+        top = max([top, *(analytic or {}).values()])
+        ax[0, 0].set_ylim(-1.15 * top, 2.3 * top)
+        ax[0, 0].legend(loc="upper right", fontsize=7.5, ncols=1)
         opts = res.scenario.options
         ax[0, 0].set_title(f"Track error during {opts.get('freq_hz', '?'):g} Hz frame "
                            f"{opts.get('axis', 'x')} vibration, {opts.get('amp', '?'):g} g "

@@ -780,7 +780,8 @@ def _s8_simulated(ctx: _Context) -> dict:
     vrows.append(["reduction factor", reduction["continuous"], reduction["sampled"],
                   reduction["mujoco"], None])
     figs.append(ctx.figure(8, "vibration_80hz", plots.plot_vibration(
-        [v0, v1], analytic={"analytic (sampled loop) amplitudes": vrows[0][2]}),
+        [v0, v1], analytic={"analytic amplitude without ADCS (sampled loop)": vrows[0][2],
+                            "analytic amplitude with ADCS (sampled loop)": vrows[1][2]}),
         f"Steady-state track error under {hz:g} Hz, {VIB_AMP_G:g} g frame x vibration, "
         "without ADCS and with ADCS behind the 400 Hz filter."))
     tables = [
