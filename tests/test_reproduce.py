@@ -269,6 +269,13 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
     assert after["sections"]["2"]["results"] == doc["sections"]["2"]["results"]
     assert after["sections"]["5"] == _strict(before)["sections"]["5"]
     assert "--only 2" in after["command"]
+    # another seed (or drive) does not mix with the existing sections: only the new one
+    seeded = tmp_path / "seeded"
+    seeded.mkdir()
+    (seeded / "results.json").write_text((out / "results.json").read_text())
+    assert main(["reproduce", "--out", str(seeded), "--quick", "--quiet", "--only", "4",
+                 "--seed", "1"]) == 0
+    assert list(_strict((seeded / "results.json").read_text())["sections"]) == ["4"]
     # into a fresh directory --only writes only that section
     fresh = tmp_path / "fresh"
     assert main(["reproduce", "--out", str(fresh), "--quick", "--quiet", "--only", "4"]) == 0
