@@ -642,6 +642,8 @@ def _s6_root_locus(ctx: _Context) -> dict:
                          "poles_L0": p0, "poles_Lopt": p1}
     probes = []
     for name in (("none",) if ctx.settings.quick else _FILTERS):
+        if not math.isfinite(sampled[name]):
+            continue  # stable at every gain searched: nothing to bracket
         for factor in (0.9, 1.1):
             pr = _stability_probe(ctx, factor * sampled[name], name)
             probes.append([plots.FILTER_LABELS[name], factor, pr["gain"],
