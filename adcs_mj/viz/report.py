@@ -398,8 +398,10 @@ def _s1_impact(ctx: _Context) -> dict:
     trans = sorted((m for m in hda_modes(cfg) if m.kind == "translation"),
                    key=lambda m: m.natural_freq_hz)
     panels, rows = [], []
-    # The x-y coupling splits translation into a pair: x+y and x-y each pick one.
-    for test, mode in zip(ident.translation, trans, strict=True):
+    # The x-y coupling splits translation into a pair: x+y and x-y each pick one
+    # (which one depends on the sign of the coupling: pair each test with the nearest).
+    for test in ident.translation:
+        mode = min(trans, key=lambda m, t=test: abs(m.damped_freq_hz - t.fd_hz))
         panels.append(_impact_panel(test, f"x tap {test.impulse:g} N s at the mount centre, "
                                     f"signal {test.signal_name}", mode.damped_freq_hz,
                                     mode.damping_ratio))
