@@ -571,7 +571,7 @@ def plot_seeks(pairs: Sequence, *, band_tracks: float = 0.1, error_window_tracks
         coil current (A).
     """
     with _styled():
-        fig, ax = _figure(2, len(pairs), size=(3.7 * len(pairs), 5.4), sharex="col")
+        fig, ax = _figure(2, len(pairs), size=(max(3.7 * len(pairs), 7.0), 5.4), sharex="col")
         for c, (title, *runs) in enumerate(pairs):
             for k, res in enumerate(runs):
                 t = res.signals["time_s"] * 1e3
@@ -590,8 +590,8 @@ def plot_seeks(pairs: Sequence, *, band_tracks: float = 0.1, error_window_tracks
             ax[1, c].set_xlabel("time, ms")
         ax[0, 0].set_ylabel("track error, tracks")
         ax[1, 0].set_ylabel("coil current, A")
-        fig.suptitle(f"Seeks with the frame bolted rigidly: error near the target "
-                     f"(\u00b1{band_tracks:g} track band) and motor current")
+        fig.suptitle(f"Seeks, frame bolted rigidly: track error near the target "
+                     f"(\u00b1{band_tracks:g} track band) and coil current")
         return finish(fig, out)
 
 
