@@ -361,6 +361,14 @@ def _fonts(size_px: int):
         return f, f
 
 
+def _fit(font, width_px: float, texts: Sequence[str]) -> str:
+    """The first of ``texts`` that fits in ``width_px`` with ``font`` (else the last)."""
+    for text in texts:
+        if font.getlength(text) <= width_px:
+            return text
+    return texts[-1]
+
+
 def _fmt_factor(x: float) -> str:
     return f"{x:.0f}" if x >= 10 or x == int(x) else f"{x:.3g}"
 
@@ -401,11 +409,14 @@ class _Strip:
             x = float(self._x(np.array([v]))[0])
             d.line([(x, self.y1), (x, self.y1 + 3)], fill=_FG)
             d.text((x, self.y1 + 4), f"{v:g}", font=font, fill=_FG, anchor="mt")
-        d.text((self.x1, self.y1 + 4), "ms", font=font, fill=_FG, anchor="rt")
         d.rectangle([self.x0, self.y0, self.x1, self.y1], outline=(110, 115, 125))
-        d.text((self.x0, 3), f"track position error (PES), tracks - clipped at "
-               f"\u00b1{self.ylim:g}; green band: settle \u00b1{self.settle:g}",
-               font=font, fill=_FG)
+        lim, band = f"\u00b1{self.ylim:g}", f"\u00b1{self.settle:g}"
+        title = _fit(font, self.x1 - self.x0, [
+            f"track position error (PES), tracks, vs time, ms - clipped at {lim}; "
+            f"green band: settle {band}",
+            f"PES (tracks) vs time (ms), clipped at {lim}; band: settle {band}",
+            f"PES, tracks, vs ms; band {band}"])
+        d.text((self.x0, 3), title, font=font, fill=_FG)
         self.background = img
 
     def _x(self, t_ms):
@@ -683,6 +694,9 @@ def _check_timing(fps, slowmo) -> None:
 
 
 def _default_label(result: SimulationResult) -> str:
+    ol = result.scenario.open_loop
+    if ol is not None:
+        return f"open-loop seek current \u00b1{ol.amp_a:g} A, {ol.seek_s * 1e3:g} ms"
     if result.gain == 0:
         return "without ADCS (L = 0)"
     lopt = result.config.l_opt
@@ -734,9 +748,13 @@ class _Composer:
         self.bufs = {w: np.empty((self.view_h, w, 3), np.uint8) for w in self.scenes}
         self.strip = _Strip(width, strip_h, results, self.span_s, self.font, self.bold)
         self.settle_ms = [r.metrics.get("settle_ms") for r in results]
-        self.factors = (f"HDA motion \u00d7{_fmt_factor(self.ex.hda)}   head offset from "
-                        f"track \u00d7{_fmt_factor(self.ex.head)}   slow motion "
-                        f"\u00d7{_fmt_factor(self.slowmo)}")
+        g, a, k = (f"\u00d7{_fmt_factor(v)}" for v in (self.ex.hda, self.ex.head, self.slowmo))
+        self.factors = f"HDA motion {g}, head offset from track {a}, slow motion {k}"
+        room = width - 28 - self.bold.getlength("t = 000.00 ms")
+        self.factors_short = _fit(self.font, room, [
+            f"HDA motion {g}   head offset from track {a}   slow motion {k}",
+            f"HDA {g} \u00b7 head offset {a} \u00b7 slow motion {k}",
+            f"HDA {g} \u00b7 head {a} \u00b7 slow {k}"])
 
     def close(self) -> None:
         for sc in self.scenes.values():
@@ -775,21 +793,24 @@ class _Composer:
             d.text((x, 8 + self.big.size), note, font=self.font, fill=_FG, **outline)
             sc = self.scenes[self.xs[i + 1] - self.xs[i]]
             ix, iy = sc.inset_origin
-            d.text((self.xs[i] + ix + 3, iy + 1), "at the heads", font=self.small,
-                   fill=(20, 20, 20))
-            d.text((self.xs[i] + ix + 3, iy + sc.inset - 1), "thin lines: \u00b11 track",
-                   font=self.small, fill=(20, 20, 20), anchor="ld")
+            if self.small.getlength("thin lines: \u00b11 track") <= sc.inset - 6:
+                d.text((self.xs[i] + ix + 3, iy + 1), "at the heads", font=self.small,
+                       fill=(20, 20, 20))
+                d.text((self.xs[i] + ix + 3, iy + sc.inset - 1),
+                       "thin lines: \u00b11 track", font=self.small, fill=(20, 20, 20),
+                       anchor="ld")
         yb = self.view_h + self.info_h // 2
         d.text((8, yb), f"t = {t_s * 1e3:6.2f} ms", font=self.bold, fill=_FG, anchor="lm")
-        d.text((self.width - 8, yb), self.factors, font=self.font, fill=_FG, anchor="rm")
+        d.text((self.width - 8, yb), self.factors_short, font=self.font, fill=_FG,
+               anchor="rm")
         return np.asarray(img)
 
     def write(self, out_path: Path, quiet: bool) -> Path:
         """Encode every frame to ``out_path`` (H.264 MP4, atomically)."""
         progress = Progress("render", total=len(self.t_frames), quiet=quiet,
-                            min_interval_s=1.0)
+                            min_interval_s=3.0)
         progress.log(f"{len(self.t_frames)} frames of {self.width}x{self.height} at "
-                     f"{self.fps:g} fps ({self.factors.replace('   ', ', ')}) -> {out_path}")
+                     f"{self.fps:g} fps ({self.factors}) -> {out_path}")
         _ensure_ffmpeg()
 
         def write(tmp):

@@ -1,0 +1,141 @@
+"""``adcs-mj render WHAT``: headless videos of the drive (H.264 MP4).
+
+- ``windup``: a servo seek of ``--tracks`` tracks, the HDA winding up on its mounts as
+  the heads arrive; ``--compare`` shows it without ADCS (L = 0) and with ADCS side by
+  side, at the same simulated time.
+- ``vibration``: sinusoidal frame vibration while the heads follow a track; with
+  ``--compare`` likewise without and with ADCS.
+
+The motions are exaggerated and slowed down by the factors printed on every frame
+(see :mod:`adcs_mj.viz.video`).
+"""
+
+from __future__ import annotations
+
+import time
+
+from adcs_mj.cli.simulate import config_for_run
+from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ScenarioError
+
+NAME = "render"
+HELP = "headless video of a seek's wind-up or a vibration, optionally without | with ADCS"
+
+__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "run", "summary"]
+
+#: What ``render`` can show.
+WHAT = ("windup", "vibration")
+
+
+def add_arguments(p) -> None:
+    p.add_argument("what", choices=list(WHAT), metavar="WHAT",
+                   help=f"what to show: {', '.join(WHAT)}")
+    p.add_argument("--out", required=True, metavar="FILE.mp4", help="the video to write")
+    p.add_argument("--compare", action="store_true",
+                   help="side by side: without ADCS (L = 0) | with ADCS (L = --gain)")
+    p.add_argument("--tracks", type=float, default=400.0, metavar="N",
+                   help="windup: seek length, tracks (default 400)")
+    p.add_argument("--frame", choices=["rigid", "mounted"], default="rigid",
+                   help="windup: frame bolted to a plate (default) or on its joints")
+    p.add_argument("--axis", choices=["x", "y", "theta"], default="x",
+                   help="vibration: axis of the frame acceleration")
+    p.add_argument("--freq", type=float, default=80.0, metavar="HZ",
+                   help="vibration: frequency, Hz (default 80)")
+    p.add_argument("--amp", type=float, default=0.5, metavar="A",
+                   help="vibration: amplitude, g for x/y, rad/s^2 for theta (default 0.5)")
+    p.add_argument("--gain", default="opt", metavar="{opt,FLOAT}",
+                   help="ADCS gain L of the (second) run (default opt = L_opt)")
+    p.add_argument("--filter", default=None, choices=["none", "lp200", "lp400"],
+                   help="ADCS sensor filter (default: the configuration's)")
+    p.add_argument("--slowmo", type=float, default=None, metavar="K",
+                   help="slow-motion factor (default: the run plays in 2.4-6 s)")
+    p.add_argument("--exaggerate", type=float, default=None, metavar="G",
+                   help="factor on the HDA's motion relative to the frame (default automatic)")
+    p.add_argument("--head-exaggerate", type=float, default=None, metavar="A",
+                   help="factor on the heads' offset from the track (default automatic)")
+    p.add_argument("--width", type=int, default=640, metavar="W", help="pixels (even)")
+    p.add_argument("--height", type=int, default=480, metavar="H", help="pixels (even)")
+    p.add_argument("--fps", type=float, default=30.0, metavar="FPS")
+    p.add_argument("--camera", default="auto",
+                   help="auto (framing the drive) or a camera of scene.xml: top, "
+                        "perspective, closeup")
+    p.add_argument("--duration", type=float, default=None, metavar="S",
+                   help="simulated time, s (default: chosen per scenario)")
+    p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed")
+    p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
+                   help="servo sample rate, Hz")
+    p.add_argument("--timestep", type=float, default=None, metavar="S",
+                   help="physics timestep, s")
+
+
+def _scenario(args, cfg: DriveConfig):
+    from adcs_mj.simulation import scenarios
+
+    if args.what == "windup":
+        return scenarios.seek(args.tracks, frame=args.frame, duration_s=args.duration)
+    return scenarios.vibration(args.axis, args.freq, args.amp, duration_s=args.duration,
+                               max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.simulation.simulator import Simulator
+    from adcs_mj.viz import video
+    from adcs_mj.viz.gl import select_backend
+
+    if not args.out.lower().endswith(".mp4"):
+        raise ScenarioError("--out", args.out, "a file name ending in .mp4")
+    wall0 = time.perf_counter()
+    cfg = config_for_run(cfg, args)
+    scn = _scenario(args, cfg)
+    filt = args.filter or cfg.sensor.filter
+    backend = select_backend()  # fail early, before simulating, if nothing can render
+    gains = [0.0, args.gain] if args.compare else [args.gain]
+    runs = [Simulator(cfg, scn, gain=g, filter=filt, seed=args.seed, quiet=args.quiet).run()
+            for g in gains]
+    opts = dict(exaggerate=args.exaggerate, head_exaggerate=args.head_exaggerate,
+                slowmo=args.slowmo, fps=args.fps)
+    plan = video.video_plan(runs, **opts)
+    render_opts = dict(opts, width=args.width, height=args.height, camera=args.camera,
+                       quiet=args.quiet)
+    if args.compare:
+        path = video.render_comparison(runs, None, args.out, **render_opts)
+    else:
+        path = video.render_result(runs[0], args.out, **render_opts)
+    keys = ("pes_peak_tracks", "pes_rms_tracks", "arrival_ms", "settle_ms",
+            "pes_peak_after_arrival_tracks", "pes_amplitude_tracks", "hda_theta_peak_rad")
+    return {
+        "what": args.what,
+        "out": str(path),
+        "compare": bool(args.compare),
+        "backend": backend,
+        "width": args.width,
+        "height": args.height,
+        **plan.record(),
+        "filter": filt,
+        "scenario_options": scn.options,
+        "runs": [{"gain": r.gain, **{k: r.metrics[k] for k in keys if k in r.metrics}}
+                 for r in runs],
+        "wall_time_s": time.perf_counter() - wall0,
+    }
+
+
+def summary(rec: dict) -> str:
+    lines = [f"wrote {rec['out']}: {rec['frames']} frames {rec['width']}x{rec['height']} at "
+             f"{rec['fps']:g} fps ({rec['video_s']:.1f} s of video for {rec['span_ms']:.1f} ms "
+             f"simulated), back-end {rec['backend']}",
+             f"  HDA motion x{rec['exaggerate']:g}, head offset from track "
+             f"x{rec['head_exaggerate']:g}, slow motion x{rec['slowmo']:g}"]
+    for r in rec["runs"]:
+        line = f"  L = {r['gain']:.4g}: "
+        if "settle_ms" in r:
+            peak = r.get("pes_peak_after_arrival_tracks")
+            line += "never arrives" if peak is None else f"PES peak after arrival {peak:.4g} tracks"
+            line += ", does not settle" if r["settle_ms"] is None else \
+                f", settles at {r['settle_ms']:.2f} ms"
+        elif "pes_amplitude_tracks" in r:
+            line += f"steady PES amplitude {r['pes_amplitude_tracks']:.4g} tracks"
+        else:
+            line += f"PES peak {r['pes_peak_tracks']:.4g} tracks"
+        lines.append(line)
+    lines.append(f"  {rec['wall_time_s']:.1f} s wall time")
+    return "\n".join(lines)
