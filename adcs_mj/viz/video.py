@@ -412,7 +412,7 @@ class _Strip:
         d.rectangle([self.x0, self.y0, self.x1, self.y1], outline=(110, 115, 125))
         lim, band = f"\u00b1{self.ylim:g}", f"\u00b1{self.settle:g}"
         title = _fit(font, self.x1 - self.x0, [
-            f"track position error (PES), tracks, vs time, ms - clipped at {lim}; "
+            f"track position error (PES) in tracks vs time in ms; clipped at {lim}, "
             f"green band: settle {band}",
             f"PES (tracks) vs time (ms), clipped at {lim}; band: settle {band}",
             f"PES, tracks, vs ms; band {band}"])
