@@ -1,0 +1,47 @@
+"""``adcs-mj bench``: step cost of bare MuJoCo, the controlled Simulator and the batched engine."""
+
+from __future__ import annotations
+
+from adcs_mj.config import DriveConfig
+
+NAME = "bench"
+HELP = ("benchmark: microseconds per physics step of bare mj_step, the controlled "
+        "simulator and the batched engine, and their ratios")
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary"]
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--duration", type=float, default=0.1, metavar="S",
+                   help="simulated time of every run, s (default 0.1)")
+    p.add_argument("--worlds", type=int, default=256, metavar="N",
+                   help="drives in the batched run (default 256)")
+    p.add_argument("--threads", type=int, default=None, metavar="N",
+                   help="rollout threads of the batched run (default: every core)")
+    p.add_argument("--repeats", type=int, default=5, metavar="N",
+                   help="repeats of the raw and controlled runs, median reported (default 5)")
+    p.add_argument("--batched-repeats", type=int, default=3, metavar="N",
+                   help="repeats of the batched run (default 3)")
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.scale.bench import run_bench
+
+    return run_bench(cfg, duration_s=args.duration, worlds=args.worlds, threads=args.threads,
+                     repeats=args.repeats, batched_repeats=args.batched_repeats,
+                     quiet=args.quiet)
+
+
+def summary(rec: dict) -> str:
+    return "\n".join([
+        f"{rec['duration_s']:g} s simulated, h = {rec['timestep_s']:g} s "
+        f"({rec['integrator']}), {rec['steps_per_sample']} steps per servo sample; "
+        f"medians of {rec['repeats']} (batched {rec['batched_repeats']}) repeats",
+        f"  raw mj_step          {rec['raw_step_us']:8.3f} us per physics step",
+        f"  controlled simulator {rec['controlled_step_us']:8.3f} us   "
+        f"ratio {rec['controlled_ratio']:.3f}",
+        f"  batched, {rec['worlds']} worlds, {rec['threads']} threads "
+        f"{rec['batched_world_step_us']:8.3f} us per world   ratio {rec['batched_ratio']:.3f}",
+        f"  on {rec['machine']['cpu_count']} cores, mujoco {rec['versions']['mujoco']}; "
+        f"bench took {rec['bench_wall_s']:.1f} s",
+    ])

@@ -1,0 +1,222 @@
+"""``adcs-mj sweep``: grids and Monte Carlo studies of many drives on the batched engine."""
+
+from __future__ import annotations
+
+import argparse
+
+from adcs_mj.config import DriveConfig, config_to_dict
+from adcs_mj.errors import ScenarioError
+
+NAME = "sweep"
+HELP = ("sweep drive parameters, gains and scenario options over a grid or a seeded "
+        "Monte Carlo (chunked, resumable, local processes or Dask)")
+
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status", "build_spec"]
+
+EPILOG = """\
+factors (NAME):
+  gain          ADCS gain L: a number, opt (each drive's own L_opt) or nominal
+                (L_opt of the un-varied drive, what production programs into every unit)
+  filter        sensor filter: none, lp200, lp400 or a corner in Hz
+  scenario options, by scenario:
+                vibration: axis, freq, amp, duration
+                seek: tracks, frame, duration, settle_tracks
+                shock: axis, amp, duration_ms, duration
+                impulse: axis, amp, at_x, at_y, time, duration, frame
+  any configuration field by its dotted TOML name (hda.mass_kg, sensor.gain_error, ...),
+  or an alias: I_act, K_t, gain_error, sample_rate, timestep
+
+grid (--grid NAME=SPEC, repeatable; the product of all, the last varying fastest):
+  V1,V2,...            listed values (numbers may be fractions: 0.05/3)
+  START:STOP:N         N evenly spaced numbers, both ends included
+
+Monte Carlo (--mc N with --vary NAME=DIST, repeatable; --seed S):
+  normal:MEAN:SD[:LO:HI]   normal, optionally truncated to [LO, HI] (redrawn)
+  uniform:LO:HI            uniform
+  tol:T[:uniform]          nominal x (1 + e): e normal with 3 sigma = T, truncated
+                           at +-T (default), or uniform on +-T
+  choice:V1,V2,...         one of the values, equally likely
+  Sample j draws from SeedSequence(S, spawn_key=(j, 0)); each grid point is crossed
+  with the same N samples. Same seed, same table, whatever the executor or chunking.
+
+improvement factor = error without ADCS / error with ADCS, same drive:
+  vibration  pes_amplitude_tracks (steady-state amplitude at the drive frequency)
+  seek       pes_rms_post_arrival_tracks (RMS track error over 20 ms starting 2 ms
+             after the heads arrive)
+  shock, impulse  pes_peak_tracks
+
+built-in study:
+  --study tolerances [--mc 1000]   accelerometer sensitivity +-5 %, I_act and K_t
+                                   +-3 % (normal, 3 sigma = tolerance, truncated),
+                                   nominal gain, on the 80 Hz vibration and the
+                                   400-track seek: yield of drives keeping >= 5x
+
+output in DIR: table.csv, table.npz, sweep.json, plots/*.png, chunks/ (one file per
+finished chunk; rerun the same command, or add --resume, to finish an interrupted
+sweep). Exit status 1 if a chunk failed on every attempt (it is reported with its
+parameters; the other chunks are kept).
+
+examples:
+  adcs-mj sweep --scenario vibration --grid gain=0,opt --grid freq=40,80 --out /tmp/g
+  adcs-mj sweep --scenario vibration --set duration=0.1 --mc 200 --seed 1 \\
+      --vary sensor.gain_error=normal:0:0.05/3 --vary K_t=tol:0.03 --out /tmp/mc
+  adcs-mj sweep --study tolerances --mc 1000 --out /tmp/tol
+"""
+
+
+def add_arguments(p) -> None:
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = EPILOG
+    p.add_argument("--scenario", default=None,
+                   choices=["vibration", "seek", "shock", "impulse"],
+                   help="what every drive is subjected to")
+    p.add_argument("--study", default=None, choices=["tolerances"],
+                   help="a built-in study instead of --scenario (see below)")
+    p.add_argument("--grid", action="append", default=[], metavar="NAME=SPEC",
+                   help="a grid factor (repeatable)")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                   help="a fixed setting, not a factor (repeatable)")
+    p.add_argument("--mc", type=int, default=None, metavar="N",
+                   help="Monte Carlo samples (per grid point); the study's default 1000")
+    p.add_argument("--vary", action="append", default=[], metavar="NAME=DIST",
+                   help="a Monte Carlo factor (repeatable)")
+    p.add_argument("--seed", type=int, default=0, metavar="S", help="sweep seed (default 0)")
+    p.add_argument("--metric", default=None, metavar="NAME",
+                   help="error measure of the improvement factor (default per scenario)")
+    p.add_argument("--no-reference", action="store_true",
+                   help="skip the runs without ADCS (no improvement factor)")
+    p.add_argument("--reference-timestep", type=float, default=None, metavar="S",
+                   help="physics step of the runs without ADCS (default the drive's)")
+    p.add_argument("--threshold", type=float, default=None, metavar="X",
+                   help="--study: improvement that passes (default 5)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--executor", default="processes", choices=["processes", "threads"],
+                   help="local processes (default) or one process with rollout threads")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="processes, threads or local Dask workers (default every core)")
+    p.add_argument("--dask", default=None, metavar="local|tcp://HOST:PORT",
+                   help="run the chunks on Dask: start a LocalCluster or join a scheduler")
+    p.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                   help="drives per chunk (default ~4 chunks per worker, at most 64)")
+    p.add_argument("--retries", type=int, default=2, metavar="N",
+                   help="further attempts of a failing chunk (default 2)")
+    p.add_argument("--resume", action="store_true",
+                   help="finish the interrupted sweep in DIR (rerunning does it too)")
+    p.add_argument("--restart", action="store_true",
+                   help="discard earlier results in DIR and start over")
+    p.add_argument("--no-plots", action="store_true", help="write no plots")
+
+
+def build_spec(args, cfg: DriveConfig):
+    """The :class:`~adcs_mj.scale.spec.SweepSpec` of a ``--scenario`` command line."""
+    from adcs_mj.scale.spec import SweepSpec, parse_grid, parse_set, parse_vary
+    from adcs_mj.scale.sweep import metric_columns
+
+    scn = args.scenario
+    if scn is None:
+        raise ScenarioError("--scenario", None, "one of vibration, seek, shock, impulse "
+                            "(or --study tolerances)")
+    if args.vary and args.mc is None:
+        raise ScenarioError("--vary", args.vary[0], "a Monte Carlo: add --mc N")
+    metric = args.metric
+    if metric is not None and metric not in metric_columns(scn):
+        raise ScenarioError("--metric", metric, f"one of {list(metric_columns(scn))}")
+    fixed = dict(parse_set(t, scn) for t in args.set)
+    return SweepSpec(
+        scn, config_to_dict(cfg), fixed=fixed,
+        grid=tuple(parse_grid(t, scn) for t in args.grid),
+        vary=tuple(parse_vary(t, scn) for t in args.vary),
+        mc=1 if args.mc is None else args.mc, seed=args.seed,
+        reference=not args.no_reference,
+        reference_timestep_s=args.reference_timestep, metric=metric or "")
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.scale.executors import make_executor
+    from adcs_mj.scale.sweep import Sweep, study_tolerances
+
+    if args.study is not None:
+        for opt, val in (("--scenario", args.scenario), ("--grid", args.grid),
+                         ("--vary", args.vary), ("--set", args.set),
+                         ("--metric", args.metric)):
+            if val:
+                raise ScenarioError(opt, val, f"nothing with --study {args.study} "
+                                    "(the study fixes its own cases and distributions)")
+        mc = 1000 if args.mc is None else args.mc
+        if mc < 1:
+            raise ScenarioError("--mc", mc, "a whole number of drives >= 1")
+        if args.seed < 0:
+            raise ScenarioError("--seed", args.seed, "an integer >= 0")
+        executor = make_executor(args.executor, workers=args.workers, dask=args.dask)
+        try:
+            return study_tolerances(cfg, mc=mc, seed=args.seed, out_dir=args.out,
+                                    executor=executor, chunk_size=args.chunk_size,
+                                    retries=args.retries, restart=args.restart,
+                                    resume=args.resume, threshold=args.threshold,
+                                    quiet=args.quiet)
+        finally:
+            executor.close()
+    if args.threshold is not None:
+        raise ScenarioError("--threshold", args.threshold, "only with --study")
+    spec = build_spec(args, cfg)
+    from adcs_mj.scale.spec import plan_rows, validate_rows
+
+    validate_rows(spec, plan_rows(spec))  # bad values fail before any worker starts
+    executor = make_executor(args.executor, workers=args.workers, dask=args.dask)
+    try:
+        return Sweep(spec, args.out, executor=executor, chunk_size=args.chunk_size,
+                     retries=args.retries, restart=args.restart, resume=args.resume,
+                     plots=not args.no_plots, quiet=args.quiet).run()
+    finally:
+        executor.close()
+
+
+def exit_status(rec: dict) -> int:
+    """1 if any chunk failed on every attempt, else 0."""
+    if "study" in rec:
+        return int(any(c["failed_chunks"] for c in rec["cases"].values()))
+    return int(bool(rec["failed_chunks"]))
+
+
+def _pct(x) -> str:
+    return "-" if x is None else f"{100 * x:.1f} %"
+
+
+def _fmt(q: dict) -> str:
+    if not q:
+        return "-"
+    return (f"min {q['min']:.3g}, 5 % {q['p05']:.3g}, median {q['median']:.3g}, "
+            f"95 % {q['p95']:.3g}, max {q['max']:.3g}")
+
+
+def _failed_lines(failed: list) -> list[str]:
+    return [f"  FAILED rows {f['rows'][0]}-{f['rows'][1]} after {f['attempts']} attempts: "
+            f"{f['error']}\n    parameters: {f['params']}" for f in failed]
+
+
+def summary(rec: dict) -> str:
+    if "study" in rec:
+        lines = [f"tolerance study: {rec['drives']} drives (seed {rec['seed']}), "
+                 f"pass = improvement >= {rec['threshold']:g}x, {rec['wall_s']:.1f} s"]
+        for name, c in rec["cases"].items():
+            lines.append(f"  {name}: yield {_pct(rec['yield'][name])}; improvement "
+                         f"{_fmt(c['improvement'])}")
+            lines += _failed_lines(c["failed_chunks"])
+        lines.append(f"  both cases: yield {_pct(rec['yield']['both'])}")
+        for k, v in rec.get("reference_timestep_check", {}).items():
+            lines.append(f"  reference runs at {rec['settings']['reference_timestep_s']:g} s "
+                         f"({k}): error without ADCS within {v['max_rel_change']:.2g} "
+                         f"relative of the {rec['settings']['timestep_s']:g} s runs")
+        return "\n".join(lines)
+    lines = [f"sweep {rec['scenario']}: {rec['rows']} drives, {rec['ok']} ok, "
+             f"{rec['diverged']} diverged, {rec['failed']} failed; {rec['chunks_run']} "
+             f"chunks run, {rec['chunks_reused']} reused; {rec['wall_s']:.1f} s",
+             f"  error with ADCS ({rec['metric']}): {_fmt(rec['error_with'])}"]
+    if "improvement" in rec:
+        lines.append(f"  improvement: {_fmt(rec['improvement'])}")
+        lines.append("  yield: " + ", ".join(f">= {k} {_pct(v)}"
+                                             for k, v in rec["yield"].items()))
+    lines += _failed_lines(rec["failed_chunks"])
+    lines.append(f"  wrote {rec['files']['table_csv']}, {rec['files']['table_npz']}, "
+                 f"{len(rec['files'].get('plots', []))} plots")
+    return "\n".join(lines)

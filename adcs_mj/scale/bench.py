@@ -1,0 +1,181 @@
+"""The step-cost benchmark: bare MuJoCo, the controlled Simulator, the batched engine.
+
+Measured in one run on one drive and one scenario (default: the shipped drive under
+80 Hz, 0.5 g frame x vibration with ADCS at ``L_opt`` and no filter -- servo, ADCS and
+frame drive all active), each as wall-clock microseconds per physics step:
+
+``raw_step_us``
+    ``mj_step(m, d, N)`` called once per servo sample (N = physics steps per sample)
+    on the Simulator's own model, from the run's initial state, nothing else in the
+    loop: the floor any controlled simulation in Python stands on. The controls are
+    held at the controlled run's last commands (coil current, frame drive): MuJoCo's
+    step is measurably (~5 %) cheaper with every control at zero, which would charge
+    the physics' own extra work to the controller. ``raw_zero_input_step_us`` is the
+    same loop with zero controls, for reference.
+``controlled_step_us``
+    ``Simulator(...).run()`` -- servo, ADCS, frame drive, logging, divergence checks,
+    signals and metrics -- over the same simulated time.
+``batched_world_step_us``
+    ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
+    no two worlds are alike) on ``threads`` rollout threads, wall time per world per
+    physics step.
+
+Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``.
+Each figure is the median of its repeats; the single-world repeats are interleaved
+(raw, controlled, raw, ...) so that other load on the machine hits both alike. Set-up
+(model compilation) is outside every timing.
+
+This is a benchmark, not a test: the machine's load moves the figures by tens of
+percent; the tests check only that the report is complete and self-consistent.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+
+import mujoco
+import numpy as np
+
+from adcs_mj.config import DriveConfig, default_config
+from adcs_mj.errors import ScenarioError
+from adcs_mj.provenance import machine_info, package_versions
+from adcs_mj.simulation import scenarios
+from adcs_mj.simulation.simulator import Simulator, sample_count, set_initial_state
+
+__all__ = ["run_bench", "BENCH_KEYS", "bench_scenario"]
+
+#: Keys every report has (besides the per-repeat lists ``*_samples_us``).
+BENCH_KEYS = ("raw_step_us", "controlled_step_us", "controlled_ratio",
+              "batched_world_step_us", "batched_ratio", "worlds", "threads",
+              "duration_s", "timestep_s", "steps_per_sample", "sample_rate_hz", "repeats",
+              "batched_repeats", "scenario", "machine", "versions", "bench_wall_s")
+
+
+def bench_scenario(duration_s: float) -> scenarios.Scenario:
+    """The benchmark's scenario: 80 Hz, 0.5 g frame x vibration for ``duration_s``."""
+    return scenarios.vibration("x", 80.0, 0.5, duration_s=duration_s)
+
+
+def _positive_int(option: str, value, least: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        raise ScenarioError(option, value, f"an integer >= {least}")
+    return int(value)
+
+
+def _raw_once(sim: Simulator, ctrl: np.ndarray) -> float:
+    """Seconds for the bare ``mj_step(m, d, N)`` loop over the run's samples."""
+    plant = sim.plant
+    set_initial_state(plant, sim.scenario, sim.t_s)
+    m, d = plant.model, plant.data
+    d.ctrl[:] = ctrl
+    nstep, step = sim.cfg.steps_per_sample, mujoco.mj_step
+    t0 = time.perf_counter()
+    for _ in range(sim.n_samples):
+        step(m, d, nstep)
+    return time.perf_counter() - t0
+
+
+def _controlled_once(sim: Simulator) -> float:
+    t0 = time.perf_counter()
+    sim.run()
+    return time.perf_counter() - t0
+
+
+def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds: int = 256,
+              threads: int | None = None, repeats: int = 5, batched_repeats: int = 3,
+              quiet: bool = True) -> dict:
+    """Measure the three step costs and their ratios (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : DriveConfig, optional
+        The drive; default the shipped one.
+    duration_s : float
+        Simulated time of every run, s.
+    worlds : int
+        Drives in the batched run.
+    threads : int, optional
+        Rollout threads of the batched run; default ``os.cpu_count()``.
+    repeats : int
+        Repeats of the raw and controlled runs (median reported).
+    batched_repeats : int
+        Repeats of the batched run (each costs ``worlds`` times a controlled run).
+    quiet : bool
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        :data:`BENCH_KEYS` plus ``raw_samples_us``, ``controlled_samples_us``,
+        ``batched_samples_us`` (every repeat) and ``physics_steps``.
+    """
+    from adcs_mj.progress import Progress
+    from adcs_mj.scale.batch import BatchSimulator, World
+
+    wall0 = time.perf_counter()
+    cfg = cfg or default_config()
+    repeats = _positive_int("--repeats", repeats)
+    batched_repeats = _positive_int("--batched-repeats", batched_repeats)
+    worlds = _positive_int("--worlds", worlds)
+    threads = _positive_int("--threads", (os.cpu_count() or 1) if threads is None else threads)
+    scn = bench_scenario(duration_s)
+    n = sample_count(cfg, scn)
+    steps = n * cfg.steps_per_sample
+
+    progress = Progress("bench", total=2 * repeats + batched_repeats, quiet=quiet,
+                        min_interval_s=0.0)
+    sim = Simulator(cfg, scn, gain="opt")
+    _controlled_once(sim)  # warm caches and imports outside the timings
+    # MuJoCo's step costs ~5 % less with all controls at zero than with the motors
+    # driven; the raw loop holds the controlled run's last commands so that both do
+    # the same physics work (the zero-input figure is reported too)
+    held = sim.plant.data.ctrl.copy()
+    zero = np.zeros_like(held)
+    raw, raw0, ctl = [], [], []
+    for _ in range(repeats):
+        raw.append(_raw_once(sim, held) / steps * 1e6)
+        raw0.append(_raw_once(sim, zero) / steps * 1e6)
+        progress.advance(note="raw")
+        ctl.append(_controlled_once(sim) / steps * 1e6)
+        progress.advance(note="controlled")
+
+    gains = np.linspace(0.0, cfg.l_opt, worlds) if worlds > 1 else np.array([cfg.l_opt])
+    batch = BatchSimulator([World(cfg, scn, gain=float(g)) for g in gains], threads=threads,
+                           signals="metrics")
+    bat = []
+    for _ in range(batched_repeats):
+        t0 = time.perf_counter()
+        out = batch.run()
+        bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
+        progress.advance(note=f"batched, {worlds} worlds")
+    progress.finish()
+
+    raw_us, ctl_us, bat_us = (statistics.median(x) for x in (raw, ctl, bat))
+    return {
+        "raw_step_us": raw_us,
+        "raw_zero_input_step_us": statistics.median(raw0),
+        "raw_held_ctrl": held.tolist(),
+        "controlled_step_us": ctl_us,
+        "controlled_ratio": ctl_us / raw_us,
+        "batched_world_step_us": bat_us,
+        "batched_ratio": bat_us / raw_us,
+        "worlds": worlds,
+        "threads": threads,
+        "duration_s": scn.duration_s,
+        "timestep_s": cfg.simulation.timestep_s,
+        "integrator": cfg.simulation.integrator,
+        "steps_per_sample": cfg.steps_per_sample,
+        "sample_rate_hz": cfg.servo.sample_rate_hz,
+        "physics_steps": steps,
+        "repeats": repeats,
+        "batched_repeats": batched_repeats,
+        "raw_samples_us": raw,
+        "controlled_samples_us": ctl,
+        "batched_samples_us": bat,
+        "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},
+        "machine": machine_info(),
+        "versions": package_versions(),
+        "bench_wall_s": time.perf_counter() - wall0,
+    }

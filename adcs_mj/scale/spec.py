@@ -1,0 +1,603 @@
+"""What a sweep varies: the factors, their grid values or Monte Carlo distributions, and
+the plan of rows (one simulated drive each) they expand to.
+
+Factors
+-------
+A factor is named like an option of ``adcs-mj simulate``:
+
+- any configuration field by its dotted TOML name (``hda.mass_kg``,
+  ``sensor.gain_error``; see :func:`adcs_mj.config.config_fields`), or one of the
+  short aliases of :data:`ALIASES` (``I_act``, ``K_t``, ``gain_error``,
+  ``sample_rate``, ``timestep``);
+- a scenario option (:data:`SCENARIO_OPTIONS`: ``freq``, ``amp``, ``axis``,
+  ``duration`` for vibration; ``tracks``, ``frame`` for seeks; ...);
+- ``gain`` -- the ADCS gain L: a number, ``opt`` (this drive's own ``L_opt``, i.e. a
+  perfectly calibrated drive) or ``nominal`` (``L_opt`` of the un-varied drive, what a
+  production line programs into every unit);
+- ``filter`` -- the sensor filter: ``none``, ``lp200``, ``lp400`` or a corner in Hz.
+
+Grid values (``--grid NAME=SPEC``)
+----------------------------------
+``V1,V2,...`` (numbers, or words for word-valued factors), or ``START:STOP:N`` for N
+evenly spaced numbers from START to STOP inclusive. Numbers may be written as
+fractions (``0.05/3``). Several ``--grid`` options form their Cartesian product, the
+last one varying fastest.
+
+Monte Carlo distributions (``--mc N --vary NAME=DIST``)
+-------------------------------------------------------
+``normal:MEAN:SD``
+    normal distribution;
+``normal:MEAN:SD:LO:HI``
+    the same, truncated to [LO, HI] (values outside are drawn again: a part outside
+    its tolerance is rejected at incoming inspection);
+``uniform:LO:HI``
+    uniform on [LO, HI];
+``tol:T`` / ``tol:T:uniform``
+    a relative tolerance on the factor's nominal value v0: ``v0 (1 + e)`` with
+    ``e ~ normal(0, T/3)`` truncated to [-T, T] (3 sigma = tolerance), or
+    ``e ~ uniform(-T, T)``; needs v0 != 0 (for ``sensor.gain_error``, itself a
+    relative error with nominal 0, use ``normal:0:T/3:-T:T``);
+``choice:V1,V2,...``
+    one of the listed values, equally likely.
+
+Seeds
+-----
+Monte Carlo sample j draws its factor values from
+``numpy.random.default_rng(SeedSequence(seed, spawn_key=(j, 0)))``, in the order the
+``--vary`` options were given, and its sensor-noise seed from
+``SeedSequence(seed, spawn_key=(j, 1))``. A grid point is crossed with every sample
+(common random numbers: each grid point sees the same drives). Without ``--mc`` there is
+one sample, j = 0. So a row's parameters depend on the sweep seed and its own indices
+only -- never on chunking, executor or order of execution.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from adcs_mj.config import DriveConfig, config_fields, config_from_dict, with_overrides
+from adcs_mj.errors import ConfigError, ScenarioError
+from adcs_mj.simulation import scenarios
+
+__all__ = [
+    "ALIASES",
+    "SCENARIO_OPTIONS",
+    "SWEEP_SCENARIOS",
+    "DEFAULT_METRIC",
+    "Distribution",
+    "SweepSpec",
+    "Row",
+    "parse_assignment",
+    "parse_grid",
+    "parse_vary",
+    "parse_set",
+    "canonical_name",
+    "plan_rows",
+    "row_settings",
+    "build_scenario",
+    "resolve_row_gain",
+    "validate_rows",
+]
+
+#: Short names accepted for frequently swept configuration fields.
+ALIASES = {
+    "I_act": "actuator.inertia_kg_m2",
+    "K_t": "actuator.torque_constant_n_m_per_a",
+    "gain_error": "sensor.gain_error",
+    "sample_rate": "servo.sample_rate_hz",
+    "timestep": "simulation.timestep_s",
+}
+
+#: Scenario options per sweepable scenario: name -> (type, default). ``None`` defaults
+#: mean the scenario factory's own choice (e.g. the run length).
+SCENARIO_OPTIONS: dict[str, dict[str, tuple[type, Any]]] = {
+    "vibration": {"axis": (str, "x"), "freq": (float, 80.0), "amp": (float, 0.5),
+                  "duration": (float, None)},
+    "seek": {"tracks": (float, 1300.0), "frame": (str, "rigid"), "duration": (float, None),
+             "settle_tracks": (float, 0.1)},
+    "shock": {"axis": (str, "x"), "amp": (float, 5.0), "duration_ms": (float, 2.0),
+              "duration": (float, None)},
+    "impulse": {"axis": (str, "theta"), "amp": (float, 1e-4), "at_x": (float, 0.0),
+                "at_y": (float, 0.0), "time": (float, 0.002), "duration": (float, 0.1),
+                "frame": (str, "rigid")},
+}
+#: Scenarios a sweep can run (closed loop: the open-loop wind-up has no ADCS to judge).
+SWEEP_SCENARIOS = tuple(SCENARIO_OPTIONS)
+
+#: The error measure of each scenario (the numerator and denominator of the
+#: improvement factor). ``pes_rms_post_arrival_tracks`` is defined in
+#: :mod:`adcs_mj.scale.sweep`.
+DEFAULT_METRIC = {
+    "vibration": "pes_amplitude_tracks",
+    "seek": "pes_rms_post_arrival_tracks",
+    "shock": "pes_peak_tracks",
+    "impulse": "pes_peak_tracks",
+}
+
+_SPECIAL = ("gain", "filter")
+_WORD_GAINS = ("opt", "nominal")
+
+
+def canonical_name(name: str, scenario: str, option: str) -> str:
+    """The factor's canonical name (aliases resolved), or ScenarioError naming ``option``."""
+    name = name.strip()
+    name = ALIASES.get(name, name)
+    if name in _SPECIAL or name in SCENARIO_OPTIONS[scenario] or name in config_fields():
+        if config_fields().get(name) is tuple:
+            raise ScenarioError(option, name, "a scalar field (list-valued fields such as "
+                                "the lead coefficients cannot be swept)")
+        return name
+    raise ScenarioError(option, name, _allowed_names(scenario))
+
+
+def _allowed_names(scenario: str) -> str:
+    opts = ", ".join(SCENARIO_OPTIONS[scenario])
+    aliases = ", ".join(f"{k} ({v})" for k, v in ALIASES.items())
+    fields = ", ".join(k for k, t in config_fields().items() if t is not tuple)
+    return (f"gain, filter, a {scenario} option ({opts}), an alias ({aliases}) or a "
+            f"configuration field ({fields})")
+
+
+def _kind(name: str, scenario: str) -> str:
+    if name in _SPECIAL:
+        return name
+    if name in SCENARIO_OPTIONS[scenario]:
+        return "scenario"
+    return "config"
+
+
+def _is_word(name: str, scenario: str) -> bool:
+    """Whether a factor takes words (axis, frame, sensor.filter, ...) rather than numbers."""
+    if name in SCENARIO_OPTIONS[scenario]:
+        return SCENARIO_OPTIONS[scenario][name][0] is str
+    return config_fields().get(name) is str
+
+
+def _number(text: str, option: str, allowed: str) -> float:
+    """A finite number, possibly written as a fraction ``A/B``."""
+    t = text.strip()
+    try:
+        if "/" in t:
+            a, b = t.split("/")
+            value = float(a) / float(b)
+        else:
+            value = float(t)
+    except (ValueError, ZeroDivisionError):
+        raise ScenarioError(option, text, allowed) from None
+    if not math.isfinite(value):
+        raise ScenarioError(option, text, allowed)
+    return value
+
+
+def _value(name: str, text: str, scenario: str, option: str):
+    """One value of factor ``name`` parsed from text: a number, a word, or a gain word."""
+    t = text.strip()
+    if not t:
+        raise ScenarioError(option, text, f"a value for {name}")
+    if name == "gain":
+        if t in _WORD_GAINS:
+            return t
+        return _number(t, option, "a gain: 'opt', 'nominal' or a number >= 0")
+    if name == "filter":
+        try:
+            return _number(t, option, "")
+        except ScenarioError:
+            return t
+    if _is_word(name, scenario):
+        return t
+    return _number(t, option, f"a number for {name} (fractions such as 0.05/3 allowed)")
+
+
+def parse_assignment(text: str, option: str) -> tuple[str, str]:
+    """Split ``NAME=SPEC`` (ScenarioError naming ``option`` if there is no '=')."""
+    name, sep, rest = text.partition("=")
+    if not sep or not name.strip() or not rest.strip():
+        raise ScenarioError(option, text, "NAME=VALUE..., e.g. freq=40,80 or gain=0,opt")
+    return name.strip(), rest.strip()
+
+
+def parse_grid(text: str, scenario: str) -> tuple[str, tuple]:
+    """``NAME=V1,V2,...`` or ``NAME=START:STOP:N`` -> (canonical name, values)."""
+    name, rest = parse_assignment(text, "--grid")
+    name = canonical_name(name, scenario, "--grid")
+    if ":" in rest and "," not in rest:
+        parts = rest.split(":")
+        allowed = "START:STOP:N with numbers START, STOP and a whole N >= 2"
+        if len(parts) != 3 or _is_word(name, scenario):
+            raise ScenarioError("--grid", text, allowed)
+        lo, hi = (_number(p, "--grid", allowed) for p in parts[:2])
+        count = _number(parts[2], "--grid", allowed)
+        if count != int(count) or count < 2:
+            raise ScenarioError("--grid", text, allowed)
+        return name, tuple(float(v) for v in np.linspace(lo, hi, int(count)))
+    try:
+        values = tuple(_value(name, v, scenario, "--grid") for v in rest.split(","))
+    except ScenarioError as exc:
+        raise ScenarioError("--grid", text, f"{exc.allowed} ({exc.value!r} is not)") from None
+    if len(set(map(repr, values))) != len(values):
+        raise ScenarioError("--grid", text, "distinct values")
+    return name, values
+
+
+def parse_set(text: str, scenario: str) -> tuple[str, Any]:
+    """``NAME=VALUE`` -> (canonical name, value): a fixed setting, not a factor."""
+    name, rest = parse_assignment(text, "--set")
+    name = canonical_name(name, scenario, "--set")
+    try:
+        return name, _value(name, rest, scenario, "--set")
+    except ScenarioError as exc:
+        raise ScenarioError("--set", text, exc.allowed) from None
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """A Monte Carlo distribution of one factor (see the module docstring).
+
+    Attributes
+    ----------
+    kind : str
+        ``"normal"``, ``"uniform"``, ``"tol-normal"``, ``"tol-uniform"`` or ``"choice"``.
+    params : tuple
+        normal: (mean, sd[, lo, hi]); uniform: (lo, hi); tol-*: (T,); choice: values.
+    text : str
+        The specification as written.
+    """
+
+    kind: str
+    params: tuple
+    text: str
+
+    def draw(self, rng: np.random.Generator, nominal):
+        """One value. ``nominal`` is the factor's un-varied value (for ``tol``)."""
+        k, p = self.kind, self.params
+        if k == "choice":
+            return p[int(rng.integers(len(p)))]
+        if k == "uniform":
+            return float(rng.uniform(p[0], p[1]))
+        if k in ("tol-normal", "tol-uniform"):
+            t = p[0]
+            e = (float(rng.uniform(-t, t)) if k == "tol-uniform"
+                 else _truncated_normal(rng, 0.0, t / 3.0, -t, t, self.text))
+            return float(nominal) * (1.0 + e)
+        lo, hi = (p[2], p[3]) if len(p) == 4 else (-math.inf, math.inf)
+        return _truncated_normal(rng, p[0], p[1], lo, hi, self.text)
+
+    def describe(self) -> str:
+        """The distribution in words (for records and plots)."""
+        k, p = self.kind, self.params
+        if k == "normal":
+            tail = f", truncated to [{p[2]:g}, {p[3]:g}]" if len(p) == 4 else ""
+            return f"normal(mean {p[0]:g}, sd {p[1]:g}){tail}"
+        if k == "uniform":
+            return f"uniform[{p[0]:g}, {p[1]:g}]"
+        if k == "tol-normal":
+            return (f"nominal x (1 + e), e ~ normal(0, {p[0] / 3:g}) truncated to "
+                    f"+-{p[0]:g} (3 sigma = tolerance)")
+        if k == "tol-uniform":
+            return f"nominal x (1 + e), e ~ uniform[-{p[0]:g}, {p[0]:g}]"
+        return f"one of {list(p)}, equally likely"
+
+
+def _truncated_normal(rng, mean, sd, lo, hi, text) -> float:
+    for _ in range(10000):
+        x = float(rng.normal(mean, sd))
+        if lo <= x <= hi:
+            return x
+    raise ScenarioError("--vary", text, "a truncation interval holding some probability")
+
+
+_DIST_ALLOWED = ("normal:MEAN:SD[:LO:HI], uniform:LO:HI, tol:T[:normal|:uniform] or "
+                 "choice:V1,V2,... (numbers may be fractions such as 0.05/3)")
+
+
+def parse_vary(text: str, scenario: str) -> tuple[str, Distribution]:
+    """``NAME=DIST`` -> (canonical name, distribution); see the module docstring."""
+    name, rest = parse_assignment(text, "--vary")
+    name = canonical_name(name, scenario, "--vary")
+    kind, _, args = rest.partition(":")
+    if kind == "choice":
+        if not args:
+            raise ScenarioError("--vary", text, _DIST_ALLOWED)
+        values = tuple(_value(name, v, scenario, "--vary") for v in args.split(","))
+        return name, Distribution("choice", values, rest)
+    if _is_word(name, scenario) or name == "filter":
+        raise ScenarioError("--vary", text, "choice:V1,V2,... (a word-valued factor)")
+    parts = args.split(":") if args else []
+    nums = tuple(_number(v, "--vary", _DIST_ALLOWED) for v in parts
+                 if v not in ("normal", "uniform"))
+    if kind == "normal" and len(parts) in (2, 4):
+        if nums[1] <= 0 or (len(nums) == 4 and not nums[2] < nums[3]):
+            raise ScenarioError("--vary", text, "SD > 0 and LO < HI")
+        return name, Distribution("normal", nums, rest)
+    if kind == "uniform" and len(parts) == 2:
+        if not nums[0] < nums[1]:
+            raise ScenarioError("--vary", text, "LO < HI")
+        return name, Distribution("uniform", nums, rest)
+    if kind == "tol" and len(parts) in (1, 2):
+        shape = parts[1] if len(parts) == 2 else "normal"
+        if shape not in ("normal", "uniform") or not 0 < nums[0] < 1:
+            raise ScenarioError("--vary", text,
+                                "tol:T or tol:T:uniform with a relative tolerance 0 < T < 1")
+        return name, Distribution(f"tol-{shape}", nums[:1], rest)
+    raise ScenarioError("--vary", text, _DIST_ALLOWED)
+
+
+@dataclass(frozen=True)
+class Row:
+    """One simulated drive of a sweep.
+
+    Attributes
+    ----------
+    index : int
+        Row number in the table.
+    grid_index, mc_index : int
+        Indices of its grid point and Monte Carlo sample (0 when absent).
+    params : dict
+        Value of every factor (grid and varied), by canonical name.
+    seed : int
+        Seed of the sensor-noise streams.
+    """
+
+    index: int
+    grid_index: int
+    mc_index: int
+    params: dict
+    seed: int
+
+    def to_json(self) -> dict:
+        return {"index": self.index, "grid_index": self.grid_index,
+                "mc_index": self.mc_index, "params": self.params, "seed": self.seed}
+
+    @classmethod
+    def from_json(cls, d: dict) -> Row:
+        return cls(int(d["index"]), int(d["grid_index"]), int(d["mc_index"]),
+                   dict(d["params"]), int(d["seed"]))
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Everything that decides a sweep's table (and nothing that does not).
+
+    Attributes
+    ----------
+    scenario : str
+        One of :data:`SWEEP_SCENARIOS`.
+    config : dict
+        The base drive configuration (``config_to_dict`` form).
+    fixed : dict
+        Fixed settings (``--set``) by canonical name.
+    grid : tuple of (name, values)
+        Grid factors in product order.
+    vary : tuple of (name, Distribution)
+        Monte Carlo factors in drawing order.
+    mc : int
+        Monte Carlo samples per grid point (1 without ``--mc``).
+    seed : int
+        Sweep seed.
+    reference : bool
+        Also simulate each drive without ADCS (``gain = 0``) for the improvement factor.
+    reference_timestep_s : float or None
+        Physics step of those reference runs (None: the drive's own).
+    metric : str
+        The error measure of the improvement factor.
+    post_arrival_skip_ms, post_arrival_window_ms : float
+        Window of ``pes_rms_post_arrival_tracks`` after the arrival, ms.
+    label : str
+        Free text for records (the study's case name).
+    """
+
+    scenario: str
+    config: dict
+    fixed: dict = field(default_factory=dict)
+    grid: tuple = ()
+    vary: tuple = ()
+    mc: int = 1
+    seed: int = 0
+    reference: bool = True
+    reference_timestep_s: float | None = None
+    metric: str = ""
+    post_arrival_skip_ms: float = 2.0
+    post_arrival_window_ms: float = 20.0
+    label: str = ""
+
+    def __post_init__(self):
+        if self.scenario not in SWEEP_SCENARIOS:
+            raise ScenarioError("--scenario", self.scenario, f"one of {list(SWEEP_SCENARIOS)}")
+        if isinstance(self.mc, bool) or not isinstance(self.mc, int) or self.mc < 1:
+            raise ScenarioError("--mc", self.mc, "a whole number of samples >= 1")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ScenarioError("--seed", self.seed, "an integer >= 0")
+        names = [n for n, _ in self.grid] + [n for n, _ in self.vary]
+        dup = sorted({n for n in names if names.count(n) > 1} | (set(names) & set(self.fixed)))
+        if dup:
+            raise ScenarioError("--grid/--vary/--set", dup[0],
+                                "each factor in one --grid, --vary or --set only")
+        if not self.metric:
+            object.__setattr__(self, "metric", DEFAULT_METRIC[self.scenario])
+
+    @property
+    def factors(self) -> list[str]:
+        """Names of the grid and varied factors, in table order."""
+        return [n for n, _ in self.grid] + [n for n, _ in self.vary]
+
+    @property
+    def n_grid(self) -> int:
+        return math.prod(len(v) for _, v in self.grid) if self.grid else 1
+
+    @property
+    def n_rows(self) -> int:
+        return self.n_grid * self.mc
+
+    def base_config(self) -> DriveConfig:
+        """The base drive with the fixed configuration settings applied."""
+        cfg = config_from_dict(self.config)
+        over = {k: v for k, v in self.fixed.items() if _kind(k, self.scenario) == "config"}
+        return with_overrides(cfg, over) if over else cfg
+
+    def to_json(self) -> dict:
+        """Plain data (also the input of :meth:`from_json` and of the fingerprint)."""
+        return {
+            "scenario": self.scenario, "config": self.config, "fixed": self.fixed,
+            "grid": [[n, list(v)] for n, v in self.grid],
+            "vary": [[n, d.text] for n, d in self.vary],
+            "mc": self.mc, "seed": self.seed, "reference": self.reference,
+            "reference_timestep_s": self.reference_timestep_s, "metric": self.metric,
+            "post_arrival_skip_ms": self.post_arrival_skip_ms,
+            "post_arrival_window_ms": self.post_arrival_window_ms, "label": self.label,
+        }
+
+    @classmethod
+    def from_json(cls, d: dict) -> SweepSpec:
+        scn = d["scenario"]
+        return cls(scn, d["config"], dict(d["fixed"]),
+                   tuple((n, tuple(v)) for n, v in d["grid"]),
+                   tuple((n, parse_vary(f"{n}={t}", scn)[1]) for n, t in d["vary"]),
+                   int(d["mc"]), int(d["seed"]), bool(d["reference"]),
+                   d["reference_timestep_s"], d["metric"],
+                   float(d["post_arrival_skip_ms"]), float(d["post_arrival_window_ms"]),
+                   d.get("label", ""))
+
+    def fingerprint(self) -> str:
+        """SHA-256 of the canonical JSON: equal specs, equal tables."""
+        text = json.dumps(self.to_json(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    def distributions(self) -> dict[str, str]:
+        """Each varied factor's distribution, in words."""
+        return {n: d.describe() for n, d in self.vary}
+
+
+def _nominal(spec: SweepSpec, cfg: DriveConfig, name: str):
+    """The un-varied value of a factor (for ``tol``)."""
+    kind = _kind(name, spec.scenario)
+    if kind == "config":
+        sec, key = name.split(".")
+        return getattr(getattr(cfg, sec), key)
+    if kind == "scenario":
+        default = SCENARIO_OPTIONS[spec.scenario][name][1]
+        return spec.fixed.get(name, default)
+    if kind == "gain":
+        g = spec.fixed.get("gain", "opt")
+        return cfg.l_opt if g in _WORD_GAINS else g
+    return None
+
+
+def _stream(seed: int, j: int, purpose: int) -> np.random.SeedSequence:
+    return np.random.SeedSequence(seed, spawn_key=(j, purpose))
+
+
+def plan_rows(spec: SweepSpec) -> list[Row]:
+    """Every row of the sweep, in table order (grid point major, Monte Carlo minor).
+
+    Raises
+    ------
+    ScenarioError
+        If a ``tol`` distribution is used on a factor whose nominal value is 0 or
+        not a number.
+    """
+    cfg = spec.base_config()
+    nominal = {n: _nominal(spec, cfg, n) for n, _ in spec.vary}
+    for (n, d) in spec.vary:
+        if d.kind.startswith("tol") and not (isinstance(nominal[n], (int, float))
+                                             and nominal[n] != 0):
+            raise ScenarioError("--vary", f"{n}={d.text}",
+                                f"a factor with a non-zero nominal value for tol (nominal "
+                                f"{nominal[n]!r}); use normal:MEAN:SD[:LO:HI] instead")
+    draws = []
+    for j in range(spec.mc):
+        rng = np.random.default_rng(_stream(spec.seed, j, 0))
+        values = {n: d.draw(rng, nominal[n]) for n, d in spec.vary}
+        seed = int(_stream(spec.seed, j, 1).generate_state(1, np.uint32)[0])
+        draws.append((values, seed))
+    points = list(itertools.product(*[v for _, v in spec.grid])) if spec.grid else [()]
+    rows = []
+    for g, point in enumerate(points):
+        gp = dict(zip([n for n, _ in spec.grid], point, strict=True))
+        for j, (values, seed) in enumerate(draws):
+            rows.append(Row(len(rows), g, j, {**gp, **values}, seed))
+    return rows
+
+
+def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
+    """Split a row into configuration overrides, scenario options, gain and filter."""
+    cfg_over, opts = {}, {}
+    gain, filt = spec.fixed.get("gain", "opt"), spec.fixed.get("filter")
+    for name, value in {**spec.fixed, **row.params}.items():
+        kind = _kind(name, spec.scenario)
+        if kind == "config":
+            cfg_over[name] = value
+        elif kind == "scenario":
+            opts[name] = value
+        elif kind == "gain":
+            gain = value
+        else:
+            filt = value
+    return cfg_over, opts, gain, filt
+
+
+def build_scenario(name: str, opts: dict, cfg: DriveConfig) -> scenarios.Scenario:
+    """The scenario of a row from its options (defaults of :data:`SCENARIO_OPTIONS`)."""
+    o = {k: d for k, (_, d) in SCENARIO_OPTIONS[name].items()}
+    o.update(opts)
+    dur = o["duration"]
+    if name == "vibration":
+        return scenarios.vibration(o["axis"], o["freq"], o["amp"], duration_s=dur,
+                                   max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
+    if name == "seek":
+        return scenarios.seek(o["tracks"], frame=o["frame"], duration_s=dur,
+                              settle_tracks=o["settle_tracks"])
+    if name == "shock":
+        return scenarios.shock(o["axis"], o["amp"], o["duration_ms"], duration_s=dur)
+    return scenarios.impulse(o["axis"], o["amp"], at_m=(o["at_x"], o["at_y"]),
+                             time_s=o["time"], duration_s=dur, frame=o["frame"])
+
+
+def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):
+    """``opt`` -> this drive's ``L_opt``; ``nominal`` -> the base drive's; else as given."""
+    if gain == "opt":
+        return cfg.l_opt
+    if gain == "nominal":
+        return nominal_cfg.l_opt
+    return gain
+
+
+def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
+    """Build every row's configuration and scenario once, so that bad values fail
+    before any simulation, naming the factor and the value.
+
+    Raises
+    ------
+    ConfigError, ScenarioError
+    """
+    from adcs_mj.controllers.adcs import resolve_filter
+    from adcs_mj.simulation.simulator import resolve_gain
+
+    base = spec.base_config()
+    seen: set = set()
+    for row in rows:
+        cfg_over, opts, gain, filt = row_settings(spec, row)
+        key = json.dumps([cfg_over, opts, gain, filt], sort_keys=True, default=str)
+        if key in seen:
+            continue
+        seen.add(key)
+        where = "; ".join(([f"row {row.index}: {row.params}"] if row.params else [])
+                          + ([f"fixed: {spec.fixed}"] if spec.fixed else []))
+        where = f" ({where})" if where else ""
+        try:
+            cfg = with_overrides(base, cfg_over) if cfg_over else base
+            if spec.reference and spec.reference_timestep_s is not None:
+                with_overrides(cfg, {"simulation.timestep_s": spec.reference_timestep_s})
+            build_scenario(spec.scenario, opts, cfg)
+            resolve_gain(cfg, resolve_row_gain(gain, cfg, base))
+            resolve_filter(cfg, filt)
+        except ConfigError as exc:
+            raise ConfigError(exc.field, exc.value, exc.allowed + where) from None
+        except ScenarioError as exc:
+            raise ScenarioError(exc.option, exc.value, exc.allowed + where) from None
