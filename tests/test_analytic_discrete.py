@@ -170,3 +170,36 @@ def test_sampled_run_is_deterministic():
     b = simulate_sampled_loop(CFG, CFG.l_opt, "lp400", d)
     for name in SAMPLED_OUTPUTS:
         np.testing.assert_array_equal(a.outputs[name], b.outputs[name])
+
+
+def test_sampled_stability_limit_is_the_one_sample_feedthrough_loop():
+    """The digital loop's limit is not a sampling effect that vanishes with rate.
+
+    The servo sees the HDA's angular acceleration one physics step late, and that
+    reading already contains the reaction of the previous current: u_k = -x I_act
+    (M^-1)_33 u_{k-1} + ..., with x = L / L_opt. That recursion leaves the unit circle
+    at x = 1 / (I_act (M^-1)_33) whatever the sample rate -- about 8.2 for the thesis
+    drive, four times below the continuous loop's limit (where the same loop is
+    algebraic and well posed for every L > 0).
+    """
+    from adcs_mj.analytic import (
+        mass_matrix,
+        sampled_closed_loop_poles,
+        sampled_stability_limit,
+        stability_limit,
+    )
+    from adcs_mj.config import DriveConfig, with_overrides
+
+    cfg = DriveConfig()
+    limit = sampled_stability_limit(cfg, "none")
+    assert np.abs(sampled_closed_loop_poles(cfg, 0.999 * limit, "none")).max() < 1.0
+    assert np.abs(sampled_closed_loop_poles(cfg, 1.001 * limit, "none")).max() > 1.0
+    closed_form = cfg.l_opt / (cfg.actuator.inertia_kg_m2 * np.linalg.inv(mass_matrix(cfg))[2, 2])
+    errors = []
+    for rate in (20000.0, 80000.0, 320000.0):
+        fast = with_overrides(cfg, {"servo.sample_rate_hz": rate,
+                                    "simulation.timestep_s": 1.0 / (5 * rate)})
+        errors.append(abs(sampled_stability_limit(fast, "none", rtol=1e-7) / closed_form - 1))
+    # converges like the sample period: 4x faster, 4x closer
+    assert errors[0] < 0.01 and errors[0] / errors[-1] > 8 and errors[-1] < 5e-4, errors
+    assert limit < 0.5 * stability_limit(cfg, "none")

@@ -32,6 +32,7 @@ from adcs_mj.analytic.discrete import (
     sampled_closed_loop_matrices,
     sampled_closed_loop_poles,
     sampled_config,
+    sampled_stability_limit,
     sampled_track_error_response,
     sampled_vs_continuous,
     simulate_sampled_loop,
@@ -83,7 +84,8 @@ __all__ = [
     # discrete
     "SAMPLED_OUTPUTS", "SampledRun", "sampled_config", "sampled_closed_loop",
     "sampled_closed_loop_matrices", "sampled_closed_loop_poles",
-    "sampled_track_error_response", "simulate_sampled_loop", "sampled_vs_continuous",
+    "sampled_track_error_response", "simulate_sampled_loop", "sampled_stability_limit",
+    "sampled_vs_continuous",
     # response
     "freqresp", "check_freqs",
 ]

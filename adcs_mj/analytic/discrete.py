@@ -43,6 +43,7 @@ from adcs_mj.controllers.discretize import tustin
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
+    "sampled_stability_limit",
     "SAMPLED_OUTPUTS",
     "SampledRun",
     "sampled_config",
@@ -418,3 +419,44 @@ def sampled_vs_continuous(cfg: DriveConfig, gain: float, filter, freqs_hz, sampl
                                             sample_rate_hz=float(rate), timestep_s=h)
         out.append(np.abs(samp - cont) / ref)
     return np.array(out)
+
+
+def sampled_stability_limit(cfg: DriveConfig, filter, *, rtol: float = 1e-5,
+                            max_factor: float = 200.0) -> float:
+    """The smallest gain L at which the digital loop (servo rate) has a pole with ``|z| > 1``.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    filter : str
+    rtol : float
+        Relative width of the final bracket.
+    max_factor : float
+        Search up to ``max_factor * L_opt``.
+
+    Returns
+    -------
+    float
+        V/V; ``inf`` if stable up to ``max_factor * L_opt``.
+
+    Notes
+    -----
+    A geometric scan (ratio 1.1) from ``0.5 L_opt`` finds the first unstable gain of
+    :func:`adcs_mj.analytic.sampled_closed_loop_poles`, then bisection.
+    """
+    def unstable(g):
+        return bool(np.abs(sampled_closed_loop_poles(cfg, g, filter)).max() > 1.0)
+
+    lopt = cfg.l_opt
+    lo, hi = 0.0, None
+    for g in lopt * np.geomspace(0.5, max_factor, int(np.log(2 * max_factor) / np.log(1.1)) + 2):
+        if unstable(g):
+            hi = float(g)
+            break
+        lo = float(g)
+    if hi is None:
+        return math.inf
+    while hi - lo > rtol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if unstable(mid) else (mid, hi)
+    return 0.5 * (lo + hi)

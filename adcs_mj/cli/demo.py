@@ -89,11 +89,14 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
     RenderBackendError
         If no headless OpenGL back-end works (the plots are written before).
     """
-    from adcs_mj.analytic import sampled_track_error_response, stability_limit
+    from adcs_mj.analytic import (
+        sampled_stability_limit,
+        sampled_track_error_response,
+        stability_limit,
+    )
     from adcs_mj.simulation import scenarios
     from adcs_mj.simulation.simulator import Simulator
     from adcs_mj.viz import plots
-    from adcs_mj.viz.report import sampled_stability_limit
 
     t0 = time.perf_counter()
     scn = scenarios.seek(tracks)  # validates --tracks before any work

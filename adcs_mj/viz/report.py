@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from adcs_mj.analytic.discrete import sampled_stability_limit
 from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.errors import ScenarioError
 from adcs_mj.jsonio import strict_json, to_jsonable
@@ -51,7 +52,6 @@ __all__ = [
     "write_report",
     "windup_analytic",
     "hda_impulse_analytic",
-    "sampled_stability_limit",
     "SEEK_15MS_TRACKS",
 ]
 
@@ -190,49 +190,6 @@ def windup_analytic(cfg: DriveConfig, scenario, t_s: np.ndarray) -> np.ndarray:
         out[k] = C[row] @ x + D[row, j] * u
         x = Ad @ x + Bd[:, 0] * u
     return out
-
-
-def sampled_stability_limit(cfg: DriveConfig, filter, *, rtol: float = 1e-5,
-                            max_factor: float = 200.0) -> float:
-    """The smallest gain L at which the digital loop (servo rate) has a pole with ``|z| > 1``.
-
-    Parameters
-    ----------
-    cfg : DriveConfig
-    filter : str
-    rtol : float
-        Relative width of the final bracket.
-    max_factor : float
-        Search up to ``max_factor * L_opt``.
-
-    Returns
-    -------
-    float
-        V/V; ``inf`` if stable up to ``max_factor * L_opt``.
-
-    Notes
-    -----
-    A geometric scan (ratio 1.1) from ``0.5 L_opt`` finds the first unstable gain of
-    :func:`adcs_mj.analytic.sampled_closed_loop_poles`, then bisection.
-    """
-    from adcs_mj.analytic import sampled_closed_loop_poles
-
-    def unstable(g):
-        return bool(np.abs(sampled_closed_loop_poles(cfg, g, filter)).max() > 1.0)
-
-    lopt = cfg.l_opt
-    lo, hi = 0.0, None
-    for g in lopt * np.geomspace(0.5, max_factor, int(np.log(2 * max_factor) / np.log(1.1)) + 2):
-        if unstable(g):
-            hi = float(g)
-            break
-        lo = float(g)
-    if hi is None:
-        return math.inf
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if unstable(mid) else (mid, hi)
-    return 0.5 * (lo + hi)
 
 
 def hda_impulse_analytic(cfg: DriveConfig, gain: float, filter, impulse_n_m_s: float,
