@@ -28,6 +28,7 @@ from adcs_mj.analytic import (
     improvement_at_lopt,
     improvement_vs_gain_error,
     optimal_gain_vs_frequency,
+    sampled_stability_limit,
     sampled_track_error_response,
     stability_limit,
     track_error_response,
@@ -84,6 +85,8 @@ def analysis_report(cfg: DriveConfig) -> dict:
             "corner_hz": FILTER_CORNERS_HZ[name],
             "stability_limit": _finite_or_none(limit),
             "stability_limit_over_L_opt": _finite_or_none(limit / lopt),
+            # the same loop run by the digital servo (one-sample-late accelerometer)
+            "sampled_stability_limit": _finite_or_none(sampled_stability_limit(cfg, name)),
             "poles_L0": _pairs(closed_loop_poles(cfg, 0.0, name)),
             "poles_Lopt": _pairs(closed_loop_poles(cfg, lopt, name)),
             "optimal_gain_hz": [[float(f), float(g)] for f, g in zip(freqs, lstar, strict=True)],
@@ -143,6 +146,8 @@ def summary(result: dict) -> str:
     for name, f in result["filters"].items():
         lim = f["stability_limit"]
         rel = "" if lim is None else f"  = {f['stability_limit_over_L_opt']:.4g} L_opt"
+        dig = f["sampled_stability_limit"]
+        rel += "" if dig is None else (f";  digital servo: {_fmt(dig)} = {dig / lopt:.4g} L_opt")
         lines.append(f"  {name:6s} {_fmt(lim)}{rel}")
     lines += ["", "Improvement factor at L_opt, frame x vibration (error L=0 / error L_opt):"]
     show = (10.0, 50.0, 100.0, 200.0)
