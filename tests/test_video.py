@@ -240,7 +240,8 @@ def test_failed_render_leaves_no_file(tmp_path, seeks, monkeypatch):
 
 @pytest.mark.parametrize("kwargs, match", [
     ({"width": 321}, r"--width = 321 is not allowed: expected an even number"),
-    ({"height": 30}, r"--height = 30 is not allowed"),
+    ({"height": 30}, r"--height = 30 is not allowed: expected an even number of pixels >= 150"),
+    ({"height": 149}, r"--height = 149 is not allowed"),
     ({"fps": 0}, r"--fps = 0 is not allowed"),
     ({"slowmo": -1.0}, r"--slowmo = -1.0 is not allowed"),
     ({"exaggerate": 0.5}, r"--exaggerate = 0.5 is not allowed: expected a factor >= 1"),
@@ -288,3 +289,17 @@ def test_cli_render_rejects_a_non_mp4_out(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert "--out" in proc.stderr and ".mp4" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_cli_render_vibration_in_process(tmp_path, capsys):
+    from adcs_mj.cli import main
+
+    out = tmp_path / "vib.mp4"
+    assert main(["render", "vibration", "--duration", "0.05", "--slowmo", "1", "--fps", "60",
+                 "--width", "160", "--height", "150", "--out", str(out), "--json",
+                 "--quiet"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    frames, fps = read_video(out)
+    # 50 ms (last sample 49.95 ms) at real time and 60 fps: t = 0, 1/60 s, 2/60 s
+    assert frames.shape == (3, 150, 160, 3) and fps == 60.0
+    assert rec["frames"] == 3 and rec["compare"] is False and len(rec["runs"]) == 1

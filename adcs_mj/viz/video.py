@@ -17,7 +17,10 @@ the video exaggerates them, by factors it prints on every frame:
   so that the small ringing after a seek is visible while the seek itself (hundreds
   of tracks) stays on the platter. ``A = 1`` shows the true arm angle. A bright arc on
   the top platter marks the target track; the dot on the heads turns green while the
-  PES is inside the settle band.
+  PES is inside the settle band. An inset ("at the heads") looks straight down on the
+  target track and turns with the HDA, so there the track stands still and the heads
+  move off and back onto it; thin lines in it mark where the heads show at +-1 track.
+  The MJCF is not edited: these marks are drawn into MuJoCo's scene at render time.
 - **slow motion x K**: ``K`` seconds of video per second of simulated time; frames are
   taken from the servo-rate signals (linear interpolation) every ``1 / (K fps)`` s.
 
@@ -30,10 +33,12 @@ that gives HDA x200 and head x2000.
 
 Rendering uses MuJoCo's offscreen renderer on the back-end chosen by
 :func:`adcs_mj.viz.gl.select_backend`, with shadows from the key light only at a
-1024-pixel shadow map and no reflections: about 40 ms per 320 x 340 view on two CPU
-cores with Mesa's software rasteriser, about 10 times faster than the scene's defaults
-and hardly different to look at. Videos are H.264 (libx264, yuv420p) MP4, written
-atomically.
+1024-pixel shadow map, 2 samples per pixel and no reflections, into an offscreen
+buffer of exactly the image's size: about 60 ms of CPU per 320 x 340 view plus 10 ms for
+its inset with Mesa's software rasteriser (llvmpipe), against about 330 ms with the
+scene's defaults (4096-pixel shadow maps from both lights, 4 samples), and hardly
+different to look at. A 120-frame 640 x 480 side-by-side video takes about 25 s on two
+cores. Videos are H.264 (libx264, yuv420p) MP4, written atomically.
 """
 
 from __future__ import annotations
@@ -67,6 +72,10 @@ __all__ = [
     "VideoPlan",
     "video_plan",
     "read_video",
+    "TARGET_ROTATION_RAD",
+    "TARGET_DISPLACEMENT_M",
+    "TARGET_HEAD_OFFSET_M",
+    "TARGET_VIDEO_S",
 ]
 
 DEFAULT_WIDTH = 640
@@ -473,11 +482,16 @@ class _Scene3D:
         self._ex = ex
         self.width, self.height = width, height
         self.portrait = width / height < 1.15
-        self.inset = max(48, 2 * round(0.17 * min(width, height)))
+        # inset side, pixels (even); none when the view is too small to hold one
+        side = max(40, 2 * round(0.17 * min(width, height)))
+        self.inset = side if side + 12 <= min(width, height) else 0
+        x0 = 6 if self.portrait else width - side - 6
+        self.inset_origin = (x0, height - side - 6)
         self.renderer = self.inset_renderer = None
         try:
             self.renderer = make_renderer(m, height, width)
-            self.inset_renderer = make_renderer(m, self.inset, self.inset)
+            if self.inset:
+                self.inset_renderer = make_renderer(m, self.inset, self.inset)
         except BaseException:
             self.close()
             raise
@@ -630,6 +644,8 @@ class _Scene3D:
         r.scene.flags[mj.mjtRndFlag.mjRND_REFLECTION] = 0
         self._marks(r.scene, on_track, False)
         r.render(out=out)
+        if not self.inset:
+            return out
 
         # inset: straight down on the target track, turning with the HDA
         pos, mat = d.xpos[self.hda_body], d.xmat[self.hda_body].reshape(3, 3)
@@ -646,11 +662,9 @@ class _Scene3D:
         self._marks(ri.scene, on_track, True)
         ri.render(out=self._inset_buf)
         k, b = self.inset, 2
-        y0 = self.height - k - 6
-        x0 = 6 if self.portrait else self.width - k - 6
+        x0, y0 = self.inset_origin
         out[y0 - b:y0 + k + b, x0 - b:x0 + k + b] = (235, 235, 235)
         out[y0:y0 + k, x0:x0 + k] = self._inset_buf
-        self.inset_origin = (x0, y0)
         return out
 
 
@@ -676,9 +690,12 @@ def _ensure_ffmpeg() -> None:
 
 
 def _check_size(width, height) -> None:
-    for name, v in (("--width", width), ("--height", height)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 64 or v % 2:
-            raise ScenarioError(name, v, "an even number of pixels >= 64 (H.264 yuv420p)")
+    # H.264 yuv420p needs even sizes; 150 pixels leave the 3-D view at least 48 over the
+    # strip (80) and the time bar (20)
+    for name, v, least in (("--width", width, 64), ("--height", height, 150)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least or v % 2:
+            raise ScenarioError(name, v, f"an even number of pixels >= {least} "
+                                "(H.264 yuv420p)")
 
 
 def _is_number(v) -> bool:
@@ -732,9 +749,7 @@ class _Composer:
         self.info_h = font_px + 10
         strip_h = max(80, round(height * 0.25))
         self.view_h = height - self.info_h - strip_h
-        if self.view_h < 48:
-            raise ScenarioError("--height", height,
-                                "at least 200 pixels for the 3-D view and strip")
+        assert self.view_h >= 48, self.view_h  # guaranteed by _check_size
         self.xs = [round(i * width / n) for i in range(n + 1)]
         self.scenes: dict[int, _Scene3D] = {}
         try:
@@ -793,7 +808,7 @@ class _Composer:
             d.text((x, 8 + self.big.size), note, font=self.font, fill=_FG, **outline)
             sc = self.scenes[self.xs[i + 1] - self.xs[i]]
             ix, iy = sc.inset_origin
-            if self.small.getlength("thin lines: \u00b11 track") <= sc.inset - 6:
+            if sc.inset and self.small.getlength("thin lines: \u00b11 track") <= sc.inset - 6:
                 d.text((self.xs[i] + ix + 3, iy + 1), "at the heads", font=self.small,
                        fill=(20, 20, 20))
                 d.text((self.xs[i] + ix + 3, iy + sc.inset - 1),
