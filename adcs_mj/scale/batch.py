@@ -22,9 +22,13 @@ loop or all open loop) form a *group*. Per servo sample, a group
    across all worlds by :class:`mujoco.rollout.Rollout` -- a thread pool kept for the
    whole run, each world with its own ``MjModel`` (the parameters differ).
 
-Physics runs on the mechanism model (``scene=False``: no lights, textures or cameras;
-the same bodies, joints, actuators and sensors), which compiles ten times faster than
-the scene and gives the same numbers.
+Physics runs on a physics-only copy of the drive model (:func:`physics_model`): the
+mechanism file without the scene (no lights, textures, cameras: it compiles ten times
+faster) and without its visual geoms, whose poses MuJoCo would otherwise recompute
+in every RK4 stage; with no geoms, joint limits or equality constraints left, the
+constraint stage is switched off too. The bodies, inertials, joints, tendons,
+actuators and sensors are the Simulator's, and so are the numbers (bit for bit,
+tested); a physics step costs ~20 % less.
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError, SimulationDiverged
-from adcs_mj.physics.model import build_model
+from adcs_mj.physics.model import build_spec
 from adcs_mj.physics.plant import DrivePlant
 from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult, compute_metrics
@@ -57,8 +61,8 @@ from adcs_mj.simulation.simulator import (
     set_initial_state,
 )
 
-__all__ = ["World", "BatchResult", "BatchSimulator", "simulate_batch", "SIGNAL_SETS",
-           "METRIC_SIGNALS"]
+__all__ = ["World", "BatchResult", "BatchSimulator", "simulate_batch", "physics_model",
+           "SIGNAL_SETS", "METRIC_SIGNALS"]
 
 #: What a batch records: ``"all"`` (every signal of the Simulator) or ``"metrics"``
 #: (only what :func:`~adcs_mj.simulation.results.compute_metrics` needs).
@@ -67,6 +71,30 @@ SIGNAL_SETS = ("all", "metrics")
 METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+
+
+def physics_model(cfg: DriveConfig, frame: str) -> mujoco.MjModel:
+    """The drive's model for physics alone (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    frame : {"rigid", "mounted"}
+
+    Returns
+    -------
+    mujoco.MjModel
+        No geoms; ``mjDSBL_CONSTRAINT`` set when nothing could make a constraint
+        (no geoms to touch, no limited joint or tendon, no equality).
+    """
+    spec = build_spec(cfg, frame=frame, scene=False)
+    for geom in list(spec.geoms):
+        spec.delete(geom)
+    model = spec.compile()
+    if (model.ngeom == 0 and model.neq == 0 and not np.any(model.jnt_limited)
+            and not np.any(model.tendon_limited)):
+        model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    return model
 
 
 @dataclass(frozen=True)
@@ -211,7 +239,7 @@ class BatchSimulator:
         key = (cfg, frame)
         plant = self._plants.get(key)
         if plant is None:
-            plant = DrivePlant.from_model(build_model(cfg, frame=frame, scene=False))
+            plant = DrivePlant.from_model(physics_model(cfg, frame))
             plant.cfg = cfg
             self._plants[key] = plant
         return plant

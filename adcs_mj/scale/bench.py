@@ -18,7 +18,10 @@ frame drive all active), each as wall-clock microseconds per physics step:
 ``batched_world_step_us``
     ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
     no two worlds are alike) on ``threads`` rollout threads, wall time per world per
-    physics step.
+    physics step. Its gain over ``raw_step_us`` has two sources: the threads, and the
+    engine's physics-only model (:func:`adcs_mj.scale.batch.physics_model`: no visual
+    geoms, no constraint stage; same numbers). ``raw_physics_model_step_us`` -- the raw
+    loop on that model -- separates them.
 
 Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``.
 Each figure is the median of its repeats; the single-world repeats are interleaved
@@ -111,8 +114,9 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         :data:`BENCH_KEYS` plus ``raw_samples_us``, ``controlled_samples_us``,
         ``batched_samples_us`` (every repeat) and ``physics_steps``.
     """
+    from adcs_mj.physics.plant import DrivePlant
     from adcs_mj.progress import Progress
-    from adcs_mj.scale.batch import BatchSimulator, World
+    from adcs_mj.scale.batch import BatchSimulator, World, physics_model
 
     wall0 = time.perf_counter()
     cfg = cfg or default_config()
@@ -133,10 +137,14 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     # the same physics work (the zero-input figure is reported too)
     held = sim.plant.data.ctrl.copy()
     zero = np.zeros_like(held)
-    raw, raw0, ctl = [], [], []
+    lean = Simulator(cfg, scn, gain="opt")
+    lean.plant = DrivePlant.from_model(physics_model(cfg, scn.frame))
+    lean.plant.cfg = cfg
+    raw, raw0, rawp, ctl = [], [], [], []
     for _ in range(repeats):
         raw.append(_raw_once(sim, held) / steps * 1e6)
         raw0.append(_raw_once(sim, zero) / steps * 1e6)
+        rawp.append(_raw_once(lean, held) / steps * 1e6)
         progress.advance(note="raw")
         ctl.append(_controlled_once(sim) / steps * 1e6)
         progress.advance(note="controlled")
@@ -156,6 +164,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     return {
         "raw_step_us": raw_us,
         "raw_zero_input_step_us": statistics.median(raw0),
+        "raw_physics_model_step_us": statistics.median(rawp),
         "raw_held_ctrl": held.tolist(),
         "controlled_step_us": ctl_us,
         "controlled_ratio": ctl_us / raw_us,
@@ -172,6 +181,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "repeats": repeats,
         "batched_repeats": batched_repeats,
         "raw_samples_us": raw,
+        "raw_physics_model_samples_us": rawp,
         "controlled_samples_us": ctl,
         "batched_samples_us": bat,
         "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},

@@ -310,22 +310,32 @@ def parse_vary(text: str, scenario: str) -> tuple[str, Distribution]:
     if _is_word(name, scenario) or name == "filter":
         raise ScenarioError("--vary", text, "choice:V1,V2,... (a word-valued factor)")
     parts = args.split(":") if args else []
-    nums = tuple(_number(v, "--vary", _DIST_ALLOWED) for v in parts
-                 if v not in ("normal", "uniform"))
+
+    def numbers(items):
+        try:
+            return tuple(_number(v, "--vary", _DIST_ALLOWED) for v in items)
+        except ScenarioError:
+            raise ScenarioError("--vary", text, _DIST_ALLOWED) from None
+
     if kind == "normal" and len(parts) in (2, 4):
+        nums = numbers(parts)
         if nums[1] <= 0 or (len(nums) == 4 and not nums[2] < nums[3]):
             raise ScenarioError("--vary", text, "SD > 0 and LO < HI")
         return name, Distribution("normal", nums, rest)
     if kind == "uniform" and len(parts) == 2:
+        nums = numbers(parts)
         if not nums[0] < nums[1]:
             raise ScenarioError("--vary", text, "LO < HI")
         return name, Distribution("uniform", nums, rest)
     if kind == "tol" and len(parts) in (1, 2):
+        allowed = "tol:T or tol:T:uniform with a relative tolerance 0 < T < 1"
         shape = parts[1] if len(parts) == 2 else "normal"
-        if shape not in ("normal", "uniform") or not 0 < nums[0] < 1:
-            raise ScenarioError("--vary", text,
-                                "tol:T or tol:T:uniform with a relative tolerance 0 < T < 1")
-        return name, Distribution(f"tol-{shape}", nums[:1], rest)
+        if shape not in ("normal", "uniform"):
+            raise ScenarioError("--vary", text, allowed)
+        (t,) = numbers(parts[:1])
+        if not 0 < t < 1:
+            raise ScenarioError("--vary", text, allowed)
+        return name, Distribution(f"tol-{shape}", (t,), rest)
     raise ScenarioError("--vary", text, _DIST_ALLOWED)
 
 
