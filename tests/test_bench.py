@@ -1,0 +1,88 @@
+"""``adcs-mj bench``: the report is complete and consistent with its own numbers.
+
+A benchmark, not a timed test: nothing here asserts a wall-clock target.
+"""
+
+from __future__ import annotations
+
+import json
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adcs_mj.cli import main
+from adcs_mj.errors import ScenarioError
+from adcs_mj.scale.bench import BENCH_KEYS, run_bench
+
+SCRIPT = Path(sys.executable).with_name("adcs-mj")
+TINY = dict(duration_s=0.004, worlds=3, threads=2, repeats=3, batched_repeats=2)
+
+
+def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
+    for key in BENCH_KEYS:
+        assert key in rec, key
+    for key in ("raw_step_us", "raw_zero_input_step_us", "raw_physics_model_step_us",
+                "controlled_step_us", "batched_world_step_us"):
+        assert np.isfinite(rec[key]) and rec[key] > 0, key
+    assert rec["controlled_ratio"] == rec["controlled_step_us"] / rec["raw_step_us"]
+    assert rec["batched_ratio"] == rec["batched_world_step_us"] / rec["raw_step_us"]
+    assert rec["raw_step_us"] == statistics.median(rec["raw_samples_us"])
+    assert rec["controlled_step_us"] == statistics.median(rec["controlled_samples_us"])
+    assert rec["batched_world_step_us"] == statistics.median(rec["batched_samples_us"])
+    assert len(rec["raw_samples_us"]) == len(rec["controlled_samples_us"]) == repeats
+    assert len(rec["batched_samples_us"]) == batched_repeats
+    assert rec["worlds"] == worlds and rec["threads"] >= 1
+    n = round(rec["duration_s"] * rec["sample_rate_hz"])
+    assert rec["physics_steps"] == n * rec["steps_per_sample"]
+    assert rec["machine"]["cpu_count"] >= 1 and rec["versions"]["mujoco"]
+    assert rec["scenario"]["name"] == "vibration" and rec["scenario"]["freq_hz"] == 80.0
+
+
+def test_run_bench_reports_consistent_figures():
+    rec = run_bench(**TINY)
+    _check(rec, worlds=3, repeats=3, batched_repeats=2)
+    assert rec["threads"] == 2
+    assert len(rec["raw_held_ctrl"]) == 4 and any(rec["raw_held_ctrl"])  # motors driven
+
+
+def test_cli_bench_json_is_strict(capsys):
+    code = main(["bench", "--json", "--quiet", "--duration", "0.004", "--worlds", "2",
+                 "--repeats", "1", "--batched-repeats", "1"])
+    out = capsys.readouterr()
+    assert code == 0 and out.err == ""
+
+    def no_constant(name):
+        raise ValueError(name)
+
+    rec = json.loads(out.out, parse_constant=no_constant)
+    _check(rec, worlds=2, repeats=1, batched_repeats=1)
+
+
+def test_bench_script_prints_the_same_report():
+    script = Path(__file__).resolve().parents[1] / "bench" / "bench_step.py"
+    res = subprocess.run([sys.executable, str(script), "--duration", "0.004", "--worlds", "2",
+                          "--repeats", "1", "--batched-repeats", "1"],
+                         capture_output=True, text=True, timeout=120, check=True)
+    _check(json.loads(res.stdout), worlds=2, repeats=1, batched_repeats=1)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"repeats": 0}, "--repeats"),
+    ({"batched_repeats": 0}, "--batched-repeats"),
+    ({"worlds": 0}, "--worlds"),
+    ({"threads": 0}, "--threads"),
+    ({"duration_s": 0.0}, "--duration"),
+])
+def test_bad_bench_options_are_named(kwargs, match):
+    with pytest.raises(ScenarioError, match=match):
+        run_bench(**{**TINY, **kwargs})
+
+
+def test_cli_bad_option_exits_2():
+    res = subprocess.run([str(SCRIPT), "bench", "--repeats", "0"], capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 2 and "--repeats" in res.stderr and res.stdout == ""
