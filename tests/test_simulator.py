@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from adcs_mj.analytic import sampled_track_error_response, stability_limit
+from adcs_mj.analytic import sampled_stability_limit, sampled_track_error_response
 from adcs_mj.config import default_config, with_overrides
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.simulation import scenarios
@@ -82,10 +82,20 @@ def test_npz_records_configuration_seed_and_versions(tmp_path):
 
 
 def test_gain_beyond_stability_limit_raises_with_time_and_cause():
-    gain = 1.5 * stability_limit(CFG, "none")
+    gain = 1.5 * sampled_stability_limit(CFG, "none")
     with pytest.raises(SimulationDiverged, match="stability limit") as info:
         _vibration(CFG, 80.0, gain)
     assert 0 < info.value.time_s <= 0.3
+
+
+def test_digital_stability_limit_holds_in_mujoco():
+    # just below the sampled loop's limit MuJoCo stays on track; just above it diverges
+    limit = sampled_stability_limit(CFG, "none")
+    stable = Simulator(CFG, scenarios.impulse("theta", 1e-4, duration_s=0.1),
+                       gain=0.9 * limit).run()
+    assert stable.metrics["pes_peak_tracks"] < 10
+    with pytest.raises(SimulationDiverged):
+        Simulator(CFG, scenarios.impulse("theta", 1e-4, duration_s=0.3), gain=1.1 * limit).run()
 
 
 @pytest.mark.parametrize("make, match", [
@@ -132,3 +142,20 @@ def test_cli_seek_with_vibration_json(capsys):
                 "arrival_ms", "settle_ms", "pes_peak_after_arrival_tracks",
                 "hda_theta_peak_rad"):
         assert key in rec, key
+
+
+def test_shock_beyond_the_actuator_says_it_saturated():
+    with pytest.raises(SimulationDiverged, match="current limit") as info:
+        Simulator(CFG, scenarios.shock("x", 200.0, 2.0), gain="opt").run()
+    assert info.value.time_s < 0.05
+
+
+def test_chatter_detector_on_synthetic_currents():
+    from adcs_mj.simulation.simulator import current_chatter
+
+    lim = 0.35
+    flip = np.tile([lim, -lim], 100)
+    assert current_chatter(flip, np.ones(200), lim) is not None
+    assert current_chatter(flip, np.zeros(200), lim) is None       # seeking: allowed
+    assert current_chatter(np.full(200, lim), np.ones(200), lim) is None  # one-sided
+    assert current_chatter(0.5 * flip, np.ones(200), lim) is None  # below the limit

@@ -346,6 +346,7 @@ class Simulator:
         tlog = [(name, memoryview(log)) for name, log in tele]
         progress = Progress(f"simulate {scn.name}", total=n, quiet=self.quiet, min_interval_s=1.0)
         limit = divergence_limit_tracks(scn)
+        self._saturated = False
         k = 0
         while k < n:
             stop = min(n, k + _CHECK_EVERY)
@@ -366,7 +367,16 @@ class Simulator:
                     log[k] = getattr(ctl, name)
                 step(m, d, nstep)
                 k += 1
+            lo = max(0, stop - _CHECK_EVERY)
+            # track following at the current limit: the actuator could not hold the track
+            self._saturated = self._saturated or bool(np.any(
+                (np.abs(cur_log[lo:stop]) >= 0.999 * cfg.servo.current_limit_a)
+                & (mode_log[lo:stop] == 1.0)))
             self._check(qpos, qvel, ktpd, target, limit)
+            chatter = current_chatter(cur_log[lo:stop], mode_log[lo:stop],
+                                      cfg.servo.current_limit_a)
+            if chatter is not None:
+                raise SimulationDiverged(d.time, chatter + "; " + self._likely_cause())
             progress.advance(stop - progress.done)
         plant.check_warnings()
         signals = assemble_signals(plant, scn, self.t_s, qpos_log.reshape(n, nq),
@@ -391,21 +401,71 @@ class Simulator:
             raise SimulationDiverged(t, f"MuJoCo warned {warn}; " + self._likely_cause())
 
     def _likely_cause(self) -> str:
-        return likely_divergence_cause(self.cfg, self.gain, self.filter)
+        return likely_divergence_cause(self.cfg, self.gain, self.filter,
+                                       saturated=getattr(self, "_saturated", False))
 
 
-def likely_divergence_cause(cfg: DriveConfig, gain: float, filter) -> str:
-    """Why a run probably diverged: a gain above the analytic stability limit, or else
-    the timestep or sample rate (in words, for :class:`SimulationDiverged`)."""
-    from adcs_mj.analytic import stability_limit
+#: Fraction of a check window's track-following samples in which the current flipping
+#: sign at its limit means the loop is oscillating at the sample rate.
+CHATTER_FRACTION = 0.25
+
+
+def current_chatter(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> str | None:
+    """Detect an unstable loop that the current limit keeps on track.
+
+    A digital loop that goes unstable through a pole near z = -1 flips the coil current
+    between its limits every sample; the clipped current moves the arm only hundredths
+    of a track, so the track error alone never shows it.
+
+    Parameters
+    ----------
+    current_a, mode : ndarray
+        Commanded current (A) and controller mode over a window of samples.
+    limit_a : float
+        Current limit, A.
+
+    Returns
+    -------
+    str or None
+        A description of the chatter, or None if there is none.
+    """
+    if len(current_a) < 2:
+        return None
+    detent = mode[1:] == 1.0
+    if not detent.any():
+        return None
+    at_limit = np.abs(current_a[1:]) >= 0.999 * limit_a
+    flips = np.sign(current_a[1:]) != np.sign(current_a[:-1])
+    frac = np.count_nonzero(detent & at_limit & flips) / np.count_nonzero(detent)
+    if frac < CHATTER_FRACTION:
+        return None
+    return (f"the coil current flipped between its +-{limit_a:g} A limits in {frac:.0%} of "
+            "the track-following samples (an oscillation at the sample rate)")
+
+
+def likely_divergence_cause(cfg: DriveConfig, gain: float, filter, *,
+                            saturated: bool = False) -> str:
+    """Why a run probably diverged, in words for :class:`SimulationDiverged`.
+
+    A gain above the digital loop's stability limit; else, if the current sat at its
+    limit while track following, a disturbance larger than the actuator can hold;
+    else the timestep or sample rate.
+    """
+    from adcs_mj.analytic import sampled_stability_limit
 
     try:
-        limit = stability_limit(cfg, filter)
+        # the digital loop's limit: unfiltered it is ~4x below the continuous one
+        limit = sampled_stability_limit(cfg, filter)
     except Exception:  # noqa: BLE001 - the diagnosis must not hide the divergence
         limit = None
     if limit is not None and gain >= limit:
-        return (f"the ADCS gain L = {gain:.4g} is above the closed loop's stability "
-                f"limit {limit:.4g} for filter {filter!r}")
+        return (f"the ADCS gain L = {gain:.4g} is above the digital loop's stability "
+                f"limit {limit:.4g} for filter {filter!r} at "
+                f"{cfg.servo.sample_rate_hz:g} Hz")
+    if saturated:
+        return (f"the servo saturated at its {cfg.servo.current_limit_a:g} A current limit "
+                "while track following: the disturbance is larger than the actuator can "
+                "hold (servo.current_limit_a)")
     return (f"the loop or integration is unstable at timestep "
             f"{cfg.simulation.timestep_s:g} s and sample rate "
             f"{cfg.servo.sample_rate_hz:g} Hz (try a smaller timestep or a lower gain)")
