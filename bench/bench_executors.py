@@ -28,6 +28,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--drives", type=int, default=64)
     p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--repeats", type=int, default=2, help="alternating runs of each")
     a = p.parse_args(argv)
     case = TOLERANCE_STUDY["cases"]["vibration"]
     fixed = dict(parse_set(f"{k}={v}", "vibration") for k, v in case["set"].items())
@@ -38,14 +39,16 @@ def main(argv=None) -> int:
     out = {"drives": a.drives, "machine": machine_info()}
     tables = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for name, make in (("processes", ProcessExecutor), ("threads", InProcessExecutor)):
-            ex = make(a.workers)
-            t0 = time.perf_counter()
-            Sweep(spec, Path(tmp) / name, executor=ex, plots=False, quiet=True).run()
-            ex.close()
-            out[f"{name}_wall_s"] = time.perf_counter() - t0
-            out[f"{name}_workers"] = ex.workers
-            tables[name] = read_table(Path(tmp) / name / "table.npz")[0]
+        for rep in range(a.repeats):  # alternate, so that other load hits both alike
+            for name, make in (("processes", ProcessExecutor), ("threads", InProcessExecutor)):
+                ex = make(a.workers)
+                t0 = time.perf_counter()
+                Sweep(spec, Path(tmp) / f"{name}{rep}", executor=ex, plots=False,
+                      quiet=True).run()
+                ex.close()
+                out.setdefault(f"{name}_wall_s", []).append(time.perf_counter() - t0)
+                out[f"{name}_workers"] = ex.workers
+                tables[name] = read_table(Path(tmp) / f"{name}{rep}" / "table.npz")[0]
     out["tables_identical"] = all(
         np.array_equal(tables["processes"][k], tables["threads"][k]) for k in tables["threads"])
     sys.stdout.write(strict_json(out, indent=2) + "\n")
