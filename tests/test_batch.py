@@ -117,20 +117,24 @@ def test_physics_model_steps_exactly_like_the_shipped_model():
 
 
 def test_divergence_is_recorded_per_world_like_the_simulator_raises_it():
-    gain = 1.5 * stability_limit(CFG, "none")
-    scn = S.vibration("x", 80.0, 0.5)
-    worlds = [World(CFG, scn, 0.0), World(CFG, scn, gain), World(CFG, scn, "opt")]
+    gain = 1.5 * stability_limit(CFG, "none")  # far above the digital loop's limit
+    vib = S.vibration("x", 80.0, 0.5, duration_s=0.05)
+    shock = S.shock("x", 200.0, 2.0, duration_s=0.05)  # more than the actuator can hold
+    worlds = [World(CFG, vib, 0.0), World(CFG, vib, gain), World(CFG, vib, "opt"),
+              World(CFG, shock, "opt")]
     out = BatchSimulator(worlds, on_diverge="record", signals="metrics").run()
-    with pytest.raises(SimulationDiverged) as ref:
-        Simulator(CFG, scn, gain=gain).run()
-    err = out.errors[1]
-    assert out.results[1] is None and err is not None
-    assert err.time_s == ref.value.time_s and err.cause == ref.value.cause
-    assert "stability limit" in err.cause
+    for i, match in ((1, "stability limit"), (3, "current limit")):
+        w = worlds[i]
+        with pytest.raises(SimulationDiverged) as ref:
+            Simulator(w.cfg, w.scenario, gain=w.gain).run()
+        err = out.errors[i]
+        assert out.results[i] is None and err is not None
+        assert err.time_s == ref.value.time_s and err.cause == ref.value.cause
+        assert match in err.cause
     for i in (0, 2):  # the others finish, untouched
         assert out.errors[i] is None
-        assert out.results[i].metrics == Simulator(CFG, scn, gain=worlds[i].gain).run().metrics
-    with pytest.raises(SimulationDiverged, match="world 1: the track error"):
+        assert out.results[i].metrics == Simulator(CFG, vib, gain=worlds[i].gain).run().metrics
+    with pytest.raises(SimulationDiverged, match="world 1: the coil current flipped"):
         BatchSimulator(worlds, signals="metrics").run()
 
 

@@ -52,6 +52,7 @@ from adcs_mj.simulation.scenarios import Scenario
 from adcs_mj.simulation.simulator import (
     CHECK_EVERY_SAMPLES,
     assemble_signals,
+    current_chatter,
     divergence_limit_tracks,
     impulse_schedule,
     likely_divergence_cause,
@@ -402,6 +403,8 @@ class _GroupRun:
         tele = [(name, np.empty((n, nw))) for name in getattr(ctl, "telemetry", ())]
         alive = np.ones(nw, bool)
         errors: list = [None] * nw
+        self.saturated = np.zeros(nw, bool)
+        self.current_limit_a = np.array([p.cfg.servo.current_limit_a for p in group])
         rollout = self.pool.rollout
         models, datas = self.models, self.datas
         qpos, qvel = state[:, q0:v0], state[:, v0:v0 + nv]
@@ -434,7 +437,9 @@ class _GroupRun:
                 if not alive.all():
                     state[~alive] = state0[~alive]
                 k += 1
-            self._check(state, ktpd, target, limit, alive, errors, ia, k)
+            lo = max(0, stop - CHECK_EVERY_SAMPLES)  # the Simulator's window
+            self._check(state, ktpd, target, limit, alive, errors, ia, k,
+                        cur_log[lo:stop], mode_log[lo:stop])
             self.progress.advance(stop - start)
         out = []
         for j, p in enumerate(group):
@@ -466,31 +471,41 @@ class _GroupRun:
         p.plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
         mujoco.mj_getState(m, d, state[j], _FULLPHYSICS)
 
-    def _check(self, state, ktpd, target, limit, alive, errors, ia, k) -> None:
-        """Divergence per world, as the Simulator checks it.
+    def _check(self, state, ktpd, target, limit, alive, errors, ia, k, cur, mode) -> None:
+        """Divergence per world, as the Simulator checks it after every window of samples.
 
-        A non-finite state or a lost track (``|PES|`` beyond
-        :func:`~adcs_mj.simulation.simulator.divergence_limit_tracks`). MuJoCo's own
-        warnings (a non-finite or huge state) cannot be read per world -- the rollout
-        clears them in its scratch data for every world -- but MuJoCo answers them by
-        resetting the world, which shows as its clock falling behind ``t_k``.
+        In the Simulator's order: track following at the current limit marks the world
+        saturated (for the diagnosis); a non-finite state or a lost track (``|PES|``
+        beyond :func:`~adcs_mj.simulation.simulator.divergence_limit_tracks`) diverges;
+        so does a current chattering between its limits while track following
+        (:func:`~adcs_mj.simulation.simulator.current_chatter`). MuJoCo's own warnings
+        cannot be read per world -- the rollout clears them in its scratch data for
+        every world -- but MuJoCo answers them by resetting the world, which shows as
+        its clock falling behind ``t_k``.
         """
+        lim = self.current_limit_a
+        self.saturated |= np.any((np.abs(cur) >= 0.999 * lim) & (mode == 1.0), axis=0)
         finite = np.all(np.isfinite(state), axis=1)
         with np.errstate(invalid="ignore"):
             pes = np.abs(ktpd * state[:, ia] - target)
         lost = ~(pes <= limit) & finite
         period = np.array([p.cfg.servo.sample_period_s for p in self.group])
         reset = finite & (state[:, 0] < (k - 0.5) * period)
-        bad = alive & (~finite | lost | reset)
-        for j in np.flatnonzero(bad):
-            p = self.group[j]
-            cause = likely_divergence_cause(p.cfg, p.gain, p.world.filter)
+        for j in np.flatnonzero(alive):
+            what = None
             if not finite[j]:
                 what = "the state became non-finite"
             elif reset[j]:
                 what = "MuJoCo reset the world after a warning (non-finite or huge state)"
-            else:
+            elif lost[j]:
                 what = f"the track error reached {pes[j]:.3g} tracks"
+            else:
+                what = current_chatter(cur[:, j], mode[:, j], float(lim[j]))
+            if what is None:
+                continue
+            p = self.group[j]
+            cause = likely_divergence_cause(p.cfg, p.gain, p.world.filter,
+                                            saturated=bool(self.saturated[j]))
             t = float(state[j, 0]) if finite[j] and not reset[j] else float(k * period[j])
             err = SimulationDiverged(t, f"{what}; {cause}")
             if self.on_diverge == "raise":

@@ -43,6 +43,7 @@ __all__ = [
     "impulse_schedule",
     "divergence_limit_tracks",
     "likely_divergence_cause",
+    "current_chatter",
     "assemble_signals",
 ]
 
