@@ -262,6 +262,23 @@ def test_same_table_through_a_dask_local_cluster(reference, tmp_path):
     _assert_same_table(_table(tmp_path), reference[2])
 
 
+def test_cli_joins_a_running_dask_scheduler(reference, tmp_path, capsys):
+    distributed = pytest.importorskip("distributed")
+    spec = _spec()
+    argv = ["sweep", "--scenario", "vibration", "--set", f"duration={DUR}",
+            "--grid", "gain=0,nominal", "--grid", "freq=40,80", "--mc", "2", "--seed", "11",
+            "--vary", "sensor.gain_error=normal:0:0.05/3:-0.05:0.05", "--vary", "K_t=tol:0.03",
+            "--chunk-size", "5", "--no-plots", "--json", "--quiet", "--out", str(tmp_path)]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", dashboard_address=None) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://")
+        code = main([*argv, "--dask", cluster.scheduler_address])
+    rec = json.loads(capsys.readouterr().out)
+    assert code == 0 and rec["ok"] == 8
+    assert json.loads((tmp_path / "sweep.json").read_text())["fingerprint"] == spec.fingerprint()
+    _assert_same_table(_table(tmp_path), reference[2])
+
+
 def test_resume_after_an_interruption_reproduces_the_full_table(reference, tmp_path,
                                                                  monkeypatch):
     real = sweep_mod.run_chunk

@@ -131,7 +131,26 @@ def build_spec(args, cfg: DriveConfig):
         reference_timestep_s=args.reference_timestep, metric=metric or "")
 
 
+def _on_sigterm(signum, frame):
+    # a terminated sweep stops like an interrupted one: pending chunks are cancelled,
+    # the finished ones are already on disk, workers are shut down
+    raise KeyboardInterrupt
+
+
 def run(args, cfg: DriveConfig) -> dict:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+        try:
+            return _run(args, cfg)
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+    return _run(args, cfg)
+
+
+def _run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.scale.executors import make_executor
     from adcs_mj.scale.sweep import Sweep, study_tolerances
 

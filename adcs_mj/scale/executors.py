@@ -44,6 +44,24 @@ def _workers(workers) -> int:
     return workers
 
 
+def _exit_with_parent(parent_pid: int, interval_s: float = 1.0) -> None:
+    """Worker initializer: end this worker when the sweep's process is gone.
+
+    A killed parent (SIGKILL, SIGTERM) cannot shut its pool down, and a spawned worker
+    blocked on its queue would otherwise run on as an orphan.
+    """
+    import threading
+    import time
+
+    def watch():
+        while True:
+            time.sleep(interval_s)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="adcs-mj-parent-watch", daemon=True).start()
+
+
 class ProcessExecutor:
     """Local worker processes (one chunk at a time each, rollout on one thread).
 
@@ -64,7 +82,8 @@ class ProcessExecutor:
     def _new_pool(self) -> cf.ProcessPoolExecutor:
         # spawn: no inherited threads or MuJoCo state from the parent
         return cf.ProcessPoolExecutor(max_workers=self.workers,
-                                      mp_context=multiprocessing.get_context("spawn"))
+                                      mp_context=multiprocessing.get_context("spawn"),
+                                      initializer=_exit_with_parent, initargs=(os.getpid(),))
 
     def submit(self, fn: Callable, *args):
         """Run ``fn(*args)`` in a worker; returns a future."""
@@ -82,8 +101,14 @@ class ProcessExecutor:
         return set(done), set(not_done)
 
     def close(self, cancel: bool = False) -> None:
-        """Stop the workers (``cancel``: drop chunks not started)."""
+        """Stop the workers (``cancel``: now, dropping every chunk not finished)."""
+        procs = list((getattr(self._pool, "_processes", None) or {}).values())
         self._pool.shutdown(wait=not cancel, cancel_futures=cancel)
+        if cancel:
+            # an interrupted sweep keeps only finished chunks: do not wait for the rest
+            for proc in procs:
+                if proc.is_alive():
+                    proc.terminate()
 
     def describe(self) -> dict:
         return {"executor": self.name, "workers": self.workers,
