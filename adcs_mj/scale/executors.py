@@ -279,7 +279,9 @@ def run_tasks(executor, fn: Callable, tasks: dict, *, retries: int = 2,
     try:
         while running:
             done, _ = executor.wait_first(set(running))
-            for fut in done:
+            interrupt = None
+            # save every finished chunk before acting on an interrupt among them
+            for fut in sorted(done, key=lambda f: running[f][0]):
                 key, attempt = running.pop(fut)
                 try:
                     result = fut.result()
@@ -292,8 +294,13 @@ def run_tasks(executor, fn: Callable, tasks: dict, *, retries: int = 2,
                     else:
                         failures.append(TaskFailure(key, attempt, error, tb))
                     continue
+                except BaseException as exc:  # KeyboardInterrupt inside a task
+                    interrupt = exc
+                    continue
                 if on_done is not None:
                     on_done(key, result)
+            if interrupt is not None:
+                raise interrupt
     except BaseException:
         executor.close(cancel=True)
         raise
