@@ -43,7 +43,12 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     """The argument parser and the subcommand modules by name."""
-    parser = _Parser(prog="adcs-mj", description=__doc__.splitlines()[0])
+    parser = _Parser(
+        prog="adcs-mj",
+        description="A MuJoCo testbed for active compensation of shock, vibration and seek "
+                    "wind-up in disk drives (after D. B. Davies, MIT 1991).",
+        epilog="Every command takes --config FILE.toml, --json and --quiet; "
+               "'adcs-mj COMMAND --help' lists its options.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     modules = {}
