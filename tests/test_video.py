@@ -147,6 +147,12 @@ def test_clip_has_the_requested_frames_size_and_motion(tmp_path, seeks):
     strip = frames[:, _view_height(240) + 20:].astype(float)
     assert np.abs(strip[-1] - strip[0]).mean() > 0.5, "the PES trace grows"
     assert not list(tmp_path.glob(".clip*")), "no temporary file left behind"
+    # the sidecar records what was rendered: configuration, seed, versions, factors
+    side = json.loads((tmp_path / "clip.json").read_text())
+    run = side["runs"][0]
+    assert run["seed"] == seeks[0].seed and run["gain"] == seeks[0].gain
+    assert run["config"]["hda"]["mass_kg"] == seeks[0].config.hda.mass_kg
+    assert "mujoco" in run["versions"] and "slow motion" in side["factors"]
 
 
 def test_default_size_is_at_least_640x480(tmp_path, seeks):

@@ -855,9 +855,33 @@ def _render(results, labels, out_path, *, quiet, **options) -> Path:
     out_path = _mp4_path(out_path)
     comp = _Composer(results, labels, **options)
     try:
-        return comp.write(out_path, quiet)
+        path = comp.write(out_path, quiet)
+        _write_sidecar(path, results, comp)
+        return path
     finally:
         comp.close()
+
+
+def _write_sidecar(video: Path, results, comp) -> Path:
+    """``<video>.json`` beside the video: every run's configuration, seed, metrics and
+    package versions, and the exaggeration and slow-motion factors the video shows."""
+    from adcs_mj.jsonio import strict_json
+
+    record = {
+        "video": video.name,
+        "labels": list(comp.labels),
+        "factors": comp.factors,
+        "fps": comp.fps,
+        "size": [comp.width, comp.height],
+        "runs": [res.record() for res in results],
+    }
+    path = video.with_suffix(".json")
+
+    def write(tmp):
+        with open(tmp, "w") as fh:
+            fh.write(strict_json(record, indent=1) + "\n")
+
+    return atomic_write(path, write)
 
 
 def render_still(results: Sequence[SimulationResult], out_path, *, t_s: float,
