@@ -84,6 +84,11 @@ def test_files_written(quick):
     assert np.mean(np.abs(left - right)) > 1.0
     video = open(f["video"], "rb").read()
     assert len(video) > 5000 and video[4:8] == b"ftyp", "an MP4"
+    # the numbers are saved with what produced them
+    saved = json.loads(open(f["summary"]).read())
+    assert saved["L_opt"] == rec["L_opt"] and saved["seed"] == rec["seed"]
+    assert saved["config"]["servo"]["sample_rate_hz"] == CFG.servo.sample_rate_hz
+    assert "mujoco" in saved["versions"]
 
 
 def test_summary_text(quick):

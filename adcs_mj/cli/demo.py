@@ -21,8 +21,11 @@ import sys
 import time
 from pathlib import Path
 
-from adcs_mj.config import DriveConfig
+from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.errors import ScenarioError
+from adcs_mj.jsonio import strict_json
+from adcs_mj.provenance import package_versions
+from adcs_mj.simulation.results import atomic_write
 
 NAME = "demo"
 HELP = "the main job: summary numbers, the side-by-side wind-up video and a few plots"
@@ -149,7 +152,7 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
                                   **({k: vopts[k] for k in ("width", "height")} if quick else {}))
     files["video"] = render_windup(cfg, tracks, out / "windup.mp4", compare=True, gain="opt",
                                    filter=filt, seed=seed, quiet=quiet, **vopts)
-    return {
+    record = {
         "L_opt": lopt,
         "filter": filt,
         "stability_limit": limit,
@@ -172,8 +175,20 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
         "files": {k: str(v) for k, v in files.items()},
         "quick": bool(quick),
         "seed": seed,
+        "config": config_to_dict(cfg),
+        "versions": package_versions(),
         "wall_time_s": time.perf_counter() - t0,
     }
+    # the numbers, with the configuration, seed and versions that produced them
+    files["summary"] = out / "demo.json"
+    record["files"]["summary"] = str(files["summary"])
+
+    def write(tmp):
+        with open(tmp, "w") as fh:
+            fh.write(strict_json(record, indent=1) + "\n")
+
+    atomic_write(files["summary"], write)
+    return record
 
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
