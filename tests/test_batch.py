@@ -107,7 +107,7 @@ def test_physics_model_steps_exactly_like_the_shipped_model():
     for m in (full, lean):
         d = mujoco.MjData(m)
         mujoco.mj_resetDataKeyframe(m, d, 0)
-        d.ctrl[:] = [0.2, 3e5, -1e5, 50.0]
+        d.ctrl[:] = [0.2, 3e5, -1e5, 50.0, 20.0, -15.0, 0.4]  # vcm, frame_*, hammer_*
         log = []
         for _ in range(300):
             mujoco.mj_step(m, d, 5)

@@ -19,6 +19,7 @@ from adcs_mj.errors import ConfigError, ScenarioError
 from adcs_mj.physics.model import (
     FRAME_ACTUATORS,
     FRAME_JOINTS,
+    HAMMER_ACTUATORS,
     build_model,
     build_spec,
     hda_body_inertial,
@@ -77,8 +78,11 @@ def test_every_scene_loads_and_steps_without_warnings(cfg_name, frame, scene):
     rng = np.random.default_rng(7)
     lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
     limited = m.actuator_ctrllimited.astype(bool)
-    # Unlimited frame motors: forces giving a few g on the frame.
-    scale = np.where(limited, 1.0, 30.0 * cfg.frame.mass_kg)
+    # Unlimited motors: forces giving a few g on the frame, and on the HDA for the hammer.
+    acts = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
+    hammer = np.array([a in HAMMER_ACTUATORS for a in acts])
+    scale = np.where(limited, 1.0, np.where(hammer, 30.0 * cfg.hda.mass_kg,
+                                             30.0 * cfg.frame.mass_kg))
     steps = int(round(0.05 / m.opt.timestep))
     for _ in range(10):
         u = rng.uniform(-1.0, 1.0, m.nu) * scale
@@ -97,9 +101,10 @@ def test_structure_of_each_frame_mode(frame):
     acts = [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)]
     tail = ["hda_x", "hda_y", "hda_theta", "arm_hinge"]
     if frame == "rigid":
-        assert joints == tail and acts == ["vcm"]
+        assert joints == tail and acts == ["vcm", *HAMMER_ACTUATORS]
     else:
-        assert joints == list(FRAME_JOINTS) + tail and acts == ["vcm", *FRAME_ACTUATORS]
+        assert joints == list(FRAME_JOINTS) + tail
+        assert acts == ["vcm", *FRAME_ACTUATORS, *HAMMER_ACTUATORS]
     assert m.nq == m.nv == len(joints), "only slides and hinges: no unnecessary DOFs"
     assert m.key_qpos.shape == (1, m.nq) and np.all(m.key_qpos == 0.0)
     assert m.key_ctrl.shape == (1, m.nu) and np.all(m.key_ctrl == 0.0)
@@ -291,6 +296,16 @@ def test_builder_settings_follow_the_config():
         assert m.actuator_ctrllimited[i] == 0 and m.actuator_gear[i, 0] == 1.0
     a, b = (mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n) for n in ("accel_a", "accel_b"))
     assert np.linalg.norm(m.site_pos[a] - m.site_pos[b]) == pytest.approx(0.04, rel=1e-12)
+    # Hammer: unlimited site motors at the HDA's mount centre, in the HDA's axes.
+    hammer = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "hammer")
+    assert m.site_bodyid[hammer] == mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "hda")
+    np.testing.assert_array_equal(m.site_pos[hammer], 0.0)
+    np.testing.assert_array_equal(m.site_quat[hammer], [1.0, 0.0, 0.0, 0.0])
+    for name, gear in zip(HAMMER_ACTUATORS, np.eye(6)[[0, 1, 5]], strict=True):
+        i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+        assert m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_SITE and m.actuator_trnid[i, 0] == hammer
+        assert m.actuator_ctrllimited[i] == 0
+        np.testing.assert_array_equal(m.actuator_gear[i], gear, err_msg=name)
     arm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "arm")
     np.testing.assert_allclose(m.body_pos[arm][:2], [0.04, -0.03], rtol=1e-15)
 

@@ -15,7 +15,7 @@ import pytest
 from adcs_mj.analytic.hda import mass_matrix
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ScenarioError, SimulationDiverged
-from adcs_mj.physics.plant import DrivePlant, linearize
+from adcs_mj.physics.plant import DrivePlant, hammer_direction, linearize
 
 DEFAULT = DriveConfig()
 MODIFIED = with_overrides(DEFAULT, {
@@ -160,6 +160,47 @@ def test_hammer_impulse_is_exact(plants, frame, axis, at):
         "a balanced arm stays still in inertial space"
     np.testing.assert_allclose(plant.hda_velocity(), dv[list(plant.hda_dof_adr)], rtol=0, atol=0)
     np.testing.assert_array_equal(plant.data.sensordata, before, err_msg="sensors untouched")
+
+
+@pytest.mark.parametrize("axis, at", [("x", (0.0, 0.0)), ("x", (0.02, 0.06)), ("y", (-0.07, 0.01)),
+                                      ("theta", (0.03, -0.02))])
+@pytest.mark.parametrize("frame", FRAMES)
+def test_hammer_motors_push_the_hda_like_a_force_at_the_point(plants, frame, axis, at):
+    """The hammer_* controls give the generalised force of a force (or torque) at ``at``.
+
+    Reference: MuJoCo's own mj_applyFT of the same force at the same point of the HDA body.
+    """
+    plant = plants[("modified", frame)]
+    m, d = plant.model, plant.data
+    _random_state(plant, np.random.default_rng(11), spin_rad_s=0.5)
+    plant.set_coil_current(0.0)
+    if plant.frame_ctrl_adr:
+        plant.set_frame_force(0.0, 0.0, 0.0)
+    f = 3.5
+    plant.set_hammer_force(*(f * np.array(hammer_direction(axis, at))))
+    mujoco.mj_forward(m, d)
+    body = plant.hda_body_id
+    rot = d.xmat[body].reshape(3, 3)  # the force follows the HDA's axes
+    point = d.xpos[body] + rot @ np.array([at[0], at[1], 0.0])
+    force, torque = np.zeros(3), np.zeros(3)
+    if axis == "theta":
+        torque = rot @ np.array([0.0, 0.0, f])
+    else:
+        force = rot @ (f * np.eye(3)[["x", "y"].index(axis)])
+    ref = np.zeros(m.nv)
+    mujoco.mj_applyFT(m, d, force, torque, point, body, ref)
+    np.testing.assert_allclose(d.qfrc_actuator, ref, rtol=1e-12, atol=1e-12 * f,
+                               err_msg=f"{axis} at {at}")
+    plant.set_hammer_force(0.0, 0.0, 0.0)
+
+
+def test_hammer_force_must_be_finite(plants):
+    with pytest.raises(ValueError, match=r"hammer force \(fx, fy, tz\) must be finite"):
+        plants[("default", "rigid")].set_hammer_force(1.0, math.inf, 0.0)
+    with pytest.raises(ScenarioError, match=r"axis = 'z'"):
+        hammer_direction("z")
+    with pytest.raises(ScenarioError, match=r"at = \(0\.1, nan\)"):
+        hammer_direction("x", (0.1, math.nan))
 
 
 @pytest.mark.parametrize("kwargs, error, match", [

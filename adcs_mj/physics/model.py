@@ -11,6 +11,8 @@ drive and no number is kept twice by hand:
 - mount stiffness and damping on the joints ``hda_x``, ``hda_y``, ``hda_theta`` and the
   x-y coupling on the fixed tendon ``mount_xy`` (see :func:`mount_split`);
 - VCM gear (K_t: the control is coil current in A) and ctrlrange (+-current limit);
+  the hammer motors ``hammer_fx``, ``hammer_fy``, ``hammer_tz`` (force and torque on the
+  HDA at its mount centre, for finite-contact taps) are kept as shipped;
 - the accelerometer sites' separation; the frame's mass and inertia; timestep and
   integrator.
 
@@ -34,6 +36,7 @@ __all__ = [
     "FRAME_MODES",
     "FRAME_JOINTS",
     "FRAME_ACTUATORS",
+    "HAMMER_ACTUATORS",
     "MIN_MUJOCO_VERSION",
     "HDABodyInertial",
     "MountSplit",
@@ -49,6 +52,9 @@ FRAME_MODES = ("rigid", "mounted")
 FRAME_JOINTS = ("frame_x", "frame_y", "frame_theta")
 #: Motors on the frame joints (present in "mounted" mode only).
 FRAME_ACTUATORS = ("frame_fx", "frame_fy", "frame_tz")
+#: Motors on the site ``hammer`` of the HDA (both frame modes): force along the HDA's x
+#: and y (N) and torque about z (N m) at the mount centre -- a finite-contact hammer tap.
+HAMMER_ACTUATORS = ("hammer_fx", "hammer_fy", "hammer_tz")
 #: Oldest MuJoCo whose MJCF and bindings this module is written for: polynomial joint
 #: stiffness/damping vectors (``stiffness="k 0 0"``), ``light type=``, ``mj_fullM(m, d, dst)``.
 MIN_MUJOCO_VERSION = "4.0.0"
@@ -334,7 +340,7 @@ def build_model(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -
     >>> from adcs_mj.config import DriveConfig
     >>> m = build_model(DriveConfig(), frame="rigid")
     >>> m.nv, m.nu
-    (4, 1)
+    (4, 4)
     >>> build_model(DriveConfig(), frame="mounted").nv
     7
     """

@@ -29,13 +29,20 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError, SimulationDiverged
-from adcs_mj.physics.model import FRAME_ACTUATORS, FRAME_JOINTS, FRAME_MODES, build_model
+from adcs_mj.physics.model import (
+    FRAME_ACTUATORS,
+    FRAME_JOINTS,
+    FRAME_MODES,
+    HAMMER_ACTUATORS,
+    build_model,
+)
 
 __all__ = [
     "DrivePlant",
     "Linearization",
     "Mode",
     "IMPULSE_AXES",
+    "hammer_direction",
     "linearize",
     "modes_from_linearization",
 ]
@@ -44,6 +51,41 @@ __all__ = [
 IMPULSE_AXES = ("x", "y", "theta")
 
 _HDA_JOINTS = ("hda_x", "hda_y", "hda_theta")
+
+
+def hammer_direction(axis: str, at: Sequence[float] = (0.0, 0.0)) -> tuple[float, float, float]:
+    """The hammer motors' controls ``(fx, fy, tz)`` per unit force of a tap.
+
+    A force along the HDA's ``x`` (or ``y``) at the point ``at = (X, Y)`` is the same force
+    at the mount centre plus the torque ``tz = X fy - Y fx``; ``theta`` is a pure torque.
+
+    Parameters
+    ----------
+    axis : {"x", "y", "theta"}
+    at : (float, float)
+        Point of application in HDA coordinates relative to the mount centre, m
+        (ignored for ``theta``).
+
+    Returns
+    -------
+    tuple of float
+        ``(fx, fy, tz)`` per N (x, y: N, N, N m) or per N m (theta).
+
+    Raises
+    ------
+    ScenarioError
+        If the axis is unknown or ``at`` is not a finite point.
+    """
+    if axis not in IMPULSE_AXES:
+        raise ScenarioError("axis", axis, f"one of {list(IMPULSE_AXES)}")
+    if len(at) != 2 or not all(math.isfinite(v) for v in at):
+        raise ScenarioError("at", tuple(at), "a finite point (x, y) in metres")
+    x, y = float(at[0]), float(at[1])
+    if axis == "x":
+        return (1.0, 0.0, -y)
+    if axis == "y":
+        return (0.0, 1.0, x)
+    return (0.0, 0.0, 1.0)
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
@@ -83,6 +125,8 @@ class DrivePlant:
         Index of the VCM actuator in ``ctrl`` (coil current, A).
     frame_ctrl_adr : tuple of int
         Indices of ``frame_fx``, ``frame_fy``, ``frame_tz`` in ``ctrl`` (empty when rigid).
+    hammer_ctrl_adr : tuple of int
+        Indices of ``hammer_fx``, ``hammer_fy``, ``hammer_tz`` in ``ctrl`` (both modes).
     accel_a_adr, accel_b_adr : int
         ``sensordata`` index of each accelerometer's measuring (site x) component, m/s^2.
     frame_acc_adr, frame_angacc_adr : int
@@ -125,6 +169,7 @@ class DrivePlant:
         self.frame_qpos_adr, self.frame_dof_adr = joint_adr(FRAME_JOINTS if mounted else ())
         self.vcm_ctrl_adr = _id(model, A, "vcm")
         self.frame_ctrl_adr = tuple(_id(model, A, n) for n in FRAME_ACTUATORS) if mounted else ()
+        self.hammer_ctrl_adr = tuple(_id(model, A, n) for n in HAMMER_ACTUATORS)
 
         def sensor_adr(name):
             return int(model.sensor_adr[_id(model, S, name)])
@@ -256,6 +301,17 @@ class DrivePlant:
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"frame force (fx, fy, tz) must be finite, got {values!r}")
         self.data.ctrl[list(self.frame_ctrl_adr)] = values
+
+    def set_hammer_force(self, fx: float, fy: float, tz: float) -> None:
+        """Push the HDA at its mount centre: forces in N along the HDA's x and y, torque in N m.
+
+        Held like every control until changed (a finite-contact tap sets it per sample;
+        see :func:`hammer_direction` for a force at another point).
+        """
+        values = (fx, fy, tz)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"hammer force (fx, fy, tz) must be finite, got {values!r}")
+        self.data.ctrl[list(self.hammer_ctrl_adr)] = values
 
     def apply_hda_impulse(self, impulse: float, axis: str,
                           at: Sequence[float] = (0.0, 0.0)) -> np.ndarray:

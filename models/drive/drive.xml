@@ -108,6 +108,8 @@
         <joint name="hda_y" class="mount" axis="0 1 0"/>
         <joint name="hda_theta" class="mount_rotation"/>
         <site name="hda_centre" pos="0 0 0"/>
+        <!-- Where the hammer motors act (see <actuator>): the mount centre, HDA axes. -->
+        <site name="hammer" pos="0 0 0"/>
         <!-- Accelerometer pair, s = 50 mm apart along x, both measuring along +y
              (site x axis = world y): (a_A - a_B) / s = HDA angular acceleration. -->
         <site name="accel_a" pos="-0.015 -0.075 0.002" xyaxes="0 1 0 -1 0 0"/>
@@ -189,6 +191,13 @@
     <motor name="frame_fx" joint="frame_x" gear="1"/>
     <motor name="frame_fy" joint="frame_y" gear="1"/>
     <motor name="frame_tz" joint="frame_theta" gear="1"/>
+    <!-- Hammer (finite-contact taps on the HDA, both frame modes): force in N along the
+         HDA's x and y and torque in N m about z, at the site hammer (the mount centre).
+         A force (fx, fy) at a point (X, Y) of the HDA is fx, fy plus tz = X fy - Y fx.
+         No ctrlrange: the scenario sets the pulse; zero otherwise. -->
+    <motor name="hammer_fx" site="hammer" gear="1 0 0 0 0 0"/>
+    <motor name="hammer_fy" site="hammer" gear="0 1 0 0 0 0"/>
+    <motor name="hammer_tz" site="hammer" gear="0 0 0 0 0 1"/>
   </actuator>
 
   <sensor>
@@ -208,7 +217,7 @@
   <keyframe>
     <!-- Equilibrium: mounts undeflected, arm at its rest angle, everything still.
          qpos = frame_x frame_y frame_theta hda_x hda_y hda_theta arm_hinge;
-         ctrl = vcm frame_fx frame_fy frame_tz. -->
-    <key name="rest" qpos="0 0 0 0 0 0 0" qvel="0 0 0 0 0 0 0" ctrl="0 0 0 0"/>
+         ctrl = vcm frame_fx frame_fy frame_tz hammer_fx hammer_fy hammer_tz. -->
+    <key name="rest" qpos="0 0 0 0 0 0 0" qvel="0 0 0 0 0 0 0" ctrl="0 0 0 0 0 0 0"/>
   </keyframe>
 </mujoco>
