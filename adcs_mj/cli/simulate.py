@@ -102,6 +102,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                     help="impulse: N s for x/y, N m s for theta")
     sp.add_argument("--at", type=parse_point, default=(0.0, 0.0), metavar="X,Y",
                     help="point of application on the HDA, m from the mount centre")
+    sp.add_argument("--contact-ms", type=float, default=scenarios.HAMMER_CONTACT_MS,
+                    metavar="T",
+                    help="hammer contact time, ms: a half-sine force pulse of that length "
+                         f"(default {scenarios.HAMMER_CONTACT_MS:g}: a hard-tipped hammer on "
+                         "the aluminium casting; at least 2 servo periods); 0 = the ideal "
+                         "impulse, a velocity jump the accelerometers never see")
     sp = scenario_parser("windup", "open-loop idealised bang-bang seek current")
     sp.add_argument("--seek-ms", type=float, default=14.0, metavar="T")
     sp.add_argument("--amp", type=float, default=1.0, metavar="A", help="current amplitude, A")
@@ -141,7 +147,7 @@ def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:
             # the seek's metrics (arrival, settle) stay those of the whole run
             scn = dataclasses.replace(scenarios.compose(scn, vib), steady_from_s=None)
     elif name == "impulse":
-        scn = scenarios.impulse(args.axis, args.amp, at_m=args.at,
+        scn = scenarios.impulse(args.axis, args.amp, at_m=args.at, contact_ms=args.contact_ms,
                                 **({"duration_s": dur} if dur else {}))
     else:
         scn = scenarios.windup(args.seek_ms, amp_a=args.amp, duration_s=dur)

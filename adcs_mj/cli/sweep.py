@@ -22,7 +22,8 @@ factors (NAME):
                 vibration: axis, freq, amp, duration
                 seek: tracks, frame, duration, settle_tracks
                 shock: axis, amp, duration_ms, duration
-                impulse: axis, amp, at_x, at_y, time, duration, frame
+                impulse: axis, amp, at_x, at_y, time, duration, frame, contact_ms
+                (hammer contact, ms; default 0.5, 0 = the ideal impulse)
   any configuration field by its dotted TOML name (hda.mass_kg, sensor.gain_error, ...),
   or an alias: I_act, K_t, gain_error, sample_rate, timestep
 

@@ -18,7 +18,8 @@ loop or all open loop) form a *group*. Per servo sample, a group
 2. evaluates the servo and ADCS for all worlds at once in numpy
    (:meth:`adcs_mj.controllers.servo.DriveServo.for_worlds`: one ``(N,)`` array per
    signal, per-world gains, filters, seeds, actuator and servo constants);
-3. holds each world's coil current and frame drive for N physics steps, advanced in C
+3. holds each world's coil current, frame drive and hammer force (a finite-contact tap)
+   for N physics steps, advanced in C
    across all worlds by :class:`mujoco.rollout.Rollout` -- a thread pool kept for the
    whole run, each world with its own ``MjModel`` (the parameters differ).
 
@@ -54,6 +55,7 @@ from adcs_mj.simulation.simulator import (
     assemble_signals,
     current_chatter,
     divergence_limit_tracks,
+    hammer_forces,
     impulse_schedule,
     likely_divergence_cause,
     resolve_gain,
@@ -166,6 +168,7 @@ class _Prepared:
     t_s: np.ndarray
     drive: np.ndarray | None
     impulses: dict
+    hammer: np.ndarray | None
     state0: np.ndarray
     sens0: np.ndarray
     ctrl0: np.ndarray
@@ -253,10 +256,11 @@ class BatchSimulator:
         plant = self._plant(cfg, w.scenario.frame)
         drive = set_initial_state(plant, w.scenario, t_s)
         impulses = impulse_schedule(cfg, w.scenario, n)
+        hammer = hammer_forces(cfg, w.scenario, n)
         m, d = plant.model, plant.data
         state0 = np.empty(mujoco.mj_stateSize(m, _FULLPHYSICS))
         mujoco.mj_getState(m, d, state0, _FULLPHYSICS)
-        return _Prepared(i, w, cfg, gain, plant, n, t_s, drive, impulses, state0,
+        return _Prepared(i, w, cfg, gain, plant, n, t_s, drive, impulses, hammer, state0,
                          d.sensordata.copy(), d.ctrl.copy())
 
     # -- the run ----------------------------------------------------------------
@@ -386,6 +390,13 @@ class _GroupRun:
             drive = np.zeros((n, nw, nf))
             for j in driven:
                 drive[:, j, :] = group[j].drive
+        # finite-contact hammer taps: the hammer motors' controls, like the frame drive
+        tapped = [j for j, p in enumerate(group) if p.hammer is not None]
+        if tapped:
+            h0 = plant0.hammer_ctrl_adr[0]
+            hammer = np.zeros((n, nw, 3))
+            for j in tapped:
+                hammer[:, j, :] = group[j].hammer
         impulses: dict[int, list] = {}
         for j, p in enumerate(group):
             for k, imps in p.impulses.items():
@@ -424,6 +435,8 @@ class _GroupRun:
                 ctrl[:, :, ivcm] = i[:, None]
                 if driven:
                     ctrl[:, :, f0:f0 + nf] = drive[k][:, None, :]
+                if tapped:
+                    ctrl[:, :, h0:h0 + 3] = hammer[k][:, None, :]
                 cur_log[k] = i
                 mode_log[k] = ctl.mode
                 for name, log in tele:

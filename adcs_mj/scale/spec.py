@@ -106,7 +106,9 @@ SCENARIO_OPTIONS: dict[str, dict[str, tuple[type, Any]]] = {
               "duration": (float, None)},
     "impulse": {"axis": (str, "theta"), "amp": (float, 1e-4), "at_x": (float, 0.0),
                 "at_y": (float, 0.0), "time": (float, 0.002), "duration": (float, 0.1),
-                "frame": (str, "rigid")},
+                "frame": (str, "rigid"),
+                # the command line's hammer: a 0.5 ms half-sine contact (0 = ideal impulse)
+                "contact_ms": (float, scenarios.HAMMER_CONTACT_MS)},
 }
 #: Scenarios a sweep can run (closed loop: the open-loop wind-up has no ADCS to judge).
 SWEEP_SCENARIOS = tuple(SCENARIO_OPTIONS)
@@ -565,8 +567,13 @@ def build_scenario(name: str, opts: dict, cfg: DriveConfig) -> scenarios.Scenari
                               settle_tracks=o["settle_tracks"])
     if name == "shock":
         return scenarios.shock(o["axis"], o["amp"], o["duration_ms"], duration_s=dur)
-    return scenarios.impulse(o["axis"], o["amp"], at_m=(o["at_x"], o["at_y"]),
-                             time_s=o["time"], duration_s=dur, frame=o["frame"])
+    scn = scenarios.impulse(o["axis"], o["amp"], at_m=(o["at_x"], o["at_y"]),
+                            time_s=o["time"], duration_s=dur, frame=o["frame"],
+                            contact_ms=o["contact_ms"])
+    for imp in scn.impulses:  # a contact the servo rate resolves (fails before any run)
+        if imp.contact_s:
+            imp.force_samples(cfg.servo.sample_period_s)
+    return scn
 
 
 def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):

@@ -24,6 +24,9 @@ __all__ = [
     "FrameSine",
     "FrameHalfSine",
     "HDAImpulse",
+    "HAMMER_CONTACT_MS",
+    "MIN_CONTACT_SAMPLES",
+    "half_sine_pulse_samples",
     "BangBangCurrent",
     "Scenario",
     "seek",
@@ -38,6 +41,12 @@ __all__ = [
 #: The three planar axes, in the order of every (x, y, theta) array.
 AXES = ("x", "y", "theta")
 STANDARD_GRAVITY_M_S2 = 9.80665
+#: Default contact time of a hammer tap on the HDA (``--contact-ms``), ms: a hard-tipped
+#: impact hammer on the aluminium casting (~0.2-1 ms); 0 is the ideal impulse.
+HAMMER_CONTACT_MS = 0.5
+#: A finite contact must span at least this many servo periods (else it is no pulse the
+#: zero-order hold can resolve: use the ideal impulse, contact 0).
+MIN_CONTACT_SAMPLES = 2
 
 
 def _axis_index(axis: str, option: str = "--axis") -> int:
@@ -141,7 +150,7 @@ class FrameHalfSine:
 
 @dataclass(frozen=True)
 class HDAImpulse:
-    """A hammer tap on the HDA: an impulse applied at one servo sample.
+    """A hammer tap on the HDA: an ideal impulse, or a half-sine force pulse.
 
     Attributes
     ----------
@@ -155,12 +164,84 @@ class HDAImpulse:
         Point of application in HDA coordinates relative to the mount centre, m.
     time_s : float
         When the tap happens, s (rounded to the next servo sample).
+    contact_s : float
+        Hammer contact time, s. ``0``: an ideal impulse, a velocity jump between two
+        servo samples (``DrivePlant.apply_hda_impulse``) that no accelerometer sees.
+        ``> 0``: a half-sine force (torque for theta) on the HDA lasting ``contact_s``
+        from the tap's sample, held per servo period (:meth:`force_samples`) and played
+        through the model's hammer motors, so the accelerometers see it.
     """
 
     axis: str
     amp: float
     at_m: tuple[float, float] = (0.0, 0.0)
     time_s: float = 0.0
+    contact_s: float = 0.0
+
+    def force_samples(self, period_s: float) -> np.ndarray:
+        """The finite-contact pulse as held servo samples (see :func:`half_sine_pulse_samples`).
+
+        Parameters
+        ----------
+        period_s : float
+            Servo period T, s.
+
+        Returns
+        -------
+        ndarray, shape (m,)
+            Force (N) or torque (N m) for each of the m periods from the tap's sample on,
+            with ``sum(F) * T == amp``.
+        """
+        return half_sine_pulse_samples(self.amp, self.contact_s, period_s)
+
+
+def half_sine_pulse_samples(impulse: float, contact_s: float, period_s: float) -> np.ndarray:
+    """A half-sine pulse of given impulse and length, zero-order held at the servo rate.
+
+    The pulse ``f(t) = F sin(pi t / Tc)`` on ``[0, Tc]`` is held over each servo period
+    at its mean over that period, ``F_k = (1/T) int_{kT}^{(k+1)T} f dt``: every period
+    carries exactly the impulse the continuous pulse delivers in it (a point sample at
+    ``t_k`` would drop the first period and shift the pulse by ``T/2``). The samples are
+    then normalised so that ``sum(F_k) * T`` equals ``impulse`` to rounding: the impulse
+    *as applied* is the one asked for.
+
+    Parameters
+    ----------
+    impulse : float
+        N s (or N m s).
+    contact_s : float
+        Contact time Tc, s; at least :data:`MIN_CONTACT_SAMPLES` servo periods.
+    period_s : float
+        Servo period T, s.
+
+    Returns
+    -------
+    ndarray, shape (ceil(Tc / T),)
+        N (or N m) per period.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--contact-ms`` if the contact is shorter than two servo periods.
+
+    Examples
+    --------
+    >>> f = half_sine_pulse_samples(1e-3, 5e-4, 5e-5)
+    >>> len(f), float(f.sum() * 5e-5)
+    (10, 0.001)
+    """
+    tc, T = float(contact_s), float(period_s)
+    floor_s = MIN_CONTACT_SAMPLES * T
+    if not math.isfinite(tc) or tc < floor_s * (1.0 - 1e-9):
+        raise ScenarioError(
+            "--contact-ms", float(f"{tc * 1e3:.12g}"),
+            f"0 (the ideal impulse) or a contact of at least {MIN_CONTACT_SAMPLES} servo "
+            f"periods: >= {floor_s * 1e3:g} ms at {1.0 / T:g} Hz")
+    m = int(math.ceil(tc / T - 1e-9))
+    edges = np.minimum(np.arange(m + 1) * T, tc)
+    # integral of sin(pi t / Tc) over each period, up to the common factor Tc / pi
+    w = -np.diff(np.cos(np.pi * edges / tc))
+    return w * (impulse / (T * w.sum()))
 
 
 @dataclass(frozen=True)
@@ -336,23 +417,38 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
 
 
 def impulse(axis: str, amp: float, *, at_m: tuple[float, float] = (0.0, 0.0),
-            time_s: float = 0.002, duration_s: float = 0.1, frame: str = "rigid") -> Scenario:
-    """A hammer impulse on the HDA while the servo follows track 0.
+            time_s: float = 0.002, duration_s: float = 0.1, frame: str = "rigid",
+            contact_ms: float = 0.0) -> Scenario:
+    """A hammer tap on the HDA while the servo follows track 0.
 
     Parameters
     ----------
     axis : {"x", "y", "theta"}
     amp : float
-        N s (x, y) or N m s (theta).
+        Impulse, N s (x, y) or N m s (theta).
     at_m : (float, float)
         Point of application relative to the mount centre, m.
+    time_s : float
+        When the tap starts, s.
+    duration_s : float
+        Simulated time, s.
+    frame : {"rigid", "mounted"}
+    contact_ms : float
+        Hammer contact time, ms: 0 (default here) is the ideal impulse; the command line
+        defaults to :data:`HAMMER_CONTACT_MS`. A finite contact must last at least
+        :data:`MIN_CONTACT_SAMPLES` servo periods (checked when the run is set up).
     """
     _axis_index(axis)
     amp = _finite("--amp", amp)
     at_m = (_finite("--at", at_m[0]), _finite("--at", at_m[1]))
+    contact_ms = _finite("--contact-ms", contact_ms)
+    if contact_ms < 0:
+        raise ScenarioError("--contact-ms", contact_ms,
+                            "0 (the ideal impulse) or a contact time > 0 ms")
     return Scenario("impulse", duration_s, frame=frame,
-                    impulses=(HDAImpulse(axis, amp, at_m, time_s),),
-                    options={"axis": axis, "amp": amp, "at_m": list(at_m)})
+                    impulses=(HDAImpulse(axis, amp, at_m, time_s, contact_ms * 1e-3),),
+                    options={"axis": axis, "amp": amp, "at_m": list(at_m),
+                             "contact_ms": contact_ms})
 
 
 def windup(seek_ms: float = 14.0, *, amp_a: float = 1.0, duration_s: float | None = None,

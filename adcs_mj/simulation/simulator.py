@@ -6,8 +6,9 @@ Per servo sample k (``t_k = k T``, ``T = N h``; see ``docs/timing.md``):
    the two accelerometers (MuJoCo computed them inside the last step, i.e. at
    ``t_k - h``: the servo, like a real one, sees the acceleration just before the sample);
 2. evaluate the disturbance and the controller;
-3. hold the coil current and the frame drive for N physics steps:
-   ``mj_step(m, d, nstep=N)``.
+3. hold the coil current, the frame drive and the hammer force (a finite-contact tap
+   on the HDA) for N physics steps: ``mj_step(m, d, nstep=N)``. An ideal tap (contact 0)
+   is a velocity jump applied just before step 2.
 
 The per-sample loop is kept lean (local names, preallocated logs, no allocation)
 because it is the hot path: its cost is measured by ``adcs-mj bench``.
@@ -24,7 +25,7 @@ import numpy as np
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
-from adcs_mj.physics.plant import DrivePlant
+from adcs_mj.physics.plant import DrivePlant, hammer_direction
 from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult, compute_metrics
 from adcs_mj.simulation.scenarios import Scenario, frame_acceleration
@@ -41,6 +42,8 @@ __all__ = [
     "frame_drive_forces",
     "set_initial_state",
     "impulse_schedule",
+    "impulse_sample",
+    "hammer_forces",
     "divergence_limit_tracks",
     "likely_divergence_cause",
     "current_chatter",
@@ -175,22 +178,65 @@ def set_initial_state(plant: DrivePlant, scenario: Scenario,
     return drive
 
 
+def impulse_sample(cfg: DriveConfig, scenario: Scenario, imp, n_samples: int) -> int:
+    """The servo sample a hammer tap starts at: the first at or after its time.
+
+    Raises
+    ------
+    ScenarioError
+        If the tap falls outside the run.
+    """
+    k = int(math.ceil(imp.time_s / cfg.servo.sample_period_s - 1e-9))
+    if not 0 <= k < n_samples:
+        raise ScenarioError("impulse time", imp.time_s,
+                            f"a time within the run (0 to {scenario.duration_s:g} s)")
+    return k
+
+
 def impulse_schedule(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> dict[int, list]:
-    """Hammer impulses by the servo sample they are applied at (the next one at or after).
+    """Ideal hammer impulses (contact 0) by the servo sample they are applied at.
+
+    Finite-contact taps are forces instead: see :func:`hammer_forces`.
 
     Raises
     ------
     ScenarioError
         If an impulse falls outside the run.
     """
-    period = cfg.servo.sample_period_s
     out: dict[int, list] = {}
     for imp in scenario.impulses:
-        k = int(math.ceil(imp.time_s / period - 1e-9))
-        if not 0 <= k < n_samples:
-            raise ScenarioError("impulse time", imp.time_s,
-                                f"a time within the run (0 to {scenario.duration_s:g} s)")
-        out.setdefault(k, []).append(imp)
+        k = impulse_sample(cfg, scenario, imp, n_samples)
+        if imp.contact_s == 0.0:
+            out.setdefault(k, []).append(imp)
+    return out
+
+
+def hammer_forces(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> np.ndarray | None:
+    """Controls of the hammer motors per sample, shape (n, 3); None if no finite-contact tap.
+
+    Columns ``hammer_fx`` (N), ``hammer_fy`` (N), ``hammer_tz`` (N m): each tap's held
+    half-sine (:meth:`~adcs_mj.simulation.scenarios.HDAImpulse.force_samples`) from its
+    sample on, along :func:`~adcs_mj.physics.plant.hammer_direction`; taps add up.
+
+    Raises
+    ------
+    ScenarioError
+        If a contact is shorter than two servo periods (``--contact-ms``), or a tap or
+        its contact does not fit in the run.
+    """
+    taps = [imp for imp in scenario.impulses if imp.contact_s != 0.0]
+    if not taps:
+        return None
+    period = cfg.servo.sample_period_s
+    out = np.zeros((n_samples, 3))
+    for imp in taps:
+        k = impulse_sample(cfg, scenario, imp, n_samples)
+        f = imp.force_samples(period)
+        if k + len(f) > n_samples:
+            raise ScenarioError("--contact-ms", imp.contact_s * 1e3,
+                                f"a contact that ends within the run (the tap at "
+                                f"{k * period:g} s, run length {scenario.duration_s:g} s)")
+        out[k:k + len(f)] += np.outer(f, hammer_direction(imp.axis, imp.at_m))
     return out
 
 
@@ -282,6 +328,8 @@ class Simulator:
         self.n_samples = sample_count(cfg, scenario)
         self.plant = DrivePlant(cfg, frame=scenario.frame)
         self.t_s = np.arange(self.n_samples) * cfg.servo.sample_period_s
+        # finite-contact taps, checked before any work (contact length, fit in the run)
+        self.hammer = hammer_forces(cfg, scenario, self.n_samples)
         if scenario.open_loop is not None:
             self.controller = OpenLoopController(scenario.open_loop.current(self.t_s))
         elif controller is not None:
@@ -311,6 +359,7 @@ class Simulator:
         plant, cfg, scn = self.plant, self.cfg, self.scenario
         drive = set_initial_state(plant, scn, self.t_s)
         impulses = self._impulse_schedule()
+        hammer = self.hammer
         ctl = self.controller
         ctl.reset(target_tracks=float(scn.target_tracks))
 
@@ -342,6 +391,12 @@ class Simulator:
                 raise RuntimeError("the frame motors' controls must be contiguous")
             dlog = memoryview(np.ascontiguousarray(drive, dtype=float).reshape(-1))
             f1 = f0 + nf
+        if hammer is not None:
+            h0 = plant.hammer_ctrl_adr[0]
+            if tuple(plant.hammer_ctrl_adr) != (h0, h0 + 1, h0 + 2):
+                raise RuntimeError("the hammer motors' controls must be contiguous")
+            hlog = memoryview(np.ascontiguousarray(hammer, dtype=float).reshape(-1))
+            h1 = h0 + 3
         # optional controller telemetry (protocol: a tuple of attribute names)
         tele = [(name, np.empty(n)) for name in getattr(ctl, "telemetry", ())]
         tlog = [(name, memoryview(log)) for name, log in tele]
@@ -362,6 +417,8 @@ class Simulator:
                 cmv[ivcm] = i
                 if drive is not None:
                     cmv[f0:f1] = dlog[k * nf:(k + 1) * nf]
+                if hammer is not None:
+                    cmv[h0:h1] = hlog[k * 3:k * 3 + 3]
                 ilog[k] = i
                 mlog[k] = ctl.mode
                 for name, log in tlog:
