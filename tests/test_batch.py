@@ -40,6 +40,12 @@ WORLDS = {
                                          "opt", "lp200", 4),
     "impulse theta, noise, other seed": World(NOISY, S.impulse("theta", 1e-4, duration_s=DUR),
                                               "opt", "none", 5),
+    "impulse theta, 0.5 ms contact, lp400": World(
+        CFG, S.impulse("theta", 1e-4, contact_ms=0.5, duration_s=DUR), "opt", "lp400", 6),
+    "vibration + 0.3 ms tap off-centre (frame and hammer motors)": World(
+        OTHER, S.compose(S.vibration("y", 60.0, 0.2, duration_s=DUR),
+                         S.impulse("x", 1e-3, at_m=(0.03, -0.02), contact_ms=0.3,
+                                   duration_s=DUR)), 1e-4, "none", 7),
     "windup (open loop)": World(CFG, S.windup(5.0, duration_s=DUR), 0.0),
     "shock x": World(CFG, S.shock("x", 5.0, 2.0, duration_s=DUR), "opt"),
     "seek during vibration": World(CFG, S.compose(S.seek(100, duration_s=DUR),
@@ -76,6 +82,7 @@ def test_the_mix_is_not_trivial(batch):
     # the seeks arrived, the impulses moved the heads, the noise differs by seed
     assert m["seek 400, other drive"]["arrival_ms"] is not None
     assert m["impulse x off-centre, lp200"]["pes_peak_tracks"] > 1e-3
+    assert m["impulse theta, 0.5 ms contact, lp400"]["pes_peak_tracks"] > 0.1  # the hammer hit
     noisy = [batch.results[list(WORLDS).index(k)].signals["pes_tracks"]
              for k in ("impulse theta, noise, lp200", "impulse theta, noise, other seed")]
     assert not np.array_equal(*noisy), "different seeds must give different noise"
