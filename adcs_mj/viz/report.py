@@ -192,9 +192,10 @@ def windup_analytic(cfg: DriveConfig, scenario, t_s: np.ndarray) -> np.ndarray:
     return out
 
 
-def hda_impulse_analytic(cfg: DriveConfig, gain: float, filter, impulse_n_m_s: float,
-                         k0: int, n: int) -> np.ndarray:
-    """Track error of the digital loop after an ideal torque impulse on the HDA.
+def hda_impulse_analytic(cfg: DriveConfig, gain: float, filter, impulse: float,
+                         k0: int, n: int, *, contact_s: float = 0.0, axis: str = "theta",
+                         at_m: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """Track error of the digital loop after a hammer tap on the HDA (sampled analytic loop).
 
     Parameters
     ----------
@@ -202,12 +203,19 @@ def hda_impulse_analytic(cfg: DriveConfig, gain: float, filter, impulse_n_m_s: f
     gain : float
         ADCS gain L, V/V.
     filter : str
-    impulse_n_m_s : float
-        Torque impulse about z, N m s.
+    impulse : float
+        Impulse of the tap: N m s about z for ``axis="theta"``, N s along x or y.
     k0 : int
-        Sample at which the impulse lands (after that sample's measurements).
+        Sample at which the tap lands (the ideal impulse: after that sample's
+        measurements; a finite contact: its force is held from ``t_k0`` on).
     n : int
         Number of samples.
+    contact_s : float
+        Hammer contact time, s: 0 is the ideal impulse, else a half-sine pulse
+        (:func:`adcs_mj.simulation.scenarios.half_sine_pulse_samples`).
+    axis : {"x", "y", "theta"}
+    at_m : (float, float)
+        Point of application relative to the mount centre, m (x, y taps).
 
     Returns
     -------
@@ -216,18 +224,40 @@ def hda_impulse_analytic(cfg: DriveConfig, gain: float, filter, impulse_n_m_s: f
 
     Notes
     -----
-    The impulse is a jump of the plant state, ``dx = Bd[:, tau] J`` (HDA velocities by
-    ``M^-1 J``, the arm's relative velocity by minus the HDA's angular velocity jump),
-    applied to the sampled loop of :func:`adcs_mj.analytic.sampled_closed_loop_matrices`
-    between sample ``k0``'s readings and the step: the same ideal tap as
+    The ideal impulse is a jump of the plant state, ``dx = Bd[:, (Fx, Fy, tau)] g J``
+    with ``g`` the tap's generalised direction (:func:`adcs_mj.physics.plant.hammer_direction`):
+    HDA velocities by ``M^-1 g J``, the arm's relative velocity by minus the HDA's angular
+    velocity jump, applied to the sampled loop of
+    :func:`adcs_mj.analytic.sampled_closed_loop_matrices` between sample ``k0``'s readings
+    and the step -- the same ideal tap as
     :meth:`adcs_mj.physics.plant.DrivePlant.apply_hda_impulse`, unseen by the sensors.
-    """
-    from adcs_mj.analytic import HDA_INPUTS, plant_matrices, sampled_closed_loop_matrices
 
+    A finite contact is the loop's internal-force inputs ``Fx, Fy, tau`` held per servo
+    sample (:func:`adcs_mj.analytic.simulate_sampled_loop`): the pulse the hammer motors
+    play in MuJoCo, seen by the accelerometers while it lasts.
+    """
+    from adcs_mj.analytic import (
+        HDA_INPUTS,
+        plant_matrices,
+        sampled_closed_loop_matrices,
+        simulate_sampled_loop,
+    )
+    from adcs_mj.physics.plant import hammer_direction
+    from adcs_mj.simulation.scenarios import half_sine_pulse_samples
+
+    g = np.array(hammer_direction(axis, at_m))
+    forces = [HDA_INPUTS.index(name) for name in ("Fx", "Fy", "tau")]
+    if contact_s:
+        f = half_sine_pulse_samples(impulse, contact_s, cfg.servo.sample_period_s)
+        if not (0 <= k0 and k0 + len(f) <= n):
+            raise ScenarioError("k0", k0, f"a tap whose contact ends within the {n} samples")
+        d = np.zeros((n, len(HDA_INPUTS)))
+        d[k0:k0 + len(f), forces] = np.outer(f, g)
+        return simulate_sampled_loop(cfg, gain, filter, d).xe_tracks
     A, _, C, _, _ = sampled_closed_loop_matrices(cfg, gain, filter, outputs=("Xe",))
     p = plant_matrices(cfg)
     jump = np.zeros(A.shape[0])
-    jump[:p.A.shape[0]] = p.Bd[:, HDA_INPUTS.index("tau")] * impulse_n_m_s
+    jump[:p.A.shape[0]] = p.Bd[:, forces] @ g * impulse
     x = np.zeros(A.shape[0])
     out = np.empty(n)
     for k in range(n):
