@@ -239,7 +239,12 @@ def test_s9_seeks_mix_and_impulse(quick):
     assert res["mean_settle_ms"]["with"] < res["mean_settle_ms"]["without"]
     i = _table(doc, 9, "Hammer")
     for row in i["rows"]:
-        assert_allclose(row[2], row[1], rtol=1e-6, err_msg=row[0])
+        assert_allclose(row[2], row[1], rtol=1e-6, err_msg=f"{row[0]}: peak")
+        assert_allclose(row[4], row[3], rtol=1e-6, err_msg=f"{row[0]}: rms")
+    rows = {r[0]: r for r in i["rows"]}
+    # a 0.5 ms contact is seen and cancelled (analytic: 8.9x); an ideal impulse is not
+    assert rows["0.5 ms contact, improvement factor"][2] > 8.0
+    assert rows["ideal impulse, improvement factor"][2] < 1.0
 
 
 # -- helpers, --only, determinism, errors ----------------------------------------------

@@ -815,42 +815,75 @@ def _s9_drive_seeks(ctx: _Context) -> dict:
     mix = seek_stats(cfg, lengths, gain=lopt)
     mix_rows = [["mean seek time (settle), ms", mix["mean_settle_ms"]["without"],
                  mix["mean_settle_ms"]["with"], mix["improvement_pct"]]]
-    # hammer impulse on the HDA, MuJoCo and the sampled analytic loop
-    scn = scenarios.impulse("theta", HAMMER_IMPULSE_N_M_S)
-    imp = [ctx.sim(("impulse",), scn, gain=0.0), ctx.sim(("impulse",), scn, gain=lopt)]
-    k0 = int(math.ceil(scn.impulses[0].time_s / cfg.servo.sample_period_s - 1e-9))
-    n_s = len(imp[0].signals["time_s"])
-    irows, ires = [], {}
-    for label, res, g in (("without ADCS", imp[0], 0.0), ("with ADCS", imp[1], lopt)):
-        an = hda_impulse_analytic(cfg, g, "none", HAMMER_IMPULSE_N_M_S, k0, n_s)
-        pk_mj = res.metrics["pes_peak_tracks"]
-        pk_an = float(np.max(np.abs(an)))
-        irows.append([label, pk_an, pk_mj, _ratio(pk_mj - pk_an, pk_an),
-                      res.metrics["pes_rms_tracks"]])
-        ires[label] = {"analytic_peak_tracks": pk_an, "mujoco_peak_tracks": pk_mj,
-                       "mujoco_rms_tracks": res.metrics["pes_rms_tracks"]}
-    figs.append(ctx.figure(9, "hammer_impulse", plots.plot_runs(
-        imp, signals=("pes_tracks", "current_a"), t_ms=(0.0, 60.0),
-        title=f"Track error after a {HAMMER_IMPULSE_N_M_S:g} N m s hammer impulse on the HDA "
-              "(track following)"),
-        "Track error and coil current after a torque impulse on the HDA while track "
-        "following, without and with ADCS."))
+    # hammer tap on the HDA, MuJoCo and the sampled analytic loop: a finite contact (the
+    # accelerometers see the force) and, for contrast, the ideal impulse (they do not)
+    contact_ms = scenarios.HAMMER_CONTACT_MS
+    irows, ires, shown = [], {}, []
+    for c in (contact_ms, 0.0):
+        scn = scenarios.impulse("theta", HAMMER_IMPULSE_N_M_S, contact_ms=c)
+        k0 = int(math.ceil(scn.impulses[0].time_s / cfg.servo.sample_period_s - 1e-9))
+        what = f"{c:g} ms contact" if c else "ideal impulse"
+        pair = []
+        for label, g in (("without ADCS", 0.0), ("with ADCS", lopt)):
+            res = ctx.sim(("impulse", c), scn, gain=g)
+            an = hda_impulse_analytic(cfg, g, "none", HAMMER_IMPULSE_N_M_S, k0,
+                                      len(res.signals["time_s"]), contact_s=c * 1e-3)
+            pk_an, pk_mj = float(np.max(np.abs(an))), res.metrics["pes_peak_tracks"]
+            rms_an, rms_mj = float(np.sqrt(np.mean(an ** 2))), res.metrics["pes_rms_tracks"]
+            irows.append([f"{what}, {label}", pk_an, pk_mj, rms_an, rms_mj,
+                          _ratio(pk_mj - pk_an, pk_an)])
+            ires.setdefault(what, {})[label] = {
+                "analytic_peak_tracks": pk_an, "mujoco_peak_tracks": pk_mj,
+                "analytic_rms_tracks": rms_an, "mujoco_rms_tracks": rms_mj}
+            pair.append((res, an))
+        gain_rows = irows[-2:]
+        factor = [_ratio(gain_rows[0][i], gain_rows[1][i]) for i in (1, 2, 3, 4)]
+        irows.append([f"{what}, improvement factor", *factor,
+                      _ratio(factor[1] - factor[0], factor[0])])
+        ires[what]["improvement"] = {"analytic_peak": factor[0], "mujoco_peak": factor[1],
+                                     "analytic_rms": factor[2], "mujoco_rms": factor[3]}
+        if c:
+            shown = pair
+    ires["contact_ms"] = contact_ms
+    fig = plots.plot_runs(
+        [r for r, _ in shown], signals=("pes_tracks", "current_a"), t_ms=(0.0, 60.0),
+        title=f"Track error after a {HAMMER_IMPULSE_N_M_S:g} N m s hammer tap on the HDA, "
+              f"{contact_ms:g} ms contact (track following)")
+    ax = fig.axes[0]
+    for k, (res, an) in enumerate(shown):
+        ax.plot(res.signals["time_s"] * 1e3, an, ls=(0, (2, 2)), color="k", lw=0.9,
+                label="sampled analytic loop" if k == 0 else None)
+    ax.legend(loc="upper right", fontsize="small")
+    improved = ires[f"{contact_ms:g} ms contact"]["improvement"]
+    ideal = ires["ideal impulse"]["improvement"]
+    figs.append(ctx.figure(9, "hammer_impulse", fig,
+        f"Track error and coil current after a torque tap on the HDA (a {contact_ms:g} ms "
+        "half-sine contact) while track following, without and with ADCS: MuJoCo (solid) "
+        "and the sampled analytic loop (dashed)."))
     tables = [
         _table("Seeks (MuJoCo, frame rigid)", _SEEK_COLUMNS, rows),
         _table(f"Seek mix: {len(lengths)} lengths uniform in 1-2000 tracks (seed {st.seed})",
                ["quantity", "without ADCS", "with ADCS", "improvement, %"], mix_rows,
                "Seek time = settle_ms (|error| stays below 0.1 track); "
                f"lengths: {', '.join(str(v) for v in lengths)}."),
-        _table(f"Hammer impulse {HAMMER_IMPULSE_N_M_S:g} N m s on the HDA: peak track error, "
-               "tracks", ["run", "analytic sampled loop", "MuJoCo", "MuJoCo vs analytic",
-                          "MuJoCo rms, tracks"], irows,
-               "The tap is an ideal impulse (a velocity jump between two samples), which the "
-               "accelerometers cannot see: the ADCS cannot cancel the tap itself, only the "
-               "motion that follows; a real hammer's finite contact would be partly seen."),
+        _table(f"Hammer tap {HAMMER_IMPULSE_N_M_S:g} N m s on the HDA: track error, tracks",
+               ["run", "analytic peak", "MuJoCo peak", "analytic rms", "MuJoCo rms",
+                "MuJoCo vs analytic (peak)"], irows,
+               f"The tap is a half-sine torque of {contact_ms:g} ms (a hard-tipped hammer on "
+               "the aluminium casting), held per servo period, with the impulse as applied "
+               "exact; the accelerometers see it while it acts, so the ADCS makes the arm "
+               "follow the HDA. Analytic: the sampled loop with the held torque as its "
+               "internal input. For contrast, the ideal impulse (a velocity jump between two "
+               "samples, adcs-mj simulate impulse --contact-ms 0) is never seen: there the "
+               f"ADCS cannot help (improvement {ideal['mujoco_peak']:.3g}x in peak)."),
     ]
     text = ("The drive with its frame bolted to a rigid plate: seeks with the servo's velocity "
             "loop and detent, without and with ADCS; the average seek time over a seeded mix "
-            "of seek lengths; and the track error after a hammer tap on the HDA.")
+            "of seek lengths; and the track error after a hammer tap on the HDA: with a "
+            f"{contact_ms:g} ms contact the ADCS reduces it {improved['mujoco_peak']:.3g}x in "
+            f"peak and {improved['mujoco_rms']:.3g}x in rms (the analytic loop: "
+            f"{improved['analytic_peak']:.3g}x, {improved['analytic_rms']:.3g}x); an ideal, "
+            "unseen impulse it cannot reduce.")
     return _section(ctx, 9, text=text, figures=figs, tables=tables, results={
         "seeks": seeks, "seek_mix": mix, "impulse": ires})
 
