@@ -104,7 +104,8 @@ def test_threads_and_signal_sets_do_not_change_the_numbers(batch):
 
 def test_physics_model_steps_exactly_like_the_shipped_model():
     full = build_model(CFG, frame="mounted")
-    lean = physics_model(CFG, "mounted")
+    lean = physics_model(CFG, "mounted", hammer=True)
+    assert physics_model(CFG, "mounted").nu == lean.nu - 3, "hammer motors only on request"
     assert lean.ngeom == 0 and full.ngeom > 0
     assert lean.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     for name in ("body_mass", "body_inertia", "body_ipos", "jnt_stiffness", "dof_damping",

@@ -46,8 +46,7 @@ def test_run_bench_reports_consistent_figures():
     rec = run_bench(**TINY)
     _check(rec, worlds=3, repeats=3, batched_repeats=2)
     assert rec["threads"] == 2
-    # vcm, frame_* (driven), hammer_* (idle): 7 motors of the mounted drive
-    assert len(rec["raw_held_ctrl"]) == 7 and any(rec["raw_held_ctrl"][:4])
+    assert len(rec["raw_held_ctrl"]) == 4 and any(rec["raw_held_ctrl"])  # motors driven
 
 
 def test_cli_bench_json_is_strict(capsys):

@@ -70,6 +70,13 @@ def test_the_hammer_motors_apply_exactly_the_impulse(axis, at):
                                atol=1e-12 * j, err_msg="sum(F_k) T = J along (fx, fy, tz)")
 
 
+def test_only_a_finite_contact_builds_the_hammer_motors():
+    """They cost ~5-10 % of a physics step; zero controls would change no number."""
+    for contact_ms, nu in ((0.0, 1), (0.5, 4)):
+        scn = S.impulse("theta", 1e-4, contact_ms=contact_ms, duration_s=DUR)
+        assert Simulator(CFG, scn).plant.model.nu == nu, contact_ms
+
+
 @pytest.mark.parametrize("axis, at", [("x", (0.03, -0.02)), ("y", (-0.05, 0.04))])
 def test_total_momentum_gained_is_the_impulse(axis, at):
     """Mounted frame, not driven: only the hammer is external in the plane."""

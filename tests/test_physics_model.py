@@ -108,6 +108,12 @@ def test_structure_of_each_frame_mode(frame):
     assert m.nq == m.nv == len(joints), "only slides and hinges: no unnecessary DOFs"
     assert m.key_qpos.shape == (1, m.nq) and np.all(m.key_qpos == 0.0)
     assert m.key_ctrl.shape == (1, m.nu) and np.all(m.key_ctrl == 0.0)
+    # without the hammer motors (runs with no finite-contact tap): the rest is unchanged
+    lean = build_model(DEFAULT, frame=frame, hammer=False)
+    lean_acts = [mujoco.mj_id2name(lean, mujoco.mjtObj.mjOBJ_ACTUATOR, i)
+                 for i in range(lean.nu)]
+    assert lean_acts == [a for a in acts if a not in HAMMER_ACTUATORS]
+    assert lean.key_ctrl.shape == (1, lean.nu) and lean.nv == m.nv
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -303,7 +309,8 @@ def test_builder_settings_follow_the_config():
     np.testing.assert_array_equal(m.site_quat[hammer], [1.0, 0.0, 0.0, 0.0])
     for name, gear in zip(HAMMER_ACTUATORS, np.eye(6)[[0, 1, 5]], strict=True):
         i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
-        assert m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_SITE and m.actuator_trnid[i, 0] == hammer
+        assert m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_SITE
+        assert m.actuator_trnid[i, 0] == hammer
         assert m.actuator_ctrllimited[i] == 0
         np.testing.assert_array_equal(m.actuator_gear[i], gear, err_msg=name)
     arm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "arm")

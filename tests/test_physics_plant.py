@@ -197,6 +197,10 @@ def test_hammer_motors_push_the_hda_like_a_force_at_the_point(plants, frame, axi
 def test_hammer_force_must_be_finite(plants):
     with pytest.raises(ValueError, match=r"hammer force \(fx, fy, tz\) must be finite"):
         plants[("default", "rigid")].set_hammer_force(1.0, math.inf, 0.0)
+    lean = DrivePlant(DEFAULT, scene=False, hammer=False)
+    assert lean.hammer_ctrl_adr == () and lean.model.nu == 1
+    with pytest.raises(ScenarioError, match=r"hammer = False .*hammer=True"):
+        lean.set_hammer_force(1.0, 0.0, 0.0)
     with pytest.raises(ScenarioError, match=r"axis = 'z'"):
         hammer_direction("z")
     with pytest.raises(ScenarioError, match=r"at = \(0\.1, nan\)"):

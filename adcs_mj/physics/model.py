@@ -211,7 +211,8 @@ def _set_polynomial(current, linear: float) -> list[float]:
     return out
 
 
-def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -> mujoco.MjSpec:
+def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
+               hammer: bool = True) -> mujoco.MjSpec:
     """The drive as an editable :class:`mujoco.MjSpec`, every physics number from ``cfg``.
 
     Parameters
@@ -225,6 +226,11 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) ->
     scene : bool
         ``True`` loads ``scene.xml`` (plate, lights, cameras); ``False`` the mechanism
         ``drive.xml`` alone.
+    hammer : bool
+        Keep the hammer motors :data:`HAMMER_ACTUATORS` (finite-contact taps). ``False``
+        deletes them: their site transmissions cost ~5-10 % of every physics step even
+        at zero control (measured, RK4), so a run without a finite-contact tap leaves
+        them out; zero controls change no number, so both give the same results.
 
     Returns
     -------
@@ -299,12 +305,14 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) ->
     spec.option.integrator = _INTEGRATORS[cfg.simulation.integrator]
 
     if frame == "rigid":
-        _weld_frame(spec)
+        _delete(spec, FRAME_ACTUATORS, FRAME_JOINTS)  # welds the frame to the world
+    if not hammer:
+        _delete(spec, HAMMER_ACTUATORS, ())
     return spec
 
 
-def _weld_frame(spec: mujoco.MjSpec) -> None:
-    """Delete the frame's joints and motors; cut the keyframes down to what remains."""
+def _delete(spec: mujoco.MjSpec, actuator_names, joint_names) -> None:
+    """Delete actuators and joints; cut the keyframes down to what remains."""
     joints = [j.name for j in spec.joints]
     actuators = [u.name for u in spec.actuators]
     keys = []
@@ -313,12 +321,12 @@ def _weld_frame(spec: mujoco.MjSpec) -> None:
         keys.append((key, dict(zip(joints, qpos, strict=True)) if qpos.size else None,
                      dict(zip(joints, qvel, strict=True)) if qvel.size else None,
                      dict(zip(actuators, ctrl, strict=True)) if ctrl.size else None))
-    for name in FRAME_ACTUATORS:
+    for name in actuator_names:
         spec.delete(spec.actuator(name))
-    for name in FRAME_JOINTS:
+    for name in joint_names:
         spec.delete(spec.joint(name))
-    kept_j = [n for n in joints if n not in FRAME_JOINTS]
-    kept_u = [n for n in actuators if n not in FRAME_ACTUATORS]
+    kept_j = [n for n in joints if n not in joint_names]
+    kept_u = [n for n in actuators if n not in actuator_names]
     for key, qpos, qvel, ctrl in keys:
         if qpos is not None:
             key.qpos = [qpos[n] for n in kept_j]
@@ -328,7 +336,8 @@ def _weld_frame(spec: mujoco.MjSpec) -> None:
             key.ctrl = [ctrl[n] for n in kept_u]
 
 
-def build_model(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -> mujoco.MjModel:
+def build_model(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
+                hammer: bool = True) -> mujoco.MjModel:
     """Compile the drive for ``cfg`` (see :func:`build_spec` for the options).
 
     Returns
@@ -343,5 +352,7 @@ def build_model(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True) -
     (4, 4)
     >>> build_model(DriveConfig(), frame="mounted").nv
     7
+    >>> build_model(DriveConfig(), frame="rigid", hammer=False).nu
+    1
     """
-    return build_spec(cfg, frame=frame, scene=scene).compile()
+    return build_spec(cfg, frame=frame, scene=scene, hammer=hammer).compile()

@@ -106,6 +106,9 @@ class DrivePlant:
         Supporting frame welded to the world, or free in the plane and driven by forces.
     scene : bool
         Build from ``scene.xml`` (cameras, lights; for rendering) or ``drive.xml``.
+    hammer : bool
+        Keep the hammer motors (finite-contact taps; see
+        :func:`adcs_mj.physics.model.build_spec`).
 
     Attributes
     ----------
@@ -126,7 +129,8 @@ class DrivePlant:
     frame_ctrl_adr : tuple of int
         Indices of ``frame_fx``, ``frame_fy``, ``frame_tz`` in ``ctrl`` (empty when rigid).
     hammer_ctrl_adr : tuple of int
-        Indices of ``hammer_fx``, ``hammer_fy``, ``hammer_tz`` in ``ctrl`` (both modes).
+        Indices of ``hammer_fx``, ``hammer_fy``, ``hammer_tz`` in ``ctrl`` (empty when the
+        model was built without them).
     accel_a_adr, accel_b_adr : int
         ``sensordata`` index of each accelerometer's measuring (site x) component, m/s^2.
     frame_acc_adr, frame_angacc_adr : int
@@ -140,8 +144,9 @@ class DrivePlant:
         Id of the body ``hda`` and of the keyframe ``rest``.
     """
 
-    def __init__(self, cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True):
-        self._bind(build_model(cfg, frame=frame, scene=scene), cfg)
+    def __init__(self, cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
+                 hammer: bool = True):
+        self._bind(build_model(cfg, frame=frame, scene=scene, hammer=hammer), cfg)
 
     @classmethod
     def from_model(cls, model: mujoco.MjModel) -> DrivePlant:
@@ -169,7 +174,9 @@ class DrivePlant:
         self.frame_qpos_adr, self.frame_dof_adr = joint_adr(FRAME_JOINTS if mounted else ())
         self.vcm_ctrl_adr = _id(model, A, "vcm")
         self.frame_ctrl_adr = tuple(_id(model, A, n) for n in FRAME_ACTUATORS) if mounted else ()
-        self.hammer_ctrl_adr = tuple(_id(model, A, n) for n in HAMMER_ACTUATORS)
+        hammer = mujoco.mj_name2id(model, A, HAMMER_ACTUATORS[0]) >= 0
+        self.hammer_ctrl_adr = tuple(_id(model, A, n) for n in HAMMER_ACTUATORS) if hammer \
+            else ()
 
         def sensor_adr(name):
             return int(model.sensor_adr[_id(model, S, name)])
@@ -307,7 +314,15 @@ class DrivePlant:
 
         Held like every control until changed (a finite-contact tap sets it per sample;
         see :func:`hammer_direction` for a force at another point).
+
+        Raises
+        ------
+        ScenarioError
+            If the model was built without the hammer motors.
         """
+        if not self.hammer_ctrl_adr:
+            raise ScenarioError("hammer", False, "a plant built with hammer=True to push "
+                                "the HDA with the hammer motors")
         values = (fx, fy, tz)
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"hammer force (fx, fy, tz) must be finite, got {values!r}")

@@ -76,13 +76,15 @@ METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 
 
-def physics_model(cfg: DriveConfig, frame: str) -> mujoco.MjModel:
+def physics_model(cfg: DriveConfig, frame: str, *, hammer: bool = False) -> mujoco.MjModel:
     """The drive's model for physics alone (see the module docstring).
 
     Parameters
     ----------
     cfg : DriveConfig
     frame : {"rigid", "mounted"}
+    hammer : bool
+        Keep the hammer motors (only worlds with a finite-contact tap need them).
 
     Returns
     -------
@@ -90,7 +92,7 @@ def physics_model(cfg: DriveConfig, frame: str) -> mujoco.MjModel:
         No geoms; ``mjDSBL_CONSTRAINT`` set when nothing could make a constraint
         (no geoms to touch, no limited joint or tendon, no equality).
     """
-    spec = build_spec(cfg, frame=frame, scene=False)
+    spec = build_spec(cfg, frame=frame, scene=False, hammer=hammer)
     for geom in list(spec.geoms):
         spec.delete(geom)
     model = spec.compile()
@@ -238,12 +240,12 @@ class BatchSimulator:
         self.groups = _group(self._prepared)
 
     # -- set-up -----------------------------------------------------------------
-    def _plant(self, cfg: DriveConfig, frame: str) -> DrivePlant:
-        """One plant (model + scratch data) per distinct drive and frame mode."""
-        key = (cfg, frame)
+    def _plant(self, cfg: DriveConfig, frame: str, hammer: bool) -> DrivePlant:
+        """One plant (model + scratch data) per distinct drive, frame mode and hammer."""
+        key = (cfg, frame, hammer)
         plant = self._plants.get(key)
         if plant is None:
-            plant = DrivePlant.from_model(physics_model(cfg, frame))
+            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer))
             plant.cfg = cfg
             self._plants[key] = plant
         return plant
@@ -253,10 +255,11 @@ class BatchSimulator:
         gain = resolve_gain(cfg, w.gain)
         n = sample_count(cfg, w.scenario)
         t_s = np.arange(n) * cfg.servo.sample_period_s
-        plant = self._plant(cfg, w.scenario.frame)
+        hammer = hammer_forces(cfg, w.scenario, n)
+        # like the Simulator: the hammer motors only for a finite-contact tap
+        plant = self._plant(cfg, w.scenario.frame, hammer is not None)
         drive = set_initial_state(plant, w.scenario, t_s)
         impulses = impulse_schedule(cfg, w.scenario, n)
-        hammer = hammer_forces(cfg, w.scenario, n)
         m, d = plant.model, plant.data
         state0 = np.empty(mujoco.mj_stateSize(m, _FULLPHYSICS))
         mujoco.mj_getState(m, d, state0, _FULLPHYSICS)
@@ -300,8 +303,9 @@ def _with_wall_time(res: SimulationResult, wall_s: float) -> SimulationResult:
 
 def _group_key(p: _Prepared):
     s = p.cfg.sensor
-    return (p.world.scenario.frame, p.cfg.servo.sample_rate_hz, p.cfg.steps_per_sample,
-            p.n_samples, p.world.scenario.open_loop is not None,
+    # one rollout needs one control layout: worlds with and without hammer motors apart
+    return (p.world.scenario.frame, p.hammer is not None, p.cfg.servo.sample_rate_hz,
+            p.cfg.steps_per_sample, p.n_samples, p.world.scenario.open_loop is not None,
             s.gain_v_per_rad_s2, s.separation_m, s.filter_damping_ratio, s.noise_rms_g)
 
 

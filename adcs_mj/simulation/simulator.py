@@ -326,10 +326,11 @@ class Simulator:
         self.seed = int(seed)
         self.quiet = quiet
         self.n_samples = sample_count(cfg, scenario)
-        self.plant = DrivePlant(cfg, frame=scenario.frame)
-        self.t_s = np.arange(self.n_samples) * cfg.servo.sample_period_s
         # finite-contact taps, checked before any work (contact length, fit in the run)
         self.hammer = hammer_forces(cfg, scenario, self.n_samples)
+        # the hammer motors only when a tap needs them (they cost ~5-10 % per step)
+        self.plant = DrivePlant(cfg, frame=scenario.frame, hammer=self.hammer is not None)
+        self.t_s = np.arange(self.n_samples) * cfg.servo.sample_period_s
         if scenario.open_loop is not None:
             self.controller = OpenLoopController(scenario.open_loop.current(self.t_s))
         elif controller is not None:
