@@ -12,6 +12,7 @@ what they are (``damping_ratio``, ``coupling``).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import sys
 from collections.abc import Mapping
@@ -70,8 +71,16 @@ class HDAConfig:
     stiffness_coupling, damping_coupling : float
         x-y coupling factors ``c_k`` and ``c_b`` of K and B (off-diagonal ``-c k``).
     frequency_convention : str
-        ``"damped"`` (the source's matrices: ``w = 2 pi f``) or ``"natural"``
-        (``w_n = 2 pi f / sqrt(1 - zeta^2)``, so that f is the damped frequency).
+        How the frequencies and damping ratios become K and B:
+
+        - ``"damped"`` (default, the source's matrices): ``w = 2 pi f`` per axis;
+        - ``"natural"``: ``w_n = 2 pi f / sqrt(1 - zeta^2)`` per axis, so that f is the
+          damped frequency of each axis taken alone;
+        - ``"modal"``: k, k_r, b and b_r solved so that the *coupled* model (the CoM
+          offset couples rotation with translation through M) has exactly the measured
+          modes -- the mean damped frequency and damping ratio of the two translational
+          modes, and those of the rotational mode. Per axis, the source's drive rings
+          at 79.3 Hz / zeta 0.255 instead of the measured 75 Hz / 0.225.
     """
 
     mass_kg: float = 2.54
@@ -92,6 +101,11 @@ class HDAConfig:
             w /= math.sqrt(1.0 - zeta * zeta)
         return w
 
+    @functools.cached_property
+    def _modal_mounts(self) -> tuple[float, float, float, float]:
+        # cached on the frozen instance (cached_property writes __dict__ directly)
+        return _solve_modal_mounts(self)
+
     @property
     def translation_omega_rad_s(self) -> float:
         """Angular frequency used in the translational K and B, rad/s."""
@@ -104,23 +118,96 @@ class HDAConfig:
 
     @property
     def translation_stiffness_n_per_m(self) -> float:
-        """k = w_t^2 m, N/m."""
+        """k = w_t^2 m, N/m (solved for the coupled modes with ``"modal"``)."""
+        if self.frequency_convention == "modal":
+            return self._modal_mounts[0]
         return self.translation_omega_rad_s**2 * self.mass_kg
 
     @property
     def rotation_stiffness_n_m_per_rad(self) -> float:
-        """k_r = w_r^2 I, N m/rad."""
+        """k_r = w_r^2 I, N m/rad (solved with ``"modal"``)."""
+        if self.frequency_convention == "modal":
+            return self._modal_mounts[1]
         return self.rotation_omega_rad_s**2 * self.inertia_kg_m2
 
     @property
     def translation_damping_n_s_per_m(self) -> float:
-        """b = 2 zeta_t w_t m, N s/m."""
+        """b = 2 zeta_t w_t m, N s/m (solved with ``"modal"``)."""
+        if self.frequency_convention == "modal":
+            return self._modal_mounts[2]
         return 2.0 * self.translation_damping_ratio * self.translation_omega_rad_s * self.mass_kg
 
     @property
     def rotation_damping_n_m_s_per_rad(self) -> float:
-        """b_r = 2 zeta_r w_r I, N m s/rad."""
+        """b_r = 2 zeta_r w_r I, N m s/rad (solved with ``"modal"``)."""
+        if self.frequency_convention == "modal":
+            return self._modal_mounts[3]
         return 2.0 * self.rotation_damping_ratio * self.rotation_omega_rad_s * self.inertia_kg_m2
+
+
+def _coupled_modes(h: HDAConfig, k: float, kr: float, b: float, br: float):
+    """(damped Hz, zeta) of the mean translational and the rotational mode of M, B, K."""
+    import numpy as np
+
+    m, inertia = h.mass_kg, h.inertia_kg_m2
+    mass = np.array([[m, 0.0, -m * h.com_y_m], [0.0, m, m * h.com_x_m],
+                     [-m * h.com_y_m, m * h.com_x_m, inertia]])
+    ck, cb = h.stiffness_coupling, h.damping_coupling
+    stiff = np.array([[k, -ck * k, 0.0], [-ck * k, k, 0.0], [0.0, 0.0, kr]])
+    damp = np.array([[b, -cb * b, 0.0], [-cb * b, b, 0.0], [0.0, 0.0, br]])
+    minv = np.linalg.inv(mass)
+    a = np.block([[np.zeros((3, 3)), np.eye(3)], [-minv @ stiff, -minv @ damp]])
+    lam, vec = np.linalg.eig(a)
+    upper = np.flatnonzero(lam.imag > 0)
+    if len(upper) != 3:
+        return None
+    # the rotational mode is the one whose kinetic energy is most in theta
+    diag = np.array([m, m, inertia])
+    share = [diag[2] * abs(vec[2, i]) ** 2 / float(diag @ np.abs(vec[:3, i]) ** 2)
+             for i in upper]
+    rot = upper[int(np.argmax(share))]
+    trans = [i for i in upper if i != rot]
+    fd = lambda i: lam[i].imag / (2 * math.pi)  # noqa: E731
+    zeta = lambda i: -lam[i].real / abs(lam[i])  # noqa: E731
+    return (np.mean([fd(i) for i in trans]), np.mean([zeta(i) for i in trans]),
+            fd(rot), zeta(rot))
+
+
+def _solve_modal_mounts(h: HDAConfig) -> tuple[float, float, float, float]:
+    """k, k_r, b, b_r that give the coupled model the configured modes (``"modal"``).
+
+    Raises
+    ------
+    ConfigError
+        If no positive mount stiffness and damping reproduces them.
+    """
+    import numpy as np
+    from scipy.optimize import least_squares
+
+    target = np.array([h.translation_freq_hz, h.translation_damping_ratio,
+                       h.rotation_freq_hz, h.rotation_damping_ratio])
+    wt, wr = 2 * math.pi * h.translation_freq_hz, 2 * math.pi * h.rotation_freq_hz
+    x0 = np.log([wt**2 * h.mass_kg, wr**2 * h.inertia_kg_m2,
+                 2 * h.translation_damping_ratio * wt * h.mass_kg,
+                 2 * h.rotation_damping_ratio * wr * h.inertia_kg_m2])
+
+    def residual(logx):
+        with np.errstate(all="ignore"):
+            got = _coupled_modes(h, *np.exp(logx))
+        if got is None or not np.all(np.isfinite(got)):
+            return np.full(4, 1e3)  # overdamped or degenerate: far from any target
+        return (np.array(got) - target) / target
+
+    # log-parameters within 6 decades of the per-axis guess keep every matrix finite
+    fit = least_squares(residual, x0, bounds=(x0 - 14.0, x0 + 14.0), xtol=1e-15,
+                        ftol=1e-15, gtol=1e-15)
+    sol = fit.x
+    if np.max(np.abs(residual(sol))) > 1e-9:
+        raise ConfigError("hda.frequency_convention", "modal",
+                          "mount frequencies and damping ratios that some positive "
+                          "stiffness and damping can give the coupled HDA; these cannot "
+                          "(use 'damped' or 'natural')")
+    return tuple(float(v) for v in np.exp(sol))
 
 
 @dataclass(frozen=True)
@@ -311,7 +398,7 @@ _SECTIONS = {
 }
 
 _CHOICES = {
-    "hda.frequency_convention": ("damped", "natural"),
+    "hda.frequency_convention": ("damped", "natural", "modal"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
 }
@@ -413,6 +500,8 @@ def _validate(cfg: DriveConfig) -> None:
             f"> mass_kg * |com|^2 = {h.mass_kg * r2:.6g} kg m^2 "
             "(the inertia about the mount centre includes the CoM's parallel-axis term)",
         )
+    if h.frequency_convention == "modal":
+        h.translation_stiffness_n_per_m  # noqa: B018 - solve now: fail at load, not later
     a = cfg.actuator
     if not a.mass_kg < h.mass_kg:
         raise ConfigError("actuator.mass_kg", a.mass_kg,

@@ -54,7 +54,7 @@ TABLE = [
      _msg("servo.detent_lead_den[1]", -math.inf, "a finite number")),
     # choices
     ({"hda": {"frequency_convention": "exact"}},
-     _msg("hda.frequency_convention", "exact", "one of ['damped', 'natural']")),
+     _msg("hda.frequency_convention", "exact", "one of ['damped', 'natural', 'modal']")),
     ({"sensor": {"filter": "lp300"}}, _msg("sensor.filter", "lp300",
                                            "one of ['none', 'lp200', 'lp400']")),
     ({"simulation": {"integrator": "rk4"}}, _msg("simulation.integrator", "rk4", "one of")),

@@ -80,9 +80,11 @@ def summary(result: dict) -> str:
         lines.append(f"  {label:20s} {idn[key]:11.4f}   {an[key]:8.4f} ({ea[err]:+.2%})"
                      f"     {cf[cfg_key]:8.4f} ({ec[err]:+.2%})")
     lines.append(f"  {_ok(idn['pass'])} against the analytic modes; "
-                 + ("matches" if idn["matches_configuration"] else "does not match")
-                 + " the configured values within the tolerance (mass coupling of the CoM "
-                 "offset)")
+                 + ("matches the configured values within the tolerance"
+                    if idn["matches_configuration"] else
+                    "does not match the configured values within the tolerance: the CoM "
+                    "offset couples the modes (hda.frequency_convention = \"modal\" "
+                    "tunes the mounts to them)"))
     checks = ", ".join(f"{k} {_ok(v)}" for k, v in result["checks"].items())
     lines += ["", f"{'PASS' if result['pass'] else 'FAIL'}: {checks} "
               f"({'quick, ' if result['quick'] else ''}{result['wall_time_s']:.1f} s)"]
