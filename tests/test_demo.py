@@ -67,6 +67,10 @@ def test_vibration_reduction_matches_sampled_loop(quick):
     assert_allclose(v["amplitude_without_tracks"], v["amp_g"] * 9.80665 * e[0], rtol=1e-3)
     assert_allclose(v["reduction_factor"], e[0] / e[1], rtol=2e-3)
     assert v["reduction_factor"] > 2.0
+    # the unfiltered path cancels far more (the 20 kHz loop's residual only)
+    e_unf = abs(sampled_track_error_response(CFG, CFG.l_opt, "none", [80.0])[0])
+    assert_allclose(v["unfiltered_reduction_factor"], e[0] / e_unf, rtol=2e-3)
+    assert v["unfiltered_reduction_factor"] > 20.0
 
 
 def test_files_written(quick):

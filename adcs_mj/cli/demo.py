@@ -126,6 +126,12 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
     vib_runs = [Simulator(cfg, vscn, gain=g, filter=vib_filter if g else "none",
                           seed=seed).run() for g in (0.0, lopt)]
     amp = [r.metrics["pes_amplitude_tracks"] for r in vib_runs]
+    # the unfiltered ADCS path too, unless that is the one just run
+    if vib_filter != "none":
+        amp_unfiltered = Simulator(cfg, vscn, gain=lopt, filter="none",
+                                   seed=seed).run().metrics["pes_amplitude_tracks"]
+    else:
+        amp_unfiltered = amp[1]
     an = [abs(sampled_track_error_response(cfg, g, f, [VIB_FREQ_HZ])[0])
           for g, f in ((0.0, "none"), (lopt, vib_filter))]
 
@@ -170,6 +176,8 @@ def demo(cfg: DriveConfig, out_dir, *, tracks: float = 400.0, vib_filter: str = 
         "vibration": {"freq_hz": VIB_FREQ_HZ, "axis": "x", "amp_g": VIB_AMP_G,
                       "filter": vib_filter, "amplitude_without_tracks": amp[0],
                       "amplitude_with_tracks": amp[1], "reduction_factor": amp[0] / amp[1],
+                      "amplitude_with_unfiltered_tracks": amp_unfiltered,
+                      "unfiltered_reduction_factor": amp[0] / amp_unfiltered,
                       "analytic_sampled_reduction_factor": an[0] / an[1]},
         "out": str(out),
         "files": {k: str(v) for k, v in files.items()},
@@ -213,10 +221,14 @@ def summary(rec: dict) -> str:
         f"  {v['freq_hz']:g} Hz vibration    track error {v['amplitude_without_tracks']:.3g} -> "
         f"{v['amplitude_with_tracks']:.3g} tracks ({v['amp_g']:g} g, "
         f"{FILTER_LABELS[v['filter']]}): {v['reduction_factor']:.2f} x smaller",
+        *([f"                      unfiltered ADCS: -> {v['amplitude_with_unfiltered_tracks']:.3g}"
+           f" tracks, {v['unfiltered_reduction_factor']:.1f} x smaller"]
+          if v["filter"] != "none" else []),
         f"  wrote {f['video']} (without | with ADCS, side by side)",
         f"        {f['still']}",
         "        " + ", ".join(Path(f[k]).name for k in ("seek_plot", "vibration_plot",
-                                                        "root_locus_plot", "error_surface_plot"))
+                                                        "root_locus_plot", "error_surface_plot",
+                                                        "summary") if k in f)
         + f" in {rec['out']}",
         f"  ({rec['wall_time_s']:.0f} s; the full reproduction report: "
         "adcs-mj reproduce --out renders/report)",
