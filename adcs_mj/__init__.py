@@ -8,6 +8,7 @@ Modules, by concept:
 - :mod:`adcs_mj.physics` -- the MuJoCo model of the drive and its read-outs.
 - :mod:`adcs_mj.controllers` -- servo and ADCS (know nothing of MuJoCo).
 - :mod:`adcs_mj.simulation` -- scenarios and the simulator that runs them.
+- :mod:`adcs_mj.validation` -- MuJoCo against the analytic model.
 - :mod:`adcs_mj.viz` -- plots, videos and the reproduction report.
 - :mod:`adcs_mj.scale` -- batched worlds, sweeps, executors and benchmarks.
 - :mod:`adcs_mj.cli` -- the ``adcs-mj`` command.
