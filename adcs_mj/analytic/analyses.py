@@ -26,6 +26,7 @@ from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ConfigError, ScenarioError
 
 __all__ = [
+    "first_unstable_gain",
     "DEFAULT_BAND_HZ",
     "VANISHING_ERROR_RATIO",
     "l_opt",
@@ -136,10 +137,33 @@ def stability_limit(cfg: DriveConfig, filter="none", *, rtol: float = 1e-9,
         raise ConfigError("servo", "detent loop",
                           f"a detent loop stable without ADCS (L = 0): max Re(pole) = "
                           f"{worst:.6g} rad/s")
-    lopt = cfg.l_opt
+    return first_unstable_gain(unstable, cfg.l_opt * 1e-3, cfg.l_opt * max_factor,
+                               ratio=1.05, rtol=rtol)
+
+
+def first_unstable_gain(unstable, start: float, stop: float, *, ratio: float,
+                        rtol: float) -> float:
+    """The smallest gain at which ``unstable(gain)`` turns true, by scan and bisection.
+
+    Parameters
+    ----------
+    unstable : callable
+        ``unstable(gain) -> bool``; false at 0 and below ``start``.
+    start, stop : float
+        Geometric scan range, V/V.
+    ratio : float
+        Approximate ratio between successive scan gains.
+    rtol : float
+        Relative width of the final bracket.
+
+    Returns
+    -------
+    float
+        The crossing, V/V; ``math.inf`` if stable up to ``stop``.
+    """
     lo, hi = 0.0, None
-    for gain in lopt * np.geomspace(1e-3, max_factor, int(np.log(max_factor / 1e-3)
-                                                            / np.log(1.05)) + 2):
+    n = int(np.log(stop / start) / np.log(ratio)) + 2
+    for gain in np.geomspace(1.0, stop / start, n) * start:
         if unstable(gain):
             hi = float(gain)
             break
@@ -148,10 +172,7 @@ def stability_limit(cfg: DriveConfig, filter="none", *, rtol: float = 1e-9,
         return math.inf
     while hi - lo > rtol * hi:
         mid = 0.5 * (lo + hi)
-        if unstable(mid):
-            hi = mid
-        else:
-            lo = mid
+        lo, hi = (lo, mid) if unstable(mid) else (mid, hi)
     return 0.5 * (lo + hi)
 
 

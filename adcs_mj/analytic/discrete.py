@@ -27,6 +27,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
+from adcs_mj.analytic.analyses import first_unstable_gain
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.loop import (
     LOOP_INPUTS,
@@ -447,16 +448,5 @@ def sampled_stability_limit(cfg: DriveConfig, filter, *, rtol: float = 1e-5,
     def unstable(g):
         return bool(np.abs(sampled_closed_loop_poles(cfg, g, filter)).max() > 1.0)
 
-    lopt = cfg.l_opt
-    lo, hi = 0.0, None
-    for g in lopt * np.geomspace(0.5, max_factor, int(np.log(2 * max_factor) / np.log(1.1)) + 2):
-        if unstable(g):
-            hi = float(g)
-            break
-        lo = float(g)
-    if hi is None:
-        return math.inf
-    while hi - lo > rtol * hi:
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if unstable(mid) else (mid, hi)
-    return 0.5 * (lo + hi)
+    return first_unstable_gain(unstable, 0.5 * cfg.l_opt, max_factor * cfg.l_opt,
+                               ratio=1.1, rtol=rtol)
