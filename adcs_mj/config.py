@@ -302,6 +302,12 @@ class SensorConfig:
     noise_rms_g : float
         White measurement noise of each accelerometer at the servo rate, g rms
         (0 = ideal; the source's quartz units resolve 0.002 g).
+    delay_s : float
+        Conversion delay of the accelerometer channel, s: the servo's sample k uses the
+        readings taken at ``t_k - delay_s`` (an ADC's conversion and transfer time).
+        0 (default) is a reading at the sample instant. A whole number of physics steps
+        (``simulation.timestep_s``), so that the reading falls on a physics step; see
+        ``docs/timing.md``.
     """
 
     gain_v_per_rad_s2: float = 1.0
@@ -310,6 +316,7 @@ class SensorConfig:
     filter: str = "none"
     filter_damping_ratio: float = 0.7
     noise_rms_g: float = 0.0
+    delay_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -386,6 +393,15 @@ class DriveConfig:
     def steps_per_sample(self) -> int:
         """Physics steps per servo sample."""
         return self.simulation.steps_per_sample(self.servo.sample_rate_hz)
+
+    @property
+    def sensor_delay_split(self) -> tuple[int, int]:
+        """``sensor.delay_s`` as ``(whole servo periods, remaining physics steps)``.
+
+        ``delay_s = periods * T + steps * h`` with ``0 <= steps < steps_per_sample``.
+        """
+        total = int(round(self.sensor.delay_s / self.simulation.timestep_s))
+        return divmod(total, self.steps_per_sample)
 
 
 _SECTIONS = {
@@ -530,6 +546,13 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
         raise ConfigError("sensor.noise_rms_g", cfg.sensor.noise_rms_g, "a number >= 0")
+    delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
+    steps = delay / h
+    if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
+        raise ConfigError(
+            "sensor.delay_s", delay,
+            f"0 or a whole number of physics steps >= 0 (a multiple of "
+            f"simulation.timestep_s = {h:g} s)")
 
 
 def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None) -> DriveConfig:

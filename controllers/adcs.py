@@ -1,35 +1,26 @@
 """The ADCS path: measured HDA angular acceleration, filtered and scaled, in volts.
 
-Per servo sample, from the two accelerometer readings ``a_A``, ``a_B`` (m/s^2):
+Per servo sample, from the two accelerometer readings ``a_A``, ``a_B`` (m/s^2) as the
+sensor channel delivers them (:mod:`adcs_mj.physics.sensors`: delay, sensitivity error
+and noise are the sensor's, not the controller's):
 
 .. math::
 
-    \\ddot\\theta_{meas} = \\frac{(a_A + n_A) - (a_B + n_B)}{s}, \\qquad
-    v_{ADCS} = F(z)\\,[\\,L\\, Q (1 + e)\\, \\ddot\\theta_{meas}\\,]
+    \\ddot\\theta_{meas} = \\frac{a_A - a_B}{s}, \\qquad
+    v_{ADCS} = F(z)\\,[\\,L\\, Q\\, \\ddot\\theta_{meas}\\,]
 
-with ``s = cfg.sensor.separation_m``, ``Q = cfg.sensor.gain_v_per_rad_s2``, ``e`` the
-sensor's relative gain error (``cfg.sensor.gain_error``), ``L`` the ADCS gain, ``n_A``,
-``n_B`` optional white noise (``cfg.sensor.noise_rms_g`` per accelerometer) and ``F`` the
-optional two-pole low-pass ``wc^2 / (s^2 + 2 zeta wc s + wc^2)`` (unity DC gain,
+with ``s = cfg.sensor.separation_m``, ``Q = cfg.sensor.gain_v_per_rad_s2``, ``L`` the
+ADCS gain and ``F`` the optional two-pole low-pass
+``wc^2 / (s^2 + 2 zeta wc s + wc^2)`` (unity DC gain,
 ``zeta = cfg.sensor.filter_damping_ratio``) discretised with
 :func:`~adcs_mj.controllers.discretize.tustin` at the servo period and run as a
 direct-form-II-transposed difference equation. ``F`` is linear, so scaling its input by
-``L Q (1 + e)`` equals the source's ``L * F(Q theta_dd)``; doing it first saves one
-multiplication per sample. Unfiltered, ``v_ADCS = (L Q (1 + e)) * theta_dd`` exactly.
+``L Q`` equals the source's ``L * F(Q theta_dd)``; doing it first saves one
+multiplication per sample. Unfiltered, ``v_ADCS = (L Q) * theta_dd`` exactly.
 
 The same object serves one drive (floats) or N drives at once (``(N,)`` arrays): the
 per-sample arithmetic has no branch, so world i of a batch is bit-identical to the
-scalar run with world i's parameters. Gain, gain error, filter and seed can be given
-per world.
-
-Noise stream
-------------
-World ``i`` owns ``numpy.random.default_rng(seed_i)``; the noise of accelerometer A at
-sample k is ``sigma * z[2k]`` and of B ``sigma * z[2k + 1]``, ``z`` that Generator's
-standard-normal stream and ``sigma = noise_rms_g * 9.80665`` m/s^2. The stream is drawn
-in blocks (a Generator fills arrays element by element, so blocks do not change it).
-With one integer ``seed`` for N worlds, world i uses ``seed + i``: world i of a batch
-then equals a single-drive run with ``seed + i``.
+scalar run with world i's parameters. Gain and filter can be given per world.
 """
 
 from __future__ import annotations
@@ -45,18 +36,11 @@ from adcs_mj.errors import ScenarioError
 from .discretize import tustin
 
 __all__ = [
-    "STANDARD_GRAVITY_M_S2",
     "AdcsPath",
     "resolve_gain",
     "resolve_filter",
     "sensor_filter_coefficients",
 ]
-
-#: Standard gravity, m/s^2 (converts the accelerometers' g ratings).
-STANDARD_GRAVITY_M_S2 = 9.80665
-
-#: Noise samples drawn per refill (per accelerometer and world).
-_NOISE_BLOCK = 1024
 
 _GAIN_ALLOWED = "'opt', a finite number >= 0, or a 1-D sequence of them (one per world)"
 
@@ -217,58 +201,27 @@ def _check_n_worlds(n_worlds, per_world: int | None, who: str | None) -> int | N
     return int(n_worlds)
 
 
-def _resolve_seeds(seed, n_worlds: int | None):
-    allowed = "an integer >= 0, or a sequence of them (one per world)"
-    if isinstance(seed, (list, tuple, np.ndarray)):
-        seeds = list(seed)
-        if not seeds:
-            raise ScenarioError("seed", seed, allowed)
-    else:
-        seeds = [seed]
-    for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, Integral) or s < 0:
-            raise ScenarioError("seed", seed, allowed)
-    seeds = [int(s) for s in seeds]
-    if n_worlds is None:
-        if len(seeds) != 1:
-            raise ScenarioError("seed", seed, "a single integer for a single drive")
-        return seeds[0]
-    if len(seeds) == 1 and not isinstance(seed, (list, tuple, np.ndarray)):
-        return [seeds[0] + i for i in range(n_worlds)]
-    if len(seeds) != n_worlds:
-        raise ScenarioError("seed", seed, f"{n_worlds} seeds (one per world); got {len(seeds)}")
-    return seeds
-
-
 class AdcsPath:
     """The ADCS feed-forward: accelerometer readings in, amplifier-input volts out.
 
     Parameters
     ----------
     cfg : DriveConfig
-        The drive: sensor gain, gain error, separation, filter damping, noise, servo rate.
+        The drive: sensor gain, separation, filter damping, servo rate.
     gain : "opt", float or sequence
         ADCS gain L (see :func:`resolve_gain`); default ``"opt"`` = ``cfg.l_opt``.
     filter : str, float, sequence or None
         Sensor low-pass (see :func:`resolve_filter`); default ``cfg.sensor.filter``.
-    gain_error : float or sequence, optional
-        Relative sensor-gain error e (> -1); default ``cfg.sensor.gain_error``.
-    seed : int or sequence of int
-        Seed(s) of the noise streams (used only if ``cfg.sensor.noise_rms_g > 0``).
 
     Attributes
     ----------
     gain : float or ndarray
         L, V/V.
-    gain_error : float or ndarray
-        e, dimensionless.
     corner_hz : float, None or list
         Filter corner(s), Hz.
     filter_b, filter_a : ndarray or None
         Tustin coefficients, shape (3,) (one filter) or (N, 3) (per world); ``None``
         when unfiltered.
-    noise_rms_m_s2 : float
-        Noise per accelerometer, m/s^2 rms.
 
     Examples
     --------
@@ -280,24 +233,16 @@ class AdcsPath:
     """
 
     __slots__ = (
-        "cfg", "gain", "gain_error", "corner_hz", "filter_b", "filter_a", "noise_rms_m_s2",
-        "seed", "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
-        "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2",
-        "_rngs", "_noise", "_j", "_jend", "_zero",
+        "cfg", "gain", "corner_hz", "filter_b", "filter_a",
+        "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
+        "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
     )
 
-    def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, gain_error=None, seed=0):
+    def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
         self.cfg = cfg
         self.gain = resolve_gain(cfg, gain)
         self.corner_hz = resolve_filter(cfg, filter)
-        ge = cfg.sensor.gain_error if gain_error is None else gain_error
-        self.gain_error = _resolve_gain_error(ge)
-        self.noise_rms_m_s2 = cfg.sensor.noise_rms_g * STANDARD_GRAVITY_M_S2
-        self._per_world, self._who = _per_world_len(
-            gain=self.gain, filter=self.corner_hz, gain_error=self.gain_error,
-            seed=list(seed) if isinstance(seed, (tuple, np.ndarray)) else seed)
-        _resolve_seeds(seed, self._per_world)  # validate now, not at the first reset
-        self.seed = seed
+        self._per_world, self._who = _per_world_len(gain=self.gain, filter=self.corner_hz)
         if isinstance(self.corner_hz, list):
             bs, as_ = zip(*(sensor_filter_coefficients(cfg, c) for c in self.corner_hz),
                           strict=True)
@@ -318,7 +263,7 @@ class AdcsPath:
         return self.filter_b is not None
 
     def reset(self, n_worlds: int | None = None) -> None:
-        """Clear the filter state and restart the noise streams.
+        """Clear the filter state.
 
         Parameters
         ----------
@@ -332,14 +277,9 @@ class AdcsPath:
         """
         n = _check_n_worlds(n_worlds, self._per_world, self._who)
         self.n_worlds = n
-        q = self.cfg.sensor.gain_v_per_rad_s2
-        if n is None:
-            self._gq = self.gain * ((1.0 + self.gain_error) * q)
-            zero = 0.0
-        else:
-            # numpy multiplies element by element with the same rounding as floats
-            self._gq = self.gain * ((1.0 + self.gain_error) * q)
-            zero = np.zeros(n)
+        # numpy multiplies element by element with the same rounding as floats
+        self._gq = self.gain * self.cfg.sensor.gain_v_per_rad_s2
+        zero = 0.0 if n is None else np.zeros(n)
         self._zero = zero
         self._sep = self.cfg.sensor.separation_m
         if self.filter_b is not None:
@@ -352,34 +292,10 @@ class AdcsPath:
                 self._a1, self._a2 = a[:, 1].copy(), a[:, 2].copy()
             self._s1 = zero
             self._s2 = zero
-        noisy = self.noise_rms_m_s2 > 0
-        if noisy:
-            seeds = _resolve_seeds(self.seed, n)
-            self._rngs = ([np.random.default_rng(seeds)] if n is None
-                          else [np.random.default_rng(s) for s in seeds])
-            self._refill()
-        else:
-            self._rngs = None
-            self._noise = None
-        if self.filter_b is None:
-            self._impl = self._noisy_plain if noisy else self._plain
-        else:
-            self._impl = self._noisy_filtered if noisy else self._filtered
-
-    def _refill(self) -> None:
-        """Draw the next block of noise: a flat list [n_A0, n_B0, n_A1, n_B1, ...]."""
-        sigma = self.noise_rms_m_s2
-        if self.n_worlds is None:
-            z = self._rngs[0].standard_normal(2 * _NOISE_BLOCK)
-            self._noise = (sigma * z).tolist()
-        else:
-            z = np.stack([g.standard_normal(2 * _NOISE_BLOCK) for g in self._rngs], axis=1)
-            self._noise = list(sigma * z)  # rows: (N,) views, one per reading
-        self._j = 0
-        self._jend = 2 * _NOISE_BLOCK
+        self._impl = self._plain if self.filter_b is None else self._filtered
 
     def voltage(self, accel_a_m_s2, accel_b_m_s2):
-        """ADCS amplifier-input voltage for this sample, V (advances filter and noise).
+        """ADCS amplifier-input voltage for this sample, V (advances the filter).
 
         Parameters
         ----------
@@ -389,11 +305,12 @@ class AdcsPath:
         Returns
         -------
         float or ndarray
-            ``F[L Q (1 + e) theta_dd_meas]``, V.
+            ``F[L Q theta_dd_meas]``, V.
         """
         return self._impl(accel_a_m_s2, accel_b_m_s2)
 
-    # -- the four per-sample variants (chosen in reset) -------------------------
+    # -- the two per-sample variants (chosen in reset) --------------------------
+    # (a_A - a_B) / s is sensors.angular_acceleration, inlined: this is the hot path
     def _plain(self, accel_a_m_s2, accel_b_m_s2):
         return self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
 
@@ -404,34 +321,3 @@ class AdcsPath:
         self._s1 = (self._s2 + x * self._b1) - y * self._a1
         self._s2 = x * self._b2 - y * self._a2
         return y
-
-    def _noise_pair(self):
-        j = self._j
-        if j == self._jend:
-            self._refill()
-            j = 0
-        self._j = j + 2
-        buf = self._noise
-        return buf[j], buf[j + 1]
-
-    def _noisy_plain(self, accel_a_m_s2, accel_b_m_s2):
-        na, nb = self._noise_pair()
-        return self._plain(accel_a_m_s2 + na, accel_b_m_s2 + nb)
-
-    def _noisy_filtered(self, accel_a_m_s2, accel_b_m_s2):
-        na, nb = self._noise_pair()
-        return self._filtered(accel_a_m_s2 + na, accel_b_m_s2 + nb)
-
-
-def _resolve_gain_error(ge):
-    allowed = "a relative sensor-gain error > -1, or a 1-D sequence of them (one per world)"
-    if isinstance(ge, Real) and not isinstance(ge, bool):
-        e = float(ge)
-        if math.isfinite(e) and e > -1:
-            return e
-        raise ScenarioError("gain_error", ge, allowed)
-    if isinstance(ge, (list, tuple, np.ndarray)):
-        arr = _per_world_array("gain_error", ge, allowed)
-        if np.all(np.isfinite(arr)) and np.all(arr > -1):
-            return arr
-    raise ScenarioError("gain_error", ge, allowed)

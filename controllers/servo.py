@@ -49,8 +49,7 @@ by ~2.5 tracks (see ``controllers/README.md``).
 Scalar and batched use
 ----------------------
 ``reset(target_tracks=..., n_worlds=None)`` selects the float code path;
-``n_worlds=N`` the numpy path (``(N,)`` arrays, per-world gain, gain error, filter,
-seed and target). Both evaluate the same operations in the same order, so world i of
+``n_worlds=N`` the numpy path (``(N,)`` arrays, per-world gain, filter and target). Both evaluate the same operations in the same order, so world i of
 a batch equals, bit for bit, a scalar run with world i's parameters.
 """
 
@@ -221,10 +220,6 @@ class DriveServo:
     filter : str, float, sequence or None
         Sensor low-pass: ``"none"``, ``"lp200"``, ``"lp400"``, a corner in Hz, or one
         per world; default ``cfg.sensor.filter``.
-    gain_error : float or sequence, optional
-        Sensor gain error e; default ``cfg.sensor.gain_error``.
-    seed : int or sequence of int
-        Seed(s) of the accelerometer noise (only drawn if ``cfg.sensor.noise_rms_g > 0``).
     profile : {"ptos", "sqrt"}
         Seek velocity profile (module docstring).
     start : {"seek", "detent"}
@@ -269,14 +264,14 @@ class DriveServo:
         "_lim", "_nlim", "_kps", "_thr", "_x0", "_klin", "_k2a", "_vlag", "_vc",
     )
 
-    def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, gain_error=None, seed=0,
+    def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None,
                  profile: str = "ptos", start: str = "seek"):
         if start not in STARTS:
             raise ScenarioError("start", start, f"one of {list(STARTS)}")
         self.cfg = cfg
         self.start = start
         self.seek_profile = SeekProfile(cfg, profile)
-        self.adcs = AdcsPath(cfg, gain=gain, filter=filter, gain_error=gain_error, seed=seed)
+        self.adcs = AdcsPath(cfg, gain=gain, filter=filter)
         self.lead_coefficients = detent_lead_coefficients(cfg)
         s = cfg.servo
         b, a = self.lead_coefficients
@@ -296,18 +291,17 @@ class DriveServo:
     _PER_WORLD_CONSTANTS = ("_b0", "_b1", "_a1", "_nkpd", "_amp", "_lim", "_nlim", "_kps",
                             "_thr", "_x0", "_klin", "_k2a", "_vlag", "_vc")
     #: Sensor fields a batch must share (the ADCS path holds them once).
-    _SHARED_SENSOR_FIELDS = ("gain_v_per_rad_s2", "separation_m", "filter_damping_ratio",
-                             "noise_rms_g")
+    _SHARED_SENSOR_FIELDS = ("gain_v_per_rad_s2", "separation_m", "filter_damping_ratio")
 
     @classmethod
-    def for_worlds(cls, cfgs, *, gain, filter=None, seed=0, profile: str = "ptos",
+    def for_worlds(cls, cfgs, *, gain, filter=None, profile: str = "ptos",
                    start: str = "seek") -> DriveServo:
         """One batched servo for N drives that differ in their actuator and servo settings.
 
         World i computes, bit for bit, what ``DriveServo(cfgs[i], gain=gain[i], ...)``
         computes alone: every constant of the servo law (lead coefficients, gains,
         current limit, seek profile) becomes an ``(N,)`` array, and the ADCS path
-        takes each world's gain, filter, seed and ``sensor.gain_error``.
+        takes each world's gain and filter.
 
         Parameters
         ----------
@@ -316,7 +310,7 @@ class DriveServo:
             gain, separation, filter damping and noise (fields the ADCS path holds once).
         gain : sequence of float
             ADCS gain L per world (resolve ``"opt"`` per drive first: ``cfgs[i].l_opt``).
-        filter, seed
+        filter
             As for the constructor, one per world or one for all.
         profile, start
             As for the constructor.
@@ -349,8 +343,7 @@ class DriveServo:
                 if get(c) != get(first):
                     raise ScenarioError(name, get(c), f"{get(first)!r} as in world 0 (world {i} "
                                         "differs; simulate it in another batch)")
-        servo = cls(first, gain=gains, filter=filter, seed=seed, profile=profile, start=start,
-                    gain_error=np.array([c.sensor.gain_error for c in cfgs]))
+        servo = cls(first, gain=gains, filter=filter, profile=profile, start=start)
         parts = [cls(c, gain=0.0, filter="none", profile=profile, start=start) for c in cfgs]
         for name in cls._PER_WORLD_CONSTANTS:
             setattr(servo, name, np.array([getattr(p, name) for p in parts]))

@@ -47,7 +47,8 @@ class _DirectForm:
 
 
 def _literal_timing_contract(cfg, gain, corner_hz, d):
-    """docs/timing.md, step by step: ZOH at h, N sub-steps, accelerometer at t_k - h."""
+    """docs/timing.md, step by step: ZOH at h, N sub-steps, accelerometer read at t_k
+    with the previous sample's inputs still held."""
     p = plant_matrices(cfg)
     h, n_sub = cfg.simulation.timestep_s, cfg.steps_per_sample
     T = h * n_sub
@@ -72,9 +73,8 @@ def _literal_timing_contract(cfg, gain, corner_hz, d):
         u = amp * (lq * filt(accel_seen) - kp * lead(pes))
         w = np.concatenate([dk, [u]])
         for _ in range(n_sub):
-            accel = Ca @ x + Da @ w  # sensors are evaluated before the integration step
             x = Ad @ x + Bd @ w
-        accel_seen = accel  # = theta_hda_dd(t_{k+1} - h) with inputs w_k
+        accel_seen = Ca @ x + Da @ w  # = theta_hda_dd(t_{k+1}) with inputs w_k held
         xe.append(pes)
         cur.append(u)
     return np.array(xe), np.array(cur)

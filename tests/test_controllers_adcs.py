@@ -1,5 +1,5 @@
 """The ADCS path: exact unfiltered gain, Tustin low-pass against closed forms and scipy,
-seeded accelerometer noise, argument checks."""
+argument checks (the sensor's gain error and noise: tests/test_sensors.py)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ from scipy import signal
 
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.controllers.adcs import (
-    STANDARD_GRAVITY_M_S2,
     AdcsPath,
     resolve_filter,
     sensor_filter_coefficients,
@@ -46,17 +45,6 @@ def test_unfiltered_term_is_exactly_l_q_theta_dd(gain):
     theta_dd = (aa - ab) / SEP
     assert_array_equal(got, big_l * q * theta_dd,
                        err_msg="unfiltered ADCS voltage must be L*Q*theta_dd bit for bit")
-
-
-def test_gain_error_scales_the_real_sensor_gain():
-    cfg = with_overrides(CFG, {"sensor.gain_error": 0.1, "sensor.gain_v_per_rad_s2": 2.0})
-    path = AdcsPath(cfg, gain="opt")
-    aa, ab = _readings(200)
-    got = _run(path, aa, ab)
-    # L_opt uses the nominal Q; the sensor delivers (1 + e) Q
-    assert cfg.l_opt == pytest.approx(CFG.l_opt / 2.0, rel=1e-15)
-    assert_allclose(got, cfg.l_opt * 1.1 * 2.0 * (aa - ab) / SEP, rtol=1e-15, atol=0,
-                    err_msg="gain error must scale the sensor, not L")
 
 
 # -- the two-pole low-pass ---------------------------------------------------------------
@@ -118,63 +106,6 @@ def test_response_at_corner_matches_freqz_and_continuous_filter(filt, corner_hz)
                     err_msg="phase at the corner")
 
 
-# -- noise ---------------------------------------------------------------------------------
-
-NOISY = with_overrides(CFG, {"sensor.noise_rms_g": 0.002})
-
-
-def test_noise_stream_follows_the_documented_scheme():
-    n = 3000  # crosses the internal refill boundary (1024 samples) twice
-    path = AdcsPath(NOISY, gain=1.0, seed=42)
-    aa, ab = _readings(n)
-    got = _run(path, aa, ab)
-    sigma = 0.002 * STANDARD_GRAVITY_M_S2
-    z = sigma * np.random.default_rng(42).standard_normal(2 * n)
-    ref = 1.0 * CFG.sensor.gain_v_per_rad_s2 * (((aa + z[0::2]) - (ab + z[1::2])) / SEP)
-    assert_array_equal(got, ref, err_msg="noise of A at sample k must be sigma z[2k], B z[2k+1]")
-
-
-def test_noise_statistics():
-    n = 20000
-    path = AdcsPath(NOISY, gain=1.0, seed=1)
-    v = _run(path, np.zeros(n), np.zeros(n))
-    # v = (n_A - n_B)/sep: the std of the difference of two independent noises is sqrt(2) sigma
-    assert_allclose(v.std() * SEP / math.sqrt(2.0), 0.002 * 9.80665, rtol=0.03,
-                    err_msg="per-accelerometer rms (std error of the estimate is 0.5 %)")
-    assert abs(v.mean()) < 5 * v.std() / math.sqrt(n), "the noise has no bias"
-
-
-def test_noise_is_deterministic_per_seed_and_reset_restarts_it():
-    aa, ab = _readings(1500)
-    p1, p2, p3 = (AdcsPath(NOISY, gain="opt", seed=s) for s in (5, 5, 6))
-    r1, r2, r3 = (_run(p, aa, ab) for p in (p1, p2, p3))
-    assert_array_equal(r1, r2, err_msg="same seed, same noise")
-    assert not np.array_equal(r1, r3), "another seed gives another noise"
-    p1.reset()
-    assert_array_equal(_run(p1, aa, ab), r1, err_msg="reset() restarts the stream")
-
-
-def test_noise_free_path_draws_nothing():
-    path = AdcsPath(CFG, gain="opt", seed=3)
-    assert path.noise_rms_m_s2 == 0.0
-    assert path._rngs is None, "no Generator is created when noise_rms_g == 0"
-
-
-@pytest.mark.parametrize("seed,world_seeds", [([11, 3, 8], [11, 3, 8]), (4, [4, 5, 6])])
-def test_batched_noise_world_i_equals_single_drive(seed, world_seeds):
-    n, nw = 1200, 3
-    aa, ab = _readings(n * nw)
-    aa, ab = aa.reshape(n, nw), ab.reshape(n, nw)
-    gains = np.array([CFG.l_opt, 2e-4, 0.0])
-    batch = AdcsPath(NOISY, gain=gains, filter=["lp400", "none", 300.0], seed=seed)
-    batch.reset(n_worlds=nw)
-    got = np.array([batch.voltage(aa[k], ab[k]) for k in range(n)])
-    for i, (g, f, s) in enumerate(zip(gains, ["lp400", "none", 300.0], world_seeds, strict=True)):
-        single = AdcsPath(NOISY, gain=float(g), filter=f, seed=s)
-        assert_array_equal(got[:, i], _run(single, aa[:, i], ab[:, i]),
-                           err_msg=f"world {i} differs from its single-drive run (seed {s})")
-
-
 # -- bad arguments ---------------------------------------------------------------------------
 
 @pytest.mark.parametrize("kwargs,match", [
@@ -191,14 +122,8 @@ def test_batched_noise_world_i_equals_single_drive(seed, world_seeds):
     ({"filter": 0.0}, r"filter = 0\.0 is not allowed"),
     ({"filter": 10000.0}, r"filter = 10000\.0 is not allowed: .*half the servo rate"),
     ({"filter": []}, r"filter = \[\] is not allowed"),
-    ({"filter": None, "cfg": {"sensor.filter": "none"}, "gain_error": -1.0},
-     r"gain_error = -1\.0 is not allowed: expected a relative sensor-gain error > -1"),
-    ({"seed": -1}, r"seed = -1 is not allowed: expected an integer >= 0"),
-    ({"seed": 1.5}, r"seed = 1\.5 is not allowed"),
     ({"gain": [1e-4, 2e-4, 3e-4], "filter": ["lp200", "lp400"]},
      r"filter = \[200\.0, 400\.0\] is not allowed: expected 3 per-world values, like gain; got 2"),
-    ({"gain": [1e-4, 2e-4], "seed": [1, 2, 3]},
-     r"seed = \[1, 2, 3\] is not allowed: expected 2 per-world values"),
 ])
 def test_bad_arguments_name_the_option_and_what_is_allowed(kwargs, match):
     kwargs = dict(kwargs)
@@ -212,7 +137,6 @@ def test_bad_arguments_name_the_option_and_what_is_allowed(kwargs, match):
     ({"gain": [1e-4, 2e-4]}, 3, r"n_worlds = 3 is not allowed: expected 2 \(gain has one"),
     ({}, 0, r"n_worlds = 0 is not allowed: expected None \(one drive\) or an integer >= 1"),
     ({}, 2.0, r"n_worlds = 2\.0 is not allowed"),
-    ({"seed": [1, 2]}, 3, r"n_worlds = 3 is not allowed: expected 2 \(seed has one"),
 ])
 def test_bad_n_worlds(kwargs, n_worlds, match):
     path = AdcsPath(CFG, **kwargs)

@@ -1,15 +1,14 @@
 """One DriveServo, N worlds: world i of a batched run is bit-identical to the scalar run
-with world i's gain, gain error, filter, seed and target; determinism with noise."""
+with world i's gain, filter and target (the sensor's noise and gain error: test_sensors.py)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
-import pytest
 from numpy.testing import assert_array_equal
 
-from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.config import DriveConfig
 from adcs_mj.controllers import DriveServo, PureInertiaArm, run_reference
 
 CFG = DriveConfig()
@@ -17,10 +16,8 @@ L = CFG.l_opt
 N_SAMPLES = 2000
 WORLDS = {  # five drives: seeks both ways, one on track, mixed ADCS settings
     "gain": [0.0, L, 0.5 * L, 1.2 * L, 2.0e-4],
-    "gain_error": [0.0, 0.1, -0.05, 0.0, 0.2],
     "filter": ["none", "lp400", "lp200", 300.0, "none"],
     "target": [0.0, 400.0, 1300.0, 2000.0, -700.0],
-    "seed": [3, 1, 4, 1, 5],
 }
 SIGNALS = ("current_a", "pes_tracks", "mode", "adcs_v", "velocity_ref_rad_s")
 
@@ -52,19 +49,16 @@ def _run(servo, target, a_a, a_b, n_worlds=None):
     return {k: np.array(v) for k, v in log.items()}
 
 
-@pytest.mark.parametrize("noise_g", [0.0, 0.002])
-def test_batched_worlds_equal_their_scalar_runs_bit_for_bit(noise_g):
-    cfg = with_overrides(CFG, {"sensor.noise_rms_g": noise_g})
+def test_batched_worlds_equal_their_scalar_runs_bit_for_bit():
+    cfg = CFG
     w = WORLDS
     nw = len(w["gain"])
     a_a, a_b = _accels(N_SAMPLES, nw)
-    batch = DriveServo(cfg, gain=w["gain"], gain_error=w["gain_error"], filter=w["filter"],
-                       seed=w["seed"])
+    batch = DriveServo(cfg, gain=w["gain"], filter=w["filter"])
     got = _run(batch, np.array(w["target"]), a_a, a_b, n_worlds=nw)
     assert got["current_a"].shape == (N_SAMPLES, nw)
     for i in range(nw):
-        single = DriveServo(cfg, gain=w["gain"][i], gain_error=w["gain_error"][i],
-                            filter=w["filter"][i], seed=w["seed"][i])
+        single = DriveServo(cfg, gain=w["gain"][i], filter=w["filter"][i])
         ref = _run(single, w["target"][i], a_a[:, i].tolist(), a_b[:, i].tolist())
         assert isinstance(ref["current_a"][0].item(), float)
         for name in SIGNALS:
@@ -86,16 +80,3 @@ def test_one_world_setting_broadcasts_over_the_batch():
                             target_tracks=tgt, n_samples=600)
         assert_array_equal(run.current_a[:, i], ref.current_a, err_msg=f"world {i}")
         assert_array_equal(run.mode[:, i], ref.mode, err_msg=f"world {i}")
-
-
-def test_noisy_runs_are_deterministic_and_seed_dependent():
-    cfg = with_overrides(CFG, {"sensor.noise_rms_g": 0.002})
-    a_a, a_b = _accels(800, 1)
-    a_a, a_b = a_a[:, 0].tolist(), a_b[:, 0].tolist()
-    r1, r2, r3 = (_run(DriveServo(cfg, gain="opt", seed=s), 0.0, a_a, a_b) for s in (9, 9, 10))
-    assert_array_equal(r1["current_a"], r2["current_a"], err_msg="same seed, same run")
-    assert not np.array_equal(r1["current_a"], r3["current_a"]), "the seed matters"
-    servo = DriveServo(cfg, gain="opt", seed=9)
-    _run(servo, 0.0, a_a, a_b)
-    again = _run(servo, 0.0, a_a, a_b)  # reset() inside restarts everything
-    assert_array_equal(again["current_a"], r1["current_a"], err_msg="reset() restarts the run")

@@ -309,8 +309,6 @@ def test_servo_bad_arguments(kwargs, match):
      r"got shape \(3,\)"),
     ({"gain": [0.0, 1e-4]}, {"target_tracks": 0.0},
      r"n_worlds = None is not allowed: expected 2 \(gain has one value per world\)"),
-    ({"gain_error": [0.0, 0.1, 0.2]}, {"target_tracks": 0.0, "n_worlds": 2},
-     r"n_worlds = 2 is not allowed: expected 3 \(gain_error has one value per world\)"),
 ])
 def test_servo_bad_reset(kwargs, reset, match):
     servo = DriveServo(CFG, **kwargs)

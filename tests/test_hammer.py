@@ -24,7 +24,9 @@ from adcs_mj.errors import ScenarioError
 from adcs_mj.physics.plant import hammer_direction
 from adcs_mj.scale.spec import build_scenario
 from adcs_mj.simulation import scenarios as S
-from adcs_mj.simulation.simulator import Simulator, hammer_forces, impulse_schedule
+from adcs_mj.simulation.engine import _hammer_forces as hammer_forces
+from adcs_mj.simulation.engine import _ideal_impulses as impulse_schedule
+from adcs_mj.simulation.simulator import Simulator
 from adcs_mj.viz.report import hda_impulse_analytic
 
 CFG = default_config()

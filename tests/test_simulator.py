@@ -151,7 +151,7 @@ def test_shock_beyond_the_actuator_says_it_saturated():
 
 
 def test_chatter_detector_on_synthetic_currents():
-    from adcs_mj.simulation.simulator import current_chatter
+    from adcs_mj.simulation.engine import current_chatter
 
     lim = 0.35
     flip = np.tile([lim, -lim], 100)

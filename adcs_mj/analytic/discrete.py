@@ -4,17 +4,21 @@ Follows the digital-servo timing contract (``docs/timing.md``): the continuous p
 (HDA + arm) is discretised with a zero-order hold at the physics step ``h`` and lifted
 over the ``N`` sub-steps of one servo period ``T = N h`` with the coil current and the
 disturbances held. The controller at sample ``k`` sees the track error at ``t_k`` and
-the HDA angular acceleration at ``t_k - h`` (computed with the previous sample's
-inputs, as MuJoCo's acceleration sensors report it), filtered by the Tustin
-discretisations (at ``T``) of the lead and of the sensor filter.
+the HDA angular acceleration the accelerometers read ``delta = sensor.delay_s`` earlier
+(with the inputs then held: at ``delta = 0`` the previous sample's), filtered by the
+Tustin discretisations (at ``T``) of the lead and of the sensor filter. With
+``delta = q T + r h`` (``0 <= r < N``):
 
 .. math::
 
     x_{k+1} = A_h^N x_k + \\sum_{i<N} A_h^i B_h w_k, \\qquad
-    m_{k+1} = C_a \\Big(A_h^{N-1} x_k + \\sum_{i<N-1} A_h^i B_h w_k\\Big) + D_a w_k
+    m_{k+1} = C_a \\Big(A_h^{N-r} x_k + \\sum_{i<N-r} A_h^i B_h w_k\\Big) + D_a w_k
 
-with ``w_k = [d_k, u_k]`` and ``m_k`` the measured ``theta_hda_dd(t_k - h)``, a state of
-the sampled plant. As ``T`` shrinks the sampled loop approaches the continuous one.
+with ``w_k = [d_k, u_k]``, ``m_k`` the reading taken in the period before sample k,
+and ``q`` more samples of delay as a shift register; the controller uses
+``m_{k-q}``. At ``delta = 0`` the reading is ``theta_hda_dd(t_k)``: no numerical
+setting enters the loop, and as ``h -> 0`` at fixed ``T`` it converges (to the
+ZOH-sampled continuous plant); as ``T`` shrinks it approaches the continuous loop.
 """
 
 from __future__ import annotations
@@ -57,7 +61,7 @@ __all__ = [
 ]
 
 #: Outputs of the sampled loop at the sample instants: those of the continuous loop
-#: plus the measurement the controller used, ``theta_hda_dd(t_k - h)`` (rad/s^2).
+#: plus the measurement the controller used, ``theta_hda_dd(t_k - delay)`` (rad/s^2).
 SAMPLED_OUTPUTS = LOOP_OUTPUTS + ("theta_hda_dd_meas",)
 
 
@@ -124,21 +128,24 @@ class _SampledBuilder:
         Bw = np.hstack([p.Bd, p.Bu])                 # w = [d (6), u]
         Ad, Bdd = _zoh(p.A, Bw, h)
         n = p.A.shape[0]
-        # Powers and partial sums over the N sub-steps with w held.
-        AN1, SN1 = np.eye(n), np.zeros_like(Bdd)     # A^(N-1), sum_{i<N-1} A^i B
-        for _ in range(N - 1):
-            SN1 = Ad @ SN1 + Bdd
-            AN1 = Ad @ AN1
-        self.AT = Ad @ AN1
-        self.BT = Ad @ SN1 + Bdd
+        self.delay_periods, r = cfg.sensor_delay_split
+        # Powers and partial sums over the sub-steps with w held: A^j, sum_{i<j} A^i B
+        powers, sums = [np.eye(n)], [np.zeros_like(Bdd)]
+        for _ in range(N):
+            sums.append(Ad @ sums[-1] + Bdd)
+            powers.append(Ad @ powers[-1])
+        self.AT, self.BT = powers[N], sums[N]
         ia = PLANT_OUTPUTS.index("theta_hda_dd")
         Ca, Da = p.C[ia:ia + 1], np.hstack([p.Dd[ia:ia + 1], p.Du[ia:ia + 1]])
-        self.Cm = Ca @ AN1
-        self.Dm = Ca @ SN1 + Da
+        # the reading taken N - r sub-steps into the period, inputs w_k held
+        self.Cm = Ca @ powers[N - r]
+        self.Dm = Ca @ sums[N - r] + Da
         self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
         self.filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
         nl, nf = self.lead[0].shape[0], self.filt[0].shape[0]
+        nd = self.delay_periods
         self.states = p.states + ("theta_dd_meas",) + tuple(
+            f"theta_dd_meas_delayed_{i + 1}" for i in range(nd)) + tuple(
             f"lead_{i + 1}" for i in range(nl)) + tuple(f"filt_{i + 1}" for i in range(nf))
 
     def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
@@ -150,11 +157,14 @@ class _SampledBuilder:
         Al, Bl, Cl, Dl = self.lead
         Af, Bf, Cf, Df = self.filt
         nl, nf = Al.shape[0], Af.shape[0]
-        nz = n + 1
+        nd = self.delay_periods
+        nz = n + 1 + nd
+        im = n + nd                                  # the reading the controller uses
         ixe = PLANT_OUTPUTS.index("Xe")
-        # Controller inputs y_k = [m_k, Xe_k], both functions of the state z_k = [x_k, m_k].
+        # Controller inputs y_k = [m_(k-q), Xe_k], both functions of the state
+        # z_k = [x_k, m_k, m_(k-1), ..., m_(k-q)].
         Cy = np.zeros((2, nz))
-        Cy[0, n] = 1.0
+        Cy[0, im] = 1.0
         Cy[1, :n] = p.C[ixe]
         Ak = np.block([[Al, np.zeros((nl, nf))], [np.zeros((nf, nl)), Af]])
         Bk = np.block([[np.zeros((nl, 1)), Bl], [Bf, np.zeros((nf, 1))]])
@@ -163,10 +173,14 @@ class _SampledBuilder:
         Uz, Uk = Dk @ Cy, Ck                         # u_k = Uz z_k + Uk xk_k (current, A)
         Bd, Bu = self.BT[:, :6], self.BT[:, 6:]
         Dmd, Dmu = self.Dm[:, :6], self.Dm[:, 6:]
-        Az = np.block([[self.AT, np.zeros((n, 1))], [self.Cm, np.zeros((1, 1))]])
-        Bzu = np.vstack([Bu, Dmu])
+        Az = np.zeros((nz, nz))
+        Az[:n, :n] = self.AT
+        Az[n, :n] = self.Cm[0]
+        for i in range(nd):                          # the delay line shifts by one sample
+            Az[n + 1 + i, n + i] = 1.0
+        Bzu = np.vstack([Bu, Dmu, np.zeros((nd, 1))])
         A = np.block([[Az + Bzu @ Uz, Bzu @ Uk], [Bk @ Cy, Ak]])
-        B = np.vstack([np.vstack([Bd, Dmd]), np.zeros((nl + nf, 6))])
+        B = np.vstack([Bd, Dmd, np.zeros((nd + nl + nf, 6))])
         rows_c, rows_d = [], []
         for name in outputs:
             if name == "current":
@@ -174,12 +188,12 @@ class _SampledBuilder:
                 rows_d.append(np.zeros(6))
             elif name == "theta_hda_dd_meas":
                 c = np.zeros(nz + nl + nf)
-                c[n] = 1.0
+                c[im] = 1.0
                 rows_c.append(c)
                 rows_d.append(np.zeros(6))
             elif name in PLANT_OUTPUTS:
                 i = PLANT_OUTPUTS.index(name)
-                cz = np.concatenate([p.C[i], [0.0]])
+                cz = np.concatenate([p.C[i], np.zeros(1 + nd)])
                 rows_c.append(np.concatenate([cz + p.Du[i] @ Uz, (p.Du[i:i + 1] @ Uk)[0]]))
                 rows_d.append(p.Dd[i])
             else:

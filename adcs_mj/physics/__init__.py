@@ -2,8 +2,11 @@
 
 - :mod:`adcs_mj.physics.model` -- :func:`build_model` / :func:`build_spec`: the shipped
   MJCF (``models/drive/``) with every physics number set from a :class:`DriveConfig`.
+  :func:`physics_model` is the same without visuals, what simulations step.
 - :mod:`adcs_mj.physics.plant` -- :class:`DrivePlant`: named read-outs and commands,
   :func:`linearize` and :func:`modes_from_linearization`.
+- :mod:`adcs_mj.physics.sensors` -- the measurement seam: what the servo sees of the
+  plant (timing, delay, sensitivity error, noise of the accelerometer pair).
 """
 
 from adcs_mj.physics.model import (
@@ -17,6 +20,7 @@ from adcs_mj.physics.model import (
     build_spec,
     hda_body_inertial,
     mount_split,
+    physics_model,
 )
 from adcs_mj.physics.plant import (
     IMPULSE_AXES,
@@ -38,6 +42,7 @@ __all__ = [
     "build_spec",
     "hda_body_inertial",
     "mount_split",
+    "physics_model",
     "IMPULSE_AXES",
     "DrivePlant",
     "Linearization",

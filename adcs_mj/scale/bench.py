@@ -6,22 +6,23 @@ frame drive all active), each as wall-clock microseconds per physics step:
 
 ``raw_step_us``
     ``mj_step(m, d, N)`` called once per servo sample (N = physics steps per sample)
-    on the Simulator's own model, from the run's initial state, nothing else in the
-    loop: the floor any controlled simulation in Python stands on. The controls are
+    on the model the engine runs (the physics-only model,
+    :func:`adcs_mj.physics.model.physics_model`), from the run's initial state,
+    nothing else in the loop: the floor any controlled simulation in Python stands on. The controls are
     held at the controlled run's last commands (coil current, frame drive): MuJoCo's
     step is measurably (~5 %) cheaper with every control at zero, which would charge
     the physics' own extra work to the controller. ``raw_zero_input_step_us`` is the
     same loop with zero controls, for reference.
 ``controlled_step_us``
-    ``Simulator(...).run()`` -- servo, ADCS, frame drive, logging, divergence checks,
-    signals and metrics -- over the same simulated time.
+    ``Simulator(...).run()`` -- readings at every sample instant, servo, ADCS, frame
+    drive, logging, divergence checks, signals and metrics -- over the same simulated
+    time.
 ``batched_world_step_us``
     ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
     no two worlds are alike) on ``threads`` rollout threads, wall time per world per
-    physics step. Its gain over ``raw_step_us`` has two sources: the threads, and the
-    engine's physics-only model (:func:`adcs_mj.scale.batch.physics_model`: no visual
-    geoms, no constraint stage; same numbers). ``raw_physics_model_step_us`` -- the raw
-    loop on that model -- separates them.
+    physics step, on the same physics-only model: its gain over ``raw_step_us`` is the
+    threads'. ``raw_render_model_step_us`` is the raw loop on the full model with its
+    visual geoms (what rendering compiles), for reference.
 
 Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``.
 Each figure is the median of its repeats; the single-world repeats are interleaved
@@ -45,7 +46,8 @@ from adcs_mj.config import DriveConfig, default_config
 from adcs_mj.errors import ScenarioError
 from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
-from adcs_mj.simulation.simulator import Simulator, sample_count, set_initial_state
+from adcs_mj.simulation.engine import sample_count
+from adcs_mj.simulation.simulator import Simulator
 
 __all__ = ["run_bench", "BENCH_KEYS", "bench_scenario"]
 
@@ -67,11 +69,11 @@ def _positive_int(option: str, value, least: int = 1) -> int:
     return int(value)
 
 
-def _raw_once(sim: Simulator, ctrl: np.ndarray) -> float:
+def _raw_once(sim: Simulator, ctrl: np.ndarray, model: mujoco.MjModel | None = None) -> float:
     """Seconds for the bare ``mj_step(m, d, N)`` loop over the run's samples."""
-    plant = sim.plant
-    set_initial_state(plant, sim.scenario, sim.t_s)
-    m, d = plant.model, plant.data
+    m = sim.plant.model if model is None else model
+    d = mujoco.MjData(m)
+    mujoco.mj_setState(m, d, sim._prep.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS.value)
     d.ctrl[:] = ctrl
     nstep, step = sim.cfg.steps_per_sample, mujoco.mj_step
     t0 = time.perf_counter()
@@ -114,9 +116,9 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         :data:`BENCH_KEYS` plus ``raw_samples_us``, ``controlled_samples_us``,
         ``batched_samples_us`` (every repeat) and ``physics_steps``.
     """
-    from adcs_mj.physics.plant import DrivePlant
+    from adcs_mj.physics.model import build_model
     from adcs_mj.progress import Progress
-    from adcs_mj.scale.batch import BatchSimulator, World, physics_model
+    from adcs_mj.scale.batch import BatchSimulator, World
 
     wall0 = time.perf_counter()
     cfg = cfg or default_config()
@@ -137,14 +139,12 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     # the same physics work (the zero-input figure is reported too)
     held = sim.plant.data.ctrl.copy()
     zero = np.zeros_like(held)
-    lean = Simulator(cfg, scn, gain="opt")
-    lean.plant = DrivePlant.from_model(physics_model(cfg, scn.frame))
-    lean.plant.cfg = cfg
+    render_model = build_model(cfg, frame=scn.frame, scene=False, hammer=False)
     raw, raw0, rawp, ctl = [], [], [], []
     for _ in range(repeats):
         raw.append(_raw_once(sim, held) / steps * 1e6)
         raw0.append(_raw_once(sim, zero) / steps * 1e6)
-        rawp.append(_raw_once(lean, held) / steps * 1e6)
+        rawp.append(_raw_once(sim, held, render_model) / steps * 1e6)
         progress.advance(note="raw")
         ctl.append(_controlled_once(sim) / steps * 1e6)
         progress.advance(note="controlled")
@@ -164,7 +164,9 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     return {
         "raw_step_us": raw_us,
         "raw_zero_input_step_us": statistics.median(raw0),
-        "raw_physics_model_step_us": statistics.median(rawp),
+        # kept for scripts: the raw loop now runs on the physics-only model itself
+        "raw_physics_model_step_us": raw_us,
+        "raw_render_model_step_us": statistics.median(rawp),
         "raw_held_ctrl": held.tolist(),
         "controlled_step_us": ctl_us,
         "controlled_ratio": ctl_us / raw_us,
@@ -181,7 +183,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "repeats": repeats,
         "batched_repeats": batched_repeats,
         "raw_samples_us": raw,
-        "raw_physics_model_samples_us": rawp,
+        "raw_render_model_samples_us": rawp,
         "controlled_samples_us": ctl,
         "batched_samples_us": bat,
         "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},

@@ -1,0 +1,905 @@
+"""The run kernel: N >= 1 drives, MuJoCo physics at its timestep, the servo at its rate.
+
+Every simulation of the package runs here: the single-drive
+:class:`~adcs_mj.simulation.simulator.Simulator` is one world of it, the batched
+:class:`~adcs_mj.scale.batch.BatchSimulator` many. Per servo sample k
+(``t_k = k T``, ``T = N h``; see ``docs/timing.md``):
+
+1. log the state at ``t_k`` and take the measurements (:mod:`adcs_mj.physics.sensors`):
+   track error and arm velocity at ``t_k``, the accelerometer pair as its channel
+   delivers it (read at ``t_k - sensor.delay_s`` with the inputs then held);
+2. apply an ideal hammer impulse due at this sample (a velocity jump no sensor sees);
+3. evaluate the controller: the coil current ``u_k``;
+4. hold ``u_k``, the frame drive and the hammer force for N physics steps, read the
+   accelerometers at the sub-step the delay names, and end on a full ``mj_forward`` at
+   ``t_{k+1}`` with the inputs still held, so that the next sample's readings (and
+   logs) are those *at* ``t_{k+1}``.
+
+One world advances on its own ``MjData`` (:class:`_OneWorld`); several on a
+:class:`mujoco.rollout.Rollout` thread pool (:class:`_Worlds`). The two steppers
+compute the same floating-point operations, so world i of a batch equals its single
+run bit for bit (tested). Both run the physics-only model
+(:func:`adcs_mj.physics.model.physics_model`).
+
+Divergence is checked every :data:`CHECK_EVERY_SAMPLES` samples and at the end, the
+same way for every world: a non-finite state, a MuJoCo warning, a track error beyond
+:func:`divergence_limit_tracks` (reported at the first sample past it), a current
+chattering between its limits while track following, and a track-error envelope that
+keeps growing (:data:`GROWTH_WINDOWS`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
+from adcs_mj.errors import ScenarioError, SimulationDiverged
+from adcs_mj.physics.model import physics_model
+from adcs_mj.physics.plant import DrivePlant, hammer_direction
+from adcs_mj.physics.sensors import AccelerometerChannel, angular_acceleration, delay_split
+from adcs_mj.progress import Progress
+from adcs_mj.simulation.results import SimulationResult, compute_metrics
+from adcs_mj.simulation.scenarios import Scenario, frame_acceleration
+
+__all__ = [
+    "World",
+    "Engine",
+    "OpenLoopPlayer",
+    "CHECK_EVERY_SAMPLES",
+    "DIVERGENCE_PES_TRACKS",
+    "GROWTH_WINDOWS",
+    "SIGNAL_SETS",
+    "METRIC_SIGNALS",
+    "resolve_gain",
+    "run_config",
+    "sample_count",
+    "divergence_limit_tracks",
+    "likely_divergence_cause",
+    "current_chatter",
+]
+
+#: A track error this many tracks beyond the seek length means the loop has lost the
+#: track: unstable, or saturated by a disturbance it cannot hold (the coil current is
+#: clipped, so an unstable loop shows as a bounded but huge oscillation, not as NaN).
+DIVERGENCE_PES_TRACKS = 100.0
+#: How many servo samples pass between two divergence checks.
+CHECK_EVERY_SAMPLES = 200
+#: An unstable loop that has not yet lost the track: the peak track error of this many
+#: consecutive check windows (all track following) grows by at least
+#: :data:`GROWTH_RATIO` each, up to at least :data:`GROWTH_FLOOR_TRACKS`. A transient
+#: (shock, start-up, a seek's settling) grows for a window or two, then decays.
+GROWTH_WINDOWS = 5
+GROWTH_RATIO = 1.5
+GROWTH_FLOOR_TRACKS = 1.0
+#: Fraction of a check window's track-following samples in which the current flipping
+#: sign at its limit means the loop is oscillating at the sample rate.
+CHATTER_FRACTION = 0.25
+#: A current within this fraction of its limit counts as at the limit.
+SATURATION_FRACTION = 0.999
+#: What a run records: ``"all"`` (every signal) or ``"metrics"`` (only what
+#: :func:`~adcs_mj.simulation.results.compute_metrics` needs).
+SIGNAL_SETS = ("all", "metrics")
+#: The signals kept with ``signals="metrics"``.
+METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
+
+_FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
+_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+
+
+# -- a world and its set-up ------------------------------------------------------------
+@dataclass(frozen=True)
+class World:
+    """One drive of a run: what it is, what happens to it, its compensation and seed.
+
+    Attributes
+    ----------
+    cfg : DriveConfig
+        The drive.
+    scenario : Scenario
+        What happens to it.
+    gain : float or "opt"
+        ADCS gain L (``"opt"``: this drive's ``L_opt``).
+    filter : str, float or None
+        ADCS sensor filter (``"none"``, ``"lp200"``, ``"lp400"`` or a corner in Hz);
+        ``None`` (default) takes the configuration's ``sensor.filter``.
+    seed : int
+        Seed of the sensor-noise streams.
+    """
+
+    cfg: DriveConfig
+    scenario: Scenario
+    gain: float | str = "opt"
+    filter: str | float | None = None
+    seed: int = 0
+
+
+def resolve_gain(cfg: DriveConfig, gain) -> float:
+    """The ADCS gain L as a number: ``"opt"`` is the drive's ``L_opt``, ``0`` turns ADCS off.
+
+    Accepts strings too (``"0.0004"``, as a command line gives them).
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``gain`` if it is neither ``"opt"`` nor a finite number >= 0.
+    """
+    if isinstance(gain, str) and gain != "opt":
+        try:
+            gain = float(gain)
+        except ValueError:
+            raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
+    return _resolve_gain(cfg, gain)
+
+
+def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:
+    """The configuration a run uses: an open-loop current may exceed the servo's limit.
+
+    The bang-bang amplitude of :func:`~adcs_mj.simulation.scenarios.windup` is let
+    through the actuator by raising ``servo.current_limit_a`` to it.
+    """
+    if scenario.open_loop is not None:
+        need = scenario.open_loop.amp_a
+        if need > cfg.servo.current_limit_a:
+            return with_overrides(cfg, {"servo.current_limit_a": need})
+    return cfg
+
+
+def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
+    """Number of servo samples of a run, ``round(duration * rate)``.
+
+    Raises
+    ------
+    ScenarioError
+        If the run is shorter than one servo period.
+    """
+    n = int(round(scenario.duration_s * cfg.servo.sample_rate_hz))
+    if n < 1:
+        raise ScenarioError("--duration", scenario.duration_s,
+                            f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
+    return n
+
+
+def _impulse_sample(cfg: DriveConfig, scenario: Scenario, imp, n_samples: int) -> int:
+    """The servo sample a hammer tap starts at: the first at or after its time."""
+    k = int(math.ceil(imp.time_s / cfg.servo.sample_period_s - 1e-9))
+    if not 0 <= k < n_samples:
+        raise ScenarioError("impulse time", imp.time_s,
+                            f"a time within the run (0 to {scenario.duration_s:g} s)")
+    return k
+
+
+def _ideal_impulses(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> dict[int, list]:
+    """Ideal hammer impulses (contact 0) by the servo sample they are applied at."""
+    out: dict[int, list] = {}
+    for imp in scenario.impulses:
+        k = _impulse_sample(cfg, scenario, imp, n_samples)
+        if imp.contact_s == 0.0:
+            out.setdefault(k, []).append(imp)
+    return out
+
+
+def _hammer_forces(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> np.ndarray | None:
+    """Controls of the hammer motors per sample, shape (n, 3); None if no finite-contact tap.
+
+    Columns ``hammer_fx`` (N), ``hammer_fy`` (N), ``hammer_tz`` (N m): each tap's held
+    half-sine (:meth:`~adcs_mj.simulation.scenarios.HDAImpulse.force_samples`) from its
+    sample on, along :func:`~adcs_mj.physics.plant.hammer_direction`; taps add up.
+    """
+    taps = [imp for imp in scenario.impulses if imp.contact_s != 0.0]
+    if not taps:
+        return None
+    period = cfg.servo.sample_period_s
+    out = np.zeros((n_samples, 3))
+    for imp in taps:
+        k = _impulse_sample(cfg, scenario, imp, n_samples)
+        f = imp.force_samples(period)
+        if k + len(f) > n_samples:
+            raise ScenarioError("--contact-ms", imp.contact_s * 1e3,
+                                f"a contact that ends within the run (the tap at "
+                                f"{k * period:g} s, run length {scenario.duration_s:g} s)")
+        out[k:k + len(f)] += np.outer(f, hammer_direction(imp.axis, imp.at_m))
+    return out
+
+
+def divergence_limit_tracks(scenario: Scenario) -> float:
+    """|PES| beyond which a run has lost the track (infinite open loop: the arm travels)."""
+    if scenario.open_loop is not None:
+        return math.inf
+    return DIVERGENCE_PES_TRACKS + abs(float(scenario.target_tracks))
+
+
+@dataclass
+class _Prepared:
+    """One world, resolved: run configuration, plant, time base, inputs, initial state."""
+
+    index: int
+    world: World
+    cfg: DriveConfig
+    gain: float
+    filter: str | float
+    plant: DrivePlant
+    n_samples: int
+    t_s: np.ndarray
+    drive: np.ndarray | None
+    impulses: dict
+    hammer: np.ndarray | None
+    state0: np.ndarray
+    sens0: np.ndarray
+    ctrl0: np.ndarray
+    extra: dict = field(default_factory=dict)
+
+
+class _PlantCache:
+    """One physics-only plant per distinct drive, frame mode and hammer motors."""
+
+    def __init__(self):
+        self._plants: dict = {}
+
+    def get(self, cfg: DriveConfig, frame: str, hammer: bool) -> DrivePlant:
+        key = (cfg, frame, hammer)
+        plant = self._plants.get(key)
+        if plant is None:
+            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer))
+            plant.cfg = cfg
+            self._plants[key] = plant
+        return plant
+
+
+def _check_seed(name: str, seed) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ScenarioError(name, seed, "an integer >= 0")
+    return int(seed)
+
+
+def prepare(index: int, world: World, plants: _PlantCache) -> _Prepared:
+    """Resolve one world: gain, filter, samples, inputs; reset its plant and record t = 0.
+
+    The plant goes to its ``rest`` keyframe; a moving frame gets the initial velocity
+    that makes a sine a pure sinusoid; ``mj_forward`` makes the readings valid at t = 0.
+    """
+    cfg = run_config(world.cfg, world.scenario)
+    scn = world.scenario
+    gain = resolve_gain(cfg, world.gain)
+    filt = cfg.sensor.filter if world.filter is None else world.filter
+    n = sample_count(cfg, scn)
+    t_s = np.arange(n) * cfg.servo.sample_period_s
+    hammer = _hammer_forces(cfg, scn, n)  # checked before any work
+    impulses = _ideal_impulses(cfg, scn, n)
+    # the hammer motors only when a tap needs them (they cost ~5-10 % per step)
+    plant = plants.get(cfg, scn.frame, hammer is not None)
+    m, d = plant.model, plant.data
+    plant.reset()
+    drive = None
+    if scn.frame_motion:
+        full = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, full)
+        dofs = list(plant.frame_dof_adr)
+        # the force that gives the whole assembly the commanded acceleration
+        drive = frame_acceleration(scn, t_s) * np.diag(full)[dofs][None, :]
+        d.qvel[dofs] = sum(mo.initial_velocity() for mo in scn.frame_motion)
+        mujoco.mj_forward(m, d)
+    state0 = np.empty(mujoco.mj_stateSize(m, _FULLPHYSICS))
+    mujoco.mj_getState(m, d, state0, _FULLPHYSICS)
+    return _Prepared(index, world, cfg, gain, filt, plant, n, t_s, drive, impulses, hammer,
+                     state0, d.sensordata.copy(), d.ctrl.copy())
+
+
+# -- controllers the engine supplies -----------------------------------------------------
+class OpenLoopPlayer:
+    """Plays prescribed coil currents (the idealised bang-bang seek): no feedback.
+
+    Parameters
+    ----------
+    current_a : ndarray, shape (n,) or (n, N)
+        Current for every servo sample (and world), A.
+    """
+
+    telemetry = ()
+
+    def __init__(self, current_a: np.ndarray):
+        self._current = np.asarray(current_a, dtype=float)
+        self._k = 0
+        self._scalar = self._current.ndim == 1
+        self.mode = -1.0 if self._scalar else np.full(self._current.shape[1], -1.0)
+
+    def reset(self, *, target_tracks=0.0, n_worlds=None) -> None:
+        """Restart the sequence."""
+        self._k = 0
+
+    def update(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
+        """The next sample's current, A."""
+        i = self._current[self._k]
+        self._k += 1
+        return float(i) if self._scalar else i
+
+
+def _default_controller(preps: list[_Prepared]):
+    from adcs_mj.controllers.servo import DriveServo
+
+    if len(preps) == 1:
+        p = preps[0]
+        return DriveServo(p.cfg, gain=p.gain, filter=p.filter)
+    return DriveServo.for_worlds([p.cfg for p in preps], gain=[p.gain for p in preps],
+                                 filter=[p.filter for p in preps])
+
+
+# -- steppers: one world on its MjData, many on a rollout pool -------------------------------
+class _OneWorld:
+    """One world on its own ``MjData``; measurements as Python floats."""
+
+    def __init__(self, p: _Prepared, channel: AccelerometerChannel):
+        plant = p.plant
+        self.plant = plant
+        self.m, self.d = plant.model, plant.data
+        m, d = self.m, self.d
+        mujoco.mj_setState(m, d, p.state0, _FULLPHYSICS)
+        d.ctrl[:] = p.ctrl0
+        mujoco.mj_forward(m, d)
+        self.n_worlds = None
+        self.nstep = p.cfg.steps_per_sample
+        self.read_after = self.nstep - delay_split(p.cfg)[1]
+        self.channel = channel
+        # no delay line, gain error or noise, read at the sample: take MuJoCo's buffer
+        self.pass_through = channel.passthrough and self.read_after == self.nstep
+        channel.reset(d.sensordata[plant.accel_a_adr], d.sensordata[plant.accel_b_adr])
+        self.qmv, self.vmv = memoryview(d.qpos), memoryview(d.qvel)
+        self.smv, self.cmv = memoryview(d.sensordata), memoryview(d.ctrl)
+        self.ia, self.iv = plant.arm_qpos_adr, plant.arm_dof_adr
+        self.sa, self.sb = plant.accel_a_adr, plant.accel_b_adr
+        self.ivcm = plant.vcm_ctrl_adr
+        self.ktpd = p.cfg.servo.tracks_per_rad
+        self.target = float(p.world.scenario.target_tracks)
+        self.fresh = True  # d holds a full forward at the current state and time
+        self.drive = p.drive
+        if p.drive is not None:
+            f0, nf = plant.frame_ctrl_adr[0], len(plant.frame_ctrl_adr)
+            if tuple(plant.frame_ctrl_adr) != tuple(range(f0, f0 + nf)):
+                raise RuntimeError("the frame motors' controls must be contiguous")
+            self.dmv = memoryview(np.ascontiguousarray(p.drive, dtype=float).reshape(-1))
+            self.f0, self.f1, self.nf = f0, f0 + nf, nf
+        self.hammer = p.hammer
+        if p.hammer is not None:
+            h0 = plant.hammer_ctrl_adr[0]
+            if tuple(plant.hammer_ctrl_adr) != (h0, h0 + 1, h0 + 2):
+                raise RuntimeError("the hammer motors' controls must be contiguous")
+            self.hmv = memoryview(np.ascontiguousarray(p.hammer, dtype=float).reshape(-1))
+            self.h0, self.h1 = h0, h0 + 3
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.d.qpos, self.d.qvel
+
+    def measure(self):
+        q, s = self.qmv, self.smv
+        pes = self.ktpd * q[self.ia] - self.target
+        if self.pass_through:
+            return pes, self.vmv[self.iv], s[self.sa], s[self.sb]
+        a, b = self.channel.measure()
+        return pes, self.vmv[self.iv], a, b
+
+    def impulse(self, j: int, imp) -> None:
+        self.plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
+        self.fresh = False  # the velocity stage no longer matches qvel
+
+    def command(self, k: int, current_a) -> None:
+        cmv = self.cmv
+        cmv[self.ivcm] = current_a
+        if self.drive is not None:
+            nf = self.nf
+            cmv[self.f0:self.f1] = self.dmv[k * nf:(k + 1) * nf]
+        if self.hammer is not None:
+            cmv[self.h0:self.h1] = self.hmv[k * 3:k * 3 + 3]
+
+    def advance(self) -> None:
+        m, d, nstep, read = self.m, self.d, self.nstep, self.read_after
+        if self.fresh:
+            # mj_step's first stage would redo the forward just done at this state: only
+            # the acceleration stage depends on the new controls (bit-identical to mj_step)
+            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 1)
+            mujoco.mj_RungeKutta(m, d, 4)
+            done = 1
+        else:
+            done = 0
+            self.fresh = True
+        if read > done:
+            mujoco.mj_step(m, d, read - done)
+        if read < nstep:
+            mujoco.mj_forward(m, d)
+            s = self.smv
+            self.channel.push(s[self.sa], s[self.sb])
+            mujoco.mj_step(m, d, nstep - read)
+        # the readings at the next sample instant, with this period's inputs still held
+        mujoco.mj_forward(m, d)
+        if read == nstep and not self.pass_through:
+            s = self.smv
+            self.channel.push(s[self.sa], s[self.sb])
+
+    def warned(self) -> str | None:
+        if self.d.warning.number.any():
+            return "MuJoCo warned " + ", ".join(f"{n} x{c}" for n, c in self.plant.warnings())
+        return None
+
+
+class _Worlds:
+    """Many worlds on a rollout thread pool; measurements as ``(N,)`` arrays."""
+
+    def __init__(self, group: list[_Prepared], pool, n_data: int,
+                 channel: AccelerometerChannel):
+        first = group[0]
+        plant0 = first.plant
+        self.group, self.pool, self.plant = group, pool, plant0
+        self.models = [p.plant.model for p in group]
+        self.datas = [mujoco.MjData(self.models[0]) for _ in range(n_data)]
+        # readings without stepping: the same model with a zero Euler step (the forward
+        # pass alone; Euler with h = 0 leaves the state bit for bit as it was)
+        self.read_models = []
+        for mdl in self.models:
+            r = mdl.__copy__()
+            r.opt.timestep = 0.0
+            r.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+            self.read_models.append(r)
+        m0 = self.models[0]
+        nw = len(group)
+        self.n_worlds = nw
+        self.nstep = first.cfg.steps_per_sample
+        self.read_after = self.nstep - delay_split(first.cfg)[1]
+        q0 = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME.value)
+        v0 = q0 + mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_QPOS.value)
+        self.q0, self.v0 = q0, v0
+        self.ia, self.iv = q0 + plant0.arm_qpos_adr, v0 + plant0.arm_dof_adr
+        self.sa, self.sb = plant0.accel_a_adr, plant0.accel_b_adr
+        self.ivcm = plant0.vcm_ctrl_adr
+        self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in group])
+        self.target = np.array([float(p.world.scenario.target_tracks) for p in group])
+        self.state0 = np.ascontiguousarray(np.stack([p.state0 for p in group]))
+        self.st = self.state0.copy()
+        self.sens = np.ascontiguousarray(np.stack([p.sens0 for p in group]))
+        self.ctrl0 = np.ascontiguousarray(
+            np.repeat(np.stack([p.ctrl0 for p in group])[:, None, :], self.nstep, axis=1))
+        self.ctrl = self.ctrl0.copy()
+        self.read_ctrl = np.ascontiguousarray(self.ctrl[:, :1])
+        self.out_state = np.empty((nw, self.nstep, self.st.shape[1]))
+        self.out_sens = np.empty((nw, self.nstep, m0.nsensordata))
+        self.read_state = np.empty((nw, 1, self.st.shape[1]))
+        self.read_sens = np.empty((nw, 1, m0.nsensordata))
+        nv = m0.nv
+        self.qpos, self.qvel = self.st[:, q0:v0], self.st[:, v0:v0 + nv]
+        self.channel = channel
+        channel.reset(self.sens[:, self.sa].copy(), self.sens[:, self.sb].copy())
+        self.alive = np.ones(nw, bool)
+        driven = [j for j, p in enumerate(group) if p.drive is not None]
+        self.drive = None
+        if driven:
+            self.f0, self.nf = plant0.frame_ctrl_adr[0], len(plant0.frame_ctrl_adr)
+            self.drive = np.zeros((first.n_samples, nw, self.nf))
+            for j in driven:
+                self.drive[:, j, :] = group[j].drive
+        tapped = [j for j, p in enumerate(group) if p.hammer is not None]
+        self.hammer = None
+        if tapped:
+            self.h0 = plant0.hammer_ctrl_adr[0]
+            self.hammer = np.zeros((first.n_samples, nw, 3))
+            for j in tapped:
+                self.hammer[:, j, :] = group[j].hammer
+
+    def state(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.qpos, self.qvel
+
+    def measure(self):
+        st = self.st
+        pes = self.ktpd * st[:, self.ia] - self.target
+        a, b = self.channel.measure()
+        return pes, st[:, self.iv], a, b
+
+    def impulse(self, j: int, imp) -> None:
+        """A hammer tap on world j: the plant's own impulse on a scratch copy of the state."""
+        p = self.group[j]
+        m, d = p.plant.model, p.plant.data
+        mujoco.mj_setState(m, d, self.st[j], _FULLPHYSICS)
+        p.plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
+        mujoco.mj_getState(m, d, self.st[j], _FULLPHYSICS)
+
+    def command(self, k: int, current_a) -> None:
+        ctrl = self.ctrl
+        ctrl[:, :, self.ivcm] = current_a[:, None]
+        if self.drive is not None:
+            ctrl[:, :, self.f0:self.f0 + self.nf] = self.drive[k][:, None, :]
+        if self.hammer is not None:
+            ctrl[:, :, self.h0:self.h0 + 3] = self.hammer[k][:, None, :]
+        if not self.alive.all():
+            ctrl[~self.alive] = self.ctrl0[~self.alive]
+
+    def _steps(self, nstep: int) -> None:
+        if nstep == self.nstep:
+            ctrl, out_state, out_sens = self.ctrl, self.out_state, self.out_sens
+        else:  # a delayed reading splits the period: rollout needs contiguous buffers
+            ctrl = np.ascontiguousarray(self.ctrl[:, :nstep])
+            out_state = np.empty((self.n_worlds, nstep, self.st.shape[1]))
+            out_sens = np.empty((self.n_worlds, nstep, self.out_sens.shape[2]))
+        self.pool.rollout(self.models, self.datas, self.st, ctrl, nstep=nstep,
+                          skip_checks=True, state=out_state, sensordata=out_sens)
+        self.st[:] = out_state[:, nstep - 1]
+
+    def _read(self) -> np.ndarray:
+        self.read_ctrl[:, 0] = self.ctrl[:, 0]
+        self.pool.rollout(self.read_models, self.datas, self.st, self.read_ctrl, nstep=1,
+                          skip_checks=True, state=self.read_state, sensordata=self.read_sens)
+        return self.read_sens[:, 0]
+
+    def advance(self) -> None:
+        nstep, read = self.nstep, self.read_after
+        self._steps(read)
+        if read < nstep:
+            s = self._read()
+            self.channel.push(s[:, self.sa].copy(), s[:, self.sb].copy())
+            self._steps(nstep - read)
+        self.sens[:] = self._read()
+        if read == nstep:
+            self.channel.push(self.sens[:, self.sa].copy(), self.sens[:, self.sb].copy())
+        if not self.alive.all():
+            self.st[~self.alive] = self.state0[~self.alive]
+
+    def warned(self) -> str | None:
+        return None  # per world: a reset clock (see Engine._check)
+
+
+# -- the engine --------------------------------------------------------------------------
+class Engine:
+    """Advance one group of compatible worlds through their runs (the one per-sample loop).
+
+    Parameters
+    ----------
+    preps : list of _Prepared
+        Worlds sharing a time base (rate, steps per sample, samples), a frame mode, a
+        control layout, the accelerometer delay, and open or closed loop.
+    controller : object, optional
+        A :class:`~adcs_mj.controllers.protocol.Controller` (one world only); default the
+        drive's servo with ADCS (or the scenario's open-loop current).
+    pool : mujoco.rollout.Rollout, optional
+        Required for more than one world.
+    n_threads : int
+        Rollout threads (scratch ``MjData`` per thread).
+    signals : {"all", "metrics"}
+    on_diverge : {"raise", "record"}
+        A diverging world raises :class:`SimulationDiverged`, or is recorded while the
+        others go on.
+    name_worlds : bool
+        Name the world (its index in the batch) in a raised divergence.
+    progress : Progress, optional
+    """
+
+    def __init__(self, preps: list[_Prepared], *, controller=None, pool=None,
+                 n_threads: int = 1, signals: str = "all", on_diverge: str = "raise",
+                 name_worlds: bool = False, progress: Progress | None = None):
+        self.preps = preps
+        self.name_worlds = name_worlds
+        self.signals = signals
+        self.on_diverge = on_diverge
+        self.progress = progress
+        seeds = [int(p.world.seed) for p in preps]
+        channel = AccelerometerChannel(preps[0].cfg if len(preps) == 1
+                                       else [p.cfg for p in preps],
+                                       seeds[0] if len(preps) == 1 else seeds)
+        scn0 = preps[0].world.scenario
+        if scn0.open_loop is not None:
+            cur = [p.world.scenario.open_loop.current(p.t_s) for p in preps]
+            self.ctl = OpenLoopPlayer(cur[0] if len(preps) == 1
+                                      else np.ascontiguousarray(np.column_stack(cur)))
+            self.controller_name = "OpenLoopController"
+        elif controller is not None:
+            self.ctl = controller
+            self.controller_name = type(controller).__name__
+        else:
+            self.ctl = _default_controller(preps)
+            self.controller_name = "DriveServo"
+        if len(preps) == 1:
+            self.stepper = _OneWorld(preps[0], channel)
+        else:
+            self.stepper = _Worlds(preps, pool, max(1, n_threads), channel)
+
+    def run(self) -> list[tuple]:
+        """Simulate; per world ``(SimulationResult, None)`` or ``(None, SimulationDiverged)``."""
+        preps, sp = self.preps, self.stepper
+        nw, n = len(preps), preps[0].n_samples
+        single = sp.n_worlds is None
+        m0 = preps[0].plant.model
+        nq, nv, ns = m0.nq, m0.nv, m0.nsensordata
+        ctl = self.ctl
+        ctl.reset(target_tracks=sp.target, n_worlds=sp.n_worlds)
+        impulses: dict[int, list] = {}
+        for j, p in enumerate(preps):
+            for k, imps in p.impulses.items():
+                impulses.setdefault(k, []).extend((j, imp) for imp in imps)
+
+        full = self.signals == "all"
+        # logs, one row per sample (and world); the single world writes through
+        # memoryviews of flat arrays (no numpy call per sample)
+        qlog, vlog = np.empty((n, nw, nq)), np.empty((n, nw, nv))
+        slog = np.empty((n, nw, ns)) if full else None
+        alog, blog = np.empty((n, nw)), np.empty((n, nw))  # what the servo saw
+        cur_log, mode_log = np.empty((n, nw)), np.empty((n, nw))
+        tele = [(name, np.empty((n, nw))) for name in getattr(ctl, "telemetry", ())]
+        qpos, qvel = sp.state()
+        if single:
+            qv, vv = memoryview(qlog.reshape(-1)), memoryview(vlog.reshape(-1))
+            sv = memoryview(slog.reshape(-1)) if full else None
+            av, bv = memoryview(alog.reshape(-1)), memoryview(blog.reshape(-1))
+            iv, mv = memoryview(cur_log.reshape(-1)), memoryview(mode_log.reshape(-1))
+            tv = [(name, memoryview(log.reshape(-1))) for name, log in tele]
+            qmv, vmv, smv = sp.qmv, sp.vmv, sp.smv
+        sens = None if single else sp.sens
+        measure, command, advance = sp.measure, sp.command, sp.advance
+        update = ctl.update
+        self._saturated = np.zeros(nw, bool)
+        self._peaks: list[np.ndarray] = []
+        errors: list = [None] * nw
+        alive = np.ones(nw, bool)
+        limit = np.array([divergence_limit_tracks(p.world.scenario) for p in preps])
+        k = 0
+        while k < n:
+            start, stop = k, min(n, k + CHECK_EVERY_SAMPLES)
+            if single:
+                while k < stop:
+                    qv[k * nq:(k + 1) * nq] = qmv
+                    vv[k * nv:(k + 1) * nv] = vmv
+                    if full:
+                        sv[k * ns:(k + 1) * ns] = smv
+                    pes, vel, a, b = measure()
+                    av[k], bv[k] = a, b
+                    if k in impulses:
+                        for j, imp in impulses[k]:
+                            sp.impulse(j, imp)
+                    i = update(pes, vel, a, b)
+                    command(k, i)
+                    iv[k] = i
+                    mv[k] = ctl.mode
+                    for name, log in tv:
+                        log[k] = getattr(ctl, name)
+                    advance()
+                    k += 1
+            else:
+                while k < stop:
+                    qlog[k], vlog[k] = qpos, qvel
+                    if full:
+                        slog[k] = sens
+                    pes, vel, a, b = measure()
+                    alog[k], blog[k] = a, b
+                    if k in impulses:
+                        for j, imp in impulses[k]:
+                            sp.impulse(j, imp)
+                    i = update(pes, vel, a, b)
+                    command(k, i)
+                    cur_log[k] = i
+                    mode_log[k] = ctl.mode
+                    for name, log in tele:
+                        log[k] = getattr(ctl, name)
+                    advance()
+                    k += 1
+            self._check(start, stop, qlog, cur_log, mode_log, limit, alive, errors)
+            if not single:
+                sp.alive[:] = alive
+            if self.progress is not None:
+                self.progress.advance(stop - start)
+        out = []
+        for j, p in enumerate(preps):
+            if errors[j] is not None:
+                out.append((None, errors[j]))
+                continue
+            signals = self._signals(j, p, qlog, vlog, slog, alog, blog, cur_log, mode_log,
+                                    tele)
+            metrics = compute_metrics(signals, p.world.scenario)
+            out.append((SimulationResult(p.cfg, p.world.scenario, p.gain, p.filter,
+                                         int(p.world.seed), signals, metrics,
+                                         controller_name=self.controller_name), None))
+        return out
+
+    # -- checks -------------------------------------------------------------------
+    def _check(self, start, stop, qlog, cur_log, mode_log, limit, alive, errors) -> None:
+        """Divergence per world over the window ``[start, stop)`` and the state after it.
+
+        In order: track following at the current limit marks the world saturated (for
+        the diagnosis); a non-finite state, a MuJoCo warning (one world: its counters;
+        many: the rollout answers a warning by resetting the world, which shows as its
+        clock falling behind), a lost track (|PES| beyond
+        :func:`divergence_limit_tracks`, timed at the first sample past it), a current
+        chattering between its limits, and a growing track-error envelope diverge.
+        """
+        sp, preps = self.stepper, self.preps
+        nw = len(preps)
+        cur, mode = cur_log[start:stop], mode_log[start:stop]
+        lim = np.array([p.cfg.servo.current_limit_a for p in preps])
+        detent = mode == 1.0
+        self._saturated |= np.any((np.abs(cur) >= SATURATION_FRACTION * lim) & detent, axis=0)
+        qpos, qvel = sp.state()
+        qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
+        ia = preps[0].plant.arm_qpos_adr
+        ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
+        target = np.array([float(p.world.scenario.target_tracks) for p in preps])
+        period = np.array([p.cfg.servo.sample_period_s for p in preps])
+        finite = np.all(np.isfinite(qpos), axis=1) & np.all(np.isfinite(qvel), axis=1)
+        with np.errstate(invalid="ignore"):
+            pes_win = np.abs(ktpd * qlog[start:stop, :, ia] - target)
+            pes_end = np.abs(ktpd * qpos[:, ia] - target)
+            peak = np.where(detent.all(axis=0), pes_win.max(axis=0), np.nan)
+        self._peaks.append(peak)
+        warned = sp.warned()
+        if sp.n_worlds is None:
+            reset = np.zeros(1, bool)
+        else:
+            reset = finite & (sp.st[:, 0] < (stop - 0.5) * period)
+        for j in np.flatnonzero(alive):
+            what, t = None, stop * float(period[j])
+            over = np.flatnonzero(~(pes_win[:, j] <= limit[j]))
+            if not finite[j]:
+                what = "the state became non-finite"
+            elif warned is not None:
+                what = warned
+            elif reset[j]:
+                what = "MuJoCo reset the world after a warning (non-finite or huge state)"
+            elif over.size or not pes_end[j] <= limit[j]:
+                if over.size:
+                    t = (start + int(over[0])) * float(period[j])
+                    value = pes_win[over[0], j]
+                else:
+                    value = pes_end[j]
+                what = f"the track error reached {value:.3g} tracks"
+            else:
+                what = current_chatter(cur[:, j], mode[:, j], float(lim[j]))
+                if what is not None:
+                    flips = _chatter_samples(cur[:, j], mode[:, j], float(lim[j]))
+                    t = (start + 1 + int(flips[0])) * float(period[j])
+                else:
+                    what = self._growth(j)
+                    if what is not None:
+                        big = np.flatnonzero(pes_win[:, j] >= GROWTH_FLOOR_TRACKS)
+                        t = (start + int(big[0])) * float(period[j])
+            if what is None:
+                continue
+            p = preps[j]
+            cause = likely_divergence_cause(p.cfg, p.gain, p.filter,
+                                            saturated=bool(self._saturated[j]))
+            err = SimulationDiverged(t, f"{what}; {cause}")
+            if self.on_diverge == "raise":
+                if not self.name_worlds:
+                    raise err
+                raise SimulationDiverged(err.time_s, f"world {p.index}: {err.cause}")
+            errors[j] = err
+            alive[j] = False
+
+    def _growth(self, j: int) -> str | None:
+        peaks = [p[j] for p in self._peaks[-(GROWTH_WINDOWS + 1):]]
+        if len(peaks) < GROWTH_WINDOWS + 1 or not np.all(np.isfinite(peaks)):
+            return None
+        if peaks[-1] < GROWTH_FLOOR_TRACKS:
+            return None
+        ratios = np.array(peaks[1:]) / np.maximum(np.array(peaks[:-1]), 1e-300)
+        if np.all(ratios >= GROWTH_RATIO):
+            return (f"the track error's envelope grew {float(np.prod(ratios)):.3g}-fold over "
+                    f"the last {GROWTH_WINDOWS} check windows to {peaks[-1]:.3g} tracks "
+                    "(the loop is unstable)")
+        return None
+
+    # -- signals ------------------------------------------------------------------
+    def _signals(self, j, p, qlog, vlog, slog, alog, blog, cur_log, mode_log, tele):
+        """The named signals of world j (see :class:`SimulationResult`)."""
+        plant = p.plant
+        scn = p.world.scenario
+        ktpd = p.cfg.servo.tracks_per_rad
+        target = float(scn.target_tracks)
+        q = qlog[:, j]
+        out = {"time_s": p.t_s.copy(),
+               "pes_tracks": ktpd * q[:, plant.arm_qpos_adr] - target,
+               "current_a": cur_log[:, j].copy(), "mode": mode_log[:, j].copy(),
+               "hda_theta_rad": q[:, plant.hda_qpos_adr[2]].copy()}
+        if self.signals != "all":
+            return out
+        v, s = vlog[:, j], slog[:, j]
+        hx, hy, _ = plant.hda_qpos_adr
+        out.update({
+            "hda_x_m": q[:, hx].copy(),
+            "hda_y_m": q[:, hy].copy(),
+            "arm_angle_rad": q[:, plant.arm_qpos_adr].copy(),
+            "arm_velocity_rad_s": v[:, plant.arm_dof_adr].copy(),
+            # what the servo saw (delay, gain error, noise), and MuJoCo's own readings
+            "accel_a_m_s2": alog[:, j].copy(),
+            "accel_b_m_s2": blog[:, j].copy(),
+            "accel_a_true_m_s2": s[:, plant.accel_a_adr].copy(),
+            "accel_b_true_m_s2": s[:, plant.accel_b_adr].copy(),
+        })
+        out["hda_theta_dd_sensed_rad_s2"] = angular_acceleration(
+            out["accel_a_m_s2"], out["accel_b_m_s2"], plant.separation_m)
+        n = len(q)
+        if plant.frame_qpos_adr:
+            fq = list(plant.frame_qpos_adr)
+            out["frame_x_m"], out["frame_y_m"], out["frame_theta_rad"] = q[:, fq].T.copy()
+        else:
+            out["frame_x_m"] = out["frame_y_m"] = out["frame_theta_rad"] = np.zeros(n)
+        a, w = plant.frame_acc_adr, plant.frame_angacc_adr
+        out["frame_accel_sensed"] = np.column_stack([s[:, a], s[:, a + 1], s[:, w + 2]])
+        out["qpos"] = q.copy()
+        for name, log in tele:
+            out[f"ctl_{name}"] = log[:, j].copy()
+        out["frame_accel_cmd"] = (frame_acceleration(scn, p.t_s) if p.drive is not None
+                                  else np.zeros((n, 3)))
+        return out
+
+
+# -- diagnosis ---------------------------------------------------------------------------
+def current_chatter(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> str | None:
+    """Detect an unstable loop that the current limit keeps on track.
+
+    A digital loop that goes unstable through a pole near z = -1 flips the coil current
+    between its limits every sample; the clipped current moves the arm only hundredths
+    of a track, so the track error alone never shows it.
+
+    Parameters
+    ----------
+    current_a, mode : ndarray
+        Commanded current (A) and controller mode over a window of samples.
+    limit_a : float
+        Current limit, A.
+
+    Returns
+    -------
+    str or None
+        A description of the chatter, or None if there is none.
+    """
+    if len(current_a) < 2:
+        return None
+    detent = mode[1:] == 1.0
+    if not detent.any():
+        return None
+    frac = len(_chatter_samples(current_a, mode, limit_a)) / np.count_nonzero(detent)
+    if frac < CHATTER_FRACTION:
+        return None
+    return (f"the coil current flipped between its +-{limit_a:g} A limits in {frac:.0%} of "
+            "the track-following samples (an oscillation at the sample rate)")
+
+
+def _chatter_samples(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> np.ndarray:
+    """Indices ``i`` (into ``current_a[1:]``) of track-following samples whose current
+    is at its limit with the sign opposite to the sample before."""
+    detent = mode[1:] == 1.0
+    at_limit = np.abs(current_a[1:]) >= SATURATION_FRACTION * limit_a
+    flips = np.sign(current_a[1:]) != np.sign(current_a[:-1])
+    return np.flatnonzero(detent & at_limit & flips)
+
+
+def likely_divergence_cause(cfg: DriveConfig, gain: float, filter, *,
+                            saturated: bool = False) -> str:
+    """Why a run probably diverged, in words for :class:`SimulationDiverged`.
+
+    The position loop unstable by itself (L = 0); a gain above the digital loop's
+    stability limit; else, if the current sat at its limit while track following, a
+    disturbance larger than the actuator can hold; else the timestep or sample rate.
+    """
+    from adcs_mj.analytic import sampled_closed_loop_poles, sampled_stability_limit
+
+    try:
+        servo_alone = float(np.abs(sampled_closed_loop_poles(cfg, 0.0, filter)).max())
+    except Exception:  # noqa: BLE001 - the diagnosis must not hide the divergence
+        servo_alone = None
+    if servo_alone is not None and servo_alone > 1.0:
+        return ("the position loop itself is unstable (a pole at |z| = "
+                f"{servo_alone:.4g} with L = 0): check servo.detent_lead_num, "
+                "servo.detent_lead_den and servo.detent_gain")
+    try:
+        # the digital loop's limit: unfiltered it is ~4x below the continuous one
+        limit = sampled_stability_limit(cfg, filter)
+    except Exception:  # noqa: BLE001 - the diagnosis must not hide the divergence
+        limit = None
+    if limit is not None and gain >= limit:
+        return (f"the ADCS gain L = {gain:.4g} is above the digital loop's stability "
+                f"limit {limit:.4g} for filter {filter!r} at "
+                f"{cfg.servo.sample_rate_hz:g} Hz")
+    if saturated:
+        return (f"the servo saturated at its {cfg.servo.current_limit_a:g} A current limit "
+                "while track following: the disturbance is larger than the actuator can "
+                "hold (servo.current_limit_a)")
+    return (f"the loop or integration is unstable at timestep "
+            f"{cfg.simulation.timestep_s:g} s and sample rate "
+            f"{cfg.servo.sample_rate_hz:g} Hz (try a smaller timestep or a lower gain)")
