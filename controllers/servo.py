@@ -49,7 +49,8 @@ by ~2.5 tracks (see ``controllers/README.md``).
 Scalar and batched use
 ----------------------
 ``reset(target_tracks=..., n_worlds=None)`` selects the float code path;
-``n_worlds=N`` the numpy path (``(N,)`` arrays, per-world gain, filter and target). Both evaluate the same operations in the same order, so world i of
+``n_worlds=N`` the numpy path (``(N,)`` arrays, per-world gain, filter and target).
+Both evaluate the same operations in the same order, so world i of
 a batch equals, bit for bit, a scalar run with world i's parameters.
 """
 

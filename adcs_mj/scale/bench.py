@@ -8,11 +8,11 @@ frame drive all active), each as wall-clock microseconds per physics step:
     ``mj_step(m, d, N)`` called once per servo sample (N = physics steps per sample)
     on the model the engine runs (the physics-only model,
     :func:`adcs_mj.physics.model.physics_model`), from the run's initial state,
-    nothing else in the loop: the floor any controlled simulation in Python stands on. The controls are
-    held at the controlled run's last commands (coil current, frame drive): MuJoCo's
-    step is measurably (~5 %) cheaper with every control at zero, which would charge
-    the physics' own extra work to the controller. ``raw_zero_input_step_us`` is the
-    same loop with zero controls, for reference.
+    nothing else in the loop: the floor any controlled simulation in Python stands on.
+    The controls are held at the controlled run's last commands (coil current,
+    frame drive): MuJoCo's step is measurably (~5 %) cheaper with every control at
+    zero, which would charge the physics' own extra work to the controller.
+    ``raw_zero_input_step_us`` is the same loop with zero controls, for reference.
 ``controlled_step_us``
     ``Simulator(...).run()`` -- readings at every sample instant, servo, ADCS, frame
     drive, logging, divergence checks, signals and metrics -- over the same simulated

@@ -709,7 +709,6 @@ class Engine:
         chattering between its limits, and a growing track-error envelope diverge.
         """
         sp, preps = self.stepper, self.preps
-        nw = len(preps)
         cur, mode = cur_log[start:stop], mode_log[start:stop]
         lim = np.array([p.cfg.servo.current_limit_a for p in preps])
         detent = mode == 1.0

@@ -11,6 +11,7 @@ import time
 from dataclasses import replace
 
 from adcs_mj.config import DriveConfig
+from adcs_mj.progress import Progress
 from adcs_mj.simulation.engine import (
     Engine,
     OpenLoopPlayer,
@@ -21,7 +22,6 @@ from adcs_mj.simulation.engine import (
     prepare,
     resolve_gain,
 )
-from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult
 from adcs_mj.simulation.scenarios import Scenario
 
