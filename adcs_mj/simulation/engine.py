@@ -630,12 +630,25 @@ class Engine:
             av, bv = memoryview(alog.reshape(-1)), memoryview(blog.reshape(-1))
             iv, mv = memoryview(cur_log.reshape(-1)), memoryview(mode_log.reshape(-1))
             tv = [(name, memoryview(log.reshape(-1))) for name, log in tele]
-            qmv, vmv, smv = sp.qmv, sp.vmv, sp.smv
+            qmv, vmv, smv, cmv = sp.qmv, sp.vmv, sp.smv, sp.cmv
+            ktpd, target, ia, iav = sp.ktpd, sp.target, sp.ia, sp.iv
+            sa, sb, ivcm = sp.sa, sp.sb, sp.ivcm
+            raw, chan_measure = sp.pass_through, sp.channel.measure
+            drive, hammer = sp.drive, sp.hammer
+            if drive is not None:
+                dmv, f0, f1, nf = sp.dmv, sp.f0, sp.f1, sp.nf
+            if hammer is not None:
+                hmv, h0, h1 = sp.hmv, sp.h0, sp.h1
         sens = None if single else sp.sens
         measure, command, advance = sp.measure, sp.command, sp.advance
         update = ctl.update
         self._saturated = np.zeros(nw, bool)
         self._peaks: list[np.ndarray] = []
+        # per-world constants of the checks
+        self._lim = np.array([p.cfg.servo.current_limit_a for p in preps])
+        self._ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
+        self._target = np.array([float(p.world.scenario.target_tracks) for p in preps])
+        self._period = np.array([p.cfg.servo.sample_period_s for p in preps])
         errors: list = [None] * nw
         alive = np.ones(nw, bool)
         limit = np.array([divergence_limit_tracks(p.world.scenario) for p in preps])
@@ -643,18 +656,29 @@ class Engine:
         while k < n:
             start, stop = k, min(n, k + CHECK_EVERY_SAMPLES)
             if single:
+                # the hot path of every single-drive run: floats through memoryviews,
+                # the stepper's measure/command inlined (its advance is one call)
                 while k < stop:
                     qv[k * nq:(k + 1) * nq] = qmv
                     vv[k * nv:(k + 1) * nv] = vmv
                     if full:
                         sv[k * ns:(k + 1) * ns] = smv
-                    pes, vel, a, b = measure()
+                    pes = ktpd * qmv[ia] - target
+                    vel = vmv[iav]
+                    if raw:
+                        a, b = smv[sa], smv[sb]
+                    else:
+                        a, b = chan_measure()
                     av[k], bv[k] = a, b
                     if k in impulses:
                         for j, imp in impulses[k]:
                             sp.impulse(j, imp)
                     i = update(pes, vel, a, b)
-                    command(k, i)
+                    cmv[ivcm] = i
+                    if drive is not None:
+                        cmv[f0:f1] = dmv[k * nf:(k + 1) * nf]
+                    if hammer is not None:
+                        cmv[h0:h1] = hmv[k * 3:k * 3 + 3]
                     iv[k] = i
                     mv[k] = ctl.mode
                     for name, log in tv:
@@ -710,15 +734,12 @@ class Engine:
         """
         sp, preps = self.stepper, self.preps
         cur, mode = cur_log[start:stop], mode_log[start:stop]
-        lim = np.array([p.cfg.servo.current_limit_a for p in preps])
+        lim, ktpd, target, period = self._lim, self._ktpd, self._target, self._period
         detent = mode == 1.0
         self._saturated |= np.any((np.abs(cur) >= SATURATION_FRACTION * lim) & detent, axis=0)
         qpos, qvel = sp.state()
         qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
         ia = preps[0].plant.arm_qpos_adr
-        ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
-        target = np.array([float(p.world.scenario.target_tracks) for p in preps])
-        period = np.array([p.cfg.servo.sample_period_s for p in preps])
         finite = np.all(np.isfinite(qpos), axis=1) & np.all(np.isfinite(qvel), axis=1)
         with np.errstate(invalid="ignore"):
             pes_win = np.abs(ktpd * qlog[start:stop, :, ia] - target)
