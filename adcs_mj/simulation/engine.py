@@ -30,7 +30,11 @@ keeps growing (:data:`GROWTH_WINDOWS`).
 
 from __future__ import annotations
 
+import contextlib
+import functools
 import math
+import threading
+import warnings
 from dataclasses import dataclass, field
 
 import mujoco
@@ -81,6 +85,30 @@ GROWTH_FLOOR_TRACKS = 1.0
 CHATTER_FRACTION = 0.25
 #: A current within this fraction of its limit counts as at the limit.
 SATURATION_FRACTION = 0.999
+#: A loop whose sampled poles reach this radius is unstable (round-off aside).
+UNSTABLE_RADIUS = 1.0 + 1e-9
+
+
+#: A batch checks the closed-form stability of worlds whose gain is above this many L_opt.
+BATCH_CHECK_GAIN_FACTOR = 4.0
+
+
+class LoopStabilityWarning(UserWarning):
+    """A run's detent loop is unstable at its gain and filter (see ``docs/timing.md``)."""
+
+
+@functools.lru_cache(maxsize=4096)
+def detent_pole_radius(cfg: DriveConfig, gain: float, filter) -> float:
+    """Largest ``|z|`` of the drive's sampled detent loop with ADCS (frame states left out).
+
+    The closed form of :func:`adcs_mj.analytic.sampled_closed_loop_poles`, cached per
+    drive, gain and filter: a run checks its own loop before it starts.
+    """
+    from adcs_mj.analytic import sampled_closed_loop_poles
+
+    return float(np.abs(sampled_closed_loop_poles(cfg, gain, filter)).max())
+
+
 #: What a run records: ``"all"`` (every signal) or ``"metrics"`` (only what
 #: :func:`~adcs_mj.simulation.results.compute_metrics` needs).
 SIGNAL_SETS = ("all", "metrics")
@@ -89,6 +117,35 @@ METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+
+
+# -- MuJoCo's own warnings ---------------------------------------------------------------
+@contextlib.contextmanager
+def captured_mujoco_warnings():
+    """Collect MuJoCo's warnings instead of letting it print them and write MUJOCO_LOG.TXT.
+
+    MuJoCo's default handler prints to stdout and appends to ``MUJOCO_LOG.TXT`` in the
+    working directory; a run names its warnings in its one divergence message instead.
+    The handler is process-global (MuJoCo has one), so it is restored on exit.
+
+    Yields
+    ------
+    list of str
+        The warnings' texts, in order (appended from the rollout threads too).
+    """
+    found: list[str] = []
+    lock = threading.Lock()
+
+    def handler(message: str) -> None:
+        with lock:
+            found.append(str(message).strip())
+
+    previous = mujoco.get_mju_user_warning()
+    mujoco.set_mju_user_warning(handler)
+    try:
+        yield found
+    finally:
+        mujoco.set_mju_user_warning(previous)
 
 
 # -- a world and its set-up ------------------------------------------------------------
@@ -423,7 +480,6 @@ class _OneWorld:
             return "MuJoCo warned " + ", ".join(f"{n} x{c}" for n, c in self.plant.warnings())
         return None
 
-
 class _Worlds:
     """Many worlds on a rollout thread pool; measurements as ``(N,)`` arrays."""
 
@@ -596,6 +652,22 @@ class Engine:
         else:
             self.ctl = _default_controller(preps)
             self.controller_name = "DriveServo"
+        # the drive's own servo: its detent loop is known in closed form, so a gain above
+        # the digital stability limit is said before the run, not found after it
+        self._radius = np.ones(len(preps))
+        if self.controller_name == "DriveServo":
+            for j, p in enumerate(preps):
+                # ~30 ms a drive: a batch (Monte Carlo of many drives) checks only gains
+                # near the lowest digital limit (8.3 L_opt unfiltered), one drive always
+                if len(preps) > 1 and p.gain < BATCH_CHECK_GAIN_FACTOR * p.cfg.l_opt:
+                    continue
+                try:
+                    self._radius[j] = detent_pole_radius(p.cfg, float(p.gain), p.filter)
+                except (ValueError, np.linalg.LinAlgError):  # no closed form: say nothing
+                    continue
+                if self._radius[j] >= UNSTABLE_RADIUS:
+                    warnings.warn(_unstable_text(p, self._radius[j]) + "; the run may diverge",
+                                  LoopStabilityWarning, stacklevel=3)
         if len(preps) == 1:
             self.stepper = _OneWorld(preps[0], channel)
         else:
@@ -652,62 +724,64 @@ class Engine:
         errors: list = [None] * nw
         alive = np.ones(nw, bool)
         limit = np.array([divergence_limit_tracks(p.world.scenario) for p in preps])
-        k = 0
-        while k < n:
-            start, stop = k, min(n, k + CHECK_EVERY_SAMPLES)
-            if single:
-                # the hot path of every single-drive run: floats through memoryviews,
-                # the stepper's measure/command inlined (its advance is one call)
-                while k < stop:
-                    qv[k * nq:(k + 1) * nq] = qmv
-                    vv[k * nv:(k + 1) * nv] = vmv
-                    if full:
-                        sv[k * ns:(k + 1) * ns] = smv
-                    pes = ktpd * qmv[ia] - target
-                    vel = vmv[iav]
-                    if raw:
-                        a, b = smv[sa], smv[sb]
-                    else:
-                        a, b = chan_measure()
-                    av[k], bv[k] = a, b
-                    if k in impulses:
-                        for j, imp in impulses[k]:
-                            sp.impulse(j, imp)
-                    i = update(pes, vel, a, b)
-                    cmv[ivcm] = i
-                    if drive is not None:
-                        cmv[f0:f1] = dmv[k * nf:(k + 1) * nf]
-                    if hammer is not None:
-                        cmv[h0:h1] = hmv[k * 3:k * 3 + 3]
-                    iv[k] = i
-                    mv[k] = ctl.mode
-                    for name, log in tv:
-                        log[k] = getattr(ctl, name)
-                    advance()
-                    k += 1
-            else:
-                while k < stop:
-                    qlog[k], vlog[k] = qpos, qvel
-                    if full:
-                        slog[k] = sens
-                    pes, vel, a, b = measure()
-                    alog[k], blog[k] = a, b
-                    if k in impulses:
-                        for j, imp in impulses[k]:
-                            sp.impulse(j, imp)
-                    i = update(pes, vel, a, b)
-                    command(k, i)
-                    cur_log[k] = i
-                    mode_log[k] = ctl.mode
-                    for name, log in tele:
-                        log[k] = getattr(ctl, name)
-                    advance()
-                    k += 1
-            self._check(start, stop, qlog, cur_log, mode_log, limit, alive, errors)
-            if not single:
-                sp.alive[:] = alive
-            if self.progress is not None:
-                self.progress.advance(stop - start)
+        with captured_mujoco_warnings() as self._warnings:
+            k = 0
+            while k < n:
+                start, stop = k, min(n, k + CHECK_EVERY_SAMPLES)
+                if single:
+                    # the hot path of every single-drive run: floats through memoryviews,
+                    # the stepper's measure/command inlined (its advance is one call)
+                    while k < stop:
+                        qv[k * nq:(k + 1) * nq] = qmv
+                        vv[k * nv:(k + 1) * nv] = vmv
+                        if full:
+                            sv[k * ns:(k + 1) * ns] = smv
+                        pes = ktpd * qmv[ia] - target
+                        vel = vmv[iav]
+                        if raw:
+                            a, b = smv[sa], smv[sb]
+                        else:
+                            a, b = chan_measure()
+                        av[k], bv[k] = a, b
+                        if k in impulses:
+                            for j, imp in impulses[k]:
+                                sp.impulse(j, imp)
+                        i = update(pes, vel, a, b)
+                        cmv[ivcm] = i
+                        if drive is not None:
+                            cmv[f0:f1] = dmv[k * nf:(k + 1) * nf]
+                        if hammer is not None:
+                            cmv[h0:h1] = hmv[k * 3:k * 3 + 3]
+                        iv[k] = i
+                        mv[k] = ctl.mode
+                        for name, log in tv:
+                            log[k] = getattr(ctl, name)
+                        advance()
+                        k += 1
+                else:
+                    while k < stop:
+                        qlog[k], vlog[k] = qpos, qvel
+                        if full:
+                            slog[k] = sens
+                        pes, vel, a, b = measure()
+                        alog[k], blog[k] = a, b
+                        if k in impulses:
+                            for j, imp in impulses[k]:
+                                sp.impulse(j, imp)
+                        i = update(pes, vel, a, b)
+                        command(k, i)
+                        cur_log[k] = i
+                        mode_log[k] = ctl.mode
+                        for name, log in tele:
+                            log[k] = getattr(ctl, name)
+                        advance()
+                        k += 1
+                self._check(start, stop, qlog, cur_log, mode_log, limit, alive, errors)
+                if not single:
+                    sp.alive[:] = alive
+                if self.progress is not None:
+                    self.progress.advance(stop - start)
+            self._check_unstable(n, qlog, alive, errors)
         out = []
         for j, p in enumerate(preps):
             if errors[j] is not None:
@@ -757,9 +831,11 @@ class Engine:
             if not finite[j]:
                 what = "the state became non-finite"
             elif warned is not None:
-                what = warned
+                text = self._warning_text()
+                what = warned + (f" ({text})" if text else "")
             elif reset[j]:
-                what = "MuJoCo reset the world after a warning (non-finite or huge state)"
+                what = ("MuJoCo reset the world after a warning ("
+                        + (self._warning_text() or "non-finite or huge state") + ")")
             elif over.size or not pes_end[j] <= limit[j]:
                 if over.size:
                     t = (start + int(over[0])) * float(period[j])
@@ -789,6 +865,37 @@ class Engine:
                 raise SimulationDiverged(err.time_s, f"world {p.index}: {err.cause}")
             errors[j] = err
             alive[j] = False
+
+    def _check_unstable(self, n, qlog, alive, errors) -> None:
+        """At the end of a run: an unstable loop whose error left the settle band diverged.
+
+        Slightly beyond its limit a loop grows by a few percent per check window, too
+        slowly for the window checks; its closed-form poles tell it for certain.
+        """
+        for j in np.flatnonzero(alive & (self._radius >= UNSTABLE_RADIUS)):
+            p = self.preps[j]
+            with np.errstate(invalid="ignore"):
+                pes = np.abs(self._ktpd[j] * qlog[:, j, p.plant.arm_qpos_adr] - self._target[j])
+            tail = pes[-min(n, CHECK_EVERY_SAMPLES):]
+            if not tail.max() > p.world.scenario.settle_tracks:
+                continue
+            k = int(np.argmax(pes))
+            err = SimulationDiverged(
+                k * float(self._period[j]),
+                f"{_unstable_text(p, self._radius[j])}: the track error reached "
+                f"{pes[k]:.3g} tracks and would keep growing")
+            if self.on_diverge == "raise":
+                if not self.name_worlds:
+                    raise err
+                raise SimulationDiverged(err.time_s, f"world {p.index}: {err.cause}")
+            errors[j] = err
+            alive[j] = False
+
+    def _warning_text(self) -> str:
+        """MuJoCo's captured warnings, the first few, for a message."""
+        found = list(dict.fromkeys(getattr(self, "_warnings", [])))
+        more = f" and {len(found) - 3} more" if len(found) > 3 else ""
+        return "; ".join(found[:3]) + more
 
     def _growth(self, j: int) -> str | None:
         peaks = [p[j] for p in self._peaks[-(GROWTH_WINDOWS + 1):]]
@@ -878,6 +985,13 @@ def current_chatter(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> 
         return None
     return (f"the coil current flipped between its +-{limit_a:g} A limits in {frac:.0%} of "
             "the track-following samples (an oscillation at the sample rate)")
+
+
+def _unstable_text(p: _Prepared, radius: float) -> str:
+    fold_s = p.cfg.servo.sample_period_s / math.log(radius)
+    return (f"the detent loop is unstable at L = {float(p.gain):.4g} with filter "
+            f"{p.filter!r} (a sampled pole at |z| = {radius:.6g}: the error e-folds every "
+            f"{fold_s * 1e3:.3g} ms)")
 
 
 def _chatter_samples(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> np.ndarray:
