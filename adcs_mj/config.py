@@ -21,6 +21,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor filters
 from adcs_mj.errors import ConfigError
 
 if sys.version_info >= (3, 11):
@@ -44,9 +45,6 @@ __all__ = [
     "config_fields",
     "FILTER_CORNERS_HZ",
 ]
-
-#: Named sensor filters of the source: two-pole low-pass corner frequencies in Hz.
-FILTER_CORNERS_HZ = {"none": None, "lp200": 200.0, "lp400": 400.0}
 
 
 @dataclass(frozen=True)
@@ -149,12 +147,11 @@ def _coupled_modes(h: HDAConfig, k: float, kr: float, b: float, br: float):
     """(damped Hz, zeta) of the mean translational and the rotational mode of M, B, K."""
     import numpy as np
 
+    # imported here: the analytic package imports this module
+    from adcs_mj.analytic.hda import mount_matrices
+
     m, inertia = h.mass_kg, h.inertia_kg_m2
-    mass = np.array([[m, 0.0, -m * h.com_y_m], [0.0, m, m * h.com_x_m],
-                     [-m * h.com_y_m, m * h.com_x_m, inertia]])
-    ck, cb = h.stiffness_coupling, h.damping_coupling
-    stiff = np.array([[k, -ck * k, 0.0], [-ck * k, k, 0.0], [0.0, 0.0, kr]])
-    damp = np.array([[b, -cb * b, 0.0], [-cb * b, b, 0.0], [0.0, 0.0, br]])
+    mass, damp, stiff = mount_matrices(h, (k, kr), (b, br))
     minv = np.linalg.inv(mass)
     a = np.block([[np.zeros((3, 3)), np.eye(3)], [-minv @ stiff, -minv @ damp]])
     lam, vec = np.linalg.eig(a)

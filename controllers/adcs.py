@@ -40,6 +40,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
+from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 from adcs_mj.errors import ScenarioError
 
 from .discretize import tustin
@@ -51,9 +52,6 @@ __all__ = [
     "resolve_filter",
     "sensor_filter_coefficients",
 ]
-
-#: Standard gravity, m/s^2 (converts the accelerometers' g ratings).
-STANDARD_GRAVITY_M_S2 = 9.80665
 
 #: Noise samples drawn per refill (per accelerometer and world).
 _NOISE_BLOCK = 1024

@@ -54,14 +54,11 @@ from __future__ import annotations
 
 from typing import Any, Protocol, runtime_checkable
 
-__all__ = ["Controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP", "check_controller"]
+# Values of ``Controller.mode``: seeking (velocity loop), track following (detent), and
+# controllers without feedback (played currents).
+from adcs_mj.constants import MODE_DETENT, MODE_OPEN_LOOP, MODE_SEEK
 
-#: Value of ``Controller.mode`` while seeking (velocity loop).
-MODE_SEEK = 0.0
-#: Value of ``Controller.mode`` while track following (detent).
-MODE_DETENT = 1.0
-#: Value of ``Controller.mode`` for controllers without feedback (played currents).
-MODE_OPEN_LOOP = -1.0
+__all__ = ["Controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP", "check_controller"]
 
 
 @runtime_checkable

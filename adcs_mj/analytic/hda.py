@@ -25,31 +25,69 @@ from adcs_mj.analytic.response import check_freqs, freqresp
 from adcs_mj.config import DriveConfig
 
 __all__ = [
-    "mass_matrix", "damping_matrix", "stiffness_matrix",
+    "mount_matrices", "mass_matrix", "damping_matrix", "stiffness_matrix",
     "HDA_STATES", "HDA_INPUTS", "HDA_OUTPUTS", "FRAME_STATE_SLICE",
     "HDAMode", "RationalTF",
     "hda_matrices", "hda_state_space", "hda_transfer_matrix", "hda_modes", "hda_tf_row3",
 ]
 
 
+def mount_matrices(hda, stiffness: tuple[float, float], damping: tuple[float, float]
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M, B and K of the HDA on its mounts for given per-axis mount constants.
+
+    The one place the three matrices are built: :func:`mass_matrix`,
+    :func:`damping_matrix` and :func:`stiffness_matrix` call it with the configured
+    constants, and :class:`adcs_mj.config.HDAConfig` with trial ones while it solves
+    the ``"modal"`` frequency convention.
+
+    Parameters
+    ----------
+    hda : HDAConfig
+        Mass, inertia, CoM offset and the x-y coupling factors ``c_k``, ``c_b``.
+    stiffness : (float, float)
+        ``(k, k_r)``: translational stiffness, N/m, and rotational, N m/rad.
+    damping : (float, float)
+        ``(b, b_r)``: translational damping, N s/m, and rotational, N m s/rad.
+
+    Returns
+    -------
+    M, B, K : ndarray, shape (3, 3)
+        SI units about the mount centre. A CoM at ``(x_c, y_c)`` couples translation
+        and rotation through ``M13 = -m y_c`` and ``M23 = +m x_c`` (the thesis
+        drive's CoM at (-5 mm, +5 mm) gives the source's ``M13 = M23 = -m r =
+        -1.27e-2 kg m``); B and K couple x and y by ``-c b`` and ``-c k``.
+    """
+    m = hda.mass_kg
+    M = np.array([
+        [m, 0.0, -m * hda.com_y_m],
+        [0.0, m, m * hda.com_x_m],
+        [-m * hda.com_y_m, m * hda.com_x_m, hda.inertia_kg_m2],
+    ])
+
+    def coupled(trans: float, rot: float, c: float) -> np.ndarray:
+        return np.array([[trans, -c * trans, 0.0], [-c * trans, trans, 0.0], [0.0, 0.0, rot]])
+
+    return M, coupled(*damping, hda.damping_coupling), coupled(*stiffness, hda.stiffness_coupling)
+
+
+def _configured(cfg: DriveConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    h = cfg.hda
+    return mount_matrices(
+        h, (h.translation_stiffness_n_per_m, h.rotation_stiffness_n_m_per_rad),
+        (h.translation_damping_n_s_per_m, h.rotation_damping_n_m_s_per_rad))
+
+
 def mass_matrix(cfg: DriveConfig) -> np.ndarray:
     """HDA mass matrix about the mount centre, actuator included (SI: kg, kg m, kg m^2).
 
-    A CoM at ``(x_c, y_c)`` couples translation and rotation through
-    ``M13 = -m y_c`` and ``M23 = +m x_c``; the thesis drive's CoM at (-5 mm, +5 mm)
-    gives the source's ``M13 = M23 = -m r = -1.27e-2 kg m``.
+    See :func:`mount_matrices` for the CoM coupling terms.
 
     Returns
     -------
     ndarray, shape (3, 3)
     """
-    h = cfg.hda
-    m = h.mass_kg
-    return np.array([
-        [m, 0.0, -m * h.com_y_m],
-        [0.0, m, m * h.com_x_m],
-        [-m * h.com_y_m, m * h.com_x_m, h.inertia_kg_m2],
-    ])
+    return _configured(cfg)[0]
 
 
 def damping_matrix(cfg: DriveConfig) -> np.ndarray:
@@ -59,9 +97,7 @@ def damping_matrix(cfg: DriveConfig) -> np.ndarray:
     -------
     ndarray, shape (3, 3)
     """
-    h = cfg.hda
-    b, br, c = h.translation_damping_n_s_per_m, h.rotation_damping_n_m_s_per_rad, h.damping_coupling
-    return np.array([[b, -c * b, 0.0], [-c * b, b, 0.0], [0.0, 0.0, br]])
+    return _configured(cfg)[1]
 
 
 def stiffness_matrix(cfg: DriveConfig) -> np.ndarray:
@@ -71,10 +107,7 @@ def stiffness_matrix(cfg: DriveConfig) -> np.ndarray:
     -------
     ndarray, shape (3, 3)
     """
-    h = cfg.hda
-    k, kr = h.translation_stiffness_n_per_m, h.rotation_stiffness_n_m_per_rad
-    c = h.stiffness_coupling
-    return np.array([[k, -c * k, 0.0], [-c * k, k, 0.0], [0.0, 0.0, kr]])
+    return _configured(cfg)[2]
 
 
 # ---------------------------------------------------------------------------

@@ -30,6 +30,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.config import DriveConfig
+from adcs_mj.constants import FRAME_MODES
 from adcs_mj.errors import ConfigError, ScenarioError
 
 __all__ = [
@@ -46,8 +47,6 @@ __all__ = [
     "build_model",
 ]
 
-#: Accepted values of the ``frame`` option.
-FRAME_MODES = ("rigid", "mounted")
 #: Joints of the supporting frame (present in "mounted" mode only).
 FRAME_JOINTS = ("frame_x", "frame_y", "frame_theta")
 #: Motors on the frame joints (present in "mounted" mode only).

@@ -44,6 +44,7 @@ import mujoco.rollout
 import numpy as np
 
 from adcs_mj.config import DriveConfig
+from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.model import build_spec
 from adcs_mj.physics.plant import DrivePlant
@@ -501,7 +502,8 @@ class _GroupRun:
         its clock falling behind ``t_k``.
         """
         lim = self.current_limit_a
-        self.saturated |= np.any((np.abs(cur) >= 0.999 * lim) & (mode == 1.0), axis=0)
+        at_limit = np.abs(cur) >= SATURATION_FRACTION * lim
+        self.saturated |= np.any(at_limit & (mode == MODE_DETENT), axis=0)
         finite = np.all(np.isfinite(state), axis=1)
         with np.errstate(invalid="ignore"):
             pes = np.abs(ktpd * state[:, ia] - target)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
@@ -40,7 +41,6 @@ __all__ = [
 
 #: The three planar axes, in the order of every (x, y, theta) array.
 AXES = ("x", "y", "theta")
-STANDARD_GRAVITY_M_S2 = 9.80665
 #: Default contact time of a hammer tap on the HDA (``--contact-ms``), ms: a hard-tipped
 #: impact hammer on the aluminium casting (~0.2-1 ms); 0 is the ideal impulse.
 HAMMER_CONTACT_MS = 0.5

@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.plant import DrivePlant, hammer_direction
@@ -429,8 +430,8 @@ class Simulator:
             lo = max(0, stop - _CHECK_EVERY)
             # track following at the current limit: the actuator could not hold the track
             self._saturated = self._saturated or bool(np.any(
-                (np.abs(cur_log[lo:stop]) >= 0.999 * cfg.servo.current_limit_a)
-                & (mode_log[lo:stop] == 1.0)))
+                (np.abs(cur_log[lo:stop]) >= SATURATION_FRACTION * cfg.servo.current_limit_a)
+                & (mode_log[lo:stop] == MODE_DETENT)))
             self._check(qpos, qvel, ktpd, target, limit)
             chatter = current_chatter(cur_log[lo:stop], mode_log[lo:stop],
                                       cfg.servo.current_limit_a)
@@ -490,10 +491,10 @@ def current_chatter(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> 
     """
     if len(current_a) < 2:
         return None
-    detent = mode[1:] == 1.0
+    detent = mode[1:] == MODE_DETENT
     if not detent.any():
         return None
-    at_limit = np.abs(current_a[1:]) >= 0.999 * limit_a
+    at_limit = np.abs(current_a[1:]) >= SATURATION_FRACTION * limit_a
     flips = np.sign(current_a[1:]) != np.sign(current_a[:-1])
     frac = np.count_nonzero(detent & at_limit & flips) / np.count_nonzero(detent)
     if frac < CHATTER_FRACTION:
