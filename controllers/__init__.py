@@ -11,7 +11,7 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
   sampled analytic model.
 """
 
-from .adcs import AdcsPath, resolve_filter, resolve_gain
+from .adcs import AdcsPath, resolve_filter_corners, resolve_gain
 from .discretize import tustin
 from .protocol import (
     MODE_DETENT,
@@ -25,7 +25,7 @@ from .servo import DriveServo, SeekProfile, detent_lead_coefficients
 
 __all__ = [
     "Controller", "check_controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP",
-    "AdcsPath", "resolve_gain", "resolve_filter",
+    "AdcsPath", "resolve_gain", "resolve_filter_corners",
     "DriveServo", "SeekProfile", "detent_lead_coefficients",
     "PureInertiaArm", "ReferenceRun", "run_reference",
     "tustin",

@@ -49,7 +49,7 @@ __all__ = [
     "STANDARD_GRAVITY_M_S2",
     "AdcsPath",
     "resolve_gain",
-    "resolve_filter",
+    "resolve_filter_corners",
     "sensor_filter_coefficients",
 ]
 
@@ -128,8 +128,11 @@ def _one_filter(cfg: DriveConfig, spec) -> float | None:
     raise ScenarioError("filter", spec, _filter_allowed(cfg))
 
 
-def resolve_filter(cfg: DriveConfig, filter=None) -> float | None | list:
-    """Corner frequency of the sensor low-pass (or one per world).
+def resolve_filter_corners(cfg: DriveConfig, filter=None) -> float | None | list:
+    """Corner frequency of the servo's sensor low-pass (or one per world).
+
+    The digital ADCS path runs named or corner-frequency low-passes only; the analytic
+    loop's :func:`adcs_mj.analytic.resolve_filter` also takes any continuous system.
 
     Parameters
     ----------
@@ -248,7 +251,7 @@ class AdcsPath:
     gain : "opt", float or sequence
         ADCS gain L (see :func:`resolve_gain`); default ``"opt"`` = ``cfg.l_opt``.
     filter : str, float, sequence or None
-        Sensor low-pass (see :func:`resolve_filter`); default ``cfg.sensor.filter``.
+        Sensor low-pass (see :func:`resolve_filter_corners`); default ``cfg.sensor.filter``.
     gain_error : float or sequence, optional
         Relative sensor-gain error e (> -1); default ``cfg.sensor.gain_error``.
     seed : int or sequence of int
@@ -287,7 +290,7 @@ class AdcsPath:
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, gain_error=None, seed=0):
         self.cfg = cfg
         self.gain = resolve_gain(cfg, gain)
-        self.corner_hz = resolve_filter(cfg, filter)
+        self.corner_hz = resolve_filter_corners(cfg, filter)
         ge = cfg.sensor.gain_error if gain_error is None else gain_error
         self.gain_error = _resolve_gain_error(ge)
         self.noise_rms_m_s2 = cfg.sensor.noise_rms_g * STANDARD_GRAVITY_M_S2

@@ -14,7 +14,7 @@ from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.controllers.adcs import (
     STANDARD_GRAVITY_M_S2,
     AdcsPath,
-    resolve_filter,
+    resolve_filter_corners,
     sensor_filter_coefficients,
 )
 from adcs_mj.errors import ScenarioError
@@ -222,6 +222,6 @@ def test_bad_n_worlds(kwargs, n_worlds, match):
 
 def test_resolve_filter_defaults_to_the_configured_filter():
     cfg = with_overrides(CFG, {"sensor.filter": "lp400"})
-    assert resolve_filter(cfg) == 400.0
-    assert resolve_filter(cfg, "none") is None
-    assert resolve_filter(cfg, ["lp200", 123.0, "none"]) == [200.0, 123.0, None]
+    assert resolve_filter_corners(cfg) == 400.0
+    assert resolve_filter_corners(cfg, "none") is None
+    assert resolve_filter_corners(cfg, ["lp200", 123.0, "none"]) == [200.0, 123.0, None]

@@ -593,7 +593,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ------
     ConfigError, ScenarioError
     """
-    from adcs_mj.controllers.adcs import resolve_filter
+    from adcs_mj.controllers.adcs import resolve_filter_corners
     from adcs_mj.simulation.simulator import resolve_gain
 
     base = spec.base_config()
@@ -613,7 +613,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
                 with_overrides(cfg, {"simulation.timestep_s": spec.reference_timestep_s})
             build_scenario(spec.scenario, opts, cfg)
             resolve_gain(cfg, resolve_row_gain(gain, cfg, base))
-            resolve_filter(cfg, filt)
+            resolve_filter_corners(cfg, filt)
         except ConfigError as exc:
             raise ConfigError(exc.field, exc.value, exc.allowed + where) from None
         except ScenarioError as exc:
