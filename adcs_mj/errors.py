@@ -7,7 +7,8 @@ field, the value that arrived and what is allowed.
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "ScenarioError", "SimulationDiverged", "RenderBackendError"]
+__all__ = ["ConfigError", "ScenarioError", "OptionError", "SimulationDiverged",
+           "RenderBackendError"]
 
 
 class ConfigError(ValueError):
@@ -31,7 +32,33 @@ class ConfigError(ValueError):
 
 
 class ScenarioError(ValueError):
-    """A scenario or command-line option has a bad value (same message shape as ConfigError)."""
+    """A scenario option (what is simulated: seek length, vibration, tap, gain, filter,
+    duration, seed) has a bad value; same message shape as :class:`ConfigError`.
+
+    Parameters
+    ----------
+    option : str
+        The parameter's name (the command line maps it to its flag).
+    value : object
+        The value that arrived.
+    allowed : str
+        What is allowed, in words.
+    """
+
+    def __init__(self, option: str, value: object, allowed: str):
+        self.option = option
+        self.value = value
+        self.allowed = allowed
+        super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
+
+
+class OptionError(ValueError):
+    """An option of a tool around the simulations -- a video's size or timing, a
+    benchmark's repeats, an executor's workers, a report's sections -- has a bad value.
+
+    Same message shape and attributes as :class:`ScenarioError`: ``option`` names the
+    parameter, ``value`` is what arrived and ``allowed`` what is allowed, in words.
+    """
 
     def __init__(self, option: str, value: object, allowed: str):
         self.option = option

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from adcs_mj.cli import main
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError, ScenarioError
 from adcs_mj.scale.bench import BENCH_KEYS, run_bench
 
 SCRIPT = Path(sys.executable).with_name("adcs-mj")
@@ -70,19 +70,21 @@ def test_bench_script_prints_the_same_report():
     _check(json.loads(res.stdout), worlds=2, repeats=1, batched_repeats=1)
 
 
-@pytest.mark.parametrize("kwargs, match", [
-    ({"repeats": 0}, "--repeats"),
-    ({"batched_repeats": 0}, "--batched-repeats"),
-    ({"worlds": 0}, "--worlds"),
-    ({"threads": 0}, "--threads"),
-    ({"duration_s": 0.0}, "--duration"),
+@pytest.mark.parametrize("kwargs, error, match", [
+    # the bench's own options are not scenario options; the messages name the parameter
+    ({"repeats": 0}, OptionError, "repeats = 0"),
+    ({"batched_repeats": 0}, OptionError, "batched_repeats = 0"),
+    ({"worlds": 0}, OptionError, "worlds = 0"),
+    ({"threads": 0}, OptionError, "threads = 0"),
+    ({"duration_s": 0.0}, ScenarioError, "duration"),
 ])
-def test_bad_bench_options_are_named(kwargs, match):
-    with pytest.raises(ScenarioError, match=match):
+def test_bad_bench_options_are_named(kwargs, error, match):
+    with pytest.raises(error, match=match):
         run_bench(**{**TINY, **kwargs})
 
 
 def test_cli_bad_option_exits_2():
     res = subprocess.run([str(SCRIPT), "bench", "--repeats", "0"], capture_output=True,
                          text=True, timeout=60)
-    assert res.returncode == 2 and "--repeats" in res.stderr and res.stdout == ""
+    # the command line names the flag the user typed
+    assert res.returncode == 2 and "--repeats = 0" in res.stderr and res.stdout == ""

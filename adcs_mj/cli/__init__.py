@@ -13,7 +13,14 @@ import argparse
 import importlib
 import sys
 
-from adcs_mj.errors import ConfigError, RenderBackendError, ScenarioError, SimulationDiverged
+from adcs_mj.cli._flags import in_flag_terms
+from adcs_mj.errors import (
+    ConfigError,
+    OptionError,
+    RenderBackendError,
+    ScenarioError,
+    SimulationDiverged,
+)
 from adcs_mj.jsonio import strict_json, to_jsonable
 
 __all__ = ["main", "strict_json", "to_jsonable", "SUBCOMMANDS"]
@@ -76,7 +83,8 @@ def main(argv: list[str] | None = None) -> int:
 
         cfg = load_config(args.config)
         result = mod.run(args, cfg)
-    except (ConfigError, ScenarioError) as exc:
+    except (ConfigError, ScenarioError, OptionError) as exc:
+        exc = in_flag_terms(exc, parser, args.command)  # the flag the user typed
         sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
         return 2
     except SimulationDiverged as exc:

@@ -42,7 +42,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.config import DriveConfig, default_config
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError
 from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import Simulator, sample_count, set_initial_state
@@ -63,7 +63,7 @@ def bench_scenario(duration_s: float) -> scenarios.Scenario:
 
 def _positive_int(option: str, value, least: int = 1) -> int:
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
-        raise ScenarioError(option, value, f"an integer >= {least}")
+        raise OptionError(option, value, f"an integer >= {least}")
     return int(value)
 
 
@@ -120,10 +120,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
 
     wall0 = time.perf_counter()
     cfg = cfg or default_config()
-    repeats = _positive_int("--repeats", repeats)
-    batched_repeats = _positive_int("--batched-repeats", batched_repeats)
-    worlds = _positive_int("--worlds", worlds)
-    threads = _positive_int("--threads", (os.cpu_count() or 1) if threads is None else threads)
+    repeats = _positive_int("repeats", repeats)
+    batched_repeats = _positive_int("batched_repeats", batched_repeats)
+    worlds = _positive_int("worlds", worlds)
+    threads = _positive_int("threads", (os.cpu_count() or 1) if threads is None else threads)
     scn = bench_scenario(duration_s)
     n = sample_count(cfg, scn)
     steps = n * cfg.steps_per_sample

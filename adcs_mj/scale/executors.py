@@ -27,7 +27,7 @@ import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError
 
 __all__ = ["ProcessExecutor", "InProcessExecutor", "DaskExecutor", "TaskFailure", "run_tasks",
            "make_executor", "EXECUTORS"]
@@ -40,7 +40,7 @@ def _workers(workers) -> int:
     if workers is None:
         return os.cpu_count() or 1
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ScenarioError("--workers", workers, "an integer >= 1")
+        raise OptionError("workers", workers, "an integer >= 1")
     return workers
 
 
@@ -144,7 +144,7 @@ class DaskExecutor:
 
     Raises
     ------
-    ScenarioError
+    OptionError
         If dask[distributed] is not installed, or the address is neither.
     """
 
@@ -156,7 +156,7 @@ class DaskExecutor:
         try:
             import distributed
         except ImportError:
-            raise ScenarioError("--dask", address, "an installed dask[distributed] "
+            raise OptionError("address", address, "an installed dask[distributed] "
                                 "(pip install 'adcs-mj[dask]')") from None
         self._distributed = distributed
         self.address = address
@@ -171,12 +171,12 @@ class DaskExecutor:
             try:
                 self._client = distributed.Client(address, timeout="10s")
             except OSError as exc:
-                raise ScenarioError("--dask", address,
+                raise OptionError("address", address,
                                     f"a reachable Dask scheduler ({exc})") from None
             self.workers = max(1, sum(w.get("nthreads", 1) for w in
                                       self._client.scheduler_info()["workers"].values()))
         else:
-            raise ScenarioError("--dask", address, "'local' or a scheduler address "
+            raise OptionError("address", address, "'local' or a scheduler address "
                                 "tcp://HOST:PORT")
 
     def submit(self, fn: Callable, *args):
@@ -205,12 +205,17 @@ def make_executor(name: str = "processes", *, workers: int | None = None,
                   dask: str | None = None):
     """The executor of the command line: ``--dask ADDRESS`` wins over ``--executor``."""
     if dask is not None:
-        return DaskExecutor(dask, workers=workers)
+        try:
+            return DaskExecutor(dask, workers=workers)
+        except OptionError as exc:  # name this function's parameter, not the class's
+            if exc.option != "address":
+                raise
+            raise OptionError("dask", exc.value, exc.allowed) from None
     if name == "processes":
         return ProcessExecutor(workers)
     if name == "threads":
         return InProcessExecutor(workers)
-    raise ScenarioError("--executor", name, f"one of {list(EXECUTORS)}")
+    raise OptionError("name", name, f"one of {list(EXECUTORS)}")
 
 
 @dataclass(frozen=True)
@@ -271,7 +276,7 @@ def run_tasks(executor, fn: Callable, tasks: dict, *, retries: int = 2,
     propagates; whatever ``on_done`` saved stays.
     """
     if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise ScenarioError("--retries", retries, "an integer >= 0")
+        raise OptionError("retries", retries, "an integer >= 0")
     running = {}
     for key, args in tasks.items():
         running[executor.submit(fn, *args)] = (key, 1)
