@@ -4,7 +4,7 @@ bad contact times.
 
 References: the half-sine's closed-form integral and ``scipy.integrate.quad``;
 conservation of the drive's total linear momentum (the mounts and the VCM are internal
-forces); :func:`adcs_mj.viz.report.hda_impulse_analytic` (the sampled analytic loop,
+forces); :func:`adcs_mj.studies.references.hda_impulse_analytic` (the sampled analytic loop,
 ``adcs_mj.analytic.simulate_sampled_loop`` on the internal-force inputs).
 """
 
@@ -25,7 +25,7 @@ from adcs_mj.physics.plant import hammer_direction
 from adcs_mj.scale.spec import build_scenario
 from adcs_mj.simulation import scenarios as S
 from adcs_mj.simulation.simulator import Simulator, hammer_forces, impulse_schedule
-from adcs_mj.viz.report import hda_impulse_analytic
+from adcs_mj.studies.references import hda_impulse_analytic
 
 CFG = default_config()
 T = CFG.servo.sample_period_s

@@ -27,7 +27,8 @@ from adcs_mj.cli import main
 from adcs_mj.config import DriveConfig
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import Simulator
-from adcs_mj.viz import report as rp
+from adcs_mj.studies import references
+from adcs_mj.studies import report as rp
 
 CFG = DriveConfig()
 FILTER_NAME = {"unfiltered": "none", "200 Hz low-pass": "lp200", "400 Hz low-pass": "lp400"}
@@ -251,7 +252,7 @@ def test_s9_seeks_mix_and_impulse(quick):
 def test_windup_analytic_matches_an_independent_simulation():
     scn = scenarios.windup(14.0, duration_s=0.03)
     res = Simulator(CFG, scn, gain=0.0).run()
-    th = rp.windup_analytic(CFG, scn, res.signals["time_s"])
+    th = references.windup_analytic(CFG, scn, res.signals["time_s"])
     assert_allclose(th, res.signals["hda_theta_rad"],
                     atol=1e-5 * np.abs(th).max(), err_msg="MuJoCo vs ZOH analytic")
 
@@ -260,7 +261,8 @@ def test_hda_impulse_analytic_matches_mujoco():
     scn = scenarios.impulse("theta", 1e-4, duration_s=0.03)
     res = Simulator(CFG, scn, gain="opt").run()
     k0 = int(math.ceil(scn.impulses[0].time_s / CFG.servo.sample_period_s - 1e-9))
-    an = rp.hda_impulse_analytic(CFG, CFG.l_opt, "none", 1e-4, k0, len(res.signals["time_s"]))
+    an = references.hda_impulse_analytic(CFG, CFG.l_opt, "none", 1e-4, k0,
+                                         len(res.signals["time_s"]))
     assert_allclose(an, res.signals["pes_tracks"], atol=1e-6 * np.abs(an).max())
 
 

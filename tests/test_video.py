@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from adcs_mj.config import default_config
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import simulate
 from adcs_mj.viz import video
@@ -245,27 +245,28 @@ def test_failed_render_leaves_no_file(tmp_path, seeks, monkeypatch):
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"width": 321}, r"--width = 321 is not allowed: expected an even number"),
-    ({"height": 30}, r"--height = 30 is not allowed: expected an even number of pixels >= 150"),
-    ({"height": 149}, r"--height = 149 is not allowed"),
-    ({"fps": 0}, r"--fps = 0 is not allowed"),
-    ({"slowmo": -1.0}, r"--slowmo = -1.0 is not allowed"),
-    ({"exaggerate": 0.5}, r"--exaggerate = 0.5 is not allowed: expected a factor >= 1"),
-    ({"head_exaggerate": math.inf}, r"--head-exaggerate = inf is not allowed"),
-    ({"duration_s": -0.01}, r"--duration = -0.01 is not allowed"),
-    ({"out": "clip.avi"}, r"--out = '.*clip.avi' is not allowed: expected a file name ending"),
-    ({"camera": "nope"}, r"camera = 'nope' is not allowed: expected 'auto' or one of"),
+    # video options are not scenario options, and the library names the parameter
+    ({"width": 321}, r"^width = 321 is not allowed: expected an even number"),
+    ({"height": 30}, r"^height = 30 is not allowed: expected an even number of pixels >= 150"),
+    ({"height": 149}, r"^height = 149 is not allowed"),
+    ({"fps": 0}, r"^fps = 0 is not allowed"),
+    ({"slowmo": -1.0}, r"^slowmo = -1.0 is not allowed"),
+    ({"exaggerate": 0.5}, r"^exaggerate = 0.5 is not allowed: expected a factor >= 1"),
+    ({"head_exaggerate": math.inf}, r"^head_exaggerate = inf is not allowed"),
+    ({"duration_s": -0.01}, r"^duration_s = -0.01 is not allowed"),
+    ({"out": "clip.avi"}, r"^out_path = '.*clip.avi' is not allowed: expected a file name ending"),
+    ({"camera": "nope"}, r"^camera = 'nope' is not allowed: expected 'auto' or one of"),
 ])
 def test_bad_options(tmp_path, seeks, kwargs, match):
     kwargs = dict(kwargs)
     out = tmp_path / kwargs.pop("out", "clip.mp4")
-    with pytest.raises(ScenarioError, match=match):
+    with pytest.raises(OptionError, match=match):
         render_result(seeks[0], out, quiet=True, **{**SMALL, **kwargs})
     assert not out.exists()
 
 
 def test_comparison_needs_one_label_per_run(tmp_path, seeks):
-    with pytest.raises(ScenarioError, match=r"labels = \['one'\] is not allowed: expected 2"):
+    with pytest.raises(OptionError, match=r"labels = \['one'\] is not allowed: expected 2"):
         render_comparison(seeks, ["one"], tmp_path / "c.mp4", quiet=True)
 
 

@@ -16,7 +16,7 @@ import time
 
 from adcs_mj.cli.simulate import config_for_run
 from adcs_mj.config import DriveConfig
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError
 
 NAME = "render"
 HELP = "headless video of a seek's wind-up or a vibration, optionally without | with ADCS"
@@ -78,29 +78,21 @@ def _scenario(args, cfg: DriveConfig):
 
 
 def run(args, cfg: DriveConfig) -> dict:
-    from adcs_mj.simulation.simulator import Simulator
-    from adcs_mj.viz import video
+    from adcs_mj.studies.videos import render_runs
     from adcs_mj.viz.gl import select_backend
 
     if not args.out.lower().endswith(".mp4"):
-        raise ScenarioError("--out", args.out, "a file name ending in .mp4")
+        raise OptionError("--out", args.out, "a file name ending in .mp4")
     wall0 = time.perf_counter()
     cfg = config_for_run(cfg, args)
     scn = _scenario(args, cfg)
     filt = args.filter or cfg.sensor.filter
     backend = select_backend()  # fail early, before simulating, if nothing can render
-    gains = [0.0, args.gain] if args.compare else [args.gain]
-    runs = [Simulator(cfg, scn, gain=g, filter=filt, seed=args.seed, quiet=args.quiet).run()
-            for g in gains]
-    opts = dict(exaggerate=args.exaggerate, head_exaggerate=args.head_exaggerate,
-                slowmo=args.slowmo, fps=args.fps)
-    plan = video.video_plan(runs, **opts)
-    render_opts = dict(opts, width=args.width, height=args.height, camera=args.camera,
-                       quiet=args.quiet)
-    if args.compare:
-        path = video.render_comparison(runs, None, args.out, **render_opts)
-    else:
-        path = video.render_result(runs[0], args.out, **render_opts)
+    path, runs, plan = render_runs(
+        cfg, scn, args.out, compare=args.compare, gain=args.gain, filter=filt, seed=args.seed,
+        slowmo=args.slowmo, exaggerate=args.exaggerate, head_exaggerate=args.head_exaggerate,
+        width=args.width, height=args.height, fps=args.fps, camera=args.camera,
+        quiet=args.quiet)
     keys = ("pes_peak_tracks", "pes_rms_tracks", "arrival_ms", "settle_ms",
             "pes_peak_after_arrival_tracks", "pes_amplitude_tracks", "hda_theta_peak_rad")
     return {

@@ -1,7 +1,7 @@
 """``adcs-mj reproduce --out DIR``: every analysis of the source, regenerated as a report.
 
 Writes ``DIR/index.md``, a self-contained ``DIR/index.html``, ``DIR/results.json`` and
-the figures (see :mod:`adcs_mj.viz.report`). ``--only 5`` or ``--only 2,8`` regenerates
+the figures (see :mod:`adcs_mj.studies.report`). ``--only 5`` or ``--only 2,8`` regenerates
 some sections and keeps the others of an existing report of the same drive and setting;
 ``--quick`` is a reduced setting for previews and tests.
 """
@@ -32,7 +32,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     """Build the report; return where it is and its headline numbers."""
-    from adcs_mj.viz.report import ANALYSES, build_report, parse_only
+    from adcs_mj.studies.report import ANALYSES, build_report, parse_only
 
     numbers = parse_only(args.only)
     rep = build_report(cfg, args.out, only=numbers, quick=args.quick, seed=args.seed,

@@ -35,7 +35,7 @@ def add_arguments(p) -> None:
 
 
 def run(args, cfg: DriveConfig) -> dict:
-    from adcs_mj.simulation.seek_stats import seek_mix, seek_stats
+    from adcs_mj.studies.seek_stats import seek_mix, seek_stats
 
     cfg = config_for_run(cfg, args)
     if args.lengths:

@@ -50,7 +50,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError
 from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult, atomic_write
 
@@ -66,7 +66,6 @@ __all__ = [
     "visual_qpos",
     "render_result",
     "render_comparison",
-    "render_windup",
     "render_still",
     "nice_floor",
     "VideoPlan",
@@ -168,9 +167,9 @@ def auto_exaggeration(results: Sequence[SimulationResult], *, exaggerate: float 
     Exaggeration
         ``band_tracks`` is twice the largest reference PES (at least the settle band).
     """
-    for name, value in (("--exaggerate", exaggerate), ("--head-exaggerate", head_exaggerate)):
+    for name, value in (("exaggerate", exaggerate), ("head_exaggerate", head_exaggerate)):
         if value is not None and not (_is_number(value) and value >= 1):
-            raise ScenarioError(name, value, "a factor >= 1 (1 = true scale)")
+            raise OptionError(name, value, "a factor >= 1 (1 = true scale)")
     theta = max(float(np.max(np.abs(r.signals["hda_theta_rad"]))) for r in results)
     disp = max(float(np.max(np.hypot(r.signals["hda_x_m"], r.signals["hda_y_m"])))
                for r in results)
@@ -254,19 +253,19 @@ def video_plan(results: Sequence[SimulationResult], *, exaggerate: float | None 
 
     Raises
     ------
-    ScenarioError
+    OptionError
         If ``duration_s`` leaves nothing to replay, or a factor is invalid.
     """
     results = list(results)
     if not results:
-        raise ScenarioError("results", [], "at least one SimulationResult")
+        raise OptionError("results", [], "at least one SimulationResult")
     _check_timing(fps, slowmo)
     ends = [float(r.signals["time_s"][-1]) for r in results]
     if duration_s is not None and not (_is_number(duration_s) and duration_s > 0):
-        raise ScenarioError("--duration", duration_s, "a replay time > 0 s")
+        raise OptionError("duration_s", duration_s, "a replay time > 0 s")
     span = min(ends) if duration_s is None else min(float(duration_s), min(ends))
     if not span > 0:
-        raise ScenarioError("--duration", duration_s,
+        raise OptionError("duration_s", duration_s,
                             "a run of at least two servo samples to replay")
     slowmo = auto_slowmo(span) if slowmo is None else float(slowmo)
     ex = auto_exaggeration(results, exaggerate=exaggerate, head_exaggerate=head_exaggerate)
@@ -515,7 +514,7 @@ class _Scene3D:
         if camera not in (None, "auto"):
             if mj.mj_name2id(self.model, mj.mjtObj.mjOBJ_CAMERA, camera) < 0:
                 names = [self.model.camera(i).name for i in range(self.model.ncam)]
-                raise ScenarioError("camera", camera, f"'auto' or one of {names}")
+                raise OptionError("camera", camera, f"'auto' or one of {names}")
             return camera
         # Free camera over the drive, tilted a little for depth, framing the frame
         # rails (+-0.093 m x +-0.12 m) with a margin; the long axis along the longer side.
@@ -692,9 +691,9 @@ def _ensure_ffmpeg() -> None:
 def _check_size(width, height) -> None:
     # H.264 yuv420p needs even sizes; 150 pixels leave the 3-D view at least 48 over the
     # strip (80) and the time bar (20)
-    for name, v, least in (("--width", width, 64), ("--height", height, 150)):
+    for name, v, least in (("width", width, 64), ("height", height, 150)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least or v % 2:
-            raise ScenarioError(name, v, f"an even number of pixels >= {least} "
+            raise OptionError(name, v, f"an even number of pixels >= {least} "
                                 "(H.264 yuv420p)")
 
 
@@ -705,9 +704,9 @@ def _is_number(v) -> bool:
 
 def _check_timing(fps, slowmo) -> None:
     if not (_is_number(fps) and 1 <= fps <= 240):
-        raise ScenarioError("--fps", fps, "frames per second between 1 and 240")
+        raise OptionError("fps", fps, "frames per second between 1 and 240")
     if slowmo is not None and not (_is_number(slowmo) and slowmo > 0):
-        raise ScenarioError("--slowmo", slowmo, "a slow-motion factor > 0 (1 = real time)")
+        raise OptionError("slowmo", slowmo, "a slow-motion factor > 0 (1 = real time)")
 
 
 def _default_label(result: SimulationResult) -> str:
@@ -729,9 +728,9 @@ class _Composer:
                  exaggerate, head_exaggerate, slowmo, width, height, fps, camera,
                  duration_s):
         if not results:
-            raise ScenarioError("results", [], "at least one SimulationResult")
+            raise OptionError("results", [], "at least one SimulationResult")
         if len(results) != len(labels):
-            raise ScenarioError("labels", list(labels),
+            raise OptionError("labels", list(labels),
                                 f"{len(results)} labels, one per result")
         _check_size(width, height)
         plan = video_plan(results, exaggerate=exaggerate, head_exaggerate=head_exaggerate,
@@ -847,7 +846,7 @@ class _Composer:
 def _mp4_path(out_path) -> Path:
     out_path = Path(out_path)
     if out_path.suffix.lower() != ".mp4":
-        raise ScenarioError("--out", str(out_path), "a file name ending in .mp4")
+        raise OptionError("out_path", str(out_path), "a file name ending in .mp4")
     return out_path
 
 
@@ -958,7 +957,7 @@ def render_result(result: SimulationResult, out_path, *, exaggerate: float | Non
 
     Raises
     ------
-    ScenarioError
+    OptionError
         For a bad option (named in the message).
     RenderBackendError
         If no headless OpenGL back-end works (see :func:`adcs_mj.viz.gl.select_backend`).
@@ -990,52 +989,3 @@ def render_comparison(results: Sequence[SimulationResult], labels: Sequence[str]
     return _render(results, labels, out_path, exaggerate=exaggerate,
                    head_exaggerate=head_exaggerate, slowmo=slowmo, width=width,
                    height=height, fps=fps, camera=camera, quiet=quiet, duration_s=duration_s)
-
-
-def render_windup(cfg, tracks: float, out_path, *, compare: bool = True,
-                  slowmo: float | None = None, exaggerate: float | None = None,
-                  head_exaggerate: float | None = None, gain="opt", filter: str = "none",
-                  frame: str = "rigid", width: int = DEFAULT_WIDTH,
-                  height: int = DEFAULT_HEIGHT, fps: float = DEFAULT_FPS, camera="auto",
-                  duration_s: float | None = None, seed: int = 0,
-                  quiet: bool = False) -> Path:
-    """Simulate a servo seek of ``tracks`` and render the HDA's wind-up.
-
-    With ``compare`` the seek is simulated twice, without ADCS (L = 0) and with
-    L = ``gain``, and rendered side by side by :func:`render_comparison`; otherwise only
-    the run with ``gain`` is rendered by :func:`render_result`.
-
-    Parameters
-    ----------
-    cfg : DriveConfig
-    tracks : float
-        Seek length, tracks (:func:`adcs_mj.simulation.scenarios.seek`).
-    gain : "opt" or float
-        ADCS gain of the (second) run.
-    filter : {"none", "lp200", "lp400"}
-        ADCS sensor filter.
-    frame : {"rigid", "mounted"}
-        The frame bolted to a plate, or on its joints.
-    duration_s : float, optional
-        Simulated time of the seek (default: the scenario's, seek plus 30 ms).
-    seed : int
-        Random seed of the simulations.
-    Other options as in :func:`render_result`.
-
-    Returns
-    -------
-    Path
-    """
-    from adcs_mj.simulation import scenarios
-    from adcs_mj.simulation.simulator import Simulator
-
-    scn = scenarios.seek(tracks, frame=frame, duration_s=duration_s)
-    gains = [0.0, gain] if compare else [gain]
-    runs = []
-    for g in gains:
-        runs.append(Simulator(cfg, scn, gain=g, filter=filter, seed=seed, quiet=quiet).run())
-    opts = dict(exaggerate=exaggerate, head_exaggerate=head_exaggerate, slowmo=slowmo,
-                width=width, height=height, fps=fps, camera=camera, quiet=quiet)
-    if compare:
-        return render_comparison(runs, None, out_path, **opts)
-    return render_result(runs[0], out_path, **opts)

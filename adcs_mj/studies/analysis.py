@@ -1,0 +1,133 @@
+"""The analytic study behind ``adcs-mj analyze``: every number of the continuous model.
+
+:func:`analysis_report` reports ``L_opt``; per sensor filter (none, lp200, lp400) the
+stability limit in ``L`` (continuous and of the 20 kHz digital loop), the loop poles
+at ``L = 0`` and ``L = L_opt``, the optimal static gain and the improvement factor at
+``L_opt`` for frame x vibration at 10, 20, ..., 200 Hz; the improvement factor against
+a gain error of 5-50 %; row 3 of the HDA transfer matrix in lowest terms; the mount
+modes, the sampled loop's improvement at the configured servo rate, the configuration
+and the library versions. No MuJoCo run is made.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import control
+import numpy as np
+import scipy
+
+import adcs_mj
+from adcs_mj.analytic import (
+    DEFAULT_BAND_HZ,
+    closed_loop_poles,
+    hda_modes,
+    hda_tf_row3,
+    improvement_at_lopt,
+    improvement_vs_gain_error,
+    optimal_gain_vs_frequency,
+    sampled_stability_limit,
+    sampled_track_error_response,
+    stability_limit,
+    track_error_response,
+)
+from adcs_mj.config import DriveConfig, config_to_dict
+from adcs_mj.constants import FILTER_CORNERS_HZ, FILTER_NAMES
+from adcs_mj.progress import Progress
+
+__all__ = ["analysis_report", "FREQS_HZ", "GAIN_ERRORS"]
+
+#: Disturbance frequencies of the per-frequency tables, Hz.
+FREQS_HZ = tuple(float(f) for f in range(10, 201, 10))
+#: Relative gain errors of the gain-error table.
+GAIN_ERRORS = tuple(round(0.05 * k, 2) for k in range(1, 11))
+
+
+def _pairs(poles) -> list[list[float]]:
+    return [[float(p.real), float(p.imag)] for p in poles]
+
+
+def _finite_or_none(x: float):
+    return float(x) if math.isfinite(x) else None
+
+
+def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
+    """Every number of ``adcs-mj analyze`` as a JSON-ready dict.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    quiet : bool
+        No progress on stderr (the report takes about 10 s, most of it the sampled
+        loop's stability limits).
+
+    Returns
+    -------
+    dict
+        Keys ``L_opt``, ``filters``, ``gain_error_improvement``, ``hda_tf`` (the
+        command's documented contract) plus ``modes``, ``sampled``, ``poles_note``,
+        ``gain_error_measure``, ``config`` and ``versions``. Poles in rad/s as
+        ``[re, im]``; gains in V/V; a vanished error's factor is ``None``.
+    """
+    lopt = cfg.l_opt
+    freqs = np.array(FREQS_HZ)
+    filters = {}
+    # one unit per filter, then the gain-error table, the sampled loop, the transfer row
+    prog = Progress("analyze", total=len(FILTER_NAMES) + 3, quiet=quiet)
+    for name in FILTER_NAMES:
+        limit = stability_limit(cfg, name)
+        lstar = optimal_gain_vs_frequency(cfg, name, freqs)
+        impr = improvement_at_lopt(cfg, name, freqs)
+        filters[name] = {
+            "corner_hz": FILTER_CORNERS_HZ[name],
+            "stability_limit": _finite_or_none(limit),
+            "stability_limit_over_L_opt": _finite_or_none(limit / lopt),
+            # the same loop run by the digital servo (one-sample-late accelerometer)
+            "sampled_stability_limit": _finite_or_none(sampled_stability_limit(cfg, name)),
+            "poles_L0": _pairs(closed_loop_poles(cfg, 0.0, name)),
+            "poles_Lopt": _pairs(closed_loop_poles(cfg, lopt, name)),
+            "optimal_gain_hz": [[float(f), float(g)] for f, g in zip(freqs, lstar, strict=True)],
+            "improvement_at_Lopt_hz": [[float(f), v] for f, v in zip(freqs, impr, strict=True)],
+        }
+        prog.advance(note=f"filter {name}")
+    ge = improvement_vs_gain_error(cfg, GAIN_ERRORS)
+    prog.advance(note="gain-error table")
+    # The digital loop at the configured servo rate: the cancellation is no longer exact.
+    e0 = np.abs(sampled_track_error_response(cfg, 0.0, "none", freqs))
+    e1 = np.abs(sampled_track_error_response(cfg, lopt, "none", freqs))
+    c0 = np.abs(track_error_response(cfg, 0.0, "none", freqs))
+    prog.advance(note="sampled loop")
+    hda_tf = {k: {"num": tf.num.tolist(), "den": tf.den.tolist()}
+              for k, tf in hda_tf_row3(cfg).items()}
+    prog.advance(note="HDA transfer row")
+    prog.finish()
+    return {
+        "L_opt": lopt,
+        "filters": filters,
+        "gain_error_improvement": [[e, _finite_or_none(f)] for e, f in zip(GAIN_ERRORS, ge,
+                                                                           strict=True)],
+        "poles_note": (
+            "loop poles in rad/s; the six frame-kinematics integrators at s = 0 (exogenous "
+            "frame acceleration, uncontrollable from the coil current) are left out"),
+        "gain_error_measure": (
+            f"peak |Xe/xs_dd| over {DEFAULT_BAND_HZ[0]:g}-{DEFAULT_BAND_HZ[-1]:g} Hz "
+            f"({len(DEFAULT_BAND_HZ)} points), unfiltered, L = (1 + e) L_opt; "
+            "factor = value at L = 0 / value at L"),
+        "hda_tf": hda_tf,
+        "modes": [{"natural_freq_hz": m.natural_freq_hz, "damped_freq_hz": m.damped_freq_hz,
+                   "damping_ratio": m.damping_ratio, "dominant_dof": m.dominant_dof,
+                   "participation": m.participation} for m in hda_modes(cfg)],
+        "sampled": {
+            "sample_rate_hz": cfg.servo.sample_rate_hz,
+            "timestep_s": cfg.simulation.timestep_s,
+            "filter": "none",
+            "improvement_at_Lopt_hz": [[float(f), float(a / b)]
+                                       for f, a, b in zip(freqs, e0, e1, strict=True)],
+            "max_rel_diff_L0_vs_continuous": float(np.max(np.abs(e0 - c0) / c0)),
+        },
+        "config": config_to_dict(cfg),
+        "versions": {"adcs_mj": adcs_mj.__version__, "numpy": np.__version__,
+                     "scipy": scipy.__version__, "control": control.__version__,
+                     "python": sys.version.split()[0]},
+    }
