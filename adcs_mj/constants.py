@@ -25,6 +25,7 @@ __all__ = [
     "MODE_OPEN_LOOP",
     "SERVO_MODE_NAMES",
     "FRAME_MODES",
+    "YIELD_THRESHOLDS",
 ]
 
 #: Standard gravity, m/s^2: converts accelerations given in g (frame vibration,
@@ -57,3 +58,8 @@ SERVO_MODE_NAMES = {MODE_SEEK: "seek", MODE_DETENT: "detent", MODE_OPEN_LOOP: "o
 #: How the drive's frame is held: bolted to a rigid plate, or on its joints (driven by
 #: a shaker, free to be tapped).
 FRAME_MODES = ("rigid", "mounted")
+
+#: Improvement factors (error without ADCS / error with ADCS) whose yield -- the share
+#: of drives at or above -- a sweep's summary reports and its histogram marks; 5x is the
+#: headline one.
+YIELD_THRESHOLDS = (2.0, 5.0, 10.0, 20.0)

@@ -1,4 +1,4 @@
-"""``adcs-mj analyze``: the JSON contract of spec/interface.md and clean errors."""
+"""``adcs-mj analyze``: its JSON contract, its progress on stderr and clean errors."""
 
 from __future__ import annotations
 
@@ -127,3 +127,14 @@ def test_missing_config_file(capsys, tmp_path):
     assert main(["analyze", "--config", str(tmp_path / "nope.toml")]) == 2
     err = capsys.readouterr().err
     assert "--config" in err and len(err.strip().splitlines()) == 1
+
+
+def test_progress_on_stderr_unless_quiet(capsys):
+    """analyze takes ~10 s: it reports progress on stderr, and --quiet silences it."""
+    from adcs_mj.cli import main
+
+    assert main(["analyze", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "[analyze]" in err and "finished in" in err, err
+    assert main(["analyze", "--json", "--quiet"]) == 0
+    assert capsys.readouterr().err == ""

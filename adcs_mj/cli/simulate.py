@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
-import sys
 
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ConfigError, ScenarioError
@@ -172,8 +171,6 @@ def run(args, cfg: DriveConfig) -> dict:
     if out is not None:
         path = res.save_csv(out) if out.endswith(".csv") else res.save_npz(out)
         rec["out"] = str(path)
-        if not args.quiet:
-            sys.stderr.write(f"saved {path}\n")
     if render is not None:
         from adcs_mj.viz.video import render_result
 

@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from adcs_mj.constants import YIELD_THRESHOLDS
+
 __all__ = ["sweep_plots"]
 
 
@@ -36,11 +38,15 @@ def sweep_plots(out_dir, spec, table: dict) -> list[Path]:
     ----------
     out_dir : str or Path
     spec : SweepSpec
+        What was swept (factors, metric, whether a reference without ADCS was run).
     table : dict of ndarray
         The sweep's table (as in ``table.npz``).
-    """
-    from adcs_mj.scale.sweep import YIELD_THRESHOLDS
 
+    Returns
+    -------
+    list of Path
+        ``improvement.png`` (with a reference) and one ``error_vs_FACTOR.png`` per factor.
+    """
     plt = _pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from adcs_mj.config import config_to_dict, with_overrides
+from adcs_mj.constants import YIELD_THRESHOLDS
 from adcs_mj.errors import ScenarioError
 from adcs_mj.jsonio import to_jsonable
 from adcs_mj.progress import Progress
@@ -79,8 +80,6 @@ __all__ = [
     "study_tolerances",
 ]
 
-#: Improvement factors whose yields every summary reports (the issue's is 5x).
-YIELD_THRESHOLDS = (2.0, 5.0, 10.0, 20.0)
 _STATUS = ("ok", "diverged", "failed")
 
 
