@@ -102,12 +102,12 @@ def test_mount_matrices_are_the_one_source_of_m_b_k():
 
 def test_constants_are_the_ones_every_layer_uses():
     from adcs_mj.config import FILTER_CORNERS_HZ
-    from adcs_mj.controllers import adcs, protocol
-    from adcs_mj.physics import model
+    from adcs_mj.controllers import protocol
+    from adcs_mj.physics import model, sensors
 
     assert FILTER_CORNERS_HZ is constants.FILTER_CORNERS_HZ
     assert scenarios.STANDARD_GRAVITY_M_S2 is constants.STANDARD_GRAVITY_M_S2
-    assert adcs.STANDARD_GRAVITY_M_S2 is constants.STANDARD_GRAVITY_M_S2
+    assert sensors.STANDARD_GRAVITY_M_S2 is constants.STANDARD_GRAVITY_M_S2
     assert protocol.MODE_DETENT == constants.MODE_DETENT
     assert model.FRAME_MODES is constants.FRAME_MODES
 
