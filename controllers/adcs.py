@@ -38,7 +38,7 @@ from .discretize import tustin
 __all__ = [
     "AdcsPath",
     "resolve_gain",
-    "resolve_filter",
+    "resolve_filter_corners",
     "sensor_filter_coefficients",
 ]
 
@@ -114,8 +114,11 @@ def _one_filter(cfg: DriveConfig, spec) -> float | None:
     raise ScenarioError("filter", spec, _filter_allowed(cfg))
 
 
-def resolve_filter(cfg: DriveConfig, filter=None) -> float | None | list:
-    """Corner frequency of the sensor low-pass (or one per world).
+def resolve_filter_corners(cfg: DriveConfig, filter=None) -> float | None | list:
+    """Corner frequency of the servo's sensor low-pass (or one per world).
+
+    The digital ADCS path runs named or corner-frequency low-passes only; the analytic
+    loop's :func:`adcs_mj.analytic.resolve_filter` also takes any continuous system.
 
     Parameters
     ----------
@@ -211,7 +214,7 @@ class AdcsPath:
     gain : "opt", float or sequence
         ADCS gain L (see :func:`resolve_gain`); default ``"opt"`` = ``cfg.l_opt``.
     filter : str, float, sequence or None
-        Sensor low-pass (see :func:`resolve_filter`); default ``cfg.sensor.filter``.
+        Sensor low-pass (see :func:`resolve_filter_corners`); default ``cfg.sensor.filter``.
 
     Attributes
     ----------
@@ -241,7 +244,7 @@ class AdcsPath:
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
         self.cfg = cfg
         self.gain = resolve_gain(cfg, gain)
-        self.corner_hz = resolve_filter(cfg, filter)
+        self.corner_hz = resolve_filter_corners(cfg, filter)
         self._per_world, self._who = _per_world_len(gain=self.gain, filter=self.corner_hz)
         if isinstance(self.corner_hz, list):
             bs, as_ = zip(*(sensor_filter_coefficients(cfg, c) for c in self.corner_hz),

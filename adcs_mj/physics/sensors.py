@@ -32,6 +32,7 @@ from collections import deque
 import numpy as np
 
 from adcs_mj.config import DriveConfig
+from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 
 __all__ = [
     "STANDARD_GRAVITY_M_S2",
@@ -41,8 +42,6 @@ __all__ = [
     "reading_substep",
 ]
 
-#: Standard gravity, m/s^2 (converts the accelerometers' g ratings).
-STANDARD_GRAVITY_M_S2 = 9.80665
 
 #: Noise samples drawn per refill (per accelerometer and world).
 _NOISE_BLOCK = 1024

@@ -41,6 +41,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.model import physics_model
@@ -83,8 +84,6 @@ GROWTH_FLOOR_TRACKS = 1.0
 #: Fraction of a check window's track-following samples in which the current flipping
 #: sign at its limit means the loop is oscillating at the sample rate.
 CHATTER_FRACTION = 0.25
-#: A current within this fraction of its limit counts as at the limit.
-SATURATION_FRACTION = 0.999
 #: A loop whose sampled poles reach this radius is unstable (round-off aside).
 UNSTABLE_RADIUS = 1.0 + 1e-9
 
@@ -809,7 +808,7 @@ class Engine:
         sp, preps = self.stepper, self.preps
         cur, mode = cur_log[start:stop], mode_log[start:stop]
         lim, ktpd, target, period = self._lim, self._ktpd, self._target, self._period
-        detent = mode == 1.0
+        detent = mode == MODE_DETENT
         self._saturated |= np.any((np.abs(cur) >= SATURATION_FRACTION * lim) & detent, axis=0)
         qpos, qvel = sp.state()
         qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
@@ -977,7 +976,7 @@ def current_chatter(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> 
     """
     if len(current_a) < 2:
         return None
-    detent = mode[1:] == 1.0
+    detent = mode[1:] == MODE_DETENT
     if not detent.any():
         return None
     frac = len(_chatter_samples(current_a, mode, limit_a)) / np.count_nonzero(detent)
@@ -997,7 +996,7 @@ def _unstable_text(p: _Prepared, radius: float) -> str:
 def _chatter_samples(current_a: np.ndarray, mode: np.ndarray, limit_a: float) -> np.ndarray:
     """Indices ``i`` (into ``current_a[1:]``) of track-following samples whose current
     is at its limit with the sign opposite to the sample before."""
-    detent = mode[1:] == 1.0
+    detent = mode[1:] == MODE_DETENT
     at_limit = np.abs(current_a[1:]) >= SATURATION_FRACTION * limit_a
     flips = np.sign(current_a[1:]) != np.sign(current_a[:-1])
     return np.flatnonzero(detent & at_limit & flips)
