@@ -305,6 +305,29 @@ class SensorConfig:
         0 (default) is a reading at the sample instant. A whole number of physics steps
         (``simulation.timestep_s``), so that the reading falls on a physics step; see
         ``docs/timing.md``.
+    gain_error_a, gain_error_b : float
+        Each accelerometer's own sensitivity error (on top of ``gain_error``); unequal
+        values mismatch the pair, which leaks linear acceleration into the angular
+        estimate. Dimensionless, > -1.
+    transverse_sensitivity : float
+        Share of the in-plane acceleration perpendicular to the sensing axis that each
+        accelerometer reads (piezo sheets: up to 0.05). Dimensionless, |t| < 1.
+    discharge_time_s : float
+        AC coupling of the charge amplifier: a first-order high-pass with this time
+        constant, s (the source's units: about 0.1 s); 0 = DC-coupled.
+    resonance_hz : float
+        Mechanical resonance of the accelerometers (the source's: 120 kHz), Hz; 0 = none.
+    resonance_damping_ratio : float
+        Its damping ratio (piezo units: 0.01-0.05).
+    noise_density_g_rthz : float
+        White noise density of each accelerometer, g/sqrt(Hz) (adds, in power, to
+        ``noise_rms_g``: sigma^2 = noise_rms_g^2 + density^2 * sample_rate / 2).
+    range_g : float
+        Measuring range: readings clip at +-range, g; 0 = unlimited.
+    adc_bits : float
+        Converter resolution, bits (a whole number); 0 = an ideal converter.
+    adc_range_g : float
+        The converter's full scale, +-g (needed when ``adc_bits > 0``).
     """
 
     gain_v_per_rad_s2: float = 1.0
@@ -314,6 +337,16 @@ class SensorConfig:
     filter_damping_ratio: float = 0.7
     noise_rms_g: float = 0.0
     delay_s: float = 0.0
+    gain_error_a: float = 0.0
+    gain_error_b: float = 0.0
+    transverse_sensitivity: float = 0.0
+    discharge_time_s: float = 0.0
+    resonance_hz: float = 0.0
+    resonance_damping_ratio: float = 0.025
+    noise_density_g_rthz: float = 0.0
+    range_g: float = 0.0
+    adc_bits: float = 0.0
+    adc_range_g: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -543,6 +576,26 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
         raise ConfigError("sensor.noise_rms_g", cfg.sensor.noise_rms_g, "a number >= 0")
+    se = cfg.sensor
+    for name in ("gain_error_a", "gain_error_b"):
+        if getattr(se, name) <= -1:
+            raise ConfigError(f"sensor.{name}", getattr(se, name), "a relative error > -1")
+    if not abs(se.transverse_sensitivity) < 1:
+        raise ConfigError("sensor.transverse_sensitivity", se.transverse_sensitivity,
+                          "a share of the perpendicular acceleration with |t| < 1")
+    for name in ("discharge_time_s", "noise_density_g_rthz", "range_g", "adc_range_g"):
+        if getattr(se, name) < 0:
+            raise ConfigError(f"sensor.{name}", getattr(se, name), "a number >= 0 (0: off)")
+    if se.resonance_hz < 0:
+        raise ConfigError("sensor.resonance_hz", se.resonance_hz, "a frequency >= 0 Hz (0: none)")
+    if not 0 < se.resonance_damping_ratio < 1:
+        raise ConfigError("sensor.resonance_damping_ratio", se.resonance_damping_ratio,
+                          "a number in the open interval (0, 1)")
+    if se.adc_bits < 0 or se.adc_bits != int(se.adc_bits) or se.adc_bits > 32:
+        raise ConfigError("sensor.adc_bits", se.adc_bits, "a whole number of bits, 0 (ideal) to 32")
+    if se.adc_bits > 0 and se.adc_range_g <= 0:
+        raise ConfigError("sensor.adc_range_g", se.adc_range_g,
+                          "a full scale > 0 g when sensor.adc_bits > 0")
     delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
     steps = delay / h
     if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):

@@ -37,6 +37,8 @@ from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 __all__ = [
     "STANDARD_GRAVITY_M_S2",
     "AccelerometerChannel",
+    "chain_terms",
+    "noise_sigma_m_s2",
     "angular_acceleration",
     "delay_split",
     "reading_substep",
@@ -92,8 +94,68 @@ def reading_substep(cfg: DriveConfig) -> int:
     return cfg.steps_per_sample - delay_split(cfg)[1]
 
 
+def _hp_coefficients(tau_s: float, period_s: float) -> tuple[float, float, float]:
+    """Tustin discretisation of the AC coupling ``s tau / (s tau + 1)``: ``b0, b1, a1``."""
+    if tau_s == 0.0:
+        return 1.0, 0.0, 0.0
+    c = 2.0 * tau_s
+    return c / (c + period_s), -c / (c + period_s), (period_s - c) / (period_s + c)
+
+
+def _resonance_coefficients(freq_hz: float, zeta: float, period_s: float) -> np.ndarray:
+    """Tustin discretisation of ``wn^2 / (s^2 + 2 zeta wn s + wn^2)``: ``b0 b1 b2 a1 a2``.
+
+    0 Hz gives the identity. A resonance far above the servo's Nyquist frequency (the
+    source's 120 kHz at 20 kHz) keeps, below ~fs/10, the continuous filter's small gain
+    and phase; the peak itself lies beyond what the sampled signal can show.
+    """
+    if freq_hz == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0, 0.0])
+    wn = 2.0 * np.pi * freq_hz
+    k = 2.0 / period_s
+    a0 = k * k + 2.0 * zeta * wn * k + wn * wn
+    b = np.array([wn * wn, 2.0 * wn * wn, wn * wn]) / a0
+    a = np.array([2.0 * (wn * wn - k * k), k * k - 2.0 * zeta * wn * k + wn * wn]) / a0
+    return np.concatenate([b, a])
+
+
+def chain_terms(cfg: DriveConfig) -> dict[str, bool]:
+    """Which terms of the accelerometer chain a drive switches on (for records)."""
+    se = cfg.sensor
+    return {
+        "gain_error": se.gain_error != 0.0,
+        "mismatch": se.gain_error_a != se.gain_error_b,
+        "transverse": se.transverse_sensitivity != 0.0,
+        "ac_coupling": se.discharge_time_s > 0.0,
+        "resonance": se.resonance_hz > 0.0,
+        "noise": se.noise_rms_g > 0.0 or se.noise_density_g_rthz > 0.0,
+        "range": se.range_g > 0.0,
+        "adc": se.adc_bits > 0.0,
+        "delay": se.delay_s > 0.0,
+    }
+
+
+def noise_sigma_m_s2(cfg: DriveConfig) -> float:
+    """Noise per accelerometer at the servo rate, m/s^2 rms (rms and density combined)."""
+    se = cfg.sensor
+    var_g2 = se.noise_rms_g ** 2 + se.noise_density_g_rthz ** 2 * 0.5 * cfg.servo.sample_rate_hz
+    return float(np.sqrt(var_g2)) * STANDARD_GRAVITY_M_S2
+
+
 class AccelerometerChannel:
     """The accelerometer pair's signal chain for one drive (floats) or N drives (arrays).
+
+    Per accelerometer and servo sample, in the order of the hardware (transducer,
+    charge amplifier, converter; ``docs/sensors.md``)::
+
+        x = (1 + e)(1 + e_i) (a_sense + t a_perp)      sensitivity, transverse sensitivity
+        x = R(z) x                                      mechanical resonance
+        x = HP(z) x                                     AC coupling (discharge time)
+        x = x(k - q)                                    whole periods of delay
+        x = clip(x + sigma z, +-range)                  noise, measuring range
+        x = q_adc * round(x / q_adc)                    converter
+
+    Every term is off by default and then costs nothing: :attr:`passthrough`.
 
     Parameters
     ----------
@@ -101,20 +163,20 @@ class AccelerometerChannel:
         One drive (scalar use) or one per world (batched use); every world must share
         ``sensor.delay_s`` and the timing (one delay line for all).
     seeds : int or sequence of int
-        Seed of each world's noise stream (drawn only where ``noise_rms_g > 0``).
+        Seed of each world's noise stream (drawn only where the noise is on).
 
     Attributes
     ----------
     delay_periods : int
         Whole servo periods of the delay.
-    gain : float or ndarray
-        ``1 + sensor.gain_error`` per world.
-    noise_rms_m_s2 : float or ndarray
-        Noise per accelerometer, m/s^2 rms.
+    needs_transverse : bool
+        Whether :meth:`push` needs the perpendicular readings.
     """
 
-    __slots__ = ("n_worlds", "delay_periods", "gain", "noise_rms_m_s2", "seeds",
-                 "_fifo", "_unit", "_noisy", "_rngs", "_noise", "_j", "_out")
+    __slots__ = ("n_worlds", "delay_periods", "seeds", "needs_transverse", "_fifo",
+                 "_unit", "_noisy", "_rngs", "_noise", "_j", "_ga", "_gb", "_t",
+                 "_res", "_rc", "_rs", "_hp", "_hc", "_hs", "_clip", "_range", "_quant",
+                 "_q", "_qsafe", "_sigma")
 
     def __init__(self, cfgs, seeds=0):
         single = isinstance(cfgs, DriveConfig)
@@ -125,38 +187,114 @@ class AccelerometerChannel:
         if len(splits) != 1:
             raise ValueError("worlds of one accelerometer channel must share sensor.delay_s")
         self.delay_periods = splits.pop()[0]
-        gain = [1.0 + c.sensor.gain_error for c in cfgs]
-        sigma = [c.sensor.noise_rms_g * STANDARD_GRAVITY_M_S2 for c in cfgs]
-        self._unit = all(g == 1.0 for g in gain)
-        self._noisy = any(s > 0 for s in sigma)
-        if single:
-            self.gain, self.noise_rms_m_s2 = gain[0], sigma[0]
-        else:
-            self.gain, self.noise_rms_m_s2 = np.array(gain), np.array(sigma)
-        self.seeds = [int(s) for s in seeds]
+        self.seeds = [int(x) for x in seeds]
+
+        def per_world(values):
+            return float(values[0]) if single else np.array(values, dtype=float)
+
+        se = [c.sensor for c in cfgs]
+        ga = [(1.0 + x.gain_error) * (1.0 + x.gain_error_a) for x in se]
+        gb = [(1.0 + x.gain_error) * (1.0 + x.gain_error_b) for x in se]
+        self._unit = all(g == 1.0 for g in ga + gb)
+        self._ga, self._gb = per_world(ga), per_world(gb)
+        self.needs_transverse = any(x.transverse_sensitivity != 0.0 for x in se)
+        self._t = per_world([x.transverse_sensitivity for x in se])
+        self._res = any(x.resonance_hz > 0.0 for x in se)
+        rc = np.array([_resonance_coefficients(x.resonance_hz, x.resonance_damping_ratio,
+                                               c.servo.sample_period_s)
+                       for x, c in zip(se, cfgs, strict=True)])
+        self._rc = tuple(per_world(rc[:, i]) for i in range(5))
+        self._hp = any(x.discharge_time_s > 0.0 for x in se)
+        hc = np.array([_hp_coefficients(x.discharge_time_s, c.servo.sample_period_s)
+                       for x, c in zip(se, cfgs, strict=True)])
+        self._hc = tuple(per_world(hc[:, i]) for i in range(3))
+        sigma = [noise_sigma_m_s2(c) for c in cfgs]
+        self._noisy = any(x > 0 for x in sigma)
+        self._sigma = per_world(sigma)
+        self._clip = any(x.range_g > 0.0 for x in se)
+        self._range = per_world([x.range_g * STANDARD_GRAVITY_M_S2 if x.range_g > 0 else np.inf
+                                 for x in se])
+        self._quant = any(x.adc_bits > 0.0 for x in se)
+        q = [2.0 * x.adc_range_g * STANDARD_GRAVITY_M_S2 / 2.0 ** x.adc_bits
+             if x.adc_bits > 0 else 0.0 for x in se]
+        self._q = per_world(q)
+        self._qsafe = per_world([x if x > 0 else 1.0 for x in q])
         self._fifo: deque = deque()
         self._rngs = None
-        self._out = None
 
     @property
     def passthrough(self) -> bool:
-        """No delay line, no gain error, no noise: the servo sees the raw readings."""
-        return self.delay_periods == 0 and self._unit and not self._noisy
+        """No term of the chain is on: the servo sees the raw readings."""
+        return (self.delay_periods == 0 and self._unit and not self._noisy
+                and not self.needs_transverse and not self._res and not self._hp
+                and not self._clip and not self._quant)
 
-    def reset(self, accel_a_m_s2, accel_b_m_s2) -> None:
+    @property
+    def gain(self):
+        """Sensitivity of accelerometer A, ``(1 + gain_error)(1 + gain_error_a)``."""
+        return self._ga
+
+    def reset(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
         """Start a run from the readings at t = 0 (the drive at rest before it).
 
-        The delay line is filled with them: before the run the drive was at rest.
+        The filters start in their steady state for those readings (the high-pass at
+        rest on them: the discharged amplifier), and the delay line is filled with them.
         """
-        self._fifo = deque([(accel_a_m_s2, accel_b_m_s2)] * (self.delay_periods + 1))
+        zero = 0.0 * accel_a_m_s2
+        self._rs = [zero, zero, zero, zero]  # resonance states: s1, s2 of A, then of B
+        self._hs = [zero, zero]              # high-pass states of A and B
+        xa, xb = self._sense(accel_a_m_s2, accel_b_m_s2, perp_a_m_s2, perp_b_m_s2)
+        if self._res:
+            b0, b1, b2, a1, a2 = self._rc
+            # steady state of DF2T for a constant input x: y = x (unity DC gain)
+            self._rs = [xa - b0 * xa, (b2 - a2) * xa, xb - b0 * xb, (b2 - a2) * xb]
+        if self._hp:
+            b0, b1, a1 = self._hc
+            # the coupled amplifier at rest has discharged: a constant input gives 0
+            self._hs = [-b0 * xa, -b0 * xb]
+        first = self._filters(xa, xb)
+        self._fifo = deque([first] * (self.delay_periods + 1))
         if self._noisy:
-            self._rngs = [np.random.default_rng(s) for s in self.seeds]
+            self._rngs = [np.random.default_rng(x) for x in self.seeds]
             self._refill()
 
-    def push(self, accel_a_m_s2, accel_b_m_s2) -> None:
-        """Hand in the raw readings taken during the period just simulated."""
+    def _sense(self, a, b, pa, pb):
+        if self.needs_transverse:
+            a, b = a + self._t * pa, b + self._t * pb
+        if not self._unit:
+            a, b = self._ga * a, self._gb * b
+        return a, b
+
+    def _filters(self, a, b):
+        if self._res:
+            b0, b1, b2, a1, a2 = self._rc
+            s = self._rs
+            ya = s[0] + b0 * a
+            s[0] = (s[1] + a * b1) - ya * a1
+            s[1] = a * b2 - ya * a2
+            yb = s[2] + b0 * b
+            s[2] = (s[3] + b * b1) - yb * a1
+            s[3] = b * b2 - yb * a2
+            a, b = ya, yb
+        if self._hp:
+            b0, b1, a1 = self._hc
+            s = self._hs
+            ya = s[0] + b0 * a
+            s[0] = a * b1 - ya * a1
+            yb = s[1] + b0 * b
+            s[1] = b * b1 - yb * a1
+            a, b = ya, yb
+        return a, b
+
+    def push(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
+        """Hand in the raw readings taken during the period just simulated.
+
+        ``perp_*`` are the in-plane accelerations perpendicular to each sensing axis
+        (needed only with a transverse sensitivity, :attr:`needs_transverse`).
+        """
         fifo = self._fifo
-        fifo.append((accel_a_m_s2, accel_b_m_s2))
+        fifo.append(self._filters(*self._sense(accel_a_m_s2, accel_b_m_s2,
+                                               perp_a_m_s2, perp_b_m_s2)))
         fifo.popleft()
 
     def measure(self):
@@ -167,8 +305,6 @@ class AccelerometerChannel:
         (float, float) or (ndarray, ndarray)
         """
         a, b = self._fifo[0]
-        if not self._unit:
-            a, b = self.gain * a, self.gain * b
         if self._noisy:
             j = self._j
             if j == 2 * _NOISE_BLOCK:
@@ -177,15 +313,29 @@ class AccelerometerChannel:
             self._j = j + 2
             buf = self._noise
             a, b = a + buf[j], b + buf[j + 1]
+        if self._clip:
+            r = self._range
+            if self.n_worlds is None:
+                a, b = min(max(a, -r), r), min(max(b, -r), r)
+            else:
+                a, b = np.minimum(np.maximum(a, -r), r), np.minimum(np.maximum(b, -r), r)
+        if self._quant:
+            q, qs = self._q, self._qsafe
+            if self.n_worlds is None:
+                if q > 0:
+                    a, b = round(a / q) * q, round(b / q) * q
+            else:
+                a = np.where(q > 0, np.rint(a / qs) * qs, a)
+                b = np.where(q > 0, np.rint(b / qs) * qs, b)
         return a, b
 
     def _refill(self) -> None:
         """Draw the next block of noise: a flat list [n_A0, n_B0, n_A1, n_B1, ...]."""
-        sigma = self.noise_rms_m_s2
+        sigma = self._sigma
         if self.n_worlds is None:
             z = self._rngs[0].standard_normal(2 * _NOISE_BLOCK)
             self._noise = (sigma * z).tolist()
         else:
             z = np.stack([g.standard_normal(2 * _NOISE_BLOCK) for g in self._rngs], axis=1)
-            self._noise = list(sigma * z)  # rows: (N,) arrays, one per reading
+            self._noise = list(sigma[None, :] * z)  # rows: (N,) arrays, one per reading
         self._j = 0

@@ -402,7 +402,10 @@ class _OneWorld:
         self.channel = channel
         # no delay line, gain error or noise, read at the sample: take MuJoCo's buffer
         self.pass_through = channel.passthrough and self.read_after == self.nstep
-        channel.reset(d.sensordata[plant.accel_a_adr], d.sensordata[plant.accel_b_adr])
+        sd, sa, sb = d.sensordata, plant.accel_a_adr, plant.accel_b_adr
+        # component 1 of each accelerometer: the in-plane axis across its sensing axis
+        channel.reset(sd[sa], sd[sb], sd[sa + 1], sd[sb + 1])
+        self.perp = channel.needs_transverse
         self.qmv, self.vmv = memoryview(d.qpos), memoryview(d.qvel)
         self.smv, self.cmv = memoryview(d.sensordata), memoryview(d.ctrl)
         self.ia, self.iv = plant.arm_qpos_adr, plant.arm_dof_adr
@@ -465,14 +468,19 @@ class _OneWorld:
             mujoco.mj_step(m, d, read - done)
         if read < nstep:
             mujoco.mj_forward(m, d)
-            s = self.smv
-            self.channel.push(s[self.sa], s[self.sb])
+            self._push()
             mujoco.mj_step(m, d, nstep - read)
         # the readings at the next sample instant, with this period's inputs still held
         mujoco.mj_forward(m, d)
         if read == nstep and not self.pass_through:
-            s = self.smv
-            self.channel.push(s[self.sa], s[self.sb])
+            self._push()
+
+    def _push(self) -> None:
+        s, sa, sb = self.smv, self.sa, self.sb
+        if self.perp:
+            self.channel.push(s[sa], s[sb], s[sa + 1], s[sb + 1])
+        else:
+            self.channel.push(s[sa], s[sb])
 
     def warned(self) -> str | None:
         if self.d.warning.number.any():
@@ -524,7 +532,8 @@ class _Worlds:
         nv = m0.nv
         self.qpos, self.qvel = self.st[:, q0:v0], self.st[:, v0:v0 + nv]
         self.channel = channel
-        channel.reset(self.sens[:, self.sa].copy(), self.sens[:, self.sb].copy())
+        sa, sb = self.sa, self.sb
+        channel.reset(*(self.sens[:, i].copy() for i in (sa, sb, sa + 1, sb + 1)))
         self.alive = np.ones(nw, bool)
         driven = [j for j, p in enumerate(group) if p.drive is not None]
         self.drive = None
@@ -589,14 +598,17 @@ class _Worlds:
         nstep, read = self.nstep, self.read_after
         self._steps(read)
         if read < nstep:
-            s = self._read()
-            self.channel.push(s[:, self.sa].copy(), s[:, self.sb].copy())
+            self._push(self._read())
             self._steps(nstep - read)
         self.sens[:] = self._read()
         if read == nstep:
-            self.channel.push(self.sens[:, self.sa].copy(), self.sens[:, self.sb].copy())
+            self._push(self.sens)
         if not self.alive.all():
             self.st[~self.alive] = self.state0[~self.alive]
+
+    def _push(self, sens: np.ndarray) -> None:
+        sa, sb = self.sa, self.sb
+        self.channel.push(*(sens[:, i].copy() for i in (sa, sb, sa + 1, sb + 1)))
 
     def warned(self) -> str | None:
         return None  # per world: a reset clock (see Engine._check)
