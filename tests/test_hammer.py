@@ -166,18 +166,19 @@ def test_a_longer_contact_is_seen_better():
 
 # ---------------------------------------------------------------- defaults and bad values
 def test_defaults_command_line_and_sweep_half_a_millisecond():
-    assert S.impulse("theta", 1e-4).impulses[0].contact_s == 0.0, "API: the ideal impulse"
     assert S.HAMMER_CONTACT_MS == 0.5
+    # one default: the Python API taps like the command line and sweeps
+    assert S.impulse("theta", 1e-4).impulses[0].contact_s == pytest.approx(5e-4, rel=1e-15)
     scn = build_scenario("impulse", {}, CFG)
     assert scn.impulses[0].contact_s == pytest.approx(S.HAMMER_CONTACT_MS * 1e-3, rel=1e-15)
     assert scn.options["contact_ms"] == S.HAMMER_CONTACT_MS
 
 
 @pytest.mark.parametrize("kwargs, match", [
-    ({"contact_ms": -0.5}, r"--contact-ms = -0\.5 .*0 \(the ideal impulse\) or a contact time"),
-    ({"contact_ms": math.nan}, r"--contact-ms = nan .*a finite number"),
-    ({"contact_ms": math.inf}, r"--contact-ms = inf .*a finite number"),
-    ({"contact_ms": "0.5"}, r"--contact-ms = '0\.5' .*a finite number"),
+    ({"contact_ms": -0.5}, r"^contact_ms = -0\.5 .*0 \(the ideal impulse\) or a contact time"),
+    ({"contact_ms": math.nan}, r"^contact_ms = nan .*a finite number"),
+    ({"contact_ms": math.inf}, r"^contact_ms = inf .*a finite number"),
+    ({"contact_ms": "0.5"}, r"^contact_ms = '0\.5' .*a finite number"),
 ])
 def test_bad_contact_in_the_scenario(kwargs, match):
     with pytest.raises(ScenarioError, match=match):
@@ -185,10 +186,10 @@ def test_bad_contact_in_the_scenario(kwargs, match):
 
 
 @pytest.mark.parametrize("cfg, contact_ms, match", [
-    (CFG, 0.05, r"--contact-ms = 0\.05 .*at least 2 servo periods: >= 0\.1 ms at 20000 Hz"),
-    (CFG, 0.0999, r"--contact-ms = 0\.0999 .*>= 0\.1 ms"),
+    (CFG, 0.05, r"contact_ms = 0\.05 .*at least 2 servo periods: >= 0\.1 ms at 20000 Hz"),
+    (CFG, 0.0999, r"contact_ms = 0\.0999 .*>= 0\.1 ms"),
     (with_overrides(CFG, {"servo.sample_rate_hz": 10000.0, "simulation.timestep_s": 2e-5}),
-     0.15, r"--contact-ms = 0\.15 .*>= 0\.2 ms at 10000 Hz"),
+     0.15, r"contact_ms = 0\.15 .*>= 0\.2 ms at 10000 Hz"),
     (CFG, 60.0, r"--contact-ms = 60\.0 .*a contact that ends within the run"),
 ])
 def test_bad_contact_fails_before_the_run(cfg, contact_ms, match):

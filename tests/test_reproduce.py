@@ -257,7 +257,7 @@ def test_windup_analytic_matches_an_independent_simulation():
 
 
 def test_hda_impulse_analytic_matches_mujoco():
-    scn = scenarios.impulse("theta", 1e-4, duration_s=0.03)
+    scn = scenarios.impulse("theta", 1e-4, duration_s=0.03, contact_ms=0.0)  # the ideal tap
     res = Simulator(CFG, scn, gain="opt").run()
     k0 = int(math.ceil(scn.impulses[0].time_s / CFG.servo.sample_period_s - 1e-9))
     an = rp.hda_impulse_analytic(CFG, CFG.l_opt, "none", 1e-4, k0, len(res.signals["time_s"]))

@@ -99,17 +99,17 @@ def test_digital_stability_limit_holds_in_mujoco():
 
 
 @pytest.mark.parametrize("make, match", [
-    (lambda: scenarios.vibration("z", 80, 0.5), "--axis"),
-    (lambda: scenarios.vibration("x", -5, 0.5), "--freq"),
-    (lambda: scenarios.vibration("x", 80, float("nan")), "--amp"),
-    (lambda: scenarios.shock("x", 5, 0), "--duration-ms"),
-    (lambda: scenarios.seek(0), "--tracks"),
-    (lambda: scenarios.windup(-1), "--seek-ms"),
+    (lambda: scenarios.vibration("z", 80, 0.5), "^axis = "),
+    (lambda: scenarios.vibration("x", -5, 0.5), "^freq_hz = "),
+    (lambda: scenarios.vibration("x", 80, float("nan")), "^amp = "),
+    (lambda: scenarios.shock("x", 5, 0), "^duration_ms = "),
+    (lambda: scenarios.seek(0), "^tracks = "),
+    (lambda: scenarios.windup(-1), "^seek_ms = "),
     (lambda: Simulator(CFG, scenarios.seek(10), gain="best"), "--gain"),
     (lambda: Simulator(CFG, scenarios.seek(10), gain=-1e-4), "gain"),
     (lambda: Simulator(CFG, scenarios.seek(10), seed=-1), "--seed"),
     (lambda: scenarios.Scenario("x", 0.01, frame="rigid",
-                                frame_motion=(scenarios.FrameSine("x", 80, 1.0),)), "--frame"),
+                                frame_motion=(scenarios.FrameSine("x", 80, 1.0),)), "^frame = "),
 ])
 def test_bad_scenario_arguments_are_named(make, match):
     with pytest.raises(ScenarioError, match=match):

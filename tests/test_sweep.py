@@ -115,7 +115,7 @@ def test_bad_syntax_names_option_value_and_what_is_allowed(parse, text, match):
     (lambda: _spec(grid=(parse_grid("gain=0,-1e-4", "vibration"),), vary=(), mc=1),
      ScenarioError, r"gain = -0\.0001"),
     (lambda: _spec(fixed={"axis": "z"}, grid=(), vary=(), mc=1), ScenarioError,
-     r"--axis = 'z' .*fixed"),
+     r"^axis = 'z' .*fixed"),
     (lambda: _spec(vary=(parse_vary("sensor.gain_error=tol:0.05", "vibration"),)),
      ScenarioError, r"non-zero nominal"),
     (lambda: _spec(reference_timestep_s=3e-5), ConfigError, r"simulation\.timestep_s"),

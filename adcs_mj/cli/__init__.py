@@ -77,6 +77,10 @@ def main(argv: list[str] | None = None) -> int:
         cfg = load_config(args.config)
         result = mod.run(args, cfg)
     except (ConfigError, ScenarioError) as exc:
+        if isinstance(exc, ScenarioError):  # the library names parameters, users typed flags
+            from adcs_mj.simulation.registry import cli_error
+
+            exc = cli_error(exc)
         sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
         return 2
     except SimulationDiverged as exc:

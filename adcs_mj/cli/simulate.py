@@ -1,62 +1,41 @@
-"""``adcs-mj simulate SCENARIO``: one MuJoCo simulation with the digital servo and ADCS."""
+"""``adcs-mj simulate SCENARIO``: one MuJoCo simulation with the digital servo and ADCS.
+
+The scenarios, their options and defaults come from
+:mod:`adcs_mj.simulation.registry`; this module parses, calls and prints.
+"""
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ConfigError, ScenarioError
-from adcs_mj.simulation import scenarios
+from adcs_mj.simulation import registry, scenarios
+from adcs_mj.simulation.scenarios import parse_vibration
 
 NAME = "simulate"
 HELP = "run one MuJoCo simulation (servo + ADCS) of a disturbance scenario"
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "add_sim_options",
-           "config_for_run", "parse_point"]
+           "config_for_run", "parse_point", "parse_vibration", "build_scenario"]
 
 
 def parse_point(text: str) -> tuple[float, float]:
     """Parse ``"X,Y"`` (metres) for ``--at``."""
-    try:
-        x, y = (float(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--at = {text!r} is not allowed: expected X,Y in metres, e.g. 0.05,0") from None
-    return x, y
-
-
-def parse_vibration(text: str) -> tuple[str, float, float]:
-    """Parse ``"AXIS,HZ,AMP"`` for ``seek --vibration``."""
-    parts = text.split(",")
-    try:
-        axis, freq, amp = parts[0].strip(), float(parts[1]), float(parts[2])
-        if len(parts) != 3:
-            raise ValueError
-    except (ValueError, IndexError):
-        raise argparse.ArgumentTypeError(
-            f"--vibration = {text!r} is not allowed: expected AXIS,HZ,AMP, e.g. x,80,0.5"
-        ) from None
-    return axis, freq, amp
+    return registry._parse_point(text)
 
 
 def add_sim_options(p: argparse.ArgumentParser, *, suppress: bool = False) -> None:
-    """Options every simulation takes (also used by ``render`` and ``seek-stats``)."""
-    dflt = (lambda v: argparse.SUPPRESS) if suppress else (lambda v: v)
-    p.add_argument("--gain", default=dflt("opt"), metavar="{0,opt,FLOAT}",
-                   help="ADCS gain L (opt = L_opt of the configured drive)")
-    p.add_argument("--filter", default=dflt(None), choices=["none", "lp200", "lp400"],
-                   help="ADCS sensor filter (default: the configuration's sensor.filter)")
-    p.add_argument("--sample-rate", type=float, default=dflt(None), metavar="HZ",
-                   help="servo sample rate, Hz (default 20000)")
-    p.add_argument("--timestep", type=float, default=dflt(None), metavar="S",
-                   help="physics timestep, s (default 1e-5)")
-    p.add_argument("--duration", type=float, default=dflt(None), metavar="S",
-                   help="simulated time, s (default: chosen per scenario)")
-    p.add_argument("--seed", type=int, default=dflt(0), metavar="N", help="random seed")
-    p.add_argument("--settle-tracks", type=float, default=dflt(0.1), metavar="TRACKS",
-                   help="settle band for settle_ms")
+    """The run options (gain, filter, sample rate, timestep, seed) and the scenario
+    options accepted before the scenario name (``--duration``, ``--settle-tracks``).
+
+    Every option defaults to 'not given' (:func:`adcs_mj.simulation.registry.cli_values`
+    fills in the defaults of the scenario's schema and refuses what it does not take);
+    ``suppress`` is kept for callers of the old signature.
+    """
+    registry.add_run_options(p)
+    registry.add_leading_cli_options(p)
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -67,50 +46,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="also render a video of the run")
     sub = p.add_subparsers(dest="scenario", metavar="SCENARIO", parser_class=type(p))
     sub.required = True
-
-    def scenario_parser(name, help_):
-        sp = sub.add_parser(name, help=help_, description=help_)
+    for sdef in registry.all_defs():  # one subcommand per registered scenario
+        sp = sub.add_parser(sdef.name, help=sdef.help, description=sdef.help)
         # the common options may also follow the scenario name
         sp.add_argument("--config", default=argparse.SUPPRESS, metavar="FILE.toml")
         sp.add_argument("--json", action="store_true", default=argparse.SUPPRESS)
         sp.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS)
         sp.add_argument("--out", default=argparse.SUPPRESS, metavar="FILE.npz")
         sp.add_argument("--render", default=argparse.SUPPRESS, metavar="FILE.mp4")
-        add_sim_options(sp, suppress=True)
-        return sp
-
-    axes = list(scenarios.AXES)
-    sp = scenario_parser("vibration", "sinusoidal frame acceleration (steady-state metrics)")
-    sp.add_argument("--axis", choices=axes, default="x")
-    sp.add_argument("--freq", type=float, default=80.0, metavar="HZ")
-    sp.add_argument("--amp", type=float, default=0.5, metavar="A",
-                    help="amplitude: g for x/y, rad/s^2 for theta")
-    sp = scenario_parser("shock", "half-sine frame acceleration pulse")
-    sp.add_argument("--axis", choices=axes, default="x")
-    sp.add_argument("--amp", type=float, default=5.0, metavar="A",
-                    help="peak: g for x/y, rad/s^2 for theta")
-    sp.add_argument("--duration-ms", type=float, default=2.0, metavar="T")
-    sp = scenario_parser("seek", "servo seek from rest on track 0")
-    sp.add_argument("--tracks", type=float, default=1300.0, metavar="N")
-    sp.add_argument("--frame", choices=["rigid", "mounted"], default="rigid")
-    sp.add_argument("--vibration", type=parse_vibration, default=None, metavar="AXIS,HZ,AMP",
-                    help="seek during a sinusoidal frame vibration (amp in g, or rad/s^2 "
-                         "for theta), e.g. x,80,0.5; the frame is then mounted")
-    sp = scenario_parser("impulse", "hammer impulse on the HDA")
-    sp.add_argument("--axis", choices=axes, default="theta")
-    sp.add_argument("--amp", type=float, default=1e-4, metavar="J",
-                    help="impulse: N s for x/y, N m s for theta")
-    sp.add_argument("--at", type=parse_point, default=(0.0, 0.0), metavar="X,Y",
-                    help="point of application on the HDA, m from the mount centre")
-    sp.add_argument("--contact-ms", type=float, default=scenarios.HAMMER_CONTACT_MS,
-                    metavar="T",
-                    help="hammer contact time, ms: a half-sine force pulse of that length "
-                         f"(default {scenarios.HAMMER_CONTACT_MS:g}: a hard-tipped hammer on "
-                         "the aluminium casting; at least 2 servo periods); 0 = the ideal "
-                         "impulse, a velocity jump the accelerometers never see")
-    sp = scenario_parser("windup", "open-loop idealised bang-bang seek current")
-    sp.add_argument("--seek-ms", type=float, default=14.0, metavar="T")
-    sp.add_argument("--amp", type=float, default=1.0, metavar="A", help="current amplitude, A")
+        registry.add_run_options(sp)
+        registry.add_cli_options(sp, sdef)
 
 
 def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
@@ -129,44 +74,36 @@ def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
 
 
 def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:
-    """The scenario described by the parsed command line."""
-    dur = getattr(args, "duration", None)
-    name = args.scenario
-    if name == "vibration":
-        scn = scenarios.vibration(args.axis, args.freq, args.amp, duration_s=dur,
-                                  max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
-    elif name == "shock":
-        scn = scenarios.shock(args.axis, args.amp, args.duration_ms, duration_s=dur)
-    elif name == "seek":
-        scn = scenarios.seek(args.tracks, frame=args.frame, duration_s=dur,
-                             settle_tracks=args.settle_tracks)
-        if args.vibration is not None:
-            axis, freq, amp = args.vibration
-            vib = scenarios.vibration(axis, freq, amp, duration_s=scn.duration_s,
-                                      max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
-            # the seek's metrics (arrival, settle) stay those of the whole run
-            scn = dataclasses.replace(scenarios.compose(scn, vib), steady_from_s=None)
-    elif name == "impulse":
-        scn = scenarios.impulse(args.axis, args.amp, at_m=args.at, contact_ms=args.contact_ms,
-                                **({"duration_s": dur} if dur else {}))
-    else:
-        scn = scenarios.windup(args.seek_ms, amp_a=args.amp, duration_s=dur)
-    return scn
+    """The scenario described by the parsed command line (checked against the drive).
+
+    Raises
+    ------
+    ScenarioError
+        Naming the flag: a bad value, or an option this scenario does not take.
+    """
+    sdef = registry.get(args.scenario)
+    values, _ = registry.cli_values(args, sdef)
+    return sdef.make(values, cfg)
 
 
 def run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.simulation.simulator import Simulator
 
+    sdef = registry.get(args.scenario)
+    _, opts = registry.cli_values(args, sdef)  # refuses ignored options before any work
     cfg = config_for_run(cfg, args)
     scn = build_scenario(args, cfg)
-    filt = args.filter or cfg.sensor.filter
+    if sdef.closed_loop:
+        gain, filt = opts["gain"], opts["filter"] or cfg.sensor.filter
+    else:  # no servo runs: record no ADCS rather than a gain nobody applied
+        gain, filt = 0.0, "none"
     out = getattr(args, "out", None)
     render = getattr(args, "render", None)
     if out is not None and not out.endswith((".npz", ".csv")):
         raise ScenarioError("--out", out, "a file name ending in .npz or .csv")
     if render is not None and not render.endswith(".mp4"):
         raise ScenarioError("--render", render, "a file name ending in .mp4")
-    sim = Simulator(cfg, scn, gain=args.gain, filter=filt, seed=args.seed, quiet=args.quiet)
+    sim = Simulator(cfg, scn, gain=gain, filter=filt, seed=opts["seed"], quiet=args.quiet)
     res = sim.run()
     rec = res.record()
     if out is not None:

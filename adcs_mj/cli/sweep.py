@@ -13,17 +13,13 @@ HELP = ("sweep drive parameters, gains and scenario options over a grid or a see
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status", "build_spec"]
 
-EPILOG = """\
+EPILOG_TEMPLATE = """\
 factors (NAME):
   gain          ADCS gain L: a number, opt (each drive's own L_opt) or nominal
                 (L_opt of the un-varied drive, what production programs into every unit)
   filter        sensor filter: none, lp200, lp400 or a corner in Hz
   scenario options, by scenario:
-                vibration: axis, freq, amp, duration
-                seek: tracks, frame, duration, settle_tracks
-                shock: axis, amp, duration_ms, duration
-                impulse: axis, amp, at_x, at_y, time, duration, frame, contact_ms
-                (hammer contact, ms; default 0.5, 0 = the ideal impulse)
+{scenario_options}
   any configuration field by its dotted TOML name (hda.mass_kg, sensor.gain_error, ...),
   or an alias: I_act, K_t, gain_error, sample_rate, timestep
 
@@ -65,11 +61,32 @@ examples:
 """
 
 
+def scenario_options_text() -> str:
+    """The epilog's list of scenario options, from the registry's schema."""
+    from adcs_mj.simulation import registry
+
+    lines = []
+    for name in registry.sweep_names():
+        lines.append(f"                {name}: {', '.join(registry.sweep_options(name))}")
+        if name == "impulse":
+            contact = registry.get(name).option("contact_ms").default
+            lines.append(f"                (hammer contact, ms; default {contact:g}, "
+                         "0 = the ideal impulse)")
+    return "\n".join(lines)
+
+
+def epilog() -> str:
+    """The ``--help`` epilog (factors, grids, Monte Carlo, metrics, outputs)."""
+    # str.replace, not format: the examples contain no braces, the template is literal
+    return EPILOG_TEMPLATE.replace("{scenario_options}", scenario_options_text())
+
+
 def add_arguments(p) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.epilog = EPILOG
-    p.add_argument("--scenario", default=None,
-                   choices=["vibration", "seek", "shock", "impulse"],
+    from adcs_mj.simulation import registry
+
+    p.epilog = epilog()
+    p.add_argument("--scenario", default=None, choices=list(registry.sweep_names()),
                    help="what every drive is subjected to")
     p.add_argument("--study", default=None, choices=["tolerances"],
                    help="a built-in study instead of --scenario (see below)")
@@ -115,7 +132,9 @@ def build_spec(args, cfg: DriveConfig):
 
     scn = args.scenario
     if scn is None:
-        raise ScenarioError("--scenario", None, "one of vibration, seek, shock, impulse "
+        from adcs_mj.simulation import registry
+
+        raise ScenarioError("--scenario", None, f"one of {', '.join(registry.sweep_names())} "
                             "(or --study tolerances)")
     if args.vary and args.mc is None:
         raise ScenarioError("--vary", args.vary[0], "a Monte Carlo: add --mc N")

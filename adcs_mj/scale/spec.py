@@ -57,6 +57,7 @@ import hashlib
 import itertools
 import json
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -64,7 +65,7 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig, config_fields, config_from_dict, with_overrides
 from adcs_mj.errors import ConfigError, ScenarioError
-from adcs_mj.simulation import scenarios
+from adcs_mj.simulation import registry, scenarios
 
 __all__ = [
     "ALIASES",
@@ -95,33 +96,19 @@ ALIASES = {
     "timestep": "simulation.timestep_s",
 }
 
-#: Scenario options per sweepable scenario: name -> (type, default). ``None`` defaults
-#: mean the scenario factory's own choice (e.g. the run length).
-SCENARIO_OPTIONS: dict[str, dict[str, tuple[type, Any]]] = {
-    "vibration": {"axis": (str, "x"), "freq": (float, 80.0), "amp": (float, 0.5),
-                  "duration": (float, None)},
-    "seek": {"tracks": (float, 1300.0), "frame": (str, "rigid"), "duration": (float, None),
-             "settle_tracks": (float, 0.1)},
-    "shock": {"axis": (str, "x"), "amp": (float, 5.0), "duration_ms": (float, 2.0),
-              "duration": (float, None)},
-    "impulse": {"axis": (str, "theta"), "amp": (float, 1e-4), "at_x": (float, 0.0),
-                "at_y": (float, 0.0), "time": (float, 0.002), "duration": (float, 0.1),
-                "frame": (str, "rigid"),
-                # the command line's hammer: a 0.5 ms half-sine contact (0 = ideal impulse)
-                "contact_ms": (float, scenarios.HAMMER_CONTACT_MS)},
-}
-#: Scenarios a sweep can run (closed loop: the open-loop wind-up has no ADCS to judge).
-SWEEP_SCENARIOS = tuple(SCENARIO_OPTIONS)
+#: Scenario options per sweepable scenario: name -> (type, default), generated from the
+#: registry's schema (:func:`adcs_mj.simulation.registry.sweep_options`; read live, so a
+#: newly registered scenario appears). ``None`` defaults mean the scenario factory's own
+#: choice (e.g. the run length).
+SCENARIO_OPTIONS: Mapping[str, dict[str, tuple[type, Any]]] = registry.SweepOptionsView()
+#: Scenarios a sweep can run: those with a sweep metric (not the open-loop wind-up,
+#: which has no ADCS to judge).
+SWEEP_SCENARIOS: Sequence[str] = registry.SweepNamesView()
 
 #: The error measure of each scenario (the numerator and denominator of the
-#: improvement factor). ``pes_rms_post_arrival_tracks`` is defined in
-#: :mod:`adcs_mj.scale.sweep`.
-DEFAULT_METRIC = {
-    "vibration": "pes_amplitude_tracks",
-    "seek": "pes_rms_post_arrival_tracks",
-    "shock": "pes_peak_tracks",
-    "impulse": "pes_peak_tracks",
-}
+#: improvement factor), from the registry. ``pes_rms_post_arrival_tracks`` is defined
+#: in :mod:`adcs_mj.scale.sweep`.
+DEFAULT_METRIC: Mapping[str, str] = registry.SweepMetricView()
 
 _SPECIAL = ("gain", "filter")
 _WORD_GAINS = ("opt", "nominal")
@@ -555,25 +542,10 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
 
 
 def build_scenario(name: str, opts: dict, cfg: DriveConfig) -> scenarios.Scenario:
-    """The scenario of a row from its options (defaults of :data:`SCENARIO_OPTIONS`)."""
-    o = {k: d for k, (_, d) in SCENARIO_OPTIONS[name].items()}
-    o.update(opts)
-    dur = o["duration"]
-    if name == "vibration":
-        return scenarios.vibration(o["axis"], o["freq"], o["amp"], duration_s=dur,
-                                   max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
-    if name == "seek":
-        return scenarios.seek(o["tracks"], frame=o["frame"], duration_s=dur,
-                              settle_tracks=o["settle_tracks"])
-    if name == "shock":
-        return scenarios.shock(o["axis"], o["amp"], o["duration_ms"], duration_s=dur)
-    scn = scenarios.impulse(o["axis"], o["amp"], at_m=(o["at_x"], o["at_y"]),
-                            time_s=o["time"], duration_s=dur, frame=o["frame"],
-                            contact_ms=o["contact_ms"])
-    for imp in scn.impulses:  # a contact the servo rate resolves (fails before any run)
-        if imp.contact_s:
-            imp.force_samples(cfg.servo.sample_period_s)
-    return scn
+    """The scenario of a row from its options (defaults of :data:`SCENARIO_OPTIONS`),
+    checked against the row's drive (e.g. a hammer contact the servo rate resolves), so
+    a bad value fails before any run."""
+    return registry.get(name, "--scenario").make(registry.sweep_values(name, opts), cfg)
 
 
 def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):

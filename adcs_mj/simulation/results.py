@@ -21,11 +21,11 @@ import numpy as np
 from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.jsonio import to_jsonable
 from adcs_mj.provenance import package_versions
-from adcs_mj.simulation.scenarios import Scenario
+from adcs_mj.simulation.scenarios import ARRIVAL_BAND_TRACKS, Scenario
 
 __all__ = ["SimulationResult", "compute_metrics", "steady_amplitude", "atomic_write"]
 
-ARRIVAL_BAND_TRACKS = 0.5
+__all__ += ["ARRIVAL_BAND_TRACKS"]  # defined with the seek, kept importable here
 
 
 def steady_amplitude(t_s: np.ndarray, x: np.ndarray, freq_hz: float) -> float:
@@ -51,18 +51,32 @@ def steady_amplitude(t_s: np.ndarray, x: np.ndarray, freq_hz: float) -> float:
     return float(np.hypot(coef[0], coef[1]))
 
 
-def _first_time(t_ms: np.ndarray, mask: np.ndarray) -> float | None:
-    idx = np.flatnonzero(mask)
-    return float(t_ms[idx[0]]) if idx.size else None
+def _scenario_metrics(scenario: Scenario) -> list:
+    """The :class:`~adcs_mj.simulation.registry.Metric` s of the scenario's registered
+    parts (``seek+vibration``: the seek's and the vibration's), in order; for a
+    scenario built by hand under another name, every registered scenario's (each
+    reports only what the scenario's data call for)."""
+    from adcs_mj.simulation import registry
+
+    known = registry.names()
+    parts = scenario.name.split("+")
+    defs = ([registry.get(p) for p in parts] if all(p in known for p in parts)
+            else registry.all_defs())
+    out = []
+    for d in defs:
+        out += [m for m in d.metrics if m not in out]
+    return out
 
 
 def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[str, Any]:
-    """Metrics of ``spec/interface.md`` from the recorded signals.
+    """The metrics of a run: the common ones, then the scenario's own.
 
-    Periodic scenarios (``steady_from_s`` set) measure peak and RMS over the steady
-    part; seeks add ``arrival_ms`` (first time within 0.5 track of the target),
-    ``settle_ms`` (time after which ``|PES|`` stays inside the settle band until the
-    end; ``None`` if it never settles) and the peak error after arrival.
+    Every run reports ``pes_peak_tracks`` and ``pes_rms_tracks`` (over the steady part
+    when ``steady_from_s`` is set), ``hda_theta_peak_rad`` and ``current_peak_a``. Each
+    scenario adds what its registry entry lists
+    (:attr:`~adcs_mj.simulation.registry.ScenarioDef.metrics`): seeks ``arrival_ms``,
+    ``settle_ms`` and ``pes_peak_after_arrival_tracks``; a vibration
+    ``pes_amplitude_tracks``; the wind-up ``hda_theta_residual_peak_rad``.
     """
     t = signals["time_s"]
     pes = signals["pes_tracks"]
@@ -76,30 +90,8 @@ def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[
         "hda_theta_peak_rad": float(np.max(np.abs(signals["hda_theta_rad"]))),
         "current_peak_a": float(np.max(np.abs(signals["current_a"]))),
     }
-    t_ms = t * 1e3
-    if scenario.target_tracks:
-        arrived = np.abs(pes) <= ARRIVAL_BAND_TRACKS
-        out["arrival_ms"] = _first_time(t_ms, arrived)
-        outside = np.flatnonzero(np.abs(pes) >= scenario.settle_tracks)
-        if outside.size == 0:
-            out["settle_ms"] = 0.0
-        elif outside[-1] + 1 < len(t):
-            out["settle_ms"] = float(t_ms[outside[-1] + 1])
-        else:
-            out["settle_ms"] = None  # still outside the band at the end of the run
-        if out["arrival_ms"] is not None:
-            after = t_ms >= out["arrival_ms"]
-            out["pes_peak_after_arrival_tracks"] = float(np.max(np.abs(pes[after])))
-        else:
-            out["pes_peak_after_arrival_tracks"] = None
-    freqs = [m.freq_hz for m in scenario.frame_motion if hasattr(m, "freq_hz")]
-    if len(freqs) == 1 and scenario.steady_from_s is not None and not scenario.target_tracks:
-        out["pes_amplitude_tracks"] = steady_amplitude(t[window], pes[window], freqs[0])
-    if scenario.open_loop is not None:
-        end = scenario.open_loop.start_s + scenario.open_loop.seek_s
-        late = t >= end
-        out["hda_theta_residual_peak_rad"] = (
-            float(np.max(np.abs(signals["hda_theta_rad"][late]))) if late.any() else None)
+    for metric in _scenario_metrics(scenario):
+        out.update(metric.fn(signals, scenario, window))
     return out
 
 

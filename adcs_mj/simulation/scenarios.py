@@ -17,6 +17,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from adcs_mj.errors import ScenarioError
+from adcs_mj.simulation.registry import Metric, Option, ScenarioDef, register, with_default
 
 __all__ = [
     "AXES",
@@ -41,31 +42,13 @@ __all__ = [
 #: The three planar axes, in the order of every (x, y, theta) array.
 AXES = ("x", "y", "theta")
 STANDARD_GRAVITY_M_S2 = 9.80665
-#: Default contact time of a hammer tap on the HDA (``--contact-ms``), ms: a hard-tipped
+#: Default contact time of a hammer tap on the HDA (``contact_ms``; the command line's
+#: ``--contact-ms``), ms, in the library and on the command line alike: a hard-tipped
 #: impact hammer on the aluminium casting (~0.2-1 ms); 0 is the ideal impulse.
 HAMMER_CONTACT_MS = 0.5
 #: A finite contact must span at least this many servo periods (else it is no pulse the
 #: zero-order hold can resolve: use the ideal impulse, contact 0).
 MIN_CONTACT_SAMPLES = 2
-
-
-def _axis_index(axis: str, option: str = "--axis") -> int:
-    if axis not in AXES:
-        raise ScenarioError(option, axis, f"one of {list(AXES)}")
-    return AXES.index(axis)
-
-
-def _positive(option: str, value: float, what: str = "a finite number > 0") -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value <= 0:
-        raise ScenarioError(option, value, what)
-    return float(value)
-
-
-def _finite(option: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ScenarioError(option, value, "a finite number")
-    return float(value)
 
 
 def _accel_si(axis: str, amp: float) -> float:
@@ -222,7 +205,7 @@ def half_sine_pulse_samples(impulse: float, contact_s: float, period_s: float) -
     Raises
     ------
     ScenarioError
-        Naming ``--contact-ms`` if the contact is shorter than two servo periods.
+        Naming ``contact_ms`` if the contact is shorter than two servo periods.
 
     Examples
     --------
@@ -234,7 +217,7 @@ def half_sine_pulse_samples(impulse: float, contact_s: float, period_s: float) -
     floor_s = MIN_CONTACT_SAMPLES * T
     if not math.isfinite(tc) or tc < floor_s * (1.0 - 1e-9):
         raise ScenarioError(
-            "--contact-ms", float(f"{tc * 1e3:.12g}"),
+            "contact_ms", float(f"{tc * 1e3:.12g}"),
             f"0 (the ideal impulse) or a contact of at least {MIN_CONTACT_SAMPLES} servo "
             f"periods: >= {floor_s * 1e3:g} ms at {1.0 / T:g} Hz")
     m = int(math.ceil(tc / T - 1e-9))
@@ -311,13 +294,12 @@ class Scenario:
     options: dict = field(default_factory=dict)
 
     def __post_init__(self):
-        _positive("--duration", self.duration_s, "a simulated time > 0 s")
-        if self.frame not in ("rigid", "mounted"):
-            raise ScenarioError("--frame", self.frame, "one of ['rigid', 'mounted']")
+        DURATION.validate(self.duration_s)
+        FRAME.validate(self.frame)
         if self.frame_motion and self.frame == "rigid":
-            raise ScenarioError("--frame", self.frame,
+            raise ScenarioError("frame", self.frame,
                                 "'mounted' when the frame moves (vibration or shock)")
-        _positive("--settle-tracks", self.settle_tracks)
+        SETTLE_TRACKS.validate(self.settle_tracks)
 
     def with_duration(self, duration_s: float) -> Scenario:
         """The same scenario over another simulated time."""
@@ -330,6 +312,87 @@ def frame_acceleration(scenario: Scenario, t_s: np.ndarray) -> np.ndarray:
     for motion in scenario.frame_motion:
         out += motion.accel(t_s)
     return out
+
+
+def check_for_drive(scenario: Scenario, cfg) -> Scenario:
+    """Check what a scenario asks of a particular drive, before any work.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    cfg : DriveConfig
+        The drive (its servo sample rate decides the limits).
+
+    Returns
+    -------
+    Scenario
+        ``scenario``, unchanged.
+
+    Raises
+    ------
+    ScenarioError
+        ``freq_hz`` for a frame sine at or above the servo's Nyquist frequency (it
+        would alias, and the servo could not see it); ``contact_ms`` for a hammer
+        contact shorter than :data:`MIN_CONTACT_SAMPLES` servo periods.
+    """
+    nyquist = 0.5 * cfg.servo.sample_rate_hz
+    for m in scenario.frame_motion:
+        if isinstance(m, FrameSine) and m.freq_hz >= nyquist:
+            raise ScenarioError("freq_hz", m.freq_hz, f"a frequency below {nyquist:g} Hz "
+                                "(the servo's Nyquist frequency)")
+    for imp in scenario.impulses:
+        if imp.contact_s:
+            imp.force_samples(cfg.servo.sample_period_s)
+    return scenario
+
+
+# ---------------------------------------------------------------------- the option schema
+# Shared by several scenarios; each factory checks its arguments with these, so the
+# library, the command line and sweeps allow exactly the same values.
+DURATION = Option("duration", float, None, param="duration_s", unit="s", low=0.0,
+                  allowed="a simulated time > 0 s", metavar="S", leading=True,
+                  help="simulated time, s")
+FRAME = Option("frame", str, "rigid", choices=("rigid", "mounted"),
+               help="frame bolted to a plate (rigid) or on the shaker table's joints")
+SETTLE_TRACKS = Option("settle_tracks", float, 0.1, unit="tracks", low=0.0,
+                       allowed="a finite number > 0", metavar="TRACKS", leading=True,
+                       help="settle band for settle_ms, tracks")
+AXIS = Option("axis", str, "x", choices=AXES,
+              help="axis of the frame acceleration")
+FRAME_AMP_HELP = "g for x/y, rad/s^2 for theta"
+
+
+def _accel_axis(axis: str) -> str:
+    return AXIS.validate(axis)
+
+
+# ---------------------------------------------------------------------------------- seek
+TRACKS = Option("tracks", float, 1300.0, unit="tracks", nonzero=True,
+                allowed="a non-zero number of tracks", metavar="N",
+                help="seek length, tracks (the sign gives the direction)")
+
+
+def parse_vibration(text: str) -> tuple[str, float, float]:
+    """Parse ``"AXIS,HZ,AMP"`` (the command line's ``seek --vibration``)."""
+    import argparse
+
+    parts = text.split(",")
+    try:
+        if len(parts) != 3:
+            raise ValueError
+        axis, freq, amp = parts[0].strip(), float(parts[1]), float(parts[2])
+    except (ValueError, IndexError):
+        raise argparse.ArgumentTypeError(
+            f"--vibration = {text!r} is not allowed: expected AXIS,HZ,AMP, e.g. x,80,0.5"
+        ) from None
+    return axis, freq, amp
+
+
+SEEK_VIBRATION = Option(
+    "vibration", parse_vibration, None, metavar="AXIS,HZ,AMP", sweep=False,
+    default_text="none",
+    help="seek during a sinusoidal frame vibration (amp in g, or rad/s^2 for theta), "
+         "e.g. x,80,0.5; the frame is then mounted")
 
 
 def _seek_time_estimate_s(tracks: float) -> float:
@@ -351,14 +414,66 @@ def seek(tracks: float, *, frame: str = "rigid", duration_s: float | None = None
     settle_tracks : float
         Settle band, tracks.
     """
-    tracks = _finite("--tracks", tracks)
-    if tracks == 0:
-        raise ScenarioError("--tracks", tracks, "a non-zero number of tracks")
+    tracks = TRACKS.validate(tracks)
     if duration_s is None:
         duration_s = _seek_time_estimate_s(tracks) + 0.030
     return Scenario("seek", duration_s, frame=frame, target_tracks=tracks,
                     settle_tracks=settle_tracks,
                     options={"tracks": tracks, "frame": frame})
+
+
+def _seek_metrics(signals: dict, scenario: Scenario, window) -> dict:
+    """``arrival_ms`` (first time within :data:`ARRIVAL_BAND_TRACKS` of the target),
+    ``settle_ms`` (time after which ``|PES|`` stays inside the settle band until the
+    end; ``None`` if it never settles) and the peak error after arrival."""
+    if not scenario.target_tracks:
+        return {}
+    t_ms = signals["time_s"] * 1e3
+    pes = signals["pes_tracks"]
+    out = {}
+    arrived = np.flatnonzero(np.abs(pes) <= ARRIVAL_BAND_TRACKS)
+    out["arrival_ms"] = float(t_ms[arrived[0]]) if arrived.size else None
+    outside = np.flatnonzero(np.abs(pes) >= scenario.settle_tracks)
+    if outside.size == 0:
+        out["settle_ms"] = 0.0
+    elif outside[-1] + 1 < len(t_ms):
+        out["settle_ms"] = float(t_ms[outside[-1] + 1])
+    else:
+        out["settle_ms"] = None  # still outside the band at the end of the run
+    if out["arrival_ms"] is not None:
+        after = t_ms >= out["arrival_ms"]
+        out["pes_peak_after_arrival_tracks"] = float(np.max(np.abs(pes[after])))
+    else:
+        out["pes_peak_after_arrival_tracks"] = None
+    return out
+
+
+#: A seek has arrived once ``|PES|`` is within this many tracks of the target.
+ARRIVAL_BAND_TRACKS = 0.5
+SEEK_METRICS = Metric(("arrival_ms", "settle_ms", "pes_peak_after_arrival_tracks"),
+                      _seek_metrics)
+
+
+def _build_seek(o: dict, cfg) -> Scenario:
+    scn = seek(o["tracks"], frame=o["frame"], duration_s=o["duration"],
+               settle_tracks=o["settle_tracks"])
+    if o["vibration"] is None:
+        return scn
+    axis, freq, amp = o["vibration"]
+    try:
+        vib = vibration(axis, freq, amp, duration_s=scn.duration_s,
+                        max_freq_hz=None if cfg is None else 0.5 * cfg.servo.sample_rate_hz)
+    except ScenarioError as exc:  # name the option the values came in
+        raise ScenarioError("vibration", f"{axis},{freq:g},{amp:g}",
+                            f"AXIS,HZ,AMP with {exc.option} {exc.allowed}") from None
+    # the seek's metrics (arrival, settle) stay those of the whole run
+    return replace(compose(scn, vib), steady_from_s=None)
+
+
+# ----------------------------------------------------------------------------- vibration
+FREQ = Option("freq", float, 80.0, param="freq_hz", unit="Hz", low=0.0,
+              allowed="a frequency > 0 Hz", metavar="HZ", help="frequency, Hz")
+VIB_AMP = Option("amp", float, 0.5, metavar="A", help=f"amplitude: {FRAME_AMP_HELP}")
 
 
 def vibration(axis: str, freq_hz: float, amp: float, *, duration_s: float | None = None,
@@ -369,19 +484,20 @@ def vibration(axis: str, freq_hz: float, amp: float, *, duration_s: float | None
     ----------
     axis : {"x", "y", "theta"}
     freq_hz : float
-        Frequency, Hz (below ``max_freq_hz``, normally the servo's Nyquist rate).
+        Frequency, Hz (below ``max_freq_hz``, normally the servo's Nyquist rate; a run
+        also checks it against its drive's, :func:`check_for_drive`).
     amp : float
         Amplitude, g for x/y, rad/s^2 for theta.
     duration_s : float, optional
         Default 0.3 s: 0.15 s of start-up transient (the 35 Hz mount mode decays
         by e^-6.6) and at least 0.15 s of steady state for the metrics.
     """
-    _axis_index(axis)
-    freq_hz = _positive("--freq", freq_hz, "a frequency > 0 Hz")
+    axis = _accel_axis(axis)
+    freq_hz = FREQ.validate(freq_hz)
     if max_freq_hz is not None and freq_hz >= max_freq_hz:
-        raise ScenarioError("--freq", freq_hz, f"a frequency below {max_freq_hz:g} Hz "
+        raise ScenarioError("freq_hz", freq_hz, f"a frequency below {max_freq_hz:g} Hz "
                             "(the servo's Nyquist frequency)")
-    amp = _finite("--amp", amp)
+    amp = VIB_AMP.validate(amp)
     settle = 0.15
     if duration_s is None:
         duration_s = settle + max(0.15, 10.0 / freq_hz)
@@ -390,6 +506,28 @@ def vibration(axis: str, freq_hz: float, amp: float, *, duration_s: float | None
                     frame_motion=(FrameSine(axis, freq_hz, _accel_si(axis, amp)),),
                     steady_from_s=steady,
                     options={"axis": axis, "freq_hz": freq_hz, "amp": amp})
+
+
+def _steady_amplitude_metric(signals: dict, scenario: Scenario, window) -> dict:
+    """``pes_amplitude_tracks``: the steady track error's component at the one drive
+    frequency (least squares), for track following under one sine only."""
+    from adcs_mj.simulation.results import steady_amplitude
+
+    freqs = [m.freq_hz for m in scenario.frame_motion if isinstance(m, FrameSine)]
+    if len(freqs) != 1 or scenario.steady_from_s is None or scenario.target_tracks:
+        return {}
+    t = signals["time_s"]
+    return {"pes_amplitude_tracks": steady_amplitude(t[window], signals["pes_tracks"][window],
+                                                     freqs[0])}
+
+
+STEADY_AMPLITUDE = Metric(("pes_amplitude_tracks",), _steady_amplitude_metric)
+
+
+# --------------------------------------------------------------------------------- shock
+SHOCK_AMP = Option("amp", float, 5.0, metavar="A", help=f"peak: {FRAME_AMP_HELP}")
+PULSE_MS = Option("duration_ms", float, 2.0, unit="ms", low=0.0,
+                  allowed="a pulse length > 0 ms", metavar="T", help="pulse length, ms")
 
 
 def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None = None,
@@ -406,9 +544,9 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
     duration_s : float, optional
         Default: the pulse plus 0.1 s of ring-down.
     """
-    _axis_index(axis)
-    amp = _finite("--amp", amp)
-    pulse_s = _positive("--duration-ms", duration_ms, "a pulse length > 0 ms") * 1e-3
+    axis = _accel_axis(axis)
+    amp = SHOCK_AMP.validate(amp)
+    pulse_s = PULSE_MS.validate(duration_ms) * 1e-3
     if duration_s is None:
         duration_s = start_s + pulse_s + 0.1
     return Scenario("shock", duration_s, frame="mounted",
@@ -416,9 +554,26 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
                     options={"axis": axis, "amp": amp, "duration_ms": duration_ms})
 
 
+# ------------------------------------------------------------------------------- impulse
+IMPULSE_AXIS = with_default(AXIS, "theta", help="axis of the hammer impulse")
+IMPULSE_AMP = Option("amp", float, 1e-4, metavar="J",
+                     help="impulse: N s for x/y, N m s for theta")
+AT = Option("at", "point", (0.0, 0.0), param="at_m", unit="m",
+            help="point of application on the HDA, m from the mount centre")
+TAP_TIME = Option("time", float, 0.002, param="time_s", unit="s", low=0.0, low_open=False,
+                  allowed="a time >= 0 s", metavar="S",
+                  help="when the tap starts, s (rounded to the next servo sample)")
+CONTACT_MS = Option(
+    "contact_ms", float, HAMMER_CONTACT_MS, unit="ms", low=0.0, low_open=False,
+    allowed="0 (the ideal impulse) or a contact time > 0 ms", metavar="T",
+    help="hammer contact time, ms: a half-sine force pulse of that length (a hard-tipped "
+         "hammer on the aluminium casting; at least 2 servo periods); 0 = the ideal "
+         "impulse, a velocity jump the accelerometers never see")
+
+
 def impulse(axis: str, amp: float, *, at_m: tuple[float, float] = (0.0, 0.0),
             time_s: float = 0.002, duration_s: float = 0.1, frame: str = "rigid",
-            contact_ms: float = 0.0) -> Scenario:
+            contact_ms: float = HAMMER_CONTACT_MS) -> Scenario:
     """A hammer tap on the HDA while the servo follows track 0.
 
     Parameters
@@ -434,21 +589,28 @@ def impulse(axis: str, amp: float, *, at_m: tuple[float, float] = (0.0, 0.0),
         Simulated time, s.
     frame : {"rigid", "mounted"}
     contact_ms : float
-        Hammer contact time, ms: 0 (default here) is the ideal impulse; the command line
-        defaults to :data:`HAMMER_CONTACT_MS`. A finite contact must last at least
-        :data:`MIN_CONTACT_SAMPLES` servo periods (checked when the run is set up).
+        Hammer contact time, ms: :data:`HAMMER_CONTACT_MS` by default, as on the
+        command line; 0 is the ideal impulse. A finite contact must last at least
+        :data:`MIN_CONTACT_SAMPLES` servo periods (checked against the drive by
+        :func:`check_for_drive` and when the run is set up).
     """
-    _axis_index(axis)
-    amp = _finite("--amp", amp)
-    at_m = (_finite("--at", at_m[0]), _finite("--at", at_m[1]))
-    contact_ms = _finite("--contact-ms", contact_ms)
-    if contact_ms < 0:
-        raise ScenarioError("--contact-ms", contact_ms,
-                            "0 (the ideal impulse) or a contact time > 0 ms")
+    axis = IMPULSE_AXIS.validate(axis)
+    amp = IMPULSE_AMP.validate(amp)
+    at_m = AT.validate(at_m)
+    time_s = TAP_TIME.validate(time_s)
+    contact_ms = CONTACT_MS.validate(contact_ms)
     return Scenario("impulse", duration_s, frame=frame,
                     impulses=(HDAImpulse(axis, amp, at_m, time_s, contact_ms * 1e-3),),
                     options={"axis": axis, "amp": amp, "at_m": list(at_m),
                              "contact_ms": contact_ms})
+
+
+# -------------------------------------------------------------------------------- windup
+SEEK_MS = Option("seek_ms", float, 14.0, unit="ms", low=0.0, allowed="a seek time > 0 ms",
+                 metavar="T", help="seek time, ms")
+WINDUP_AMP = Option("amp", float, 1.0, param="amp_a", unit="A", low=0.0,
+                    allowed="a current amplitude > 0 A", metavar="A",
+                    help="current amplitude, A")
 
 
 def windup(seek_ms: float = 14.0, *, amp_a: float = 1.0, duration_s: float | None = None,
@@ -464,13 +626,27 @@ def windup(seek_ms: float = 14.0, *, amp_a: float = 1.0, duration_s: float | Non
     duration_s : float, optional
         Default: the seek plus 60 ms to watch the HDA ring.
     """
-    seek_s = _positive("--seek-ms", seek_ms, "a seek time > 0 ms") * 1e-3
-    amp_a = _positive("--amp", amp_a, "a current amplitude > 0 A")
+    seek_s = SEEK_MS.validate(seek_ms) * 1e-3
+    amp_a = WINDUP_AMP.validate(amp_a)
     if duration_s is None:
         duration_s = start_s + seek_s + 0.06
     return Scenario("windup", duration_s, frame="rigid",
                     open_loop=BangBangCurrent(amp_a, seek_s, start_s),
                     options={"seek_ms": seek_ms, "amp_a": amp_a})
+
+
+def _residual_metric(signals: dict, scenario: Scenario, window) -> dict:
+    """``hda_theta_residual_peak_rad``: the HDA's ringing after the open-loop current."""
+    if scenario.open_loop is None:
+        return {}
+    end = scenario.open_loop.start_s + scenario.open_loop.seek_s
+    late = signals["time_s"] >= end
+    theta = signals["hda_theta_rad"]
+    return {"hda_theta_residual_peak_rad":
+            float(np.max(np.abs(theta[late]))) if late.any() else None}
+
+
+RESIDUAL = Metric(("hda_theta_residual_peak_rad",), _residual_metric)
 
 
 def compose(*scenarios: Scenario, duration_s: float | None = None) -> Scenario:
@@ -504,3 +680,48 @@ def compose(*scenarios: Scenario, duration_s: float | None = None) -> Scenario:
         steady_from_s=max(steady) if steady else None,
         options=options,
     )
+
+
+# --------------------------------------------------------------------------- registration
+# The order here is the order of --help and of the sweep's scenario list.
+def _nyquist(cfg) -> float | None:
+    return None if cfg is None else 0.5 * cfg.servo.sample_rate_hz
+
+
+register(ScenarioDef(
+    "vibration", "sinusoidal frame acceleration (steady-state metrics)",
+    options=(AXIS, FREQ, VIB_AMP, replace(
+        DURATION, default_text="0.15 s of transient + max(0.15 s, 10 periods)")),
+    build=lambda o, cfg: vibration(o["axis"], o["freq"], o["amp"], duration_s=o["duration"],
+                                   max_freq_hz=_nyquist(cfg)),
+    metrics=(STEADY_AMPLITUDE,), sweep_metric="pes_amplitude_tracks"))
+
+register(ScenarioDef(
+    "seek", "servo seek from rest on track 0",
+    options=(TRACKS, FRAME, replace(DURATION, default_text="the seek time + 30 ms"),
+             SETTLE_TRACKS, SEEK_VIBRATION),
+    build=_build_seek,
+    # the post-arrival RMS is the sweep's own measure (adcs_mj.scale.sweep)
+    metrics=(SEEK_METRICS,), sweep_metric="pes_rms_post_arrival_tracks"))
+
+register(ScenarioDef(
+    "shock", "half-sine frame acceleration pulse",
+    options=(AXIS, SHOCK_AMP, PULSE_MS,
+             replace(DURATION, default_text="the pulse + 0.1 s of ring-down")),
+    build=lambda o, cfg: shock(o["axis"], o["amp"], o["duration_ms"], duration_s=o["duration"]),
+    sweep_metric="pes_peak_tracks"))
+
+register(ScenarioDef(
+    "impulse", "hammer impulse on the HDA",
+    options=(IMPULSE_AXIS, IMPULSE_AMP, AT, TAP_TIME, with_default(DURATION, 0.1),
+             FRAME, CONTACT_MS),
+    build=lambda o, cfg: impulse(o["axis"], o["amp"], at_m=o["at"], time_s=o["time"],
+                                 duration_s=o["duration"], frame=o["frame"],
+                                 contact_ms=o["contact_ms"]),
+    sweep_metric="pes_peak_tracks"))
+
+register(ScenarioDef(
+    "windup", "open-loop idealised bang-bang seek current",
+    options=(SEEK_MS, WINDUP_AMP, replace(DURATION, default_text="the seek + 60 ms")),
+    build=lambda o, cfg: windup(o["seek_ms"], amp_a=o["amp"], duration_s=o["duration"]),
+    closed_loop=False, metrics=(RESIDUAL,)))
