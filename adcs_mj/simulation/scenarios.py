@@ -362,10 +362,6 @@ AXIS = Option("axis", str, "x", choices=AXES,
 FRAME_AMP_HELP = "g for x/y, rad/s^2 for theta"
 
 
-def _accel_axis(axis: str) -> str:
-    return AXIS.validate(axis)
-
-
 # ---------------------------------------------------------------------------------- seek
 TRACKS = Option("tracks", float, 1300.0, unit="tracks", nonzero=True,
                 allowed="a non-zero number of tracks", metavar="N",
@@ -492,7 +488,7 @@ def vibration(axis: str, freq_hz: float, amp: float, *, duration_s: float | None
         Default 0.3 s: 0.15 s of start-up transient (the 35 Hz mount mode decays
         by e^-6.6) and at least 0.15 s of steady state for the metrics.
     """
-    axis = _accel_axis(axis)
+    axis = AXIS.validate(axis)
     freq_hz = FREQ.validate(freq_hz)
     if max_freq_hz is not None and freq_hz >= max_freq_hz:
         raise ScenarioError("freq_hz", freq_hz, f"a frequency below {max_freq_hz:g} Hz "
@@ -544,7 +540,7 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
     duration_s : float, optional
         Default: the pulse plus 0.1 s of ring-down.
     """
-    axis = _accel_axis(axis)
+    axis = AXIS.validate(axis)
     amp = SHOCK_AMP.validate(amp)
     pulse_s = PULSE_MS.validate(duration_ms) * 1e-3
     if duration_s is None:
