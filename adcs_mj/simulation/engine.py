@@ -49,7 +49,7 @@ from adcs_mj.physics.plant import DrivePlant, hammer_direction
 from adcs_mj.physics.sensors import AccelerometerChannel, angular_acceleration, delay_split
 from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import SimulationResult, compute_metrics
-from adcs_mj.simulation.scenarios import Scenario, frame_acceleration
+from adcs_mj.simulation.scenarios import Scenario, check_for_drive, frame_acceleration
 
 __all__ = [
     "World",
@@ -319,7 +319,7 @@ def prepare(index: int, world: World, plants: _PlantCache) -> _Prepared:
     that makes a sine a pure sinusoid; ``mj_forward`` makes the readings valid at t = 0.
     """
     cfg = run_config(world.cfg, world.scenario)
-    scn = world.scenario
+    scn = check_for_drive(world.scenario, cfg)  # what the CLI checks, the library checks
     gain = resolve_gain(cfg, world.gain)
     filt = cfg.sensor.filter if world.filter is None else world.filter
     n = sample_count(cfg, scn)

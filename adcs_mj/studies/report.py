@@ -153,7 +153,8 @@ def _stability_probe(ctx: _Context, gain: float, filter: str) -> dict:
     from adcs_mj.errors import SimulationDiverged
     from adcs_mj.simulation import scenarios
 
-    scn = scenarios.impulse("theta", HAMMER_IMPULSE_N_M_S, duration_s=0.15)
+    scn = scenarios.impulse("theta", HAMMER_IMPULSE_N_M_S, duration_s=0.15,
+                              contact_ms=0.0)  # ideal: the probe must not saturate
     out = {"gain": gain, "filter": filter, "growth": None, "diverged_at_s": None}
     try:
         res = ctx.sim(("probe",), scn, gain=gain, filter=filter)
