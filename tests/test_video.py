@@ -309,3 +309,66 @@ def test_cli_render_vibration_in_process(tmp_path, capsys):
     # 50 ms (last sample 49.95 ms) at real time and 60 fps: t = 0, 1/60 s, 2/60 s
     assert frames.shape == (3, 150, 160, 3) and fps == 60.0
     assert rec["frames"] == 3 and rec["compare"] is False and len(rec["runs"]) == 1
+
+
+# --------------------------------------------------------------- media round trip, interrupts
+def test_mediapy_reads_the_videos_back(tmp_path, seeks):
+    """What a notebook user calls: ``mediapy.read_video`` on a rendered clip.
+
+    mediapy 1.2 passes ``-vsync`` to ffmpeg, which the ffmpeg 9 of imageio-ffmpeg 0.8
+    rejects ("Unable to parse video header"); pyproject.toml bounds imageio-ffmpeg below
+    0.8. Rendering points mediapy at the ffmpeg it encoded with.
+    """
+    import mediapy
+
+    out = render_result(seeks[0], tmp_path / "clip.mp4", slowmo=10, fps=30, duration_s=0.03,
+                        quiet=True, **SMALL)
+    video_ = mediapy.read_video(out)
+    ours, fps = read_video(out)
+    assert video_.shape == (10, 240, 320, 3) and video_.dtype == np.uint8
+    assert video_.metadata.fps == fps == 30.0
+    np.testing.assert_array_equal(np.asarray(video_), ours, err_msg="the same decoded frames")
+
+
+def test_mediapy_reads_the_videos_in_a_fresh_process(tmp_path, seeks):
+    """With the ffmpeg imageio-ffmpeg ships, set as mediapy's documentation says."""
+    out = render_result(seeks[0], tmp_path / "clip.mp4", slowmo=10, fps=30, duration_s=0.02,
+                        quiet=True, **SMALL)
+    code = ("import sys, shutil, mediapy, imageio_ffmpeg\n"
+            "if shutil.which('ffmpeg') is None:\n"
+            "    mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())\n"
+            "v = mediapy.read_video(sys.argv[1])\n"
+            "print(v.shape, v.metadata.fps)\n")
+    proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["(7,", "240,", "320,", "3)", "30.0"]
+
+
+def test_ctrl_c_during_render_exits_130_with_one_line_and_no_file(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "w.mp4"
+    # a terminal's Ctrl-C: SIGINT to the whole foreground process group
+    proc = subprocess.Popen([ADCS_MJ, "render", "windup", "--width", "320", "--height", "240",
+                             "--out", str(out)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        lines = []
+        for line in proc.stderr:  # wait until frames are being encoded
+            lines.append(line)
+            if line.startswith("[render]"):
+                break
+        time.sleep(1.0)
+        os.killpg(proc.pid, signal.SIGINT)
+        _, rest = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    err = "".join(lines) + rest
+    assert proc.returncode == 130, err
+    messages = [ln for ln in err.splitlines() if not ln.startswith("[")]
+    assert messages == ["adcs-mj render: interrupted"], err
+    assert list(tmp_path.iterdir()) == [], "no partial video, temporary file or sidecar"

@@ -276,8 +276,9 @@ def video_plan(results: Sequence[SimulationResult], *, exaggerate: float | None 
 def read_video(path) -> tuple[np.ndarray, float]:
     """Decode a video into RGB frames (n, height, width, 3), uint8, and its frame rate.
 
-    Uses imageio-ffmpeg's reader: ``mediapy.read_video`` 1.2 passes ``-vsync``, which the
-    ffmpeg 9 that imageio-ffmpeg 0.8 ships no longer accepts.
+    Uses imageio-ffmpeg's reader, which works with any ffmpeg. ``mediapy.read_video``
+    reads the videos too (it passes ``-vsync``, which the ffmpeg 9 of imageio-ffmpeg 0.8
+    rejects, hence the bound ``imageio-ffmpeg<0.8``).
     """
     import imageio_ffmpeg
 
@@ -452,6 +453,10 @@ class _Strip:
         return img
 
 
+# Half-width of a mark's bar per the radius it is drawn with (see _Scene3D._segment).
+_MARK_WIDTH = 0.8
+
+
 class _Scene3D:
     """One model, two renderers (the drive, and an inset at the heads), extra marks.
 
@@ -593,13 +598,31 @@ class _Scene3D:
         self.inset_half_m = 0.012
 
     def _segment(self, scn, p0, p1, radius, rgba) -> None:
+        """A mark from ``p0`` to ``p1``: a square bar, ``1.6 radius`` wide, ends overlapping.
+
+        A box has 12 triangles; the capsule drawn here before had about two thousand
+        (two hemispheres at the model's 28 slices), in each of the three passes of a
+        shadowed render, and the marks cost more than the drive. The bars are 1-3 pixels
+        wide on screen, where the capsule's lit core is what one sees: 0.8 of its
+        diameter, which this width matches (mean pixel change 0.4 of 255).
+        """
         mj = self.mj
         if scn.ngeom >= scn.maxgeom:
             return
-        g = scn.geoms[scn.ngeom]
-        mj.mjv_initGeom(g, mj.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3),
-                        np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
-        mj.mjv_connector(g, mj.mjtGeom.mjGEOM_CAPSULE, radius, p0, p1)
+        p0, p1 = np.asarray(p0, dtype=float), np.asarray(p1, dtype=float)
+        axis = p1 - p0
+        length = float(np.linalg.norm(axis))
+        if length == 0.0:
+            return
+        z = axis / length
+        x = np.cross((0.0, 0.0, 1.0), z)  # a horizontal side, so the top face looks up
+        nx = float(np.linalg.norm(x))
+        x = x / nx if nx > 1e-9 else np.array([1.0, 0.0, 0.0])
+        half = _MARK_WIDTH * radius
+        mj.mjv_initGeom(scn.geoms[scn.ngeom], mj.mjtGeom.mjGEOM_BOX,
+                        np.array([half, half, 0.5 * length + half]), 0.5 * (p0 + p1),
+                        np.column_stack([x, np.cross(z, x), z]).ravel(),
+                        np.asarray(rgba, dtype=np.float32))
         scn.ngeom += 1
 
     def _sphere(self, scn, pos, radius, rgba) -> None:
@@ -677,16 +700,90 @@ def _default_permissions(path) -> None:
     os.chmod(path, 0o666 & ~mask)
 
 
-def _ensure_ffmpeg() -> None:
-    """Point mediapy at imageio-ffmpeg's binary when no ``ffmpeg`` is on the PATH."""
+def _ensure_ffmpeg() -> str:
+    """The ffmpeg videos are encoded with: ``ffmpeg`` on the PATH, else imageio-ffmpeg's.
+
+    mediapy is pointed at the same binary, so ``mediapy.read_video`` reads the videos in
+    this process without an ``ffmpeg`` on the PATH.
+    """
     import shutil
 
     import mediapy
 
-    if shutil.which("ffmpeg") is None:
+    exe = shutil.which("ffmpeg")
+    if exe is None:
         import imageio_ffmpeg
 
-        mediapy.set_ffmpeg(imageio_ffmpeg.get_ffmpeg_exe())
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        mediapy.set_ffmpeg(exe)
+    return exe
+
+
+class _Encoder:
+    """RGB frames piped to ffmpeg: H.264 (libx264, yuv420p, CRF 20) in an MP4.
+
+    The same ffmpeg arguments as ``mediapy.VideoWriter(codec="libx264",
+    encoded_format="yuv420p", crf=20)``, which wrote the videos before, with two
+    differences that make an interrupt clean: ffmpeg runs in its own session, so a
+    Ctrl-C in the terminal reaches only Python (which then stops ffmpeg, and the
+    caller's :func:`atomic_write` removes the partial file) instead of killing ffmpeg
+    under a writer that then raises a second error; and a failure of ffmpeg is one
+    ``RuntimeError`` with ffmpeg's last line.
+    """
+
+    def __init__(self, path, width: int, height: int, fps: float):
+        import subprocess
+        import tempfile
+
+        self.path = str(path)
+        self._log = tempfile.TemporaryFile()
+        cmd = [_ensure_ffmpeg(), "-v", "error", "-nostdin", "-f", "rawvideo",
+               "-vcodec", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{width}x{height}",
+               "-r", f"{fps}", "-i", "-", "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p",
+               "-vb", "0", "-crf", "20", "-f", "mp4", "-y", self.path]
+        self._shape = (height, width, 3)
+        self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                                      stderr=self._log, start_new_session=True)
+
+    def __enter__(self) -> _Encoder:
+        return self
+
+    def add(self, frame: np.ndarray) -> None:
+        """Append one frame, shape (height, width, 3), uint8."""
+        if frame.shape != self._shape or frame.dtype != np.uint8:
+            raise ValueError(f"a frame must be {self._shape} uint8, got {frame.shape} "
+                             f"{frame.dtype}")
+        try:
+            self._proc.stdin.write(memoryview(np.ascontiguousarray(frame)).cast("B"))
+        except BrokenPipeError:
+            self._proc.wait()
+            raise RuntimeError(self._failure()) from None
+
+    def _failure(self) -> str:
+        self._log.seek(0)
+        lines = [ln.strip() for ln in self._log.read().decode("utf-8", "replace").splitlines()
+                 if ln.strip()]
+        why = lines[-1] if lines else f"exit status {self._proc.returncode}"
+        return f"ffmpeg could not write {self.path}: {why}"
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        proc = self._proc
+        try:
+            if exc_type is not None:  # interrupted or failed: stop ffmpeg, say nothing more
+                proc.kill()
+                proc.wait()
+                return
+            try:
+                proc.stdin.close()
+            except BrokenPipeError:
+                pass
+            if proc.wait() != 0:
+                raise RuntimeError(self._failure())
+        finally:
+            if proc.poll() is None:  # an interrupt during the final wait
+                proc.kill()
+                proc.wait()
+            self._log.close()
 
 
 def _check_size(width, height) -> None:
@@ -826,16 +923,11 @@ class _Composer:
                             min_interval_s=3.0)
         progress.log(f"{len(self.t_frames)} frames of {self.width}x{self.height} at "
                      f"{self.fps:g} fps ({self.factors}) -> {out_path}")
-        _ensure_ffmpeg()
 
         def write(tmp):
-            import mediapy
-
-            with mediapy.VideoWriter(tmp, (self.height, self.width), codec="libx264",
-                                     fps=self.fps, encoded_format="yuv420p",
-                                     crf=20) as writer:
+            with _Encoder(tmp, self.width, self.height, self.fps) as encoder:
                 for t in self.t_frames:
-                    writer.add_image(self.frame(float(t)))
+                    encoder.add(self.frame(float(t)))
                     progress.advance()
             _default_permissions(tmp)
 
