@@ -86,3 +86,41 @@ def test_cli_bad_option_exits_2():
     res = subprocess.run([str(SCRIPT), "bench", "--repeats", "0"], capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 2 and "--repeats" in res.stderr and res.stdout == ""
+
+
+def test_render_frame_cost_is_reported_and_adds_up():
+    from adcs_mj.scale.bench import RENDER_KEYS, render_frame_bench
+
+    rec = render_frame_bench(frames=2, width=320, height=240)
+    for key in RENDER_KEYS:
+        assert key in rec, key
+    assert rec["render_error"] is None and rec["render_backend"]
+    assert rec["render_frames"] == 2 and rec["render_size"] == [320, 240]
+    for key in ("render_scene_ms", "render_overlay_ms"):
+        assert np.isfinite(rec[key]) and rec[key] > 0, key
+    assert np.isfinite(rec["render_encode_ms"]) and rec["render_encode_ms"] >= 0
+    assert rec["render_frame_ms"] == (rec["render_scene_ms"] + rec["render_overlay_ms"]
+                                      + rec["render_encode_ms"])
+    assert rec["render_scene_ms"] == statistics.median(rec["render_scene_samples_ms"])
+    assert rec["render_overlay_ms"] == statistics.median(rec["render_overlay_samples_ms"])
+    assert len(rec["render_scene_samples_ms"]) == 2
+
+
+def test_bench_report_carries_the_render_cost():
+    from adcs_mj.scale.bench import RENDER_KEYS
+
+    rec = run_bench(**{**TINY, "repeats": 1, "batched_repeats": 1}, render_frames=2)
+    for key in RENDER_KEYS:
+        assert key in rec, key
+    assert rec["render_frame_ms"] > 0 and rec["render_size"] == [640, 480]
+    off = run_bench(**{**TINY, "repeats": 1, "batched_repeats": 1}, render_frames=0)
+    assert all(off[k] is None for k in RENDER_KEYS if k not in ("render_frames",
+                                                                "render_size"))
+
+
+@pytest.mark.parametrize("frames", [1, -1, 2.5])
+def test_bad_render_frames_are_named(frames):
+    from adcs_mj.scale.bench import render_frame_bench
+
+    with pytest.raises(ScenarioError, match="render_frames"):
+        render_frame_bench(frames=frames)

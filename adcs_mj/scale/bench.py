@@ -28,6 +28,12 @@ Each figure is the median of its repeats; the single-world repeats are interleav
 (raw, controlled, raw, ...) so that other load on the machine hits both alike. Set-up
 (model compilation) is outside every timing.
 
+``render_frame_ms``
+    One frame of the demo's side-by-side wind-up video (640 x 480, the 400-track seek
+    without | with ADCS), from :func:`render_frame_bench`: ``render_scene_ms`` (MuJoCo's
+    3-D views with their insets), ``render_overlay_ms`` (PES strip, labels, compositing)
+    and ``render_encode_ms`` (ffmpeg's libx264 CPU per frame), which it is the sum of.
+
 This is a benchmark, not a test: the machine's load moves the figures by tens of
 percent; the tests check only that the report is complete and self-consistent.
 """
@@ -47,7 +53,7 @@ from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import Simulator, sample_count, set_initial_state
 
-__all__ = ["run_bench", "BENCH_KEYS", "bench_scenario"]
+__all__ = ["run_bench", "BENCH_KEYS", "bench_scenario", "render_frame_bench", "RENDER_KEYS"]
 
 #: Keys every report has (besides the per-repeat lists ``*_samples_us``).
 BENCH_KEYS = ("raw_step_us", "controlled_step_us", "controlled_ratio",
@@ -88,7 +94,7 @@ def _controlled_once(sim: Simulator) -> float:
 
 def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds: int = 256,
               threads: int | None = None, repeats: int = 5, batched_repeats: int = 3,
-              quiet: bool = True) -> dict:
+              quiet: bool = True, render_frames: int = 6) -> dict:
     """Measure the three step costs and their ratios (see the module docstring).
 
     Parameters
@@ -107,12 +113,16 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         Repeats of the batched run (each costs ``worlds`` times a controlled run).
     quiet : bool
         No progress on stderr.
+    render_frames : int
+        Video frames timed by :func:`render_frame_bench` (0: not measured, the
+        :data:`RENDER_KEYS` are ``None``).
 
     Returns
     -------
     dict
         :data:`BENCH_KEYS` plus ``raw_samples_us``, ``controlled_samples_us``,
-        ``batched_samples_us`` (every repeat) and ``physics_steps``.
+        ``batched_samples_us`` (every repeat) and ``physics_steps``; and
+        :data:`RENDER_KEYS` with the other keys of :func:`render_frame_bench`.
     """
     from adcs_mj.physics.plant import DrivePlant
     from adcs_mj.progress import Progress
@@ -185,7 +195,114 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "controlled_samples_us": ctl,
         "batched_samples_us": bat,
         "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},
+        **render_frame_bench(cfg, frames=render_frames, quiet=quiet),
         "machine": machine_info(),
         "versions": package_versions(),
         "bench_wall_s": time.perf_counter() - wall0,
     }
+
+
+#: Keys of the per-frame video cost (:func:`render_frame_bench`) in every report.
+RENDER_KEYS = ("render_frame_ms", "render_scene_ms", "render_overlay_ms", "render_encode_ms",
+               "render_frames", "render_size", "render_backend")
+
+
+def _children_cpu_s() -> float:
+    import resource
+
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def render_frame_bench(cfg: DriveConfig | None = None, *, frames: int = 6,
+                       width: int | None = None, height: int | None = None,
+                       quiet: bool = True) -> dict:
+    """Cost of one frame of the demo's wind-up video, and of its three parts.
+
+    The frames are those of ``adcs-mj demo``'s video -- the 400-track seek without and
+    with ADCS (``L_opt``, the configured filter), side by side, 640 x 480 by default --
+    taken evenly over the video, after one untimed frame (shader compilation, caches).
+
+    Parameters
+    ----------
+    cfg : DriveConfig, optional
+    frames : int
+        Frames timed (>= 2; 0 measures nothing and returns ``None`` for every key).
+    width, height : int, optional
+        Frame size, pixels (default the videos' 640 x 480).
+    quiet : bool
+        No progress on stderr.
+
+    Returns
+    -------
+    dict
+        ``render_scene_ms``: median wall time of MuJoCo's 3-D views (both panels, each
+        with its inset); ``render_overlay_ms``: median of the rest of a frame (PES strip,
+        text, compositing); ``render_encode_ms``: ffmpeg's CPU time per added frame
+        (libx264, from two encodes of 1 and ``frames`` frames; ffmpeg runs in its own
+        process beside the drawing); ``render_frame_ms``: their sum. Also
+        ``render_frames``, ``render_size`` ``[width, height]``, ``render_backend``, the
+        per-frame lists ``render_scene_samples_ms`` and ``render_overlay_samples_ms``,
+        and ``render_error`` (``None``, or why nothing could be rendered: then the
+        figures are ``None``).
+    """
+    import tempfile
+    from pathlib import Path
+
+    from adcs_mj.errors import RenderBackendError
+    from adcs_mj.progress import Progress
+    from adcs_mj.viz import video
+    from adcs_mj.viz.gl import select_backend
+
+    width = video.DEFAULT_WIDTH if width is None else width
+    height = video.DEFAULT_HEIGHT if height is None else height
+    frames = _positive_int("render_frames", frames, least=0)
+    rec = {k: None for k in RENDER_KEYS}
+    rec.update(render_frames=frames, render_size=[width, height], render_error=None,
+               render_scene_samples_ms=[], render_overlay_samples_ms=[])
+    if frames == 0:
+        return rec
+    if frames < 2:
+        raise ScenarioError("render_frames", frames, "0 (not measured) or at least 2")
+    cfg = cfg or default_config()
+    try:
+        rec["render_backend"] = select_backend()
+    except RenderBackendError as exc:
+        rec["render_error"] = str(exc)
+        return rec
+    Progress("bench", quiet=quiet).log(
+        f"per-frame cost of the demo video: {frames} frames of {width}x{height}")
+    scn = scenarios.seek(400.0)
+    runs = [Simulator(cfg, scn, gain=g, filter=cfg.sensor.filter).run() for g in (0.0, "opt")]
+    comp = video._Composer(runs, [video._default_label(r) for r in runs], exaggerate=None,
+                           head_exaggerate=None, slowmo=None, width=width, height=height,
+                           fps=video.DEFAULT_FPS, camera="auto", duration_s=None)
+    try:
+        times = comp.t_frames[np.linspace(0, len(comp.t_frames) - 1, frames).round()
+                              .astype(int)]
+        comp.frame(float(times[0]))  # untimed: shaders, fonts, caches
+        images, scene, overlay = [], [], []
+        for t in times:
+            timings = {}
+            t0 = time.perf_counter()
+            images.append(comp.frame(float(t), timings))
+            total = time.perf_counter() - t0
+            scene.append(timings["scene_s"] * 1e3)
+            overlay.append((total - timings["scene_s"]) * 1e3)
+    finally:
+        comp.close()
+    cpu = []
+    with tempfile.TemporaryDirectory(prefix="adcs-mj-bench-") as tmp:
+        for n in (1, frames):
+            c0 = _children_cpu_s()
+            with video._Encoder(Path(tmp) / f"{n}.mp4", width, height,
+                                video.DEFAULT_FPS) as enc:
+                for img in images[:n]:
+                    enc.add(img)
+            cpu.append(_children_cpu_s() - c0)
+    encode_ms = max(0.0, (cpu[1] - cpu[0]) / (frames - 1) * 1e3)
+    scene_ms, overlay_ms = statistics.median(scene), statistics.median(overlay)
+    rec.update(render_scene_ms=scene_ms, render_overlay_ms=overlay_ms,
+               render_encode_ms=encode_ms, render_frame_ms=scene_ms + overlay_ms + encode_ms,
+               render_scene_samples_ms=scene, render_overlay_samples_ms=overlay)
+    return rec

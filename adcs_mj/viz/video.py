@@ -34,11 +34,14 @@ that gives HDA x200 and head x2000.
 Rendering uses MuJoCo's offscreen renderer on the back-end chosen by
 :func:`adcs_mj.viz.gl.select_backend`, with shadows from the key light only at a
 1024-pixel shadow map, 2 samples per pixel and no reflections, into an offscreen
-buffer of exactly the image's size: about 60 ms of CPU per 320 x 340 view plus 10 ms for
-its inset with Mesa's software rasteriser (llvmpipe), against about 330 ms with the
-scene's defaults (4096-pixel shadow maps from both lights, 4 samples), and hardly
-different to look at. A 120-frame 640 x 480 side-by-side video takes about 25 s on two
-cores. Videos are H.264 (libx264, yuv420p) MP4, written atomically.
+buffer of exactly the image's size; the marks drawn into the scene are square bars of a
+dozen triangles (a capsule has some two thousand, and the marks used to cost more than
+the drive). With Mesa's software rasteriser (llvmpipe) on two cores a 640 x 480
+side-by-side frame costs about 135 ms of CPU (it was 175 ms with capsule marks), nearly
+all of it MuJoCo's three shadowed passes; the PES strip and text take about 6 ms and
+libx264 about 11 ms in its own process. ``adcs-mj bench`` reports these figures
+(``render_frame_ms`` and its parts). Videos are H.264 (libx264, yuv420p) MP4, written
+atomically.
 """
 
 from __future__ import annotations
@@ -873,12 +876,19 @@ class _Composer:
             sc.close()
         self.scenes = {}
 
-    def frame(self, t_s: float) -> np.ndarray:
-        """The video frame at simulated time ``t_s``, shape (height, width, 3), uint8."""
+    def frame(self, t_s: float, timings: dict | None = None) -> np.ndarray:
+        """The video frame at simulated time ``t_s``, shape (height, width, 3), uint8.
+
+        With ``timings``, adds the seconds spent in MuJoCo's 3-D renders to
+        ``timings["scene_s"]`` (for :func:`adcs_mj.scale.bench.render_frame_bench`).
+        """
+        import time
+
         from PIL import Image, ImageDraw
 
         img = Image.new("RGB", (self.width, self.height), _BG)
         pes = []
+        scene_s = 0.0
         for i, r in enumerate(self.results):
             w = self.xs[i + 1] - self.xs[i]
             sc = self.scenes[w]
@@ -886,7 +896,12 @@ class _Composer:
             p = float(np.interp(t_s, r.signals["time_s"], r.signals["pes_tracks"]))
             pes.append(p)
             on = abs(p) < r.scenario.settle_tracks
-            img.paste(Image.fromarray(sc.render(q, on, self.bufs[w])), (self.xs[i], 0))
+            t0 = time.perf_counter()
+            view = sc.render(q, on, self.bufs[w])
+            scene_s += time.perf_counter() - t0
+            img.paste(Image.fromarray(view), (self.xs[i], 0))
+        if timings is not None:
+            timings["scene_s"] = timings.get("scene_s", 0.0) + scene_s
         img.paste(self.strip.draw(t_s), (0, self.view_h + self.info_h))
         d = ImageDraw.Draw(img)
         outline = {"stroke_width": 2, "stroke_fill": (0, 0, 0)}
