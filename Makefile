@@ -12,8 +12,10 @@ STAMP  := $(VENV)/.installed
 demo: $(STAMP)
 	$(BIN)/adcs-mj demo
 
+# on every core (pytest-xdist); a module's tests stay on one worker, so its module-scoped
+# fixtures (simulated runs, rendered reports) are built once
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --dist loadscope
 
 lint: $(STAMP)
 	$(BIN)/ruff check adcs_mj controllers tests bench
