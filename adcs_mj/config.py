@@ -1,7 +1,7 @@
 """Drive configuration: frozen dataclasses in SI units, loaded from TOML and validated once.
 
 The defaults are the 5.25-inch drive of D. B. Davies (MIT, 1991) as restated in
-``spec/physics.md``; the same numbers are shipped as ``models/thesis_drive.toml``
+``docs/model.md``; the same numbers are shipped as ``models/thesis_drive.toml``
 for users to copy and edit. Everything downstream (analytic model, MuJoCo model,
 controllers) trusts a :class:`DriveConfig`: validation happens here, at the edge.
 

@@ -32,7 +32,7 @@ def test_l_opt_is_actuator_inertia_over_torque_gain():
     assert_allclose(l_opt(CFG), a.inertia_kg_m2 / (a.torque_constant_n_m_per_a
                                                    * a.amplifier_a_per_v
                                                    * CFG.sensor.gain_v_per_rad_s2), rtol=1e-15)
-    assert_allclose(l_opt(CFG), 3.7974e-4, rtol=1e-4, err_msg="physics.md's value")
+    assert_allclose(l_opt(CFG), 3.7974e-4, rtol=1e-4, err_msg="docs/model.md's value")
 
 
 @pytest.mark.parametrize("filter_", ["none", "lp200", "lp400"])
@@ -66,7 +66,7 @@ def test_root_locus_rows_are_the_poles_per_gain():
 
 
 def test_gain_error_leaves_an_error_proportional_to_e():
-    # physics.md: L = (1 + e) L_opt leaves an error proportional to e.
+    # docs/model.md: L = (1 + e) L_opt leaves an error proportional to e.
     f = np.array([25.0, 80.0, 160.0])
     for e in (0.01, 0.02, -0.02):
         xe1 = np.abs(track_error_response(CFG, (1 + e) * CFG.l_opt, "none", f))

@@ -25,7 +25,7 @@ TEST_HZ = np.array([1.0, 12.5, 33.0, 75.0, 140.0, 500.0, 2000.0])
 
 
 def _mbk_independent(cfg):
-    """M, B, K written out from physics.md, independently of adcs_mj.analytic.hda."""
+    """M, B, K written out from docs/model.md, independently of adcs_mj.analytic.hda."""
     h = cfg.hda
     m, inertia = h.mass_kg, h.inertia_kg_m2
     wt = 2 * math.pi * h.translation_freq_hz
@@ -53,10 +53,10 @@ def _t_reference(cfg, f_hz):
 
 def test_thesis_matrices_match_the_quoted_numbers():
     M, B, K = _mbk_independent(DriveConfig())
-    # physics.md quotes b, b_r, k, k_r and m r numerically.
+    # docs/model.md quotes b, b_r, k, k_r and m r numerically.
     assert_allclose([B[0, 0], B[2, 2], K[0, 0], K[2, 2], -M[0, 2]],
                     [223.43, 0.19810, 1.2284e5, 207.41, 1.27e-2], rtol=2e-4,
-                    err_msg="mount numbers of physics.md")
+                    err_msg="mount numbers of docs/model.md")
 
 
 def test_named_signals_and_shapes():

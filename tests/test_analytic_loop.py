@@ -35,7 +35,7 @@ def _assert_cancelled(cfg, ratio=1e-9, mismatch=1e-6):
         worst = float(np.max(e1 / e0))
         assert worst <= ratio, f"{inp}: |Xe(L_opt)| / |Xe(0)| = {worst:.3g} > {ratio:g}"
         # Not a special case at one point: just off L_opt the error is of the order of
-        # the mismatch (physics.md: the error is proportional to the gain error).
+        # the mismatch (docs/model.md: the error is proportional to the gain error).
         near = np.abs(track_error_response(cfg, cfg.l_opt * (1 + mismatch), "none", DENSE_HZ,
                                            inp)) / e0 / mismatch
         assert 0.05 < near.min() and near.max() < 20.0, \
@@ -45,7 +45,7 @@ def _assert_cancelled(cfg, ratio=1e-9, mismatch=1e-6):
 
 def test_lopt_cancels_every_disturbance_on_the_thesis_drive():
     cfg = DriveConfig()
-    assert_allclose(cfg.l_opt, 3.7974e-4, rtol=1e-4, err_msg="L_opt of physics.md")
+    assert_allclose(cfg.l_opt, 3.7974e-4, rtol=1e-4, err_msg="L_opt of docs/model.md")
     _assert_cancelled(cfg)
     _assert_cancelled(cfg, mismatch=1e-9)
 
@@ -72,7 +72,7 @@ def drives(draw):
 @settings(max_examples=25, deadline=None)
 @given(cfg=drives())
 def test_lopt_cancels_every_disturbance_whatever_the_hda(cfg):
-    # The claim of physics.md section 4: independent of mass, inertia, mounts and CoM.
+    # The claim of docs/model.md section 4: independent of mass, inertia, mounts and CoM.
     _assert_cancelled(cfg)
 
 

@@ -1,4 +1,4 @@
-"""``adcs-mj analyze``: the JSON contract of spec/interface.md and clean errors."""
+"""``adcs-mj analyze``: the JSON contract of docs/commands.md and clean errors."""
 
 from __future__ import annotations
 

@@ -81,8 +81,8 @@ def test_detent_loop_margin_and_bandwidth_are_the_theses():
             * ACC_PER_A * KTPD * T * T * (z + 1) / (2 * (z - 1) ** 2))
     k = np.argmin(np.abs(np.abs(loop) - 1.0))
     pm = 180.0 + np.degrees(np.angle(loop[k]))
-    assert 350.0 < f[k] < 450.0, f"crossover {f[k]:.0f} Hz, physics.md says about 400 Hz"
-    assert 25.0 < pm < 35.0, f"phase margin {pm:.1f} deg, physics.md says about 30 deg"
+    assert 350.0 < f[k] < 450.0, f"crossover {f[k]:.0f} Hz, docs/model.md says about 400 Hz"
+    assert 25.0 < pm < 35.0, f"phase margin {pm:.1f} deg, docs/model.md says about 30 deg"
 
 
 def test_detent_step_response_is_the_matrix_power_and_decays_at_the_slowest_pole():

@@ -1,5 +1,5 @@
 """The ``adcs-mj`` command: one module per subcommand, sharing the options of
-``spec/interface.md``.
+``docs/commands.md``.
 
 Each subcommand module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 ``run(args, cfg) -> dict``. ``run`` returns the JSON-able result; this module prints

@@ -4,7 +4,7 @@ Reports ``L_opt``; per sensor filter (none, lp200, lp400) the stability limit in
 the loop poles at ``L = 0`` and ``L = L_opt``, the optimal static gain and the
 improvement factor at ``L_opt`` for frame x vibration at 10, 20, ..., 200 Hz; the
 improvement factor against a gain error of 5-50 %; and row 3 of the HDA transfer
-matrix in lowest terms. Keys per ``spec/interface.md``; extra keys: mount modes, the
+matrix in lowest terms. Keys per ``docs/commands.md``; extra keys: mount modes, the
 sampled loop's improvement at the configured servo rate, the configuration and the
 library versions.
 """
@@ -70,7 +70,7 @@ def analysis_report(cfg: DriveConfig) -> dict:
     -------
     dict
         Keys ``L_opt``, ``filters``, ``gain_error_improvement``, ``hda_tf`` (the
-        contract of ``spec/interface.md``) plus ``modes``, ``sampled``, ``poles_note``,
+        contract of ``docs/commands.md``) plus ``modes``, ``sampled``, ``poles_note``,
         ``gain_error_measure``, ``config`` and ``versions``. Poles in rad/s as
         ``[re, im]``; gains in V/V; a vanished error's factor is ``None``.
     """

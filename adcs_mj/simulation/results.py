@@ -57,7 +57,7 @@ def _first_time(t_ms: np.ndarray, mask: np.ndarray) -> float | None:
 
 
 def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[str, Any]:
-    """Metrics of ``spec/interface.md`` from the recorded signals.
+    """Metrics of ``docs/commands.md`` from the recorded signals.
 
     Periodic scenarios (``steady_from_s`` set) measure peak and RMS over the steady
     part; seeks add ``arrival_ms`` (first time within 0.5 track of the target),

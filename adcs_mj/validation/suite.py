@@ -1,7 +1,7 @@
 """The whole cross-validation, MuJoCo against the analytic model, as one JSON-ready report.
 
 :func:`validate` runs the four checks on one configured drive and returns exactly the
-``adcs-mj validate`` object of ``spec/interface.md`` (keys ``modes``, ``frf``,
+``adcs-mj validate`` object of ``docs/commands.md`` (keys ``modes``, ``frf``,
 ``closed_loop``, ``identification``, ``pass``) plus the tolerances used, a pass flag
 per entry and per check, and the details a reader needs to judge the numbers.
 """

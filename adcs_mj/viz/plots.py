@@ -1,4 +1,4 @@
-"""Figures of the analyses of ``spec/physics.md`` section 5, headless (matplotlib Agg).
+"""Figures of the analyses of ``docs/analyses.md``, headless (matplotlib Agg).
 
 Every ``plot_*`` function takes a configuration and/or computed data, draws one figure
 in the project's style (labelled axes with units, a title, a legend) and returns the

@@ -1,4 +1,4 @@
-"""The reproduction report: every analysis of ``spec/physics.md`` section 5, regenerated.
+"""The reproduction report: every analysis of ``docs/analyses.md``, regenerated.
 
 :func:`build_report` runs the nine analyses (or a chosen subset) on one configured
 drive and writes, into one directory:
@@ -55,7 +55,7 @@ __all__ = [
     "SEEK_15MS_TRACKS",
 ]
 
-#: The nine analyses of physics.md section 5: number -> (key, title).
+#: The nine analyses of docs/analyses.md: number -> (key, title).
 ANALYSES = {
     1: ("impact", "Impact tests: free decay of the HDA after a hammer tap"),
     2: ("windup", "HDA angle due to the idealised 14 ms seek current"),
@@ -939,7 +939,7 @@ def render_markdown(report: dict) -> str:
     """The report as Markdown (figures linked as PNG files next to ``index.md``)."""
     secs = [report["sections"][k] for k in sorted(report["sections"], key=int)]
     out = ["# adcs-mj reproduction report", "",
-           "Every analysis of the source's section 5 (spec/physics.md), regenerated on the "
+           "Every analysis of the source (docs/analyses.md), regenerated on the "
            "configured drive with the analytic model and the MuJoCo testbed.", "",
            f"Command: `{report['command']}`", ""]
     out += [f"{s['number']}. [{s['title']}](#{_anchor(s)})" for s in secs]
@@ -988,7 +988,7 @@ def render_html(report: dict, out_dir: str | Path) -> str:
     esc = html.escape
     secs = [report["sections"][k] for k in sorted(report["sections"], key=int)]
     body = ["<h1>adcs-mj reproduction report</h1>",
-            "<p>Every analysis of the source's section 5 (spec/physics.md), regenerated on the "
+            "<p>Every analysis of the source (docs/analyses.md), regenerated on the "
             "configured drive with the analytic model and the MuJoCo testbed.</p>",
             f"<p>Command: <code>{esc(report['command'])}</code></p>", "<ol>"]
     body += [f'<li><a href="#{_anchor(s)}">{esc(s["title"])}</a></li>' for s in secs]
