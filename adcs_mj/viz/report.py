@@ -1,4 +1,4 @@
-"""The reproduction report as documents: Markdown and self-contained HTML.
+"""The reproduction report: every analysis of ``docs/analyses.md``, regenerated.
 
 The studies (:mod:`adcs_mj.studies.report`) compute the report -- a JSON-able dict of
 sections -- and this module turns it into files:
@@ -74,8 +74,7 @@ def render_markdown(report: dict) -> str:
     """The report as Markdown (figures linked as PNG files next to ``index.md``)."""
     secs = [report["sections"][k] for k in sorted(report["sections"], key=int)]
     out = ["# adcs-mj reproduction report", "",
-           "Every analysis of the source's chapter 5 (D. B. Davies, MIT 1991), regenerated on "
-           "the "
+           "Every analysis of the source (docs/analyses.md), regenerated on the "
            "configured drive with the analytic model and the MuJoCo testbed.", "",
            f"Command: `{report['command']}`", ""]
     out += [f"{s['number']}. [{s['title']}](#{_anchor(s)})" for s in secs]
@@ -124,8 +123,7 @@ def render_html(report: dict, out_dir: str | Path) -> str:
     esc = html.escape
     secs = [report["sections"][k] for k in sorted(report["sections"], key=int)]
     body = ["<h1>adcs-mj reproduction report</h1>",
-            "<p>Every analysis of the source's chapter 5 (D. B. Davies, MIT 1991), regenerated "
-            "on the "
+            "<p>Every analysis of the source (docs/analyses.md), regenerated on the "
             "configured drive with the analytic model and the MuJoCo testbed.</p>",
             f"<p>Command: <code>{esc(report['command'])}</code></p>", "<ol>"]
     body += [f'<li><a href="#{_anchor(s)}">{esc(s["title"])}</a></li>' for s in secs]
