@@ -124,5 +124,5 @@ def test_bench_report_carries_the_render_cost():
 def test_bad_render_frames_are_named(frames):
     from adcs_mj.scale.bench import render_frame_bench
 
-    with pytest.raises(ScenarioError, match="render_frames"):
+    with pytest.raises(OptionError, match="render_frames"):
         render_frame_bench(frames=frames)

@@ -265,7 +265,7 @@ def render_frame_bench(cfg: DriveConfig | None = None, *, frames: int = 6,
     if frames == 0:
         return rec
     if frames < 2:
-        raise ScenarioError("render_frames", frames, "0 (not measured) or at least 2")
+        raise OptionError("render_frames", frames, "0 (not measured) or at least 2")
     cfg = cfg or default_config()
     try:
         rec["render_backend"] = select_backend()
