@@ -176,3 +176,109 @@ def test_digital_limit_stays_physical_closed_form():
     closed = 1.0 / (CFG.actuator.inertia_kg_m2 * minv[2, 2])
     got = sampled_stability_limit(CFG, "none") / CFG.l_opt
     assert math.isclose(got, closed, rel_tol=0.02), (got, closed)
+
+
+# -- the accelerometer chain, term by term against its closed form ------------------------
+
+def _sine_through(cfg, freq_hz, n_periods=40, amp=1.0):
+    """A sampled sine through one channel: (input, output of A) at the servo rate."""
+    T = cfg.servo.sample_period_s
+    k = np.arange(int(n_periods / (freq_hz * T)))
+    x = amp * np.sin(2 * np.pi * freq_hz * k * T)
+    out = _channel_run(AccelerometerChannel(cfg, 0), x.tolist(), np.zeros(len(k)).tolist())
+    return k * T, x, out[:, 0]
+
+
+def _gain_phase(t, y, freq_hz):
+    w = 2 * np.pi * freq_hz
+    basis = np.column_stack([np.sin(w * t), np.cos(w * t)])
+    (s, c), *_ = np.linalg.lstsq(basis, y, rcond=None)
+    return math.hypot(s, c), math.degrees(math.atan2(c, s))
+
+
+def test_ac_coupling_is_a_first_order_high_pass_with_the_discharge_time():
+    cfg = with_overrides(CFG, {"sensor.discharge_time_s": 0.1})
+    t, _, y = _sine_through(cfg, 5.0, n_periods=30)
+    keep = t > 2.0  # five time constants: the start-up has decayed
+    gain, phase = _gain_phase(t[keep], y[keep], 5.0)
+    wt = 2 * np.pi * 5.0 * 0.1
+    assert_allclose(gain, wt / math.hypot(1.0, wt), rtol=1e-3)
+    assert_allclose(phase, math.degrees(math.atan(1.0 / wt)), atol=0.05)  # 17.66 deg lead
+    # constant input at rest: the discharged amplifier reads zero
+    const = _channel_run(AccelerometerChannel(cfg, 0), [3.0] * 100, [3.0] * 100)
+    assert np.abs(const).max() < 1e-12
+
+
+def test_resonance_far_above_nyquist_keeps_the_continuous_response_in_band():
+    fn, zeta = 120e3, 0.025
+    cfg = with_overrides(CFG, {"sensor.resonance_hz": fn, "sensor.resonance_damping_ratio": zeta})
+    for f in (80.0, 1000.0):
+        t, _, y = _sine_through(cfg, f, n_periods=60)
+        gain, phase = _gain_phase(t[len(t) // 2:], y[len(t) // 2:], f)
+        h = 1.0 / (1 - (f / fn) ** 2 + 2j * zeta * f / fn)
+        assert_allclose(gain, abs(h), rtol=1e-4)
+        assert_allclose(phase, math.degrees(np.angle(h)), atol=0.01)
+    const = _channel_run(AccelerometerChannel(cfg, 0), [2.0] * 50, [2.0] * 50)
+    assert_allclose(const, 2.0, rtol=1e-12, err_msg="unity DC gain from the first sample on")
+
+
+def test_noise_density_adds_in_power_at_the_servo_rate():
+    cfg = with_overrides(CFG, {"sensor.noise_density_g_rthz": 2e-4, "sensor.noise_rms_g": 0.01})
+    n = 20000
+    v = _channel_run(AccelerometerChannel(cfg, 4), [0.0] * n, [0.0] * n)
+    expect = math.sqrt(0.01 ** 2 + (2e-4) ** 2 * 10000.0) * STANDARD_GRAVITY_M_S2
+    assert_allclose(v.std(axis=0), expect, rtol=0.03)
+
+
+def test_range_clips_and_the_adc_quantises():
+    cfg = with_overrides(CFG, {"sensor.range_g": 1000.0, "sensor.adc_bits": 12,
+                               "sensor.adc_range_g": 1000.0})
+    x = np.linspace(-1500.0, 1500.0, 2001) * STANDARD_GRAVITY_M_S2
+    out = _channel_run(AccelerometerChannel(cfg, 0), x.tolist(), x.tolist())[:, 0]
+    q = 2 * 1000.0 * STANDARD_GRAVITY_M_S2 / 2 ** 12
+    assert np.abs(out).max() <= 1000.0 * STANDARD_GRAVITY_M_S2 + q / 2
+    inside = np.abs(x) < 990.0 * STANDARD_GRAVITY_M_S2
+    assert np.abs(out[inside] - x[inside]).max() <= q / 2 + 1e-9
+    assert_allclose(out / q, np.round(out / q), atol=1e-9, err_msg="multiples of the LSB")
+
+
+def test_mismatched_pair_leaks_linear_acceleration_delta_a_over_s():
+    """Frame y vibration moves both sensors along their sensing axis: a pair mismatched by
+    delta reads delta * a_y / s of angular acceleration that is not there."""
+    cfg = with_overrides(CFG, {"sensor.gain_error_a": 0.025, "sensor.gain_error_b": -0.025})
+    scn = scenarios.vibration("y", 80.0, 0.5, duration_s=0.05)
+    res = Simulator(cfg, scn, gain=0.0).run().signals
+    sep = CFG.sensor.separation_m
+    sensed = res["hda_theta_dd_sensed_rad_s2"]
+    true = angular_acceleration(res["accel_a_true_m_s2"], res["accel_b_true_m_s2"], sep)
+    common = 0.5 * (res["accel_a_true_m_s2"] + res["accel_b_true_m_s2"])
+    assert_allclose(sensed - true, 0.05 * common / sep, rtol=1e-9, atol=1e-12)
+    # the common acceleration is the HDA's own y acceleration: at 80 Hz, above the 35 Hz
+    # mount mode, a fraction of the frame's 0.5 g, but far from nothing
+    assert 0.1 * 9.80665 < np.abs(common[200:]).max() < 0.5 * 9.80665
+
+
+def test_transverse_sensitivity_reads_the_perpendicular_axis_in_the_engine():
+    cfg = with_overrides(CFG, {"sensor.transverse_sensitivity": 0.05})
+    scn = scenarios.vibration("x", 80.0, 0.5, duration_s=0.03)
+    sig = Simulator(cfg, scn, gain=0.0).run().signals
+    for s in ("a", "b"):
+        assert_allclose(sig[f"accel_{s}_m_s2"],
+                        sig[f"accel_{s}_true_m_s2"] + 0.05 * sig[f"accel_{s}_perp_m_s2"],
+                        rtol=1e-12, atol=1e-12)
+    assert np.abs(sig["accel_a_perp_m_s2"]).max() > 0.3 * 9.80665, "x shakes across the axis"
+
+
+def test_every_chain_term_agrees_between_single_and_batched_engines():
+    spec = {"sensor.gain_error_a": 0.025, "sensor.gain_error_b": -0.025,
+            "sensor.transverse_sensitivity": 0.05, "sensor.discharge_time_s": 0.1,
+            "sensor.resonance_hz": 120e3, "sensor.noise_density_g_rthz": 2e-4,
+            "sensor.range_g": 1000.0, "sensor.adc_bits": 16, "sensor.adc_range_g": 1000.0}
+    full = with_overrides(CFG, spec)
+    scn = scenarios.vibration("y", 80.0, 0.5, duration_s=0.02)
+    worlds = [World(full, scn, gain="opt", seed=3), World(CFG, scn, gain="opt", seed=3)]
+    batch = BatchSimulator(worlds, threads=2).run()
+    for w, res in zip(worlds, batch.results, strict=True):
+        one = Simulator(w.cfg, w.scenario, gain=w.gain, seed=w.seed).run()
+        for name in ("pes_tracks", "accel_a_m_s2", "accel_b_m_s2", "current_a"):
+            assert_array_equal(res.signals[name], one.signals[name], err_msg=name)

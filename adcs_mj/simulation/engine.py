@@ -947,6 +947,9 @@ class Engine:
             "accel_b_m_s2": blog[:, j].copy(),
             "accel_a_true_m_s2": s[:, plant.accel_a_adr].copy(),
             "accel_b_true_m_s2": s[:, plant.accel_b_adr].copy(),
+            # across each sensing axis, in the plane (what a transverse sensitivity reads)
+            "accel_a_perp_m_s2": s[:, plant.accel_a_adr + 1].copy(),
+            "accel_b_perp_m_s2": s[:, plant.accel_b_adr + 1].copy(),
         })
         out["hda_theta_dd_sensed_rad_s2"] = angular_acceleration(
             out["accel_a_m_s2"], out["accel_b_m_s2"], plant.separation_m)
