@@ -367,6 +367,28 @@ class FrameConfig:
 
 
 @dataclass(frozen=True)
+class AdcsConfig:
+    """How the ADCS signal reaches the coil current (``docs/compensators.md``).
+
+    Attributes
+    ----------
+    path : str
+        ``"digital"`` (the source's: the sampled accelerometers, scaled and filtered,
+        summed into the amplifier input; the measurement at t_k still holds the
+        reaction of the current held before it, a parasitic loop that limits L to
+        ~8.3 L_opt at 20 kHz) or ``"decoupled"`` (the controller removes its own
+        previous current's predicted share from each sample and solves the algebraic
+        loop within the sample, so the sampled loop behaves like the continuous one).
+    coupling_error : float
+        Relative error of the coil-current-to-measured-HDA-acceleration coefficient the
+        ``"decoupled"`` path assumes (0: the model's exact value). Dimensionless, > -1.
+    """
+
+    path: str = "digital"
+    coupling_error: float = 0.0
+
+
+@dataclass(frozen=True)
 class SimulationConfig:
     """Physics settings of the MuJoCo model (the servo rate is ``servo.sample_rate_hz``).
 
@@ -403,6 +425,7 @@ class DriveConfig:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     frame: FrameConfig = field(default_factory=FrameConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    adcs: AdcsConfig = field(default_factory=AdcsConfig)
 
     def __post_init__(self):
         _validate(self)
@@ -441,12 +464,14 @@ _SECTIONS = {
     "sensor": SensorConfig,
     "frame": FrameConfig,
     "simulation": SimulationConfig,
+    "adcs": AdcsConfig,
 }
 
 _CHOICES = {
     "hda.frequency_convention": ("damped", "natural", "modal"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
+    "adcs.path": ("digital", "decoupled"),
 }
 
 #: Fields that must be strictly positive.
@@ -576,6 +601,8 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
         raise ConfigError("sensor.noise_rms_g", cfg.sensor.noise_rms_g, "a number >= 0")
+    if cfg.adcs.coupling_error <= -1:
+        raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:

@@ -18,6 +18,15 @@ direct-form-II-transposed difference equation. ``F`` is linear, so scaling its i
 ``L Q`` equals the source's ``L * F(Q theta_dd)``; doing it first saves one
 multiplication per sample. Unfiltered, ``v_ADCS = (L Q) * theta_dd`` exactly.
 
+``adcs.path = "decoupled"`` (:meth:`AdcsPath.free` / :meth:`AdcsPath.commit`): the sample
+``theta_meas`` still holds the reaction of the current held before it,
+``theta_meas = theta_d - c i_(k-1)`` with ``c`` the coil-to-HDA coupling
+(:func:`adcs_mj.analytic.loop.coil_coupling`, times ``1 + adcs.coupling_error``). The
+path adds ``c i_(k-1)`` back, and the servo solves the algebraic loop of the sample,
+``i = amp (u + F[L Q (theta_est - c i)])``, as the continuous loop does:
+``i = amp (u + v_free) / (1 + amp b0 L Q c)`` with ``v_free`` the filter's output for
+``theta_est`` and ``b0`` its direct feedthrough.
+
 The same object serves one drive (floats) or N drives at once (``(N,)`` arrays): the
 per-sample arithmetic has no branch, so world i of a batch is bit-identical to the
 scalar run with world i's parameters. Gain and filter can be given per world.
@@ -236,9 +245,10 @@ class AdcsPath:
     """
 
     __slots__ = (
-        "cfg", "gain", "corner_hz", "filter_b", "filter_a",
+        "cfg", "gain", "corner_hz", "filter_b", "filter_a", "decoupled", "coupling",
         "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
         "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
+        "_c", "_i_prev", "_theta",
     )
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
@@ -257,6 +267,12 @@ class AdcsPath:
             self.filter_b = self.filter_a = None
         else:
             self.filter_b, self.filter_a = sensor_filter_coefficients(cfg, self.corner_hz)
+        self.decoupled = cfg.adcs.path == "decoupled"
+        self.coupling = 0.0
+        if self.decoupled:
+            from adcs_mj.analytic.loop import coil_coupling
+
+            self.coupling = coil_coupling(cfg) * (1.0 + cfg.adcs.coupling_error)
         self.n_worlds = None
         self.reset(n_worlds=self._per_world)
 
@@ -296,6 +312,11 @@ class AdcsPath:
             self._s1 = zero
             self._s2 = zero
         self._impl = self._plain if self.filter_b is None else self._filtered
+        # the decoupled path: its coefficient, the previous current, this sample's estimate
+        self._c = self.coupling
+        self._i_prev = zero
+        self._theta = zero
+
 
     def voltage(self, accel_a_m_s2, accel_b_m_s2):
         """ADCS amplifier-input voltage for this sample, V (advances the filter).
@@ -311,6 +332,33 @@ class AdcsPath:
             ``F[L Q theta_dd_meas]``, V.
         """
         return self._impl(accel_a_m_s2, accel_b_m_s2)
+
+    def free(self, accel_a_m_s2, accel_b_m_s2):
+        """Decoupled path, first half: the filter's output for this sample's estimate, V.
+
+        ``theta_est = (a_A - a_B) / s + c i_(k-1)``; no state changes until
+        :meth:`commit` hands in the current the servo settled on.
+        """
+        theta = (accel_a_m_s2 - accel_b_m_s2) / self._sep + self._c * self._i_prev
+        self._theta = theta
+        x = self._gq * theta
+        if self.filter_b is None:
+            return x
+        return self._s1 + self._b0 * x
+
+    def commit(self, current_a):
+        """Decoupled path, second half: advance the filter with ``theta_est - c i``, V.
+
+        Returns the ADCS voltage the sample actually applied.
+        """
+        self._i_prev = current_a
+        x = self._gq * (self._theta - self._c * current_a)
+        if self.filter_b is None:
+            return x
+        y = self._s1 + self._b0 * x
+        self._s1 = (self._s2 + x * self._b1) - y * self._a1
+        self._s2 = x * self._b2 - y * self._a2
+        return y
 
     # -- the two per-sample variants (chosen in reset) --------------------------
     # (a_A - a_B) / s is sensors.angular_acceleration, inlined: this is the hot path

@@ -261,7 +261,7 @@ class DriveServo:
     __slots__ = (
         "cfg", "adcs", "seek_profile", "lead_coefficients", "start", "target_tracks",
         "n_worlds", "mode", "adcs_v", "velocity_ref_rad_s",
-        "_adcs", "_batched", "_detent", "_s", "_b0", "_b1", "_a1", "_nkpd", "_amp",
+        "_adcs", "_batched", "_detent", "_dec", "_inv", "_s", "_b0", "_b1", "_a1", "_nkpd", "_amp",
         "_lim", "_nlim", "_kps", "_thr", "_x0", "_klin", "_k2a", "_vlag", "_vc",
     )
 
@@ -336,7 +336,8 @@ class DriveServo:
             raise ScenarioError("gain", gain, f"{len(cfgs)} per-world gains; got shape "
                                 f"{gains.shape}")
         first = cfgs[0]
-        shared = [("servo.sample_rate_hz", lambda c: c.servo.sample_rate_hz)] + [
+        shared = [("servo.sample_rate_hz", lambda c: c.servo.sample_rate_hz),
+                  ("adcs.path", lambda c: c.adcs.path)] + [
             (f"sensor.{f}", lambda c, f=f: getattr(c.sensor, f))
             for f in cls._SHARED_SENSOR_FIELDS]
         for name, get in shared:
@@ -348,6 +349,8 @@ class DriveServo:
         parts = [cls(c, gain=0.0, filter="none", profile=profile, start=start) for c in cfgs]
         for name in cls._PER_WORLD_CONSTANTS:
             setattr(servo, name, np.array([getattr(p, name) for p in parts]))
+        if servo.adcs.decoupled:  # each drive's own coil coupling
+            servo.adcs.coupling = np.array([p.adcs.coupling for p in parts])
         servo.seek_profile = tuple(p.seek_profile for p in parts)
         servo.lead_coefficients = tuple(p.lead_coefficients for p in parts)
         return servo
@@ -375,6 +378,11 @@ class DriveServo:
         self.target_tracks = _target(target_tracks, n)
         self._adcs = self.adcs._impl
         self._batched = n is not None
+        # decoupled ADCS: the sample's algebraic loop, i = amp (u + v_free) * inv
+        ad = self.adcs
+        self._dec = ad.decoupled
+        b0 = 1.0 if ad.filter_b is None else ad._b0
+        self._inv = 1.0 / (1.0 + self._amp * b0 * ad._gq * ad._c)
         detent = self.start == "detent"
         if n is None:
             self._detent = detent
@@ -409,6 +417,9 @@ class DriveServo:
         if self._batched:
             return self._update_batched(pes_tracks, arm_velocity_rad_s, accel_a_m_s2,
                                         accel_b_m_s2)
+        if self._dec:
+            return self._update_decoupled(pes_tracks, arm_velocity_rad_s, accel_a_m_s2,
+                                          accel_b_m_s2)
         adcs = self._adcs(accel_a_m_s2, accel_b_m_s2)
         self.adcs_v = adcs
         if self._detent:
@@ -441,9 +452,48 @@ class DriveServo:
             return self._nlim
         return i
 
+    def _servo_voltage(self, pes, vel):
+        """The position loop's amplifier input (seek or detent), V, with its state update."""
+        if self._detent:
+            y = self._s + self._b0 * pes
+            self._s = pes * self._b1 - y * self._a1
+            return self._nkpd * y
+        dist = -pes if pes < 0.0 else pes
+        if dist <= self._x0:
+            m = self._klin * dist
+        else:
+            m = _sqrt(self._k2a * dist) - self._vlag
+        if m > self._vc:
+            m = self._vc
+        vref = -m if pes > 0.0 else m
+        u = self._kps * (vref - vel)
+        self.velocity_ref_rad_s = vref
+        if dist < self._thr:
+            y = u / self._nkpd
+            self._s = pes * self._b1 - y * self._a1
+            self._detent = True
+            self.mode = MODE_DETENT
+            self.velocity_ref_rad_s = 0.0
+        return u
+
+    def _update_decoupled(self, pes, vel, acc_a, acc_b):
+        """:meth:`update` with the decoupled ADCS path (see :mod:`.adcs`)."""
+        v_free = self.adcs.free(acc_a, acc_b)
+        u = self._servo_voltage(pes, vel)
+        i = self._amp * (u + v_free) * self._inv
+        if i > self._lim:
+            i = self._lim
+        elif i < self._nlim:
+            i = self._nlim
+        self.adcs_v = self.adcs.commit(i)
+        return i
+
     def _update_batched(self, pes, vel, acc_a, acc_b):
         """Numpy version of :meth:`update`: the same operations, masked by mode."""
-        adcs = self._adcs(acc_a, acc_b)
+        if self._dec:
+            adcs = self.adcs.free(acc_a, acc_b)
+        else:
+            adcs = self._adcs(acc_a, acc_b)
         self.adcs_v = adcs
         det = self._detent
         y_det = self._s + self._b0 * pes
@@ -456,6 +506,11 @@ class DriveServo:
         self._detent = det
         self.velocity_ref_rad_s = np.where(det, 0.0, vref)
         self.mode = np.where(det, MODE_DETENT, MODE_SEEK)
+        if self._dec:
+            i = np.minimum(np.maximum(self._amp * (u + adcs) * self._inv, self._nlim),
+                           self._lim)
+            self.adcs_v = self.adcs.commit(i)
+            return i
         return np.minimum(np.maximum(self._amp * (u + adcs), self._nlim), self._lim)
 
     # -- for analysis -------------------------------------------------------------

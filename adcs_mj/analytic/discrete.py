@@ -38,6 +38,7 @@ from adcs_mj.analytic.loop import (
     LOOP_OUTPUTS,
     PLANT_OUTPUTS,
     _check_gain,
+    coil_coupling,
     plant_matrices,
     resolve_filter,
     track_error_response,
@@ -144,8 +145,12 @@ class _SampledBuilder:
         self.filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
         nl, nf = self.lead[0].shape[0], self.filt[0].shape[0]
         nd = self.delay_periods
+        self.decoupled = cfg.adcs.path == "decoupled"
+        self.coupling = (coil_coupling(cfg) * (1.0 + cfg.adcs.coupling_error)
+                         if self.decoupled else 0.0)
         self.states = p.states + ("theta_dd_meas",) + tuple(
-            f"theta_dd_meas_delayed_{i + 1}" for i in range(nd)) + tuple(
+            f"theta_dd_meas_delayed_{i + 1}" for i in range(nd)) + (
+            ("current_prev",) if self.decoupled else ()) + tuple(
             f"lead_{i + 1}" for i in range(nl)) + tuple(f"filt_{i + 1}" for i in range(nf))
 
     def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
@@ -153,24 +158,34 @@ class _SampledBuilder:
         n = p.A.shape[0]
         amp = cfg.actuator.amplifier_a_per_v
         kp = cfg.servo.detent_gain
-        lq = gain * cfg.sensor.gain_v_per_rad_s2 * (1.0 + cfg.sensor.gain_error)
+        lq = gain * cfg.sensor.gain_v_per_rad_s2
+        g_s = 1.0 + cfg.sensor.gain_error             # the sensor's sensitivity error
         Al, Bl, Cl, Dl = self.lead
         Af, Bf, Cf, Df = self.filt
         nl, nf = Al.shape[0], Af.shape[0]
         nd = self.delay_periods
-        nz = n + 1 + nd
+        # the decoupled path keeps the previous current as a state (docs/compensators.md)
+        c_m = self.coupling
+        nu = 1 if self.decoupled else 0
+        nz = n + 1 + nd + nu
         im = n + nd                                  # the reading the controller uses
         ixe = PLANT_OUTPUTS.index("Xe")
-        # Controller inputs y_k = [m_(k-q), Xe_k], both functions of the state
-        # z_k = [x_k, m_k, m_(k-1), ..., m_(k-q)].
+        # Controller inputs y_k = [theta_est_k, Xe_k], functions of the state
+        # z_k = [x_k, m_k, m_(k-1), ..., m_(k-q), (u_(k-1))]:
+        # theta_est = (1 + e) m_(k-q) (+ c u_(k-1), the decoupled path's own share back)
         Cy = np.zeros((2, nz))
-        Cy[0, im] = 1.0
+        Cy[0, im] = g_s
+        if nu:
+            Cy[0, nz - 1] = c_m
         Cy[1, :n] = p.C[ixe]
         Ak = np.block([[Al, np.zeros((nl, nf))], [np.zeros((nf, nl)), Af]])
         Bk = np.block([[np.zeros((nl, 1)), Bl], [Bf, np.zeros((nf, 1))]])
+        Bf_col = np.vstack([np.zeros((nl, 1)), Bf])  # where the filter's input enters
         Ck = amp * np.hstack([-kp * Cl, lq * Cf])
         Dk = amp * np.array([[lq * Df[0, 0], -kp * Dl[0, 0]]])
-        Uz, Uk = Dk @ Cy, Ck                         # u_k = Uz z_k + Uk xk_k (current, A)
+        # the sample's algebraic loop: the filter's input is theta_est - c u (c = 0 digital)
+        beta = 1.0 / (1.0 + amp * lq * Df[0, 0] * c_m) if nu else 1.0
+        Uz, Uk = beta * (Dk @ Cy), beta * Ck         # u_k = Uz z_k + Uk xk_k (current, A)
         Bd, Bu = self.BT[:, :6], self.BT[:, 6:]
         Dmd, Dmu = self.Dm[:, :6], self.Dm[:, 6:]
         Az = np.zeros((nz, nz))
@@ -178,9 +193,11 @@ class _SampledBuilder:
         Az[n, :n] = self.Cm[0]
         for i in range(nd):                          # the delay line shifts by one sample
             Az[n + 1 + i, n + i] = 1.0
-        Bzu = np.vstack([Bu, Dmu, np.zeros((nd, 1))])
-        A = np.block([[Az + Bzu @ Uz, Bzu @ Uk], [Bk @ Cy, Ak]])
-        B = np.vstack([Bd, Dmd, np.zeros((nd + nl + nf, 6))])
+        Bzu = np.vstack([Bu, Dmu, np.zeros((nd, 1)), np.ones((nu, 1))])
+        corr = c_m * Bf_col if nu else np.zeros_like(Bf_col)
+        A = np.block([[Az + Bzu @ Uz, Bzu @ Uk],
+                      [Bk @ Cy - corr @ Uz, Ak - corr @ Uk]])
+        B = np.vstack([Bd, Dmd, np.zeros((nd + nu + nl + nf, 6))])
         rows_c, rows_d = [], []
         for name in outputs:
             if name == "current":
@@ -193,7 +210,7 @@ class _SampledBuilder:
                 rows_d.append(np.zeros(6))
             elif name in PLANT_OUTPUTS:
                 i = PLANT_OUTPUTS.index(name)
-                cz = np.concatenate([p.C[i], np.zeros(1 + nd)])
+                cz = np.concatenate([p.C[i], np.zeros(1 + nd + nu)])
                 rows_c.append(np.concatenate([cz + p.Du[i] @ Uz, (p.Du[i:i + 1] @ Uk)[0]]))
                 rows_d.append(p.Dd[i])
             else:

@@ -19,6 +19,7 @@ through the HDA's feedthrough ``(M^-1)_33``); it is solved exactly in state spac
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from numbers import Real
@@ -39,6 +40,7 @@ from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
+    "coil_coupling",
     "LOOP_INPUTS",
     "LOOP_OUTPUTS",
     "PLANT_OUTPUTS",
@@ -265,6 +267,25 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
     C[PLANT_OUTPUTS.index("theta_hda"), th] = 1.0
     C[PLANT_OUTPUTS.index("theta_act"), [th, 12]] = 1.0
     return LoopPlant(A, Bd, Bu, C, Dd, Du, HDA_STATES + ("phi", "phi_d"))
+
+
+@functools.lru_cache(maxsize=1024)
+def coil_coupling(cfg: DriveConfig) -> float:
+    """How much HDA angular acceleration one ampere of coil current makes, rad/s^2 per A.
+
+    The reaction ``-K_t i`` on the HDA through its inverse mass matrix: ``-D`` of the
+    plant from the coil current to ``theta_hda_dd`` (the feedthrough that makes the
+    unfiltered ADCS path an algebraic loop, and the digital one a parasitic loop).
+    Positive: a positive current decelerates the HDA.
+
+    Examples
+    --------
+    >>> from adcs_mj.config import DriveConfig
+    >>> round(coil_coupling(DriveConfig()), 3)
+    320.186
+    """
+    p = plant_matrices(cfg)
+    return float(-p.Du[PLANT_OUTPUTS.index("theta_hda_dd"), 0])
 
 
 def _lead_ss(cfg: DriveConfig):

@@ -57,6 +57,17 @@ def summary(result: dict) -> str:
     lines += ["", "Gain error e (L = (1+e) L_opt, unfiltered): improvement factor"]
     lines.append("  " + ", ".join(f"{e:.0%}: {_fmt(v)}" for e, v in
                                   result["gain_error_improvement"][1::2]))
+    paths = result.get("adcs_paths")
+    if paths:
+        lines += ["", "Digital stability limit by ADCS path (L / L_opt; continuous loop for "
+                  "reference):"]
+        for name in paths["digital"]:
+            lines.append(f"  {name:6s} digital {_fmt(paths['digital'][name]['over_L_opt'])}, "
+                         f"decoupled {_fmt(paths['decoupled'][name]['over_L_opt'])}, "
+                         f"continuous {_fmt(paths['continuous'][name]['over_L_opt'])}")
+        lines.append("  decoupled, unfiltered, vs its coupling-coefficient error: "
+                     + ", ".join(f"{e:+.0%}: {_fmt(v)}"
+                                 for e, v in paths["decoupled_coupling_error"]))
     lines += ["", "Mount modes:"]
     for m in result["modes"]:
         lines.append(f"  {m['damped_freq_hz']:7.2f} Hz damped ({m['natural_freq_hz']:.2f} Hz "

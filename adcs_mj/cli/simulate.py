@@ -64,11 +64,14 @@ def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
         over["servo.sample_rate_hz"] = args.sample_rate
     if getattr(args, "timestep", None) is not None:
         over["simulation.timestep_s"] = args.timestep
+    if getattr(args, "adcs_path", None) is not None:
+        over["adcs.path"] = args.adcs_path
     try:
         return with_overrides(cfg, over) if over else cfg
     except ConfigError as exc:
         option = {"servo.sample_rate_hz": "--sample-rate",
-                  "simulation.timestep_s": "--timestep"}.get(exc.field, exc.field)
+                  "simulation.timestep_s": "--timestep",
+                  "adcs.path": "--adcs-path"}.get(exc.field, exc.field)
         raise ScenarioError(option, exc.value, exc.allowed) from None
 
 

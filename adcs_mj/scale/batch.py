@@ -181,7 +181,8 @@ def _group_key(p: _Prepared):
     # one rollout needs one control layout: worlds with and without hammer motors apart
     return (p.world.scenario.frame, p.hammer is not None, p.cfg.servo.sample_rate_hz,
             p.cfg.steps_per_sample, p.n_samples, p.world.scenario.open_loop is not None,
-            s.delay_s, s.gain_v_per_rad_s2, s.separation_m, s.filter_damping_ratio)
+            s.delay_s, s.gain_v_per_rad_s2, s.separation_m, s.filter_damping_ratio,
+            p.cfg.adcs.path)
 
 
 def _group(prepared: list[_Prepared]) -> list[list[_Prepared]]:

@@ -40,6 +40,8 @@ __all__ = ["analysis_report", "FREQS_HZ", "GAIN_ERRORS"]
 
 #: Disturbance frequencies of the per-frequency tables, Hz.
 FREQS_HZ = tuple(float(f) for f in range(10, 201, 10))
+#: Relative errors of the decoupled path's coupling coefficient in its robustness table.
+COUPLING_ERRORS = (-0.9, -0.7, -0.5, -0.3, -0.1, 0.0, 0.1, 0.3, 0.5, 1.0, 2.0)
 #: Relative gain errors of the gain-error table.
 GAIN_ERRORS = tuple(round(0.05 * k, 2) for k in range(1, 11))
 
@@ -74,7 +76,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
     freqs = np.array(FREQS_HZ)
     filters = {}
     # one unit per filter, then the gain-error table, the sampled loop, the transfer row
-    prog = Progress("analyze", total=len(FILTER_NAMES) + 3, quiet=quiet)
+    prog = Progress("analyze", total=len(FILTER_NAMES) + 4, quiet=quiet)
     for name in FILTER_NAMES:
         limit = stability_limit(cfg, name)
         lstar = optimal_gain_vs_frequency(cfg, name, freqs)
@@ -98,6 +100,8 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
     e1 = np.abs(sampled_track_error_response(cfg, lopt, "none", freqs))
     c0 = np.abs(track_error_response(cfg, 0.0, "none", freqs))
     prog.advance(note="sampled loop")
+    paths = adcs_path_limits(cfg)
+    prog.advance(note="ADCS paths")
     hda_tf = {k: {"num": tf.num.tolist(), "den": tf.den.tolist()}
               for k, tf in hda_tf_row3(cfg).items()}
     prog.advance(note="HDA transfer row")
@@ -115,6 +119,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
             f"({len(DEFAULT_BAND_HZ)} points), unfiltered, L = (1 + e) L_opt; "
             "factor = value at L = 0 / value at L"),
         "hda_tf": hda_tf,
+        "adcs_paths": paths,
         "modes": [{"natural_freq_hz": m.natural_freq_hz, "damped_freq_hz": m.damped_freq_hz,
                    "damping_ratio": m.damping_ratio, "dominant_dof": m.dominant_dof,
                    "participation": m.participation} for m in hda_modes(cfg)],
@@ -131,3 +136,45 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
                      "scipy": scipy.__version__, "control": control.__version__,
                      "python": sys.version.split()[0]},
     }
+
+
+def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
+    """The digital loop's stability limits for each ADCS path, and the decoupled path's
+    robustness to an error in its coil-coupling coefficient.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (its ``adcs.path`` is replaced by each path in turn).
+    coupling_errors : sequence of float
+        Relative errors of the decoupled path's coefficient (``adcs.coupling_error``).
+
+    Returns
+    -------
+    dict
+        ``{"digital": {filter: {"limit", "over_L_opt"}}, "decoupled": {...},
+        "continuous": {...}, "decoupled_coupling_error": [[e, limit / L_opt], ...]}``
+        (filter ``"none"`` for the table: the filters break the parasitic loop anyway).
+    """
+    from adcs_mj.config import with_overrides
+
+    lopt = cfg.l_opt
+    out: dict = {}
+    for path in ("digital", "decoupled"):
+        c = with_overrides(cfg, {"adcs.path": path, "adcs.coupling_error": 0.0})
+        out[path] = {}
+        for name in FILTER_NAMES:
+            lim = sampled_stability_limit(c, name)
+            out[path][name] = {"limit": _finite_or_none(lim),
+                               "over_L_opt": _finite_or_none(lim / lopt)}
+    out["continuous"] = {}
+    for name in FILTER_NAMES:
+        lim = stability_limit(cfg, name)
+        out["continuous"][name] = {"limit": _finite_or_none(lim),
+                                   "over_L_opt": _finite_or_none(lim / lopt)}
+    dec = with_overrides(cfg, {"adcs.path": "decoupled"})
+    out["decoupled_coupling_error"] = [
+        [float(e), _finite_or_none(sampled_stability_limit(
+            with_overrides(dec, {"adcs.coupling_error": float(e)}), "none") / lopt)]
+        for e in coupling_errors]
+    return out
