@@ -68,7 +68,7 @@ def _col(table, name):
 # -- structure -------------------------------------------------------------------------
 def test_every_section_and_heading(quick):
     out, rec, doc = quick
-    assert sorted(int(k) for k in doc["sections"]) == list(range(1, 10))
+    assert sorted(int(k) for k in doc["sections"]) == sorted(rp.ANALYSES)
     md = (out / "index.md").read_text()
     page = (out / "index.html").read_text()
     for n, (_, title) in rp.ANALYSES.items():
@@ -79,7 +79,8 @@ def test_every_section_and_heading(quick):
         assert sec["figures"] and sec["tables"], f"section {n} has no figure or table"
         assert sec["command"].endswith(f"--only {n}") and "--quick" in sec["command"]
         assert f"    {sec['command']}" in md
-    assert rec["regenerated"] == list(range(1, 10)) and rec["n_analyses"] == 9
+    assert rec["regenerated"] == sorted(rp.ANALYSES)
+    assert rec["n_analyses"] == len(rp.ANALYSES)
     assert "## Configuration, seed and versions" in md
 
 
@@ -271,7 +272,7 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
     before = (out / "results.json").read_text()
     assert main(["reproduce", "--out", str(out), "--quick", "--quiet", "--only", "2"]) == 0
     after = _strict((out / "results.json").read_text())
-    assert sorted(int(k) for k in after["sections"]) == list(range(1, 10))
+    assert sorted(int(k) for k in after["sections"]) == sorted(rp.ANALYSES)
     # section 2 regenerated bit for bit; the others carried over untouched
     assert after["sections"]["2"]["results"] == doc["sections"]["2"]["results"]
     assert after["sections"]["5"] == _strict(before)["sections"]["5"]
@@ -291,11 +292,11 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
     assert "## 4. " in (fresh / "index.md").read_text()
 
 
-@pytest.mark.parametrize("only", ["0", "10", "x", "2,,a", ","])
+@pytest.mark.parametrize("only", ["0", "99", "x", "2,,a", ","])
 def test_bad_only_exits_2(only, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--only", only]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--only" in err[0] and "1 to 9" in err[0], err
+    assert len(err) == 1 and "--only" in err[0] and "[1, 2, 3" in err[0], err
 
 
 def test_summary_is_readable(quick):
@@ -303,3 +304,29 @@ def test_summary_is_readable(quick):
 
     text = reproduce.summary(quick[1])
     assert "index.html" in text and "9. Seeks" in text
+
+
+def test_s11_sensor_chain_rows_against_the_sampled_loop(quick):
+    """The ideal pair's and the delayed pair's factors are those of the closed-form sampled
+    loop; a mismatched pair and the whole sheet cost compensation."""
+    from adcs_mj.analytic.discrete import sampled_track_error_response
+    from adcs_mj.config import with_overrides
+
+    _, _, doc = quick
+    res = doc["sections"]["11"]["results"]
+    (axis, hz), = res["cases"]
+    rows = res["rows"]
+
+    def factor(cfg):
+        h0 = sampled_track_error_response(cfg, 0.0, "none", [hz])[0]
+        h1 = sampled_track_error_response(cfg, cfg.l_opt, "none", [hz])[0]
+        return abs(h0) / abs(h1)
+
+    assert axis == "x"
+    assert_allclose(rows["ideal"][0], factor(CFG), rtol=0.02)
+    assert_allclose(rows["delay 10 us"][0], factor(with_overrides(CFG, {"sensor.delay_s": 1e-5})),
+                    rtol=0.02)
+    assert rows["mismatch 5 %"][0] < 0.5 * rows["ideal"][0]
+    assert rows["all together"][0] < rows["ideal"][0]
+    table = _table(doc, 11, "ADCS improvement factor")
+    assert [r[0] for r in table["rows"]] == list(rows)

@@ -58,6 +58,7 @@ ANALYSES = {
     7: ("gain_error", "Improvement factor versus relative gain error, 0-50 %"),
     8: ("simulated", "Simulated track error: 15 ms seek and 80 Hz frame vibration"),
     9: ("drive_seeks", "Seeks on the rigidly bolted drive, seek mix and hammer impulse"),
+    11: ("sensor_chain", "The real accelerometer pair: ADCS improvement term by term"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -774,8 +775,37 @@ def _s9_drive_seeks(ctx: _Context) -> dict:
         "seeks": seeks, "seek_mix": mix, "impulse": ires})
 
 
+def _s11_sensor_chain(ctx: _Context) -> dict:
+    from adcs_mj.studies.sensor_chain import SPEC_TERMS, chain_improvements
+
+    cases = (("x", 80.0),) if ctx.settings.quick else (
+        ("x", 20.0), ("x", 80.0), ("x", 150.0), ("y", 80.0))
+    res = chain_improvements(ctx.cfg, cases, seed=ctx.settings.seed, quiet=True)
+    heads = [f"{a} {h:g} Hz" for a, h in res["cases"]]
+    rows = [[name, *vals] for name, vals in res["rows"].items()]
+    spec = "; ".join(f"{name}: " + ", ".join(f"{k} = {v:g}" for k, v in over.items())
+                     for name, over in SPEC_TERMS.items())
+    tables = [_table("ADCS improvement factor at L_opt (error at L = 0 / error at L_opt), "
+                     f"{res['amp_g']:g} g frame vibration, MuJoCo",
+                     ["accelerometer pair", *heads], rows,
+                     "Each term at the sheet's value, alone, then all together. " + spec)]
+    ideal, every = res["rows"]["ideal"], res["rows"]["all together"]
+    worst = min((v[0], k) for k, v in res["rows"].items())[1]
+    text = (f"The ideal pair gives {ideal[0]:.3g}x at {heads[0]}; with every term of the "
+            f"source's sheet on, {every[0]:.3g}x. The term that costs most there: {worst}. "
+            "A mismatch leaks the HDA's linear acceleration into the angular estimate "
+            "(delta a / s); the AC coupling's phase lead hurts at low frequency and, by "
+            "offsetting the digital loop's lag, helps above; a converter over the full "
+            "+-1000 g range resolves 0.03 g, coarse against the HDA's angular signal; a "
+            "transverse sensitivity equal on both sensors cancels in the difference.")
+    figs = [ctx.figure(11, "sensor_chain", plots.plot_chain_improvements(res),
+                       "Improvement factor per accelerometer-pair configuration (log scale).")]
+    return _section(ctx, 11, text=text, figures=figs, tables=tables, results=res)
+
+
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
-            6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks}
+            6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
+            11: _s11_sensor_chain}
 
 
 # --------------------------------------------------------------------------------------
@@ -805,8 +835,8 @@ def parse_only(text: str | None) -> list[int]:
     except ValueError:
         nums = []
     if not nums or any(n not in ANALYSES for n in nums):
-        raise OptionError("only", text, "comma-separated analysis numbers from 1 to 9, "
-                          "e.g. 5 or 2,8")
+        raise OptionError("only", text, "comma-separated analysis numbers from "
+                          f"{sorted(ANALYSES)}, e.g. 5 or 2,8")
     return nums
 
 

@@ -790,3 +790,38 @@ def plot_actuator_open_loop(cfg: DriveConfig, freqs_hz=None, *, margins: Mapping
         ax[1, 0].set_ylim(-200, -100)
         ax[1, 0].legend(loc="lower right")
         return finish(fig, out)
+
+
+def plot_chain_improvements(result: Mapping, *, out=None):
+    """ADCS improvement factor per accelerometer-chain configuration and vibration case.
+
+    Parameters
+    ----------
+    result : mapping
+        :func:`adcs_mj.studies.sensor_chain.chain_improvements`'s result.
+    out : path, optional
+        Save the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    names = list(result["rows"])
+    cases = [f"{a} {h:g} Hz" for a, h in result["cases"]]
+    vals = np.array([result["rows"][k] for k in names])
+    fig, axes = _figure(size=(9.0, 4.2))
+    ax = axes[0, 0]
+    width = 0.8 / max(1, len(cases))
+    y = np.arange(len(names))
+    for j, case in enumerate(cases):
+        ax.barh(y + (j - 0.5 * (len(cases) - 1)) * width, vals[:, j], height=width, label=case)
+    ax.set_yticks(y, names)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.set_xlabel("improvement factor at L_opt (error at L = 0 / error at L_opt)")
+    ax.set_title("ADCS with a real accelerometer pair: each term of the sheet alone, then all")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.grid(True, axis="x", which="both", alpha=0.3)
+    if out is not None:
+        save_figure(fig, out)
+    return fig
