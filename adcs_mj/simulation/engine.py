@@ -504,6 +504,9 @@ class _Worlds:
             r = mdl.__copy__()
             r.opt.timestep = 0.0
             r.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+            # no implicit damping solve for a step of zero length (the readings come
+            # from the forward pass before it)
+            r.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
             self.read_models.append(r)
         m0 = self.models[0]
         nw = len(group)
@@ -701,7 +704,8 @@ class Engine:
         full = self.signals == "all"
         # logs, one row per sample (and world); the single world writes through
         # memoryviews of flat arrays (no numpy call per sample)
-        qlog, vlog = np.empty((n, nw, nq)), np.empty((n, nw, nv))
+        qlog = np.empty((n, nw, nq))
+        vlog = np.empty((n, nw, nv)) if full or single else None
         slog = np.empty((n, nw, ns)) if full else None
         alog, blog = np.empty((n, nw)), np.empty((n, nw))  # what the servo saw
         cur_log, mode_log = np.empty((n, nw)), np.empty((n, nw))
@@ -771,7 +775,9 @@ class Engine:
                         k += 1
                 else:
                     while k < stop:
-                        qlog[k], vlog[k] = qpos, qvel
+                        qlog[k] = qpos
+                        if full:
+                            vlog[k] = qvel
                         if full:
                             slog[k] = sens
                         pes, vel, a, b = measure()
