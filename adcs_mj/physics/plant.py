@@ -15,7 +15,9 @@ counter-clockwise about +z) with every centripetal term cancelled.
 
 Timing (see ``docs/timing.md``): MuJoCo evaluates acceleration sensors inside
 ``mj_step`` before integrating, so after :meth:`DrivePlant.step` they hold the
-acceleration one physics step before :attr:`DrivePlant.time_s`.
+acceleration one physics step before :attr:`DrivePlant.time_s`; the run kernel
+therefore ends every servo period on an ``mj_forward``, which gives the readings at
+the sample instant itself.
 """
 
 from __future__ import annotations

@@ -534,9 +534,10 @@ def _s6_root_locus(ctx: _Context) -> dict:
                ["filter", "limit (continuous), V/V", "/ L_opt", "limit (digital 20 kHz), V/V",
                 "/ L_opt"], rows,
                "Digital: the sampled loop of the simulator's timing contract (ZOH, "
-               "accelerometers one physics step old, Tustin filters); largest |z| > 1 "
-               "above the limit. Unfiltered, the sampled ADCS path's direct feedthrough "
-               "destabilises the digital loop far below the continuous limit."),
+               "accelerometers read at the sample with the previous current held, Tustin "
+               "filters); largest |z| > 1 above the limit. Unfiltered, the reading's "
+               "reaction to the held current destabilises the digital loop far below the "
+               "continuous limit."),
         _table("MuJoCo check of the digital limit: track following after a small HDA tap",
                ["filter", "L / digital limit", "L, V/V", "MuJoCo", "error growth"], probes,
                "Error growth = peak |error| over the last third of a 150 ms run / peak over "
