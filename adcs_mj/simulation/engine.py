@@ -33,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import re
 import threading
 import warnings
 from dataclasses import dataclass, field
@@ -88,6 +89,8 @@ CHATTER_FRACTION = 0.25
 UNSTABLE_RADIUS = 1.0 + 1e-9
 
 
+#: MuJoCo's time stamp in a warning's text ("... Time = 0.0012.").
+_WARNING_TIME = re.compile(r"Time = ([0-9.eE+-]+?)\.?(?:\s|$)")
 #: A batch checks the closed-form stability of worlds whose gain is above this many L_opt.
 BATCH_CHECK_GAIN_FACTOR = 4.0
 
@@ -847,12 +850,19 @@ class Engine:
             over = np.flatnonzero(~(pes_win[:, j] <= limit[j]))
             if not finite[j]:
                 what = "the state became non-finite"
-            elif warned is not None:
+                bad = np.flatnonzero(~np.all(np.isfinite(qlog[start:stop, j]), axis=1))
+                if bad.size:  # the first logged sample that was
+                    t = (start + int(bad[0])) * float(period[j])
+            elif warned is not None or reset[j]:
                 text = self._warning_text()
-                what = warned + (f" ({text})" if text else "")
-            elif reset[j]:
-                what = ("MuJoCo reset the world after a warning ("
-                        + (self._warning_text() or "non-finite or huge state") + ")")
+                if warned is not None:
+                    what = warned + (f" ({text})" if text else "")
+                else:
+                    what = ("MuJoCo reset the world after a warning ("
+                            + (text or "non-finite or huge state") + ")")
+                when = _WARNING_TIME.search(text)
+                if when:  # MuJoCo's own time stamp of the first warning
+                    t = float(when.group(1))
             elif over.size or not pes_end[j] <= limit[j]:
                 if over.size:
                     t = (start + int(over[0])) * float(period[j])
