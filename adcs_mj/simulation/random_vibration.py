@@ -314,7 +314,10 @@ def parse_psd(text: str) -> RandomProfile:
                                 "is not two numbers F:S") from None
         freqs.append(f)
         levels.append(s)
-    return RandomProfile("custom", tuple(freqs), tuple(levels))
+    try:
+        return RandomProfile("custom", tuple(freqs), tuple(levels))
+    except ScenarioError as err:  # name the string as the user typed it
+        raise ScenarioError("--psd", text, err.allowed) from None
 
 
 def _resolve_profile(profile) -> RandomProfile:
