@@ -94,6 +94,12 @@ def test_builtin_profiles():
     assert 2.15 < btx.rms < 2.25  # "about 2.2 g rms"
 
 
+def test_profile_of_non_numbers_is_refused():
+    with pytest.raises(ScenarioError) as err:
+        RandomProfile("custom", (10.0, "x"), (1.0, 1.0))
+    assert err.value.option == "--psd"
+
+
 def test_parse_psd_round_trip():
     p = parse_psd(" 20 : 0.1 , 100:0.2,1500:0.2 ")
     assert p.freqs_hz == (20.0, 100.0, 1500.0) and p.levels == (0.1, 0.2, 0.2)

@@ -122,8 +122,12 @@ class RandomProfile:
 
     def __post_init__(self):
         opt = self.option
-        f = tuple(float(v) for v in self.freqs_hz)
-        s = tuple(float(v) for v in self.levels)
+        try:
+            f = tuple(float(v) for v in self.freqs_hz)
+            s = tuple(float(v) for v in self.levels)
+        except (TypeError, ValueError):
+            raise ScenarioError(opt, (self.freqs_hz, self.levels),
+                                "breakpoint frequencies and levels that are numbers") from None
         object.__setattr__(self, "freqs_hz", f)
         object.__setattr__(self, "levels", s)
         if len(f) != len(s) or len(f) < 2:
