@@ -36,7 +36,7 @@ def test_readme_python_example_prints_what_it_says(tmp_path, monkeypatch):
     claims = [line.split("#", 1)[1] for line in code.splitlines()
               if line.startswith("print(") and "#" in line]
     assert claims and len(printed) >= len(claims)
-    for line, claim in zip(printed, claims):  # the last print may carry no claim
+    for line, claim in zip(printed, claims, strict=False):  # the last print: no claim
         values = [float(v) for v in line.split()]
         shown = NUMBER.findall(claim)[:len(values)]
         assert len(shown) == len(values), (line, claim)
