@@ -68,6 +68,17 @@ def summary(result: dict) -> str:
         lines.append("  decoupled, unfiltered, vs its coupling-coefficient error: "
                      + ", ".join(f"{e:+.0%}: {_fmt(v)}"
                                  for e, v in paths["decoupled_coupling_error"]))
+    rv = result.get("random_vibration")
+    if rv:
+        lines += ["", "Random vibration, PES sigma (sampled loop, unfiltered; +- the relative "
+                  "standard error of a 4 s record):"]
+        for name, r in rv.items():
+            lines.append(f"  {name:13s} {r['input_rms']:.4g} rms on {r['axis']}: "
+                         f"{r['L0']['sigma_tracks']:.4g} tracks at L = 0 "
+                         f"(+-{r['L0']['relative_standard_error']:.1%}), "
+                         f"{r['Lopt']['sigma_tracks']:.4g} at L_opt "
+                         f"(+-{r['Lopt']['relative_standard_error']:.1%}): "
+                         f"{r['improvement']:.3g} x")
     lines += ["", "Mount modes:"]
     for m in result["modes"]:
         lines.append(f"  {m['damped_freq_hz']:7.2f} Hz damped ({m['natural_freq_hz']:.2f} Hz "

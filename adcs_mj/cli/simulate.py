@@ -11,6 +11,7 @@ import argparse
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ConfigError, ScenarioError
 from adcs_mj.simulation import registry, scenarios
+from adcs_mj.simulation.random_vibration import SEEDED_OPTION
 from adcs_mj.simulation.scenarios import parse_vibration
 
 NAME = "simulate"
@@ -84,7 +85,9 @@ def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:
         Naming the flag: a bad value, or an option this scenario does not take.
     """
     sdef = registry.get(args.scenario)
-    values, _ = registry.cli_values(args, sdef)
+    values, run = registry.cli_values(args, sdef)
+    if any(o.name == SEEDED_OPTION for o in sdef.options):  # a seeded disturbance
+        values[SEEDED_OPTION] = run["seed"]
     return sdef.make(values, cfg)
 
 

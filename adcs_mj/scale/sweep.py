@@ -113,14 +113,19 @@ def post_arrival_rms(t_s: np.ndarray, pes_tracks: np.ndarray, arrival_ms: float 
 
 
 def metric_columns(scenario: str) -> tuple[str, ...]:
-    """The metrics a scenario's rows carry (with and, prefixed ``without_``, without)."""
-    base = ("pes_peak_tracks", "pes_rms_tracks", "hda_theta_peak_rad", "current_peak_a")
-    if scenario == "vibration":
-        return base + ("pes_amplitude_tracks",)
+    """The metrics a scenario's rows carry (with and, prefixed ``without_``, without):
+    the registry's numeric metric keys, and a seek's post-arrival RMS (the sweep's own)."""
+    from adcs_mj.simulation import registry
+
+    keys = tuple(k for k in registry.metric_keys(scenario)
+                 if k not in _NON_NUMERIC_METRICS)
     if scenario == "seek":
-        return base + ("arrival_ms", "settle_ms", "pes_peak_after_arrival_tracks",
-                       "pes_rms_post_arrival_tracks")
-    return base
+        keys += ("pes_rms_post_arrival_tracks",)
+    return keys
+
+
+#: Metric keys that are no numbers (a table column needs numbers) or are arrays.
+_NON_NUMERIC_METRICS = ("input_axis", "pes_psd_freq_hz", "pes_psd_tracks2_per_hz")
 
 
 def _metrics(spec: SweepSpec, res) -> dict[str, float]:
@@ -163,6 +168,11 @@ def run_chunk(spec_json: dict, rows_json: list[dict], threads: int = 1) -> dict:
     for row in rows:
         cfg_over, opts, gain, filt = row_settings(spec, row)
         cfg = with_overrides(base, cfg_over) if cfg_over else base
+        from adcs_mj.simulation import registry
+        from adcs_mj.simulation.random_vibration import SEEDED_OPTION
+
+        if any(o.name == SEEDED_OPTION for o in registry.get(spec.scenario).options):
+            opts = {**opts, SEEDED_OPTION: row.seed}  # a seeded disturbance: one per world
         scn = build_scenario(spec.scenario, opts, cfg)
         filt = cfg.sensor.filter if filt is None else filt
         worlds.append(World(cfg, scn, resolve_row_gain(gain, cfg, base), filt, row.seed))

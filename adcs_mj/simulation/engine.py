@@ -810,9 +810,13 @@ class Engine:
             signals = self._signals(j, p, qlog, vlog, slog, alog, blog, cur_log, mode_log,
                                     tele)
             metrics = compute_metrics(signals, p.world.scenario)
+            # array-valued results (a spectrum) go to the npz, not into the JSON record
+            arrays = {k: v for k, v in metrics.items() if isinstance(v, np.ndarray)}
+            metrics = {k: v for k, v in metrics.items() if k not in arrays}
             out.append((SimulationResult(p.cfg, p.world.scenario, p.gain, p.filter,
                                          int(p.world.seed), signals, metrics,
-                                         controller_name=self.controller_name), None))
+                                         controller_name=self.controller_name,
+                                         arrays=arrays), None))
         return out
 
     # -- checks -------------------------------------------------------------------

@@ -608,3 +608,69 @@ def random_metrics(signals: dict, discard_s: float = DEFAULT_DISCARD_S,
     out["pes_psd_freq_hz"] = f
     out["pes_psd_tracks2_per_hz"] = p
     return out
+
+
+# --------------------------------------------------------------------------- registration
+#: A scenario with this (hidden) option draws its disturbance from the run's seed: the
+#: command line passes ``--seed``, a sweep each world's own seed.
+SEEDED_OPTION = "disturbance_seed"
+
+
+def _register() -> None:
+    """``random`` in the scenario registry: its options, factory and metrics, here."""
+    from dataclasses import replace
+
+    from adcs_mj.simulation.registry import Metric, Option, ScenarioDef, register
+    from adcs_mj.simulation.scenarios import AXES, DURATION
+
+    profile = Option("profile", str, None, choices=tuple(PROFILES), sweep=False,
+                     help="built-in PSD profile (default rv-enterprise unless --psd is given)")
+    psd = Option("psd", str, None, metavar="F1:S1,F2:S2,...", sweep=False,
+                 help="one-sided PSD breakpoints, Hz:g^2/Hz (x, y) or Hz:(rad/s^2)^2/Hz "
+                      "(theta), log-log interpolated")
+    axis = Option("axis", str, None, choices=AXES,
+                  help="axis of the frame acceleration (default: the profile's)")
+    discard = Option("discard", float, DEFAULT_DISCARD_S, param="discard_s", unit="s",
+                     low=0.0, low_open=False, allowed="a start-up time >= 0 s", metavar="S",
+                     help="start-up left out of the statistics, s")
+    fault = Option("write_fault_tracks", float, DEFAULT_WRITE_FAULT_TRACKS, unit="tracks",
+                   low=0.0, allowed="a threshold > 0 tracks", metavar="T",
+                   help="write-fault threshold of offtrack_fraction, tracks")
+    # the vibration's seed is the run's --seed (its stream is apart from the noise's)
+    seed = Option(SEEDED_OPTION, int, 0, cli=False, sweep=False, help="seed of the sequence")
+
+    def build(o, cfg):
+        if o["profile"] is not None and o["psd"] is not None:
+            raise ScenarioError("--psd", o["psd"], "either --profile or --psd, not both")
+        if o["duration"] is None:
+            raise ScenarioError("--duration", None, "a simulated time > 0 s (the record's "
+                                "length; random vibration has no default)")
+        prof = o["psd"] if o["psd"] is not None else (o["profile"] or "rv-enterprise")
+        scn = random_vibration(prof, o["axis"], duration_s=o["duration"], seed=o[SEEDED_OPTION],
+                               discard_s=o["discard"],
+                               sample_rate_hz=None if cfg is None else cfg.servo.sample_rate_hz)
+        return replace(scn, options={**scn.options,
+                                     "write_fault_tracks": o["write_fault_tracks"]})
+
+    def metrics(signals, scenario, window):
+        fault_tracks = scenario.options.get("write_fault_tracks", DEFAULT_WRITE_FAULT_TRACKS)
+        out = random_metrics(signals, scenario.steady_from_s or 0.0, fault_tracks,
+                             axis=scenario.options.get("axis"))
+        if "frame_accel_cmd" not in signals:  # a sweep keeps only the metrics' signals
+            motion = scenario.frame_motion[0]
+            seq = motion.sequence()
+            unit = STANDARD_GRAVITY_M_S2 if motion.axis in ("x", "y") else 1.0
+            out["input_rms"] = float(np.sqrt(np.mean(seq ** 2))) / unit
+        return out
+
+    keys = ("pes_psd_freq_hz", "pes_psd_tracks2_per_hz", "pes_sigma_tracks", "pes_mean_tracks",
+            "pes_3sigma_tracks", "input_rms", "input_axis", "offtrack_fraction",
+            "write_fault_tracks", "discard_s", "record_s")
+    register(ScenarioDef(
+        "random", "stationary Gaussian frame acceleration of a given PSD",
+        options=(profile, psd, axis, replace(DURATION, default=None,
+                                             default_text="required"), discard, fault, seed),
+        build=build, metrics=(Metric(keys, metrics),), sweep_metric="pes_sigma_tracks"))
+
+
+_register()

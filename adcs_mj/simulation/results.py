@@ -161,7 +161,10 @@ class SimulationResult:
         (n x nq, MuJoCo's full position, for replay) and ``ctl_<name>`` for every
         attribute the controller lists in its ``telemetry``.
     metrics : dict
-        See :func:`compute_metrics`.
+        See :func:`compute_metrics` (scalars: what the JSON record carries).
+    arrays : dict of ndarray
+        Array-valued results of the metrics (a random run's PES spectrum
+        ``pes_psd_freq_hz``, ``pes_psd_tracks2_per_hz``), saved in the ``.npz``.
     wall_time_s : float
         Wall-clock time of the run, s (not part of any saved comparison).
     """
@@ -175,6 +178,7 @@ class SimulationResult:
     metrics: dict
     wall_time_s: float = 0.0
     controller_name: str = "DriveServo"
+    arrays: dict = dataclasses.field(default_factory=dict)
 
     @property
     def sample_rate_hz(self) -> float:
@@ -206,7 +210,8 @@ class SimulationResult:
 
         def write(tmp):
             with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, metadata=np.array(meta), **self.signals)
+                np.savez_compressed(fh, metadata=np.array(meta), **self.signals,
+                                    **self.arrays)
 
         return atomic_write(path, write)
 

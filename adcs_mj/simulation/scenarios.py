@@ -721,3 +721,6 @@ register(ScenarioDef(
     options=(SEEK_MS, WINDUP_AMP, replace(DURATION, default_text="the seek + 60 ms")),
     build=lambda o, cfg: windup(o["seek_ms"], amp_a=o["amp"], duration_s=o["duration"]),
     closed_loop=False, metrics=(RESIDUAL,)))
+
+# random vibration registers itself (adcs_mj/simulation/random_vibration.py)
+from adcs_mj.simulation import random_vibration as _random_vibration  # noqa: E402,F401

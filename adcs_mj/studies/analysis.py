@@ -102,6 +102,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
     prog.advance(note="sampled loop")
     paths = adcs_path_limits(cfg)
     prog.advance(note="ADCS paths")
+    random = random_vibration_predictions(cfg)
     hda_tf = {k: {"num": tf.num.tolist(), "den": tf.den.tolist()}
               for k, tf in hda_tf_row3(cfg).items()}
     prog.advance(note="HDA transfer row")
@@ -120,6 +121,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
             "factor = value at L = 0 / value at L"),
         "hda_tf": hda_tf,
         "adcs_paths": paths,
+        "random_vibration": random,
         "modes": [{"natural_freq_hz": m.natural_freq_hz, "damped_freq_hz": m.damped_freq_hz,
                    "damping_ratio": m.damping_ratio, "dominant_dof": m.dominant_dof,
                    "participation": m.participation} for m in hda_modes(cfg)],
@@ -177,4 +179,37 @@ def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
         [float(e), _finite_or_none(sampled_stability_limit(
             with_overrides(dec, {"adcs.coupling_error": float(e)}), "none") / lopt)]
         for e in coupling_errors]
+    return out
+
+
+#: Record length the random-vibration prediction quotes its statistical error for, s.
+RANDOM_RECORD_S = 4.0
+
+
+def random_vibration_predictions(cfg: DriveConfig, record_s: float = RANDOM_RECORD_S) -> dict:
+    """PES sigma under each built-in random profile, at L = 0 and L_opt (unfiltered).
+
+    ``sigma = sqrt(int |H(f)|^2 S(f) df)`` with ``H`` the sampled loop's response, and the
+    relative standard error of a sigma measured over a ``record_s`` record (what a
+    simulation of that length should agree with).
+
+    Returns
+    -------
+    dict
+        ``{profile: {"axis", "input_rms", "L0": {...}, "Lopt": {...}}}`` with
+        ``sigma_tracks``, ``relative_standard_error``, ``quadrature_rel_error``.
+    """
+    from adcs_mj.analytic.random_vibration import pes_sigma_prediction
+    from adcs_mj.simulation.random_vibration import PROFILES
+
+    out = {}
+    for name, prof in PROFILES.items():
+        row = {"axis": prof.axis, "input_rms": prof.rms, "record_s": record_s}
+        for key, gain in (("L0", 0.0), ("Lopt", cfg.l_opt)):
+            pred = pes_sigma_prediction(cfg, gain, "none", prof)
+            row[key] = {"sigma_tracks": pred.sigma_tracks,
+                        "relative_standard_error": pred.relative_standard_error(record_s),
+                        "quadrature_rel_error": pred.quadrature_rel_error}
+        row["improvement"] = row["L0"]["sigma_tracks"] / row["Lopt"]["sigma_tracks"]
+        out[name] = row
     return out
