@@ -780,16 +780,18 @@ def _s11_sensor_chain(ctx: _Context) -> dict:
     from adcs_mj.studies.sensor_chain import SPEC_TERMS, chain_improvements
 
     cases = (("x", 80.0),) if ctx.settings.quick else (
-        ("x", 20.0), ("x", 80.0), ("x", 150.0), ("y", 80.0))
+        ("x", 20.0), ("x", 80.0), ("x", 150.0), ("y", 80.0), ("random", "rv-enterprise"))
     res = chain_improvements(ctx.cfg, cases, seed=ctx.settings.seed, quiet=True)
-    heads = [f"{a} {h:g} Hz" for a, h in res["cases"]]
+    heads = [h if a == "random" else f"{a} {h:g} Hz" for a, h in res["cases"]]
     rows = [[name, *vals] for name, vals in res["rows"].items()]
     spec = "; ".join(f"{name}: " + ", ".join(f"{k} = {v:g}" for k, v in over.items())
                      for name, over in SPEC_TERMS.items())
     tables = [_table("ADCS improvement factor at L_opt (error at L = 0 / error at L_opt), "
                      f"{res['amp_g']:g} g frame vibration, MuJoCo",
                      ["accelerometer pair", *heads], rows,
-                     "Each term at the sheet's value, alone, then all together. " + spec)]
+                     "Each term at the sheet's value, alone, then all together; for "
+                     "rv-enterprise random rotational vibration the ratio of PES sigmas. "
+                     + spec)]
     ideal, every = res["rows"]["ideal"], res["rows"]["all together"]
     worst = min((v[0], k) for k, v in res["rows"].items())[1]
     text = (f"The ideal pair gives {ideal[0]:.3g}x at {heads[0]}; with every term of the "

@@ -48,19 +48,24 @@ def chain_configs(cfg: DriveConfig) -> dict[str, DriveConfig]:
     return out
 
 
-def chain_improvements(cfg: DriveConfig, cases: Sequence[tuple[str, float]] = (
-        ("x", 20.0), ("x", 80.0), ("x", 150.0), ("y", 80.0)), *, amp_g: float = 0.5,
-        seed: int = 0, threads: int | None = None, quiet: bool = True) -> dict:
+def chain_improvements(cfg: DriveConfig, cases: Sequence[tuple] = (
+        ("x", 20.0), ("x", 80.0), ("x", 150.0), ("y", 80.0), ("random", "rv-enterprise")), *,
+        amp_g: float = 0.5, random_s: float = 0.6, seed: int = 0, threads: int | None = None,
+        quiet: bool = True) -> dict:
     """ADCS improvement factor for every chain configuration and vibration case.
 
     Parameters
     ----------
     cfg : DriveConfig
         The drive (its sensor section is the ideal reference).
-    cases : sequence of (axis, frequency in Hz)
-        Frame vibrations (sinusoidal, ``amp_g`` g; default durations).
+    cases : sequence of (axis, frequency in Hz) or ("random", profile name)
+        Frame vibrations: sinusoidal (``amp_g`` g; default durations), or random with a
+        built-in profile (a ``random_s`` record; the factor is then the ratio of the
+        PES sigmas).
     amp_g : float
         Amplitude, g.
+    random_s : float
+        Length of a random record, s (0.1 s of it discarded).
     seed : int
         Seed of the noise streams.
     threads : int, optional
@@ -80,8 +85,14 @@ def chain_improvements(cfg: DriveConfig, cases: Sequence[tuple[str, float]] = (
 
     configs = chain_configs(cfg)
     worlds, keys = [], []
+    from adcs_mj.simulation.random_vibration import random_vibration
+
     for axis, hz in cases:
-        scn = scenarios.vibration(axis, hz, amp_g)
+        if axis == "random":
+            scn = random_vibration(hz, duration_s=random_s, seed=seed,
+                                   sample_rate_hz=cfg.servo.sample_rate_hz)
+        else:
+            scn = scenarios.vibration(axis, hz, amp_g)
         worlds.append(World(cfg, scn, gain=0.0, filter="none", seed=seed))
         keys.append(("L0", axis, hz))
         for name, c in configs.items():
@@ -92,11 +103,14 @@ def chain_improvements(cfg: DriveConfig, cases: Sequence[tuple[str, float]] = (
     for key, res, w in zip(keys, out.results, worlds, strict=True):
         t, pes = res.signals["time_s"], res.signals["pes_tracks"]
         keep = t >= w.scenario.steady_from_s
-        amp[key] = steady_amplitude(t[keep], pes[keep], key[2])
+        if key[1] == "random":
+            amp[key] = res.metrics["pes_sigma_tracks"]
+        else:
+            amp[key] = steady_amplitude(t[keep], pes[keep], key[2])
     l0 = [amp[("L0", a, h)] for a, h in cases]
     rows = {name: [amp[("L0", a, h)] / amp[(name, a, h)] for a, h in cases]
             for name in configs}
-    return {"cases": [[a, float(h)] for a, h in cases], "rows": rows,
+    return {"cases": [[a, h if a == "random" else float(h)] for a, h in cases], "rows": rows,
             "l0_tracks": l0,
             "lopt_tracks": {name: [amp[(name, a, h)] for a, h in cases] for name in configs},
             "amp_g": amp_g, "terms": {k: dict(v) for k, v in SPEC_TERMS.items()}}

@@ -807,7 +807,7 @@ def plot_chain_improvements(result: Mapping, *, out=None):
     matplotlib.figure.Figure
     """
     names = list(result["rows"])
-    cases = [f"{a} {h:g} Hz" for a, h in result["cases"]]
+    cases = [h if a == "random" else f"{a} {h:g} Hz" for a, h in result["cases"]]
     vals = np.array([result["rows"][k] for k in names])
     fig, axes = _figure(size=(9.0, 4.2))
     ax = axes[0, 0]
