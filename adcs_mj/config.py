@@ -36,6 +36,8 @@ __all__ = [
     "SensorConfig",
     "FrameConfig",
     "SimulationConfig",
+    "SnubberConfig",
+    "HardeningConfig",
     "DriveConfig",
     "default_config",
     "load_config",
@@ -391,6 +393,61 @@ class SimulationConfig:
 
 
 @dataclass(frozen=True)
+class SnubberConfig:
+    """Snubbers: stops that limit the HDA's travel on its mounts (off by default).
+
+    Realised as one-sided joint limits on the mount joints ``hda_x``, ``hda_y`` (at
+    +-``gap_m``) and ``hda_theta`` (at +-``gap_m / lever_arm_m``), whose MuJoCo
+    soft-constraint parameters are set so that the stop pushes back with the force of a
+    Kelvin-Voigt contact, ``f = k_c p + c_c dp/dt`` for a penetration ``p > 0`` and
+    never pulls (``docs/snubbers.md``).
+
+    Attributes
+    ----------
+    mode : str
+        ``"off"`` (default: the ideal drive, no stops) or ``"on"``.
+    gap_m : float
+        Clearance between the HDA and each stop at rest, m.
+    stiffness_n_per_m : float
+        Contact stiffness ``k_c`` of a translational stop, N/m.
+    damping_ratio : float
+        Contact damping ratio ``zeta_c``: ``c_c = 2 zeta_c sqrt(k_c m_c)`` with ``m_c``
+        the effective mass at the stop (``1 / (M^-1)_jj`` of the stop's joint), in [0, 1).
+    lever_arm_m : float
+        Distance of the stops from the mount centre, m: the rotational stop sits at
+        ``gap_m / lever_arm_m`` rad with stiffness ``k_c lever^2`` N m/rad.
+    """
+
+    mode: str = "off"
+    gap_m: float = 5.0e-4
+    stiffness_n_per_m: float = 1.0e7
+    damping_ratio: float = 0.2
+    lever_arm_m: float = 0.1
+
+
+@dataclass(frozen=True)
+class HardeningConfig:
+    """Hardening (cubic) mounts: rubber stiffens as it is compressed (off by default).
+
+    Each mount joint's spring becomes ``F = -k_j q (1 + (q / q_h)^2)`` (``k_j`` its
+    linear stiffness), realised as the cubic coefficient ``k_j / q_h^2`` of MuJoCo's
+    polynomial joint stiffness, whose potential ``k_j q^2 / 2 + k_j q^4 / (4 q_h^2)``
+    MuJoCo's energy includes. The x-y coupling tendon stays linear.
+
+    Attributes
+    ----------
+    translation_length_m : float
+        ``q_h`` of ``hda_x`` and ``hda_y``: the deflection at which the cubic force
+        equals the linear one, m; 0 (default) = linear.
+    rotation_angle_rad : float
+        ``q_h`` of ``hda_theta``, rad; 0 (default) = linear.
+    """
+
+    translation_length_m: float = 0.0
+    rotation_angle_rad: float = 0.0
+
+
+@dataclass(frozen=True)
 class DriveConfig:
     """Complete configuration of one simulated drive.
 
@@ -403,6 +460,8 @@ class DriveConfig:
     sensor: SensorConfig = field(default_factory=SensorConfig)
     frame: FrameConfig = field(default_factory=FrameConfig)
     simulation: SimulationConfig = field(default_factory=SimulationConfig)
+    snubber: SnubberConfig = field(default_factory=SnubberConfig)
+    hardening: HardeningConfig = field(default_factory=HardeningConfig)
 
     def __post_init__(self):
         _validate(self)
@@ -441,12 +500,15 @@ _SECTIONS = {
     "sensor": SensorConfig,
     "frame": FrameConfig,
     "simulation": SimulationConfig,
+    "snubber": SnubberConfig,
+    "hardening": HardeningConfig,
 }
 
 _CHOICES = {
     "hda.frequency_convention": ("damped", "natural", "modal"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
+    "snubber.mode": ("off", "on"),
 }
 
 #: Fields that must be strictly positive.
@@ -459,6 +521,7 @@ _POSITIVE = {
     "servo.detent_switch_tracks",
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
+    "snubber.gap_m", "snubber.stiffness_n_per_m", "snubber.lever_arm_m",
 }
 
 #: Fields that are ratios in the open interval (0, 1).
@@ -596,6 +659,13 @@ def _validate(cfg: DriveConfig) -> None:
     if se.adc_bits > 0 and se.adc_range_g <= 0:
         raise ConfigError("sensor.adc_range_g", se.adc_range_g,
                           "a full scale > 0 g when sensor.adc_bits > 0")
+    if not 0 <= cfg.snubber.damping_ratio < 1:
+        raise ConfigError("snubber.damping_ratio", cfg.snubber.damping_ratio,
+                          "a contact damping ratio in [0, 1)")
+    for name in ("translation_length_m", "rotation_angle_rad"):
+        if getattr(cfg.hardening, name) < 0:
+            raise ConfigError(f"hardening.{name}", getattr(cfg.hardening, name),
+                              "a hardening deflection > 0, or 0 for a linear mount")
     delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
     steps = delay / h
     if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):

@@ -68,8 +68,15 @@ def test_command_line_defaults_are_unchanged(name):
                    "seed": 0}
 
 
+#: Factors added since, after the old ones (issue 9: snubbers and large shocks).
+NEW_SWEEP_OPTIONS = {"shock": {"snubbers": (str, None), "write_fault_tracks": (float, 0.15)}}
+
+
 def test_sweep_options_are_unchanged_in_content_and_order():
     got = {k: dict(v) for k, v in sweep_spec.SCENARIO_OPTIONS.items()}
+    for name, extra in NEW_SWEEP_OPTIONS.items():
+        assert list(got[name])[-len(extra):] == list(extra)
+        assert {k: got[name].pop(k) for k in extra} == extra
     assert got == OLD_SWEEP_OPTIONS
     assert [list(v) for v in got.values()] == [list(v) for v in OLD_SWEEP_OPTIONS.values()]
     assert tuple(sweep_spec.SWEEP_SCENARIOS) == ("vibration", "seek", "shock", "impulse")

@@ -46,6 +46,11 @@ __all__ = [
     "mount_split",
     "build_spec",
     "build_model",
+    "SNUBBER_JOINTS",
+    "SNUBBER_SENSORS",
+    "SNUBBER_IMPEDANCE",
+    "apply_shock_mounts",
+    "snubber_sensor_adr",
 ]
 
 #: Joints of the supporting frame (present in "mounted" mode only).
@@ -308,6 +313,7 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
         _delete(spec, FRAME_ACTUATORS, FRAME_JOINTS)  # welds the frame to the world
     if not hammer:
         _delete(spec, HAMMER_ACTUATORS, ())
+    apply_shock_mounts(spec, cfg)  # snubbers and hardening: no-op when both are off
     return spec
 
 
@@ -390,3 +396,90 @@ def physics_model(cfg: DriveConfig, frame: str = "rigid", *,
             and not np.any(model.tendon_limited)):
         model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
     return model
+
+
+# ============================================================================ shock mounts
+# Snubbers (travel stops) and hardening mounts, [snubber] and [hardening] of the
+# configuration; docs/snubbers.md. Kept apart from build_spec (one call at its end) so
+# that changes to the HDA's bodies merge cleanly. Both off: the spec is not touched.
+
+#: Mount joints that get a stop, in (x, y, theta) order.
+SNUBBER_JOINTS = ("hda_x", "hda_y", "hda_theta")
+#: ``jointlimitfrc`` sensors on them: the stop's force (N, N, N m), >= 0 (a stop pushes).
+SNUBBER_SENSORS = ("snubber_x", "snubber_y", "snubber_theta")
+#: MuJoCo impedance of the stops, the smallest allowed (mjMINIMP): the constraint force
+#: is then the reference spring-damper alone, up to this share of the force it resists.
+SNUBBER_IMPEDANCE = 1.0e-4
+
+
+def _stop_parameters(cfg: DriveConfig, invweight0: np.ndarray, dofs) -> list:
+    """(range half-width, solref) of each stop, from the physical contact parameters.
+
+    A joint limit with ``solref = (-kk, -bb)`` and constant impedance d pushes with
+    ``f = (kk p + bb dp/dt - d a0) / (d A + (1 - d) A0)`` (``A0 = dof_invweight0``, A
+    the actual inverse inertia, a0 the unconstrained acceleration into the stop), so
+    ``kk = k_c A0``, ``bb = c_c A0`` give ``f = k_c p + c_c dp/dt`` up to ``d``.
+    """
+    sn = cfg.snubber
+    lever = sn.lever_arm_m
+    out = []
+    for axis, dof in zip(("x", "y", "theta"), dofs, strict=True):
+        gap = sn.gap_m if axis != "theta" else sn.gap_m / lever
+        k_c = sn.stiffness_n_per_m if axis != "theta" else sn.stiffness_n_per_m * lever**2
+        a0 = float(invweight0[dof])
+        c_c = 2.0 * sn.damping_ratio * math.sqrt(k_c / a0)  # 2 zeta sqrt(k_c m_c)
+        out.append((gap, [-k_c * a0, -c_c * a0]))
+    return out
+
+
+def apply_shock_mounts(spec: mujoco.MjSpec, cfg: DriveConfig) -> None:
+    """Add the snubbers and the hardening of ``cfg`` to a drive spec (in place).
+
+    - **Hardening** (``cfg.hardening``): the cubic coefficient ``k_j / q_h^2`` of each
+      mount joint's polynomial stiffness, so ``F = -k_j q (1 + (q/q_h)^2)``.
+    - **Snubbers** (``cfg.snubber.mode == "on"``): limits ``+-gap`` on ``hda_x``,
+      ``hda_y`` and ``+-gap/lever`` on ``hda_theta``, with ``solref`` in MuJoCo's direct
+      (stiffness, damping) form and impedance :data:`SNUBBER_IMPEDANCE`, and the
+      ``jointlimitfrc`` sensors :data:`SNUBBER_SENSORS`. The spec is compiled once to
+      read the effective inverse masses at the stops (``dof_invweight0``), so call
+      this after every body, joint and frame edit.
+
+    Parameters
+    ----------
+    spec : mujoco.MjSpec
+        A drive spec from :func:`build_spec` (before it applies this).
+    cfg : DriveConfig
+    """
+    hd = cfg.hardening
+    for name, q_h in (("hda_x", hd.translation_length_m), ("hda_y", hd.translation_length_m),
+                      ("hda_theta", hd.rotation_angle_rad)):
+        if q_h > 0.0:
+            j = spec.joint(name)
+            poly = list(j.stiffness)
+            poly[2] = poly[0] / q_h**2  # F = -(k q + k3 q^3); the q^2 term would be one-sided
+            j.stiffness = poly
+    if cfg.snubber.mode != "on":
+        return
+    model = spec.compile()
+    dofs = [int(model.jnt_dofadr[model.joint(n).id]) for n in SNUBBER_JOINTS]
+    for name, sensor, (gap, solref) in zip(
+            SNUBBER_JOINTS, SNUBBER_SENSORS, _stop_parameters(cfg, model.dof_invweight0, dofs),
+            strict=True):
+        j = spec.joint(name)
+        j.limited = mujoco.mjtLimited.mjLIMITED_TRUE
+        j.range = [-gap, gap]
+        j.solref_limit = solref
+        d = SNUBBER_IMPEDANCE
+        j.solimp_limit = [d, d, 1.0e-3, 0.5, 2.0]  # constant impedance: d0 = dwidth
+        j.margin = 0.0
+        spec.add_sensor(name=sensor, type=mujoco.mjtSensor.mjSENS_JOINTLIMITFRC,
+                        objtype=mujoco.mjtObj.mjOBJ_JOINT, objname=name)
+
+
+def snubber_sensor_adr(model: mujoco.MjModel) -> list[int] | None:
+    """Addresses in ``sensordata`` of the stops' forces (x, y, theta), or None without
+    snubbers."""
+    try:
+        return [int(model.sensor_adr[model.sensor(n).id]) for n in SNUBBER_SENSORS]
+    except KeyError:
+        return None

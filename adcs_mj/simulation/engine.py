@@ -44,7 +44,7 @@ from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
-from adcs_mj.physics.model import physics_model
+from adcs_mj.physics.model import physics_model, snubber_sensor_adr
 from adcs_mj.physics.plant import DrivePlant, hammer_direction
 from adcs_mj.physics.sensors import AccelerometerChannel, angular_acceleration, delay_split
 from adcs_mj.progress import Progress
@@ -196,12 +196,16 @@ def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:
     """The configuration a run uses: an open-loop current may exceed the servo's limit.
 
     The bang-bang amplitude of :func:`~adcs_mj.simulation.scenarios.windup` is let
-    through the actuator by raising ``servo.current_limit_a`` to it.
+    through the actuator by raising ``servo.current_limit_a`` to it; a scenario's
+    ``snubbers`` (``"on"``/``"off"``) sets ``snubber.mode``.
     """
     if scenario.open_loop is not None:
         need = scenario.open_loop.amp_a
         if need > cfg.servo.current_limit_a:
             return with_overrides(cfg, {"servo.current_limit_a": need})
+    # a scenario's snubber switch (shock --snubbers) overrides the drive's [snubber] mode
+    if scenario.snubbers is not None and scenario.snubbers != cfg.snubber.mode:
+        return with_overrides(cfg, {"snubber.mode": scenario.snubbers})
     return cfg
 
 
@@ -266,6 +270,8 @@ def divergence_limit_tracks(scenario: Scenario) -> float:
     """|PES| beyond which a run has lost the track (infinite open loop: the arm travels)."""
     if scenario.open_loop is not None:
         return math.inf
+    if scenario.pes_limit_tracks is not None:  # a non-operating shock may throw the heads far
+        return scenario.pes_limit_tracks
     return DIVERGENCE_PES_TRACKS + abs(float(scenario.target_tracks))
 
 
@@ -958,6 +964,9 @@ class Engine:
             out["frame_x_m"] = out["frame_y_m"] = out["frame_theta_rad"] = np.zeros(n)
         a, w = plant.frame_acc_adr, plant.frame_angacc_adr
         out["frame_accel_sensed"] = np.column_stack([s[:, a], s[:, a + 1], s[:, w + 2]])
+        snub = snubber_sensor_adr(plant.model)
+        if snub is not None:  # the stops' forces (N, N, N m), for the shock metrics
+            out["snubber_force"] = s[:, snub].copy()
         out["qpos"] = q.copy()
         for name, log in tele:
             out[f"ctl_{name}"] = log[:, j].copy()

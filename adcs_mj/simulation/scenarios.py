@@ -280,6 +280,12 @@ class Scenario:
         Metrics of periodic scenarios are taken from this time on (steady state).
     options : dict
         The user-facing options the scenario was made from (for records).
+    snubbers : {"off", "on"} or None
+        Overrides the drive's ``snubber.mode`` for this run; None keeps it.
+    pes_limit_tracks : float or None
+        |PES| beyond which the run counts as diverged; None: the engine's default
+        (100 tracks beyond the seek). A non-operating shock sets
+        :data:`SHOCK_PES_LIMIT_TRACKS`: losing the track is then a result, not a failure.
     """
 
     name: str
@@ -292,6 +298,8 @@ class Scenario:
     settle_tracks: float = 0.1
     steady_from_s: float | None = None
     options: dict = field(default_factory=dict)
+    snubbers: str | None = None
+    pes_limit_tracks: float | None = None
 
     def __post_init__(self):
         DURATION.validate(self.duration_s)
@@ -521,33 +529,103 @@ STEADY_AMPLITUDE = Metric(("pes_amplitude_tracks",), _steady_amplitude_metric)
 
 
 # --------------------------------------------------------------------------------- shock
-SHOCK_AMP = Option("amp", float, 5.0, metavar="A", help=f"peak: {FRAME_AMP_HELP}")
+#: |PES| limit of a shock run, tracks (~2.9 rad of arm travel, past any crash stop): a
+#: shock may throw the heads off by thousands of tracks and the servo bring them back;
+#: only a loop that runs away this far (or a non-finite state, growth, chatter) diverges.
+SHOCK_PES_LIMIT_TRACKS = 1.0e5
+#: Default write-fault threshold, tracks: writing stops beyond 15 % of a track.
+WRITE_FAULT_TRACKS = 0.15
+
+SHOCK_AMP = Option("amp", float, 5.0, metavar="A",
+                   help=f"peak: {FRAME_AMP_HELP} (non-operating shocks too, e.g. 300 g)")
 PULSE_MS = Option("duration_ms", float, 2.0, unit="ms", low=0.0,
                   allowed="a pulse length > 0 ms", metavar="T", help="pulse length, ms")
+SNUBBERS = Option("snubbers", str, None, choices=("off", "on"),
+                  default_text="the configuration's snubber.mode (off)",
+                  help="HDA travel stops (snubbers, docs/snubbers.md)")
+WRITE_FAULT = Option("write_fault_tracks", float, WRITE_FAULT_TRACKS, unit="tracks",
+                     low=0.0, allowed="a threshold > 0 tracks", metavar="TRACKS",
+                     help="write-fault threshold of |PES|, tracks")
 
 
 def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None = None,
-          start_s: float = 0.002) -> Scenario:
+          start_s: float = 0.002, snubbers: str | None = None,
+          write_fault_tracks: float = WRITE_FAULT_TRACKS) -> Scenario:
     """Half-sine frame acceleration pulse while the servo follows track 0.
 
     Parameters
     ----------
     axis : {"x", "y", "theta"}
     amp : float
-        Peak, g for x/y, rad/s^2 for theta.
+        Peak, g for x/y, rad/s^2 for theta; non-operating shocks (300 g) too: the run
+        records the heads thrown off track instead of calling it diverged.
     duration_ms : float
         Pulse length, ms.
     duration_s : float, optional
         Default: the pulse plus 0.1 s of ring-down.
+    snubbers : {"off", "on"}, optional
+        The HDA's travel stops for this run; default the drive's ``snubber.mode``.
+    write_fault_tracks : float
+        |PES| threshold of the ``heads_within_write_fault`` metric, tracks.
     """
     axis = AXIS.validate(axis)
     amp = SHOCK_AMP.validate(amp)
     pulse_s = PULSE_MS.validate(duration_ms) * 1e-3
+    if snubbers is not None:
+        snubbers = SNUBBERS.validate(snubbers)
+    write_fault_tracks = WRITE_FAULT.validate(write_fault_tracks)
     if duration_s is None:
         duration_s = start_s + pulse_s + 0.1
+    options = {"axis": axis, "amp": amp, "duration_ms": duration_ms,
+               "write_fault_tracks": write_fault_tracks}
+    if snubbers is not None:
+        options["snubbers"] = snubbers
     return Scenario("shock", duration_s, frame="mounted",
                     frame_motion=(FrameHalfSine(axis, _accel_si(axis, amp), pulse_s, start_s),),
-                    options={"axis": axis, "amp": amp, "duration_ms": duration_ms})
+                    options=options, snubbers=snubbers,
+                    pes_limit_tracks=SHOCK_PES_LIMIT_TRACKS)
+
+
+def _shock_metrics(signals: dict, scenario: Scenario, window) -> dict:
+    """The large-shock metrics (docs/snubbers.md): travel, contact impulse, write fault,
+    recovery. Travel and impulse need the full signal set (``hda_x_m``)."""
+    pulses = [m for m in scenario.frame_motion if isinstance(m, FrameHalfSine)]
+    if not pulses or scenario.target_tracks:
+        return {}
+    t, pes = signals["time_s"], np.abs(signals["pes_tracks"])
+    threshold = float(scenario.options.get("write_fault_tracks", WRITE_FAULT_TRACKS))
+    end_s = max(p.start_s + p.duration_s for p in pulses)
+    # recovery: from the pulse's end until |PES| stays within the settle band for good
+    after = t >= end_s
+    out_band = np.flatnonzero(after & (pes > scenario.settle_tracks))
+    if pes[-1] > scenario.settle_tracks:
+        recovery = None  # still outside the band at the end of the run
+    elif out_band.size == 0:
+        recovery = 0.0
+    else:
+        period = t[1] - t[0] if len(t) > 1 else 0.0
+        recovery = float((t[out_band[-1]] + period - end_s) * 1e3)
+    out = {}
+    if "hda_x_m" in signals:
+        out["hda_travel_peak_m"] = float(np.max(np.hypot(signals["hda_x_m"],
+                                                         signals["hda_y_m"])))
+        f = signals.get("snubber_force")
+        if f is None:
+            out["contact_impulse_n_s"] = 0.0
+            out["contact_angular_impulse_n_m_s"] = 0.0
+        else:
+            # trapezoid over the servo samples (the stops' sensors, read at t_k)
+            out["contact_impulse_n_s"] = float(np.trapezoid(np.hypot(f[:, 0], f[:, 1]), t))
+            out["contact_angular_impulse_n_m_s"] = float(np.trapezoid(np.abs(f[:, 2]), t))
+    out.update({"write_fault_threshold_tracks": threshold,
+                "heads_within_write_fault": bool(pes.max() <= threshold),
+                "recovery_ms": recovery})
+    return out
+
+
+SHOCK_METRICS = Metric(("hda_travel_peak_m", "contact_impulse_n_s",
+                        "contact_angular_impulse_n_m_s", "write_fault_threshold_tracks",
+                        "heads_within_write_fault", "recovery_ms"), _shock_metrics)
 
 
 # ------------------------------------------------------------------------------- impulse
@@ -703,9 +781,12 @@ register(ScenarioDef(
 register(ScenarioDef(
     "shock", "half-sine frame acceleration pulse",
     options=(AXIS, SHOCK_AMP, PULSE_MS,
-             replace(DURATION, default_text="the pulse + 0.1 s of ring-down")),
-    build=lambda o, cfg: shock(o["axis"], o["amp"], o["duration_ms"], duration_s=o["duration"]),
-    sweep_metric="pes_peak_tracks"))
+             replace(DURATION, default_text="the pulse + 0.1 s of ring-down"),
+             SNUBBERS, WRITE_FAULT),
+    build=lambda o, cfg: shock(o["axis"], o["amp"], o["duration_ms"], duration_s=o["duration"],
+                               snubbers=o["snubbers"],
+                               write_fault_tracks=o["write_fault_tracks"]),
+    metrics=(SHOCK_METRICS,), sweep_metric="pes_peak_tracks"))
 
 register(ScenarioDef(
     "impulse", "hammer impulse on the HDA",
