@@ -442,7 +442,8 @@ def apply_shock_mounts(spec: mujoco.MjSpec, cfg: DriveConfig) -> None:
       (stiffness, damping) form and impedance :data:`SNUBBER_IMPEDANCE`, and the
       ``jointlimitfrc`` sensors :data:`SNUBBER_SENSORS`. The spec is compiled once to
       read the effective inverse masses at the stops (``dof_invweight0``), so call
-      this after every body, joint and frame edit.
+      this after every body, joint and frame edit. The solver's warm start is
+      switched off, so that a batched run equals its single run bit for bit.
 
     Parameters
     ----------
@@ -460,6 +461,10 @@ def apply_shock_mounts(spec: mujoco.MjSpec, cfg: DriveConfig) -> None:
             j.stiffness = poly
     if cfg.snubber.mode != "on":
         return
+    # No solver warm start: the batched engine restarts each period from the state
+    # (qpos, qvel, ...), which does not carry qacc_warmstart, so a warm-started solver
+    # would make world i of a batch differ from its single run in the last bits.
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
     model = spec.compile()
     dofs = [int(model.jnt_dofadr[model.joint(n).id]) for n in SNUBBER_JOINTS]
     for name, sensor, (gap, solref) in zip(
