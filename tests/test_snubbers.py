@@ -330,3 +330,12 @@ def test_batch_equals_single_runs_for_snubber_shocks():
             assert_array_equal(got.signals[key], val, err_msg=f"world {i}: {key}")
         assert got.metrics == ref.metrics
         assert got.metrics["contact_impulse_n_s"] > 0
+
+
+def test_an_explicit_snubber_choice_makes_a_large_shock_a_result_not_a_divergence():
+    res = Simulator(CFG, S.shock("x", 300.0, 2.0, duration_s=0.02, snubbers="off")).run()
+    assert res.metrics["pes_peak_tracks"] > 1000  # far past the usual 100-track limit
+    assert res.metrics["hda_travel_peak_m"] > 0.01  # no stops: the mounts swing ~13 mm
+    assert res.metrics["contact_impulse_n_s"] == 0.0
+    assert res.metrics["heads_within_write_fault"] is False
+    assert S.shock("x", 300.0, 2.0).pes_limit_tracks is None  # not asked: as before

@@ -542,7 +542,9 @@ PULSE_MS = Option("duration_ms", float, 2.0, unit="ms", low=0.0,
                   allowed="a pulse length > 0 ms", metavar="T", help="pulse length, ms")
 SNUBBERS = Option("snubbers", str, None, choices=("off", "on"),
                   default_text="the configuration's snubber.mode (off)",
-                  help="HDA travel stops (snubbers, docs/snubbers.md)")
+                  help="HDA travel stops (snubbers, docs/snubbers.md); either value makes "
+                       "the run a large-shock study, in which heads thrown off track are "
+                       "a result, not a divergence")
 WRITE_FAULT = Option("write_fault_tracks", float, WRITE_FAULT_TRACKS, unit="tracks",
                      low=0.0, allowed="a threshold > 0 tracks", metavar="TRACKS",
                      help="write-fault threshold of |PES|, tracks")
@@ -557,14 +559,17 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
     ----------
     axis : {"x", "y", "theta"}
     amp : float
-        Peak, g for x/y, rad/s^2 for theta; non-operating shocks (300 g) too: the run
-        records the heads thrown off track instead of calling it diverged.
+        Peak, g for x/y, rad/s^2 for theta; non-operating shocks (300 g) too, with
+        ``snubbers`` given.
     duration_ms : float
         Pulse length, ms.
     duration_s : float, optional
         Default: the pulse plus 0.1 s of ring-down.
     snubbers : {"off", "on"}, optional
-        The HDA's travel stops for this run; default the drive's ``snubber.mode``.
+        The HDA's travel stops for this run; default the drive's ``snubber.mode``. Given
+        (either value), the run is a large-shock study: it counts as diverged only past
+        :data:`SHOCK_PES_LIMIT_TRACKS`, so the heads thrown off track and their recovery
+        are its result; not given, a track error of 100 tracks ends it as before.
     write_fault_tracks : float
         |PES| threshold of the ``heads_within_write_fault`` metric, tracks.
     """
@@ -583,7 +588,9 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
     return Scenario("shock", duration_s, frame="mounted",
                     frame_motion=(FrameHalfSine(axis, _accel_si(axis, amp), pulse_s, start_s),),
                     options=options, snubbers=snubbers,
-                    pes_limit_tracks=SHOCK_PES_LIMIT_TRACKS)
+                    # an explicit snubber choice asks for a large-shock study: the heads
+                    # thrown off track are its result; otherwise 100 tracks diverge, as ever
+                    pes_limit_tracks=None if snubbers is None else SHOCK_PES_LIMIT_TRACKS)
 
 
 def _shock_metrics(signals: dict, scenario: Scenario, window) -> dict:
