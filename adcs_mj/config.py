@@ -30,6 +30,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = [
+    "HDAFlexibleConfig",
     "HDAConfig",
     "ActuatorConfig",
     "ServoConfig",
@@ -43,8 +44,66 @@ __all__ = [
     "config_to_dict",
     "with_overrides",
     "config_fields",
+    "flexible_fields",
     "FILTER_CORNERS_HZ",
 ]
+
+
+@dataclass(frozen=True)
+class HDAFlexibleConfig:
+    """The HDA's own in-plane flexible modes (TOML table ``[hda.flexible]``), off by default.
+
+    The source's modal tests of the HDA found no substantial mode below 500 Hz, an
+    in-plane rotational mode near 540 Hz and in-plane translational modes near 1700 Hz
+    (see ``docs/flexible_modes.md``). When ``enabled``, the HDA is split into two rigid
+    bodies: the **base** (on the shock mounts) and the **core**, joined to the base by
+    stiff springs -- two slides and a hinge at the core's centre of mass -- whose
+    stiffness and damping are solved so that the coupled model has exactly the
+    configured modes. The split keeps the HDA's total mass, CoM and inertia
+    (``hda.*``), so below the flexible modes the drive is the rigid one.
+
+    Attributes
+    ----------
+    enabled : bool
+        Model the flexible modes. ``False`` (default): the rigid HDA, bit for bit.
+    carries : str
+        What rides on the core, i.e. where the modes act:
+
+        - ``"arm"`` (default): the actuator bearing with the arm, and with it the track
+          reference (the track error is the arm's angle relative to the core); the
+          accelerometer pair stays on the base casting. The ADCS then senses a body
+          that is not the one the heads are positioned on.
+        - ``"sensors"``: the accelerometer pair; the arm stays on the base.
+    mass_kg : float
+        Core mass, kg (the arm's ``actuator.mass_kg`` included when it carries the
+        arm); the base gets ``hda.mass_kg - mass_kg``.
+    inertia_kg_m2 : float
+        Core moment of inertia about its own CoM (z axis), kg m^2 (the arm as a point
+        mass on its bearing included when carried; its own ``actuator.inertia_kg_m2``
+        belongs to the arm's DOF, as in the rigid model).
+    com_x_m, com_y_m : float
+        Core CoM relative to the mount centre, m: also the flexible joints' centre.
+    rotation_freq_hz : float
+        Damped frequency of the in-plane rotational mode, Hz.
+    rotation_damping_ratio : float
+        Its damping ratio (0.02 unless measured otherwise).
+    translation_freq_hz : float
+        Mean damped frequency of the two in-plane translational modes, Hz (one
+        isotropic slide stiffness: the two modes are split only by the coupling).
+    translation_damping_ratio : float
+        Their mean damping ratio.
+    """
+
+    enabled: bool = False
+    carries: str = "arm"
+    mass_kg: float = 1.27
+    inertia_kg_m2: float = 2.5e-4
+    com_x_m: float = -5.0e-3
+    com_y_m: float = 10.0e-3
+    rotation_freq_hz: float = 540.0
+    rotation_damping_ratio: float = 0.02
+    translation_freq_hz: float = 1700.0
+    translation_damping_ratio: float = 0.02
 
 
 @dataclass(frozen=True)
@@ -79,6 +138,8 @@ class HDAConfig:
           modes -- the mean damped frequency and damping ratio of the two translational
           modes, and those of the rotational mode. Per axis, the source's drive rings
           at 79.3 Hz / zeta 0.255 instead of the measured 75 Hz / 0.225.
+    flexible : HDAFlexibleConfig
+        The HDA's own flexible modes (``[hda.flexible]``), off by default.
     """
 
     mass_kg: float = 2.54
@@ -92,6 +153,7 @@ class HDAConfig:
     stiffness_coupling: float = 0.05
     damping_coupling: float = 0.035
     frequency_convention: str = "damped"
+    flexible: HDAFlexibleConfig = field(default_factory=HDAFlexibleConfig)
 
     def _omega(self, freq_hz: float, zeta: float) -> float:
         w = 2.0 * math.pi * freq_hz
@@ -103,6 +165,22 @@ class HDAConfig:
     def _modal_mounts(self) -> tuple[float, float, float, float]:
         # cached on the frozen instance (cached_property writes __dict__ directly)
         return _solve_modal_mounts(self)
+
+    @functools.cached_property
+    def flexible_joints(self) -> tuple[float, float, float, float]:
+        """Core-to-base springs ``(k_t, k_r, b_t, b_r)`` (N/m, N m/rad, N s/m, N m s/rad).
+
+        Solved so that the coupled model (mounts, base, core) has the configured
+        flexible modes (:func:`adcs_mj.analytic.hda.solve_flexible_joints`).
+
+        Raises
+        ------
+        ConfigError
+            If the flexible modes are off or cannot be realised.
+        """
+        from adcs_mj.analytic.hda import solve_flexible_joints
+
+        return solve_flexible_joints(self)
 
     @property
     def translation_omega_rad_s(self) -> float:
@@ -401,6 +479,9 @@ class DriveConfig:
         return divmod(total, self.steps_per_sample)
 
 
+#: The nested table ``[hda.flexible]``: dotted names ``hda.flexible.<field>``.
+_FLEX = "hda.flexible"
+
 _SECTIONS = {
     "hda": HDAConfig,
     "actuator": ActuatorConfig,
@@ -412,6 +493,7 @@ _SECTIONS = {
 
 _CHOICES = {
     "hda.frequency_convention": ("damped", "natural", "modal"),
+    "hda.flexible.carries": ("arm", "sensors"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
 }
@@ -426,12 +508,15 @@ _POSITIVE = {
     "servo.detent_switch_tracks",
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
+    "hda.flexible.mass_kg", "hda.flexible.inertia_kg_m2", "hda.flexible.rotation_freq_hz",
+    "hda.flexible.translation_freq_hz",
 }
 
 #: Fields that are ratios in the open interval (0, 1).
 _UNIT_INTERVAL = {
     "hda.translation_damping_ratio", "hda.rotation_damping_ratio",
     "servo.seek_decel_fraction", "sensor.filter_damping_ratio",
+    "hda.flexible.rotation_damping_ratio", "hda.flexible.translation_damping_ratio",
 }
 
 #: Lowest servo rate accepted: ten times the ~400 Hz position-loop bandwidth.
@@ -449,8 +534,26 @@ def config_fields() -> dict[str, type]:
     out = {}
     for sec, cls in _SECTIONS.items():
         for f in fields(cls):
+            if f"{sec}.{f.name}" == _FLEX:
+                continue  # the nested table: see flexible_fields()
             out[f"{sec}.{f.name}"] = type(getattr(cls(), f.name))
     return out
+
+
+def flexible_fields() -> dict[str, type]:
+    """The fields of the nested table ``[hda.flexible]`` by dotted name, with their types.
+
+    Kept out of :func:`config_fields` (the flat fields of each section); they are set
+    in TOML under ``[hda.flexible]`` or by :func:`with_overrides` as
+    ``"hda.flexible.rotation_freq_hz"`` etc.
+
+    Returns
+    -------
+    dict
+        ``{"hda.flexible.enabled": bool, ...}``.
+    """
+    return {f"{_FLEX}.{f.name}": type(getattr(HDAFlexibleConfig(), f.name))
+            for f in fields(HDAFlexibleConfig)}
 
 
 def _check_number(name: str, value: Any) -> float:
@@ -463,6 +566,10 @@ def _check_number(name: str, value: Any) -> float:
 
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(name, value, "true or false")
+        return value
     if isinstance(default, str):
         if not isinstance(value, str):
             raise ConfigError(name, value, f"one of {list(_CHOICES.get(name, ()))}")
@@ -476,11 +583,19 @@ def _coerce(name: str, default: Any, value: Any) -> Any:
 
 def _validate(cfg: DriveConfig) -> None:
     """Check every range and cross-field constraint; raise ConfigError on the first failure."""
-    for sec in _SECTIONS:
-        part = getattr(cfg, sec)
+    parts = [(sec, getattr(cfg, sec)) for sec in _SECTIONS] + [(_FLEX, cfg.hda.flexible)]
+    for sec, part in parts:
+        if not dataclasses.is_dataclass(part):
+            raise ConfigError(sec, part, "a table of fields")
         for f in fields(part):
             name = f"{sec}.{f.name}"
             v = getattr(part, f.name)
+            if name == _FLEX:
+                continue  # checked as its own table
+            if isinstance(f.default, bool):
+                if not isinstance(v, bool):
+                    raise ConfigError(name, v, "true or false")
+                continue
             if name in _CHOICES:
                 if v not in _CHOICES[name]:
                     raise ConfigError(name, v, f"one of {list(_CHOICES[name])}")
@@ -515,6 +630,8 @@ def _validate(cfg: DriveConfig) -> None:
         )
     if h.frequency_convention == "modal":
         h.translation_stiffness_n_per_m  # noqa: B018 - solve now: fail at load, not later
+    if h.flexible.enabled:
+        _validate_flexible(cfg)
     a = cfg.actuator
     if not a.mass_kg < h.mass_kg:
         raise ConfigError("actuator.mass_kg", a.mass_kg,
@@ -552,6 +669,31 @@ def _validate(cfg: DriveConfig) -> None:
             f"simulation.timestep_s = {h:g} s)")
 
 
+def _validate_flexible(cfg: DriveConfig) -> None:
+    """Cross-field checks of ``[hda.flexible]`` (only when it is enabled)."""
+    h, fx = cfg.hda, cfg.hda.flexible
+    if not fx.mass_kg < h.mass_kg:
+        raise ConfigError("hda.flexible.mass_kg", fx.mass_kg,
+                          f"< hda.mass_kg = {h.mass_kg} (the core is part of the HDA)")
+    if fx.carries == "arm" and not fx.mass_kg > cfg.actuator.mass_kg:
+        raise ConfigError("hda.flexible.mass_kg", fx.mass_kg,
+                          f"> actuator.mass_kg = {cfg.actuator.mass_kg} (the core carries the arm)")
+    if not fx.translation_freq_hz > fx.rotation_freq_hz:
+        raise ConfigError("hda.flexible.translation_freq_hz", fx.translation_freq_hz,
+                          f"> hda.flexible.rotation_freq_hz = {fx.rotation_freq_hz} Hz "
+                          "(the modes are told apart by frequency order)")
+    if not min(fx.rotation_freq_hz, fx.translation_freq_hz) > 3 * max(
+            h.translation_freq_hz, h.rotation_freq_hz):
+        raise ConfigError("hda.flexible.rotation_freq_hz", fx.rotation_freq_hz,
+                          "well above the mount modes (> 3 times hda.*_freq_hz)")
+    step_hz = 1.0 / cfg.simulation.timestep_s
+    if not fx.translation_freq_hz < 0.05 * step_hz:
+        raise ConfigError("hda.flexible.translation_freq_hz", fx.translation_freq_hz,
+                          f"< {0.05 * step_hz:g} Hz (5 % of the physics step rate, so that "
+                          "RK4 resolves the mode)")
+    h.flexible_joints  # noqa: B018 - solve now: fail at load, not later
+
+
 def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None) -> DriveConfig:
     """Build a validated configuration from a nested mapping (as parsed from TOML).
 
@@ -587,11 +729,27 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
         updates = {}
         for key, value in table.items():
             name = f"{sec}.{key}"
+            if name == _FLEX:
+                updates[key] = _flexible_from_dict(value, current.flexible)
+                continue
             if key not in known:
                 raise ConfigError(name, value, f"a known field of [{sec}], one of {sorted(known)}")
             updates[key] = _coerce(name, getattr(current, key), value)
         parts[sec] = replace(current, **updates)
     return replace(base, **parts)
+
+
+def _flexible_from_dict(table: Any, current: HDAFlexibleConfig) -> HDAFlexibleConfig:
+    if not isinstance(table, Mapping):
+        raise ConfigError(_FLEX, table, "a table of fields")
+    known = {f.name for f in fields(HDAFlexibleConfig)}
+    updates = {}
+    for key, value in table.items():
+        name = f"{_FLEX}.{key}"
+        if key not in known:
+            raise ConfigError(name, value, f"a known field of [{_FLEX}], one of {sorted(known)}")
+        updates[key] = _coerce(name, getattr(current, key), value)
+    return replace(current, **updates)
 
 
 def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfig:
@@ -614,16 +772,25 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
         if not key:
             raise ConfigError(name, value, "a dotted field name such as 'hda.mass_kg'; "
                               f"known: {sorted(config_fields())}")
+        if name.startswith(_FLEX + "."):
+            nested.setdefault("hda", {}).setdefault("flexible", {})[key.partition(".")[2]] = value
+            continue
         nested.setdefault(sec, {})[key] = value
     return config_from_dict(nested, base=cfg)
 
 
 def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
-    """The configuration as a nested dict of plain Python values (TOML/JSON ready)."""
+    """The configuration as a nested dict of plain Python values (TOML/JSON ready).
+
+    ``hda.flexible`` appears (as a nested dict) only when it differs from its default,
+    so that a drive without flexible modes gives the same dict as before they existed.
+    """
     out = {}
     for sec in _SECTIONS:
         d = dataclasses.asdict(getattr(cfg, sec))
         out[sec] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+    if cfg.hda.flexible == HDAFlexibleConfig():
+        del out["hda"]["flexible"]
     return out
 
 

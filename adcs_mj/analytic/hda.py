@@ -23,12 +23,15 @@ import numpy as np
 
 from adcs_mj.analytic.response import check_freqs, freqresp
 from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ConfigError
 
 __all__ = [
     "mount_matrices", "mass_matrix", "damping_matrix", "stiffness_matrix",
     "HDA_STATES", "HDA_INPUTS", "HDA_OUTPUTS", "FRAME_STATE_SLICE",
     "HDAMode", "RationalTF",
     "hda_matrices", "hda_state_space", "hda_transfer_matrix", "hda_modes", "hda_tf_row3",
+    "FLEX_STATES", "FLEX_OUTPUTS", "RigidPart", "FlexibleSplit", "flexible_split",
+    "flexible_matrices", "solve_flexible_joints", "hda_state_names", "hda_output_names",
 ]
 
 
@@ -147,6 +150,9 @@ class HDAMode:
         (diagonal of M times the squared mode-shape amplitude), summing to 1.
     eigenvalue : complex
         The pole ``lambda`` with positive imaginary part, rad/s.
+    group : str
+        ``"mount"`` (the HDA on its mounts) or ``"flexible"`` (the core against the
+        base: most of the kinetic energy in :data:`FLEX_STATES`' deflections).
     """
 
     natural_freq_hz: float
@@ -155,10 +161,18 @@ class HDAMode:
     dominant_dof: str
     participation: dict
     eigenvalue: complex
+    group: str = "mount"
 
     @property
     def kind(self) -> str:
-        """``"rotation"`` if theta holds most of the energy, else ``"translation"``."""
+        """``"rotation"`` if theta holds most of the energy, else ``"translation"``.
+
+        For a flexible mode (:attr:`group` ``"flexible"``): ``"rotation"`` if the core's
+        hinge holds more energy than its two slides.
+        """
+        if self.group == "flexible":
+            p = self.participation
+            return "rotation" if p["flex_theta"] > p["flex_x"] + p["flex_y"] else "translation"
         return "rotation" if self.participation["theta"] > 0.5 else "translation"
 
 
@@ -199,7 +213,15 @@ def hda_matrices(cfg: DriveConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
         \\qquad \\ddot X_s = a_s
 
     Only the frame's acceleration ``a_s`` enters; its mass never appears.
+
+    With ``hda.flexible`` enabled the model has 18 states: :func:`hda_state_names`
+    (the 12 above, then the core's deflection rates and deflections
+    :data:`FLEX_STATES`) and 12 outputs, :func:`hda_output_names` (the base's, then
+    :data:`FLEX_OUTPUTS`); see :func:`flexible_matrices`.
     """
+    if cfg.hda.flexible.enabled:
+        A, B, C, D = _flexible_system(cfg)
+        return A, B[:, :6], C, D[:, :6]
     M, Bm, K = mass_matrix(cfg), damping_matrix(cfg), stiffness_matrix(cfg)
     Minv = np.linalg.inv(M)
     MB, MK = Minv @ Bm, Minv @ K
@@ -243,13 +265,14 @@ def hda_state_space(cfg: DriveConfig) -> control.StateSpace:
     Examples
     --------
     >>> from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ConfigError
     >>> sys = hda_state_space(DriveConfig())
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (12, 6, 9)
     """
     A, B, C, D = hda_matrices(cfg)
-    return control.ss(A, B, C, D, states=list(HDA_STATES), inputs=list(HDA_INPUTS),
-                      outputs=list(HDA_OUTPUTS), name="hda")
+    return control.ss(A, B, C, D, states=list(hda_state_names(cfg)), inputs=list(HDA_INPUTS),
+                      outputs=list(hda_output_names(cfg)), name="hda")
 
 
 def hda_transfer_matrix(cfg: DriveConfig, freqs_hz, *,
@@ -279,17 +302,21 @@ def hda_transfer_matrix(cfg: DriveConfig, freqs_hz, *,
     """
     freqs = check_freqs(freqs_hz)
     rows = []
+    names = hda_output_names(cfg)
     for name in outputs:
-        if name not in HDA_OUTPUTS:
+        if name not in names:
             raise ValueError(
-                f"outputs: {name!r} is not an HDA output; expected one of {HDA_OUTPUTS}")
-        rows.append(HDA_OUTPUTS.index(name))
+                f"outputs: {name!r} is not an HDA output; expected one of {names}")
+        rows.append(names.index(name))
     A, B, C, D = hda_matrices(cfg)
     return freqresp(A, B, C[rows], D[rows], 2j * np.pi * freqs)
 
 
 def hda_modes(cfg: DriveConfig) -> list[HDAMode]:
-    """The three damped mount modes of the HDA, by increasing natural frequency.
+    """The damped modes of the HDA, by increasing natural frequency.
+
+    Three mount modes; with ``hda.flexible`` enabled, six: the three mount modes and
+    the three flexible modes (:attr:`HDAMode.group`).
 
     Parameters
     ----------
@@ -305,6 +332,8 @@ def hda_modes(cfg: DriveConfig) -> list[HDAMode]:
     six poles at ``s = 0``). With no coupling and no CoM offset each mode is a single
     DOF: ``w_n = sqrt(k/m)``, ``zeta = b / (2 sqrt(k m))``.
     """
+    if cfg.hda.flexible.enabled:
+        return _flexible_modes(cfg.hda, cfg.hda.flexible_joints)
     A, _, _, _ = hda_matrices(cfg)
     lam, vec = np.linalg.eig(A[:6, :6])
     m_diag = np.diag(mass_matrix(cfg))
@@ -343,6 +372,11 @@ def hda_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
         monic denominators. ``T31..T33`` are (rad/s^2) per frame acceleration,
         ``T34, T35`` rad/s^2 per N, ``T36`` rad/s^2 per N m of torque on the HDA.
 
+    Raises
+    ------
+    ValueError
+        With ``hda.flexible`` enabled (the closed forms are those of the rigid HDA).
+
     Notes
     -----
     Built from the polynomial matrix :math:`P(s) = M s^2 + B s + K`, not from the
@@ -358,6 +392,9 @@ def hda_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
     numerator vanishes at a denominator root to 1e-9 of its scale (in the scaled
     variable ``s / w0``, ``w0`` the geometric mean of the root magnitudes).
     """
+    if cfg.hda.flexible.enabled:
+        raise ValueError("hda_tf_row3: the rational row 3 is that of the rigid HDA; "
+                         "use hda_transfer_matrix with hda.flexible enabled")
     M, Bm, K = mass_matrix(cfg), damping_matrix(cfg), stiffness_matrix(cfg)
     P = [[np.array([M[i, j], Bm[i, j], K[i, j]]) for j in range(3)] for i in range(3)]
     # Row 3 of adj(P): adj[2, j] = cofactor of element (j, 2).
@@ -439,3 +476,258 @@ def _zero_tail(p: np.ndarray) -> int:
     """Number of exactly-zero trailing coefficients (the power of s that divides p)."""
     nz = np.flatnonzero(p)
     return len(p) - 1 - int(nz[-1])
+
+
+# ---------------------------------------------------------------------------
+# Flexible HDA: base on the mounts, core on stiff springs (``[hda.flexible]``).
+# ---------------------------------------------------------------------------
+
+#: The core's deflection relative to the base (m, m, rad), in base axes at the core's
+#: CoM: the MuJoCo joints ``hda_flex_x``, ``hda_flex_y``, ``hda_flex_theta``.
+_FLEX_DOF = ("flex_x", "flex_y", "flex_theta")
+#: States the flexible model appends to :data:`HDA_STATES`: deflection rates, deflections.
+FLEX_STATES = ("flex_xd", "flex_yd", "flex_thetad", "flex_x", "flex_y", "flex_theta")
+#: Outputs the flexible model appends to :data:`HDA_OUTPUTS`: the core's absolute
+#: accelerations at its CoM (m/s^2, m/s^2, rad/s^2).
+FLEX_OUTPUTS = ("core_x_dd", "core_y_dd", "core_theta_dd")
+
+
+def hda_state_names(cfg: DriveConfig) -> tuple[str, ...]:
+    """State names of :func:`hda_matrices`: :data:`HDA_STATES` (+ :data:`FLEX_STATES`)."""
+    return HDA_STATES + (FLEX_STATES if cfg.hda.flexible.enabled else ())
+
+
+def hda_output_names(cfg: DriveConfig) -> tuple[str, ...]:
+    """Output names of :func:`hda_matrices`: :data:`HDA_OUTPUTS` (+ :data:`FLEX_OUTPUTS`)."""
+    return HDA_OUTPUTS + (FLEX_OUTPUTS if cfg.hda.flexible.enabled else ())
+
+
+class RigidPart(NamedTuple):
+    """A planar rigid body: mass (kg), CoM (m, from the mount centre), inertia about its CoM."""
+
+    mass_kg: float
+    com_m: np.ndarray
+    izz_kg_m2: float
+
+    def mass_matrix(self) -> np.ndarray:
+        """3x3 mass matrix in ``(x, y, theta)`` about the mount centre (kg, kg m, kg m^2)."""
+        m, (cx, cy) = self.mass_kg, self.com_m
+        return np.array([[m, 0.0, -m * cy], [0.0, m, m * cx],
+                         [-m * cy, m * cx, self.izz_kg_m2 + m * (cx * cx + cy * cy)]])
+
+
+class FlexibleSplit(NamedTuple):
+    """The HDA as base plus core (each with the arm as a point mass if it carries it)."""
+
+    base: RigidPart
+    core: RigidPart
+
+
+def flexible_split(hda) -> FlexibleSplit:
+    """Split the HDA into the base (on the mounts) and the core of ``hda.flexible``.
+
+    The base is what the core leaves of the HDA's mass ``m``, CoM ``c`` and inertia
+    ``I`` about the mount centre:
+
+    .. math::
+
+        m_b = m - m_c, \\quad c_b = (m c - m_c c_c) / m_b, \\quad
+        I_b = I - (I_c + m_c |c_c|^2) - m_b |c_b|^2 .
+
+    Raises
+    ------
+    ConfigError
+        If ``I_b <= 0``.
+    """
+    fx = hda.flexible
+    c = np.array([hda.com_x_m, hda.com_y_m])
+    cc = np.array([fx.com_x_m, fx.com_y_m])
+    mb = hda.mass_kg - fx.mass_kg
+    cb = (hda.mass_kg * c - fx.mass_kg * cc) / mb
+    ib = hda.inertia_kg_m2 - fx.inertia_kg_m2 - fx.mass_kg * float(cc @ cc) - mb * float(cb @ cb)
+    if not ib > 0.0:
+        raise ConfigError(
+            "hda.flexible.inertia_kg_m2", fx.inertia_kg_m2,
+            f"< {fx.inertia_kg_m2 + ib:.6g} kg m^2 so that the base keeps a positive inertia "
+            f"about its CoM ({cb[0]:.6g}, {cb[1]:.6g}) m (or move hda.flexible.com_x_m/com_y_m "
+            "closer to the HDA's CoM, or lower hda.flexible.mass_kg)")
+    return FlexibleSplit(RigidPart(mb, cb, ib), RigidPart(fx.mass_kg, cc, fx.inertia_kg_m2))
+
+
+def _core_map(cc) -> np.ndarray:
+    """``T``: core pose about the mount centre = base pose + ``T`` (deflection at ``c_c``)."""
+    return np.array([[1.0, 0.0, cc[1]], [0.0, 1.0, -cc[0]], [0.0, 0.0, 1.0]])
+
+
+def flexible_matrices(hda, joints) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """M, B, K (6x6) of the flexible HDA in ``q = [x, y, theta, flex_x, flex_y, flex_theta]``.
+
+    ``(x, y, theta)`` is the base's absolute pose about the mount centre (the mount
+    deflection when the frame is still), ``flex_*`` the core's deflection relative to
+    the base at the core's CoM ``c_c`` (the MuJoCo joints ``hda_flex_*``). Linearised,
+    the core's pose about the mount centre is ``X_b + T r`` with
+    ``T = [[1, 0, c_cy], [0, 1, -c_cx], [0, 0, 1]]``, so
+
+    .. math::
+
+        M = \\begin{bmatrix} M_b + M_c & M_c T \\\\ T^T M_c & T^T M_c T \\end{bmatrix},
+        \\quad K = \\operatorname{diag}(K_{mount}, k_t, k_t, k_r), \\quad
+        B = \\operatorname{diag}(B_{mount}, b_t, b_t, b_r),
+
+    ``T^T M_c T = diag(m_c, m_c, I_c)``. The mounts (``hda.*``, as for the rigid HDA)
+    act on the base alone.
+
+    Parameters
+    ----------
+    hda : HDAConfig
+    joints : (float, float, float, float)
+        ``(k_t, k_r, b_t, b_r)``: N/m, N m/rad, N s/m, N m s/rad.
+
+    Returns
+    -------
+    M, B, K : ndarray, shape (6, 6)
+    """
+    split = flexible_split(hda)
+    Mc = split.core.mass_matrix()
+    T = _core_map(split.core.com_m)
+    M = np.block([[split.base.mass_matrix() + Mc, Mc @ T], [T.T @ Mc, T.T @ Mc @ T]])
+    _, Bm, Km = mount_matrices(
+        hda, (hda.translation_stiffness_n_per_m, hda.rotation_stiffness_n_m_per_rad),
+        (hda.translation_damping_n_s_per_m, hda.rotation_damping_n_m_s_per_rad))
+    kt, kr, bt, br = joints
+    K = np.zeros((6, 6))
+    B = np.zeros((6, 6))
+    K[:3, :3], B[:3, :3] = Km, Bm
+    K[3:, 3:], B[3:, 3:] = np.diag([kt, kt, kr]), np.diag([bt, bt, br])
+    return M, B, K
+
+
+def _flexible_modes(hda, joints) -> list[HDAMode]:
+    M, B, K = flexible_matrices(hda, joints)
+    Minv = np.linalg.inv(M)
+    A = np.block([[np.zeros((6, 6)), np.eye(6)], [-Minv @ K, -Minv @ B]])
+    lam, vec = np.linalg.eig(A)
+    names = _DOF + _FLEX_DOF
+    m_diag = np.diag(M)
+    modes = []
+    for i in np.flatnonzero(lam.imag > 0):
+        energy = m_diag * np.abs(vec[:6, i]) ** 2
+        share = energy / energy.sum()
+        wn = abs(lam[i])
+        modes.append(HDAMode(
+            natural_freq_hz=float(wn / (2 * np.pi)),
+            damped_freq_hz=float(lam[i].imag / (2 * np.pi)),
+            damping_ratio=float(-lam[i].real / wn),
+            dominant_dof=names[int(np.flatnonzero(share >= share.max() - 1e-9)[0])],
+            participation={d: float(p) for d, p in zip(names, share, strict=True)},
+            eigenvalue=complex(lam[i]),
+            group="flexible" if share[3:].sum() > 0.5 else "mount",
+        ))
+    if len(modes) != 6 or sum(md.group == "flexible" for md in modes) != 3:
+        raise ValueError(f"hda: expected 3 mount and 3 flexible underdamped modes, found "
+                         f"{[(round(md.natural_freq_hz, 1), md.group) for md in modes]}")
+    return sorted(modes, key=lambda md: md.natural_freq_hz)
+
+
+def _flexible_targets(modes):
+    """(rotation fd, zeta, mean translation fd, mean zeta) of the flexible modes."""
+    flex = [md for md in modes if md.group == "flexible"]
+    rot = max(flex, key=lambda md: md.participation["flex_theta"])
+    trans = [md for md in flex if md is not rot]
+    return (rot.damped_freq_hz, rot.damping_ratio,
+            float(np.mean([md.damped_freq_hz for md in trans])),
+            float(np.mean([md.damping_ratio for md in trans])))
+
+
+def solve_flexible_joints(hda) -> tuple[float, float, float, float]:
+    """Core-to-base springs that give the coupled HDA the configured flexible modes.
+
+    Solves ``(k_t, k_r, b_t, b_r)`` (N/m, N m/rad, N s/m, N m s/rad) so that the
+    rotational flexible mode has the damped frequency ``rotation_freq_hz`` and damping
+    ratio ``rotation_damping_ratio``, and the two translational ones the mean
+    ``translation_freq_hz`` and ``translation_damping_ratio``, with the mounts and the
+    mass coupling of the split (:func:`flexible_matrices`) included. Starting point:
+    each joint alone with the reduced mass ``m_b m_c / m`` (inertia alike about ``c_c``).
+
+    Raises
+    ------
+    ConfigError
+        If ``hda.flexible`` is off, the split is infeasible or no positive springs
+        reproduce the modes.
+    """
+    from scipy.optimize import least_squares
+
+    fx = hda.flexible
+    if not fx.enabled:
+        raise ConfigError("hda.flexible.enabled", fx.enabled, "true for flexible joints")
+    split = flexible_split(hda)
+    mb, mc = split.base.mass_kg, split.core.mass_kg
+    d = split.base.com_m - split.core.com_m
+    ib = split.base.izz_kg_m2 + mb * float(d @ d)       # base about the core's CoM
+    m_red, i_red = mb * mc / (mb + mc), ib * fx.inertia_kg_m2 / (ib + fx.inertia_kg_m2)
+    wt, wr = 2 * np.pi * fx.translation_freq_hz, 2 * np.pi * fx.rotation_freq_hz
+    x0 = np.log([wt**2 * m_red, wr**2 * i_red, 2 * fx.translation_damping_ratio * wt * m_red,
+                 2 * fx.rotation_damping_ratio * wr * i_red])
+    target = np.array([fx.rotation_freq_hz, fx.rotation_damping_ratio,
+                       fx.translation_freq_hz, fx.translation_damping_ratio])
+
+    def residual(logx):
+        k = np.exp(logx)
+        try:
+            got = _flexible_targets(_flexible_modes(hda, (k[0], k[1], k[2], k[3])))
+        except ValueError:
+            return np.full(4, 1e3)  # a mode overdamped or not flexible: far from the target
+        return (np.array(got) - target) / target
+
+    fit = least_squares(residual, x0, bounds=(x0 - 5.0, x0 + 5.0), xtol=1e-15, ftol=1e-15,
+                        gtol=1e-15)
+    if np.max(np.abs(residual(fit.x))) > 1e-9:
+        raise ConfigError("hda.flexible.rotation_freq_hz", fx.rotation_freq_hz,
+                          "flexible modes that positive core-to-base springs can give this "
+                          "split of the HDA")
+    return tuple(float(v) for v in np.exp(fit.x))
+
+
+def _flexible_system(cfg: DriveConfig):
+    """A, B, C, D of the 18-state flexible HDA; B, D have a 7th input ``tau_core`` (N m)."""
+    h = cfg.hda
+    M, Bq, Kq = flexible_matrices(h, h.flexible_joints)
+    Minv = np.linalg.inv(M)
+    _, Bm, Km = mount_matrices(
+        h, (h.translation_stiffness_n_per_m, h.rotation_stiffness_n_m_per_rad),
+        (h.translation_damping_n_s_per_m, h.rotation_damping_n_m_s_per_rad))
+    # generalised forces: mounts pull the base toward the frame; forces act on the base
+    # at the mount centre; a torque on the core enters theta and flex_theta.
+    Gs_v = np.vstack([Bm, np.zeros((3, 3))])           # times Xsd
+    Gs_p = np.vstack([Km, np.zeros((3, 3))])           # times Xs
+    Gf = np.vstack([np.eye(3), np.zeros((3, 3))])      # Fx, Fy, tau on the base
+    g_core = np.array([0.0, 0.0, 1.0, 0.0, 0.0, 1.0])  # tau on the core
+    # qdd = P [qd; q; Xsd; Xs] + Q [a_s; F; tau_core]
+    P = np.hstack([-Minv @ Bq, -Minv @ Kq, Minv @ Gs_v, Minv @ Gs_p])
+    Q = np.hstack([np.zeros((6, 3)), Minv @ Gf, (Minv @ g_core)[:, None]])
+    # state order: [qd_b (3), q_b (3), Xsd (3), Xs (3), qd_f (3), q_f (3)]
+    n = 18
+    iqd = [0, 1, 2, 12, 13, 14]
+    iq = [3, 4, 5, 15, 16, 17]
+    order = iqd + iq + [6, 7, 8, 9, 10, 11]            # columns of P in state indices
+    Pn = np.zeros((6, n))
+    Pn[:, order] = P
+    A = np.zeros((n, n))
+    B = np.zeros((n, 7))
+    A[iqd] = Pn
+    B[iqd] = Q
+    A[iq, iqd] = 1.0
+    B[6:9, :3] = np.eye(3)                              # d/dt Xsd = a_s
+    A[9:12, 6:9] = np.eye(3)                            # d/dt Xs = Xsd
+    T = _core_map(flexible_split(h).core.com_m)
+    # core at its CoM: point c_c of the core, i.e. X_b + T r evaluated at c_c
+    cc = flexible_split(h).core.com_m
+    at_c = np.array([[1.0, 0.0, -cc[1]], [0.0, 1.0, cc[0]], [0.0, 0.0, 1.0]])
+    core_acc = at_c @ np.hstack([np.eye(3), T])         # times qdd
+    C = np.zeros((12, n))
+    D = np.zeros((12, 7))
+    C[0:3], D[0:3] = Pn[:3], Q[:3]
+    C[3:6, 3:6] = np.eye(3)
+    C[6:9, 3:6], C[6:9, 9:12] = np.eye(3), -np.eye(3)
+    C[9:12], D[9:12] = core_acc @ Pn, core_acc @ Q
+    return A, B, C, D

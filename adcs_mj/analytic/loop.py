@@ -207,6 +207,10 @@ class LoopPlant:
         Output map and feedthroughs for :data:`PLANT_OUTPUTS`.
     states : tuple of str
         State names.
+    sensed_is_reference : bool
+        The accelerometers sit on the body the arm hinges on (always for the rigid
+        HDA): then ``L = L_opt`` cancels the disturbance exactly and the loop builder
+        writes that cancellation without rounding residue.
     """
 
     A: np.ndarray
@@ -216,6 +220,7 @@ class LoopPlant:
     Dd: np.ndarray
     Du: np.ndarray
     states: tuple
+    sensed_is_reference: bool = True
 
 
 def plant_matrices(cfg: DriveConfig) -> LoopPlant:
@@ -237,7 +242,11 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
         ``A`` (14, 14); ``Bd`` (14, 6) for the disturbances; ``Bu`` (14, 1) for the coil
         current (A); ``C``, ``Dd``, ``Du`` for the outputs ``theta_hda_dd`` (rad/s^2),
         ``Xe`` (tracks), ``theta_hda``, ``theta_act`` (rad), ``x_dd``, ``y_dd`` (m/s^2).
+        With ``hda.flexible`` enabled: 20 states (the 18 of the flexible HDA, then
+        ``phi``, ``phi_d``; see :func:`_flexible_plant`).
     """
+    if cfg.hda.flexible.enabled:
+        return _flexible_plant(cfg)
     Ah, Bh, Ch, Dh = hda_matrices(cfg)
     kt = cfg.actuator.torque_constant_n_m_per_a
     iact = cfg.actuator.inertia_kg_m2
@@ -265,6 +274,54 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
     C[PLANT_OUTPUTS.index("theta_hda"), th] = 1.0
     C[PLANT_OUTPUTS.index("theta_act"), [th, 12]] = 1.0
     return LoopPlant(A, Bd, Bu, C, Dd, Du, HDA_STATES + ("phi", "phi_d"))
+
+
+def _flexible_plant(cfg: DriveConfig) -> LoopPlant:
+    """:func:`plant_matrices` for the flexible HDA (``hda.flexible.enabled``).
+
+    The arm hinges on the core or the base (``hda.flexible.carries``), so the motor's
+    reaction ``-K_t i`` acts on that body and ``phi_dd = K_t i / I_act - theta_dd`` of
+    that body; ``theta_hda_dd`` is the angular acceleration of the body the
+    accelerometers sit on (the other one). ``theta_hda`` is the base's angle,
+    ``theta_act = theta_arm_body + phi`` the arm's absolute angle; ``x_dd``, ``y_dd`` the
+    base's at the mount centre.
+    """
+    from adcs_mj.analytic.hda import _flexible_system, hda_output_names, hda_state_names
+
+    Ah, Bh, Ch, Dh = _flexible_system(cfg)
+    names = hda_output_names(cfg)
+    on_core = cfg.hda.flexible.carries == "arm"
+    arm_row = names.index("core_theta_dd" if on_core else "theta_dd")
+    sens_row = names.index("theta_dd" if on_core else "core_theta_dd")
+    tau = 6 if on_core else HDA_INPUTS.index("tau")   # column 6: torque on the core
+    kt = cfg.actuator.torque_constant_n_m_per_a
+    iact = cfg.actuator.inertia_kg_m2
+    n = Ah.shape[0]
+    ip = n                                             # phi; phi_d = ip + 1
+    A = np.zeros((n + 2, n + 2))
+    A[:n, :n] = Ah
+    A[ip, ip + 1] = 1.0
+    A[ip + 1, :n] = -Ch[arm_row]
+    Bd = np.vstack([Bh[:, :6], np.zeros((1, 6)), -Dh[arm_row, :6][None, :]])
+    Bu = np.concatenate([-kt * Bh[:, tau], [0.0, kt / iact + kt * Dh[arm_row, tau]]])[:, None]
+    C = np.zeros((len(PLANT_OUTPUTS), n + 2))
+    Dd = np.zeros((len(PLANT_OUTPUTS), 6))
+    Du = np.zeros((len(PLANT_OUTPUTS), 1))
+    for name, row in (("theta_hda_dd", sens_row), ("x_dd", names.index("x_dd")),
+                      ("y_dd", names.index("y_dd"))):
+        i = PLANT_OUTPUTS.index(name)
+        C[i, :n] = Ch[row]
+        Dd[i] = Dh[row, :6]
+        Du[i, 0] = -kt * Dh[row, tau]
+    states = hda_state_names(cfg)
+    th = states.index("theta")
+    C[PLANT_OUTPUTS.index("Xe"), ip] = cfg.servo.tracks_per_rad
+    C[PLANT_OUTPUTS.index("theta_hda"), th] = 1.0
+    C[PLANT_OUTPUTS.index("theta_act"), [th, ip]] = 1.0
+    if on_core:
+        C[PLANT_OUTPUTS.index("theta_act"), states.index("flex_theta")] = 1.0
+    return LoopPlant(A, Bd, Bu, C, Dd, Du, states + ("phi", "phi_d"),
+                     sensed_is_reference=False)
 
 
 def _lead_ss(cfg: DriveConfig):
@@ -345,6 +402,8 @@ class _LoopBuilder:
         # cancellation at L_opt is exact; rewrite it with lambda - 1 taken from L - L_opt
         # so that L = cfg.l_opt cancels exactly in floating point too.
         p, df = self.plant, f.D[0, 0]
+        if not p.sensed_is_reference:
+            return A, B, C, D  # no exact cancellation to restore
         iphi = p.states.index("phi_d")
         delta = 1.0 - (Dk @ p.Du[:2])[0, 0]
         lam_m1 = (gain - cfg.l_opt) / cfg.l_opt * (1.0 + cfg.sensor.gain_error) \

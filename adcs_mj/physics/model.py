@@ -37,6 +37,7 @@ __all__ = [
     "physics_model",
     "FRAME_MODES",
     "FRAME_JOINTS",
+    "FLEX_JOINTS",
     "FRAME_ACTUATORS",
     "HAMMER_ACTUATORS",
     "MIN_MUJOCO_VERSION",
@@ -183,10 +184,48 @@ def _check_mujoco_version() -> None:
         )
 
 
-def _shipped_xml(scene: bool) -> mujoco.MjSpec:
+#: Joints of the HDA's flexible core (``hda.flexible`` enabled): slides x, y and a hinge
+#: about z at the core's CoM, relative to the base body ``hda``.
+FLEX_JOINTS = ("hda_flex_x", "hda_flex_y", "hda_flex_theta")
+
+_CORE_OPEN = """<body name="hda_core" pos="0 0 0">
+          <inertial mass="1" pos="0 0 0.012" fullinertia="0.6 0.6 1 0 0 0"/>
+          <joint name="hda_flex_x" type="slide" axis="1 0 0"/>
+          <joint name="hda_flex_y" type="slide" axis="0 1 0"/>
+          <joint name="hda_flex_theta" type="hinge" axis="0 0 1"/>
+          <site name="hda_core_centre" pos="0 0 0"/>
+"""
+
+
+def _split_drive_xml(drive: str, carries: str) -> str:
+    """The drive's XML with the body ``hda_core`` (joints ``hda_flex_*``) inside ``hda``.
+
+    The core takes the arm body (``carries = "arm"``) or the accelerometer sites
+    (``"sensors"``) from ``hda``; numbers and positions are set by :func:`build_spec`.
+    Done on the text because an ``MjSpec`` body cannot be re-parented without losing
+    the actuator and sensors that refer to it.
+    """
+    start = drive.index('<body name="arm"')
+    end = drive.index("</body>", start) + len("</body>")
+    if carries == "arm":
+        inner = drive[start:end]
+        return drive[:start] + _CORE_OPEN + "          " + inner + "\n        </body>" \
+            + drive[end:]
+    lines = [ln for ln in drive[:start].splitlines(keepends=True)
+             if '<site name="accel_' in ln]
+    head = drive[:start]
+    for ln in lines:
+        head = head.replace(ln, "")
+    moved = "".join("  " + ln for ln in lines)
+    return head + _CORE_OPEN + moved + "        </body>\n        " + drive[start:]
+
+
+def _shipped_xml(scene: bool, carries: str | None = None) -> mujoco.MjSpec:
     _check_mujoco_version()
     drive_dir = resources.files("adcs_mj.models") / "drive"
     drive = (drive_dir / "drive.xml").read_text(encoding="utf-8")
+    if carries is not None:
+        drive = _split_drive_xml(drive, carries)
     if not scene:
         return mujoco.MjSpec.from_string(drive)
     top = (drive_dir / "scene.xml").read_text(encoding="utf-8")
@@ -245,19 +284,23 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
     """
     if frame not in FRAME_MODES:
         raise ScenarioError("frame", frame, f"one of {list(FRAME_MODES)}")
-    spec = _shipped_xml(scene)
+    fx = cfg.hda.flexible
+    spec = _shipped_xml(scene, fx.carries if fx.enabled else None)
     a = cfg.actuator
 
     # HDA body and arm: together exactly the analytic M (absolute arm angle).
     hb = hda_body_inertial(cfg)
     hda = spec.body("hda")
+    origin = np.zeros(2)  # where the arm's parent body is, from the mount centre
+    if fx.enabled:
+        hb, origin = _flexible_bodies(cfg, spec)
     hda.explicitinertial = True
     hda.mass = hb.mass_kg
     hda.ipos = [hb.com_m[0], hb.com_m[1], hda.ipos[2]]
     hda.fullinertia = _scaled_inertia(hda, hb.izz_kg_m2)
 
     arm = spec.body("arm")
-    arm.pos = [a.pivot_x_m, a.pivot_y_m, arm.pos[2]]
+    arm.pos = [a.pivot_x_m - origin[0], a.pivot_y_m - origin[1], arm.pos[2]]
     arm.explicitinertial = True
     arm.mass = a.mass_kg
     arm.ipos = [0.0, 0.0, arm.ipos[2]]  # balanced: CoM on the bearing axis
@@ -300,6 +343,10 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
     mid, u = 0.5 * (pa + pb), (pa - pb) / np.linalg.norm(pa - pb)
     half = 0.5 * cfg.sensor.separation_m
     sa.pos, sb.pos = list(mid + half * u), list(mid - half * u)
+    if fx.enabled and fx.carries == "sensors":
+        # the text split kept the sites' positions in HDA coordinates; the core sits at c_c
+        off = np.array([fx.com_x_m, fx.com_y_m, 0.0])
+        sa.pos, sb.pos = list(np.asarray(sa.pos) - off), list(np.asarray(sb.pos) - off)
 
     spec.option.timestep = cfg.simulation.timestep_s
     spec.option.integrator = _INTEGRATORS[cfg.simulation.integrator]
@@ -309,6 +356,72 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
     if not hammer:
         _delete(spec, HAMMER_ACTUATORS, ())
     return spec
+
+
+def _minus_point_mass(mass, com, izz, m_p, p):
+    """A planar body with a point mass ``m_p`` at ``p`` taken out: mass, CoM, izz about it."""
+    com, p = np.asarray(com, dtype=float), np.asarray(p, dtype=float)
+    m = mass - m_p
+    c = (mass * com - m_p * p) / m
+    i_origin = izz + mass * float(com @ com) - m_p * float(p @ p)
+    return m, c, i_origin - m * float(c @ c)
+
+
+def _flexible_bodies(cfg: DriveConfig, spec: mujoco.MjSpec):
+    """Inertials and springs of the base ``hda`` and the core ``hda_core`` (flexible HDA).
+
+    The analytic split (:func:`adcs_mj.analytic.hda.flexible_split`) has the arm as a
+    point mass on its bearing in the body that carries it; the MuJoCo body of that part
+    is the part minus the point mass (the arm body carries it). The core body sits at
+    the core's CoM ``c_c`` so that its hinge turns about it, and the joints
+    ``hda_flex_*`` get the solved springs ``k_t, k_t, k_r`` and dampers ``b_t, b_t, b_r``
+    (:func:`adcs_mj.analytic.hda.solve_flexible_joints`).
+
+    Returns
+    -------
+    base : HDABodyInertial
+        The body ``hda`` (about its own CoM, positions from the mount centre).
+    origin : ndarray, shape (2,)
+        Position of the arm's parent body from the mount centre, m.
+
+    Raises
+    ------
+    ConfigError
+        If a MuJoCo body would get a non-positive inertia.
+    """
+    from adcs_mj.analytic.hda import flexible_split
+
+    fx, a = cfg.hda.flexible, cfg.actuator
+    split = flexible_split(cfg.hda)
+    p = np.array([a.pivot_x_m, a.pivot_y_m])
+    base = (split.base.mass_kg, split.base.com_m, split.base.izz_kg_m2)
+    core = (split.core.mass_kg, split.core.com_m, split.core.izz_kg_m2)
+    if fx.carries == "arm":
+        core = _minus_point_mass(*core, a.mass_kg, p)
+    else:
+        base = _minus_point_mass(*base, a.mass_kg, p)
+    for name, part in (("hda.flexible (base)", base), ("hda.flexible (core)", core)):
+        if not part[2] > 0.0:
+            raise ConfigError("hda.flexible.inertia_kg_m2", fx.inertia_kg_m2,
+                              f"a split whose {name} body keeps a positive inertia without "
+                              f"the arm (got {part[2]:.6g} kg m^2)")
+    cc = np.array([fx.com_x_m, fx.com_y_m])
+    body = spec.body("hda_core")
+    body.pos = [cc[0], cc[1], 0.0]
+    body.explicitinertial = True
+    body.mass = core[0]
+    body.ipos = [core[1][0] - cc[0], core[1][1] - cc[1], body.ipos[2]]
+    body.fullinertia = _scaled_inertia(body, core[2])
+    kt, kr, bt, br = cfg.hda.flexible_joints
+    for name, k, b in zip(FLEX_JOINTS, (kt, kt, kr), (bt, bt, br), strict=True):
+        j = spec.joint(name)
+        j.stiffness = _set_polynomial(j.stiffness, k)
+        j.damping = _set_polynomial(j.damping, b)
+        j.springref = 0.0
+    nq = len(spec.joints)  # every joint is a slide or hinge: one qpos and one dof each
+    for key in spec.keys:
+        key.qpos, key.qvel = [0.0] * nq, [0.0] * nq  # rest: everything undeflected
+    return HDABodyInertial(*base), (cc if fx.carries == "arm" else np.zeros(2))
 
 
 def _delete(spec: mujoco.MjSpec, actuator_names, joint_names) -> None:

@@ -527,7 +527,9 @@ def modes_from_linearization(lin: Linearization, *, min_freq_hz: float = 1.0) ->
     z, vec = np.linalg.eig(lin.A)
     s = np.log(z.astype(complex)) / lin.timestep_s
     nv = len(lin.dof_names)
-    hda = [i for i, n in enumerate(lin.dof_names) if n in _HDA_JOINTS]
+    # the flexible core's joints (hda.flexible) are candidates too: they hold most of a
+    # flexible mode's energy
+    hda = [i for i, n in enumerate(lin.dof_names) if n in _HDA_JOINTS or n.startswith("hda_flex_")]
     diag = np.diag(lin.mass_matrix)
     modes = []
     for k in np.flatnonzero((s.imag > 0) & (np.abs(s) >= 2 * np.pi * min_freq_hz)):
