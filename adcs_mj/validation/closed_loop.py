@@ -29,6 +29,7 @@ __all__ = [
     "ClosedLoopComparison",
     "DEFAULT_CASES",
     "QUICK_CASES",
+    "FLEX_CASES",
     "closed_loop_case",
     "compare_closed_loop",
 ]
@@ -77,6 +78,9 @@ DEFAULT_CASES = _cases([("x", 40.0, 0.5), ("x", 80.0, 0.5), ("x", 150.0, 0.5),
                         ("y", 80.0, 0.5), ("theta", 40.0, 50.0), ("theta", 150.0, 50.0)])
 #: The short set of ``validate --quick``: x and theta at 80 Hz.
 QUICK_CASES = _cases([("x", 80.0, 0.5), ("theta", 80.0, 50.0)])
+#: Added with ``hda.flexible`` enabled: frame x and theta at 540 Hz, on the rotational
+#: flexible mode (the default configuration's), at L = 0 and L = L_opt.
+FLEX_CASES = _cases([("x", 540.0, 0.5), ("theta", 540.0, 50.0)])
 
 
 @dataclass(frozen=True)

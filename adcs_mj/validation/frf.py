@@ -55,6 +55,14 @@ FRF_INPUTS = {"x": "xs_dd", "y": "ys_dd", "theta": "thetas_dd"}
 FRF_OUTPUTS = ("x_dd", "y_dd", "theta_dd")
 #: Default frequencies: 18 points, logarithmic from 10 to 500 Hz.
 DEFAULT_FRF_FREQS_HZ = tuple(float(f) for f in np.geomspace(10.0, 500.0, 18))
+#: Outputs added with ``hda.flexible`` enabled: the core's angular acceleration
+#: (rad/s^2, sensor on the site ``hda_core_centre``) and the open-loop track error
+#: ``K_tpd phi`` (tracks; coil current 0).
+FLEX_FRF_OUTPUTS = ("core_theta_dd", "Xe")
+#: Frequencies with ``hda.flexible`` enabled: 24 points, logarithmic from 10 to 2500 Hz,
+#: plus the flexible modes' neighbourhood (500-600 and 1600-1800 Hz).
+FLEX_FRF_FREQS_HZ = tuple(sorted(float(f) for f in np.concatenate([
+    np.geomspace(10.0, 2500.0, 24), [520.0, 540.0, 560.0, 1650.0, 1700.0, 1750.0]])))
 #: ``"steady"``: start on the periodic steady state; ``"rest"``: start from the keyframe.
 START_MODES = ("steady", "rest")
 
@@ -170,6 +178,9 @@ def _frf_model(cfg: DriveConfig) -> mujoco.MjModel:
                     objtype=site, objname="hda_centre")
     spec.add_sensor(name="hda_angacc", type=mujoco.mjtSensor.mjSENS_FRAMEANGACC,
                     objtype=site, objname="hda_centre")
+    if cfg.hda.flexible.enabled:
+        spec.add_sensor(name="core_angacc", type=mujoco.mjtSensor.mjSENS_FRAMEANGACC,
+                        objtype=site, objname="hda_core_centre")
     return spec.compile()
 
 
@@ -264,10 +275,17 @@ def frame_frf(cfg: DriveConfig, freqs_hz=DEFAULT_FRF_FREQS_HZ, *, axis: str = "x
         in_adr = plant.frame_acc_adr + j_axis
     lin_adr, ang_adr = _sensor_adr(model, "hda_linacc"), _sensor_adr(model, "hda_angacc")
     out_adr = [lin_adr, lin_adr + 1, ang_adr + 2]
+    flexible = cfg.hda.flexible.enabled
+    outputs = FRF_OUTPUTS + (FLEX_FRF_OUTPUTS if flexible else ())
+    scale = np.ones(len(outputs))
+    if flexible:
+        out_adr += [_sensor_adr(model, "core_angacc") + 2, plant.arm_angle_sensor_adr]
+        scale[-1] = cfg.servo.tracks_per_rad
+    nout = len(outputs)
 
-    resp = np.empty((len(freqs), 3), complex)
+    resp = np.empty((len(freqs), nout), complex)
     amp_in = np.empty(len(freqs))
-    change = np.empty((len(freqs), 3))
+    change = np.empty((len(freqs), nout))
     for i, (f, p) in enumerate(zip(freqs, steps, strict=True)):
         w = 2.0 * np.pi * f
         n_settle = int(math.ceil(settle_s / (p * h) - 1e-9)) * p
@@ -294,7 +312,7 @@ def frame_frf(cfg: DriveConfig, freqs_hz=DEFAULT_FRF_FREQS_HZ, *, axis: str = "x
         U = sens[:, in_adr] @ basis
         Y = sens[:, out_adr].T @ basis
         zoh = np.sinc(w * h / (2.0 * np.pi)) * np.exp(-0.5j * w * h)
-        resp[i] = Y / (U * zoh)
+        resp[i] = scale * Y / (U * zoh)
         amp_in[i] = abs(U)
         # first and last period, each referred to its own start
         b1 = basis[:p] * n_periods
@@ -304,8 +322,18 @@ def frame_frf(cfg: DriveConfig, freqs_hz=DEFAULT_FRF_FREQS_HZ, *, axis: str = "x
 
     ref = cfg if analytic_cfg is None else analytic_cfg
     col = ("xs_dd", "ys_dd", "thetas_dd").index(FRF_INPUTS[axis])
-    analytic = hda_transfer_matrix(ref, freqs, outputs=FRF_OUTPUTS)[:, :, col]
-    return FRFResult(freqs_hz=freqs, input=FRF_INPUTS[axis], outputs=FRF_OUTPUTS,
+    acc = outputs[:4] if flexible else outputs
+    analytic = hda_transfer_matrix(ref, freqs, outputs=acc)[:, :, col]
+    if flexible:
+        # open loop (coil current 0): the track error of the HDA + arm plant
+        from adcs_mj.analytic import PLANT_OUTPUTS, freqresp, plant_matrices
+
+        pm = plant_matrices(ref)
+        ixe = PLANT_OUTPUTS.index("Xe")
+        xe = freqresp(pm.A, pm.Bd[:, col:col + 1], pm.C[ixe:ixe + 1],
+                      pm.Dd[ixe:ixe + 1, col:col + 1], 2j * np.pi * freqs)[:, 0, 0]
+        analytic = np.column_stack([analytic, xe])
+    return FRFResult(freqs_hz=freqs, input=FRF_INPUTS[axis], outputs=outputs,
                      mujoco=resp, analytic=analytic, input_amplitude=amp_in,
                      steady_change=change, steps_per_period=steps, timestep_s=h,
                      n_periods=int(n_periods), start=start, settle_s=float(settle_s))

@@ -276,7 +276,7 @@ def _free_decay(plant: DrivePlant, axis: str, impulse: float, at_m, duration_s: 
 
 def impact_test(plant: DrivePlant, axis: str, impulse: float, signal_name: str, *,
                 at_m=(0.0, 0.0), duration_s: float = 0.15, first_peak: int = 0,
-                n_pairs: int = 1) -> ImpactTest:
+                n_pairs: int = 1, smooth_periods_s=()) -> ImpactTest:
     """One hammer test on a rigid-frame plant, and the decay estimate of one signal.
 
     Parameters
@@ -293,6 +293,12 @@ def impact_test(plant: DrivePlant, axis: str, impulse: float, signal_name: str, 
         Recorded time, s.
     first_peak, n_pairs : int
         Peaks used by :func:`decay_estimate`.
+    smooth_periods_s : sequence of float
+        For each period P (s), a running mean over P of the signal before the peaks
+        are found: it nulls a sinusoid of period P (a faster flexible mode) and leaves
+        any slower damped mode ``A e^{-sigma t} cos(w_d t + phi)`` a damped mode with the
+        same ``w_d`` and ``sigma`` (scaled and shifted alike at every peak), once the
+        window has filled.
 
     Returns
     -------
@@ -315,6 +321,10 @@ def impact_test(plant: DrivePlant, axis: str, impulse: float, signal_name: str, 
         cols = {"x": qpos[:, hx], "y": qpos[:, hy], "theta": qpos[:, ht]}
         cols["x+y"], cols["x-y"] = cols["x"] + cols["y"], cols["x"] - cols["y"]
         sig = cols[signal_name]
+    h = float(plant.model.opt.timestep)
+    for period in smooth_periods_s:
+        n = max(1, int(round(period / h)))
+        sig = np.convolve(sig, np.full(n, 1.0 / n))[:len(sig)]
     # Peaks are taken on the sign of the largest swing (a decay may start negative).
     sign = 1.0 if np.max(sig) >= -np.min(sig) else -1.0
     sig = sign * sig
@@ -351,16 +361,28 @@ def identify_modes(cfg: DriveConfig, *, analytic_cfg: DriveConfig | None = None,
     Notes
     -----
     Translation: peaks 1 to 3 of ``x + y`` and of ``x - y`` (first peak skipped),
-    averaged over the pair; rotation: peaks 0 and 1 of the sensed ``theta_dd``.
+    averaged over the pair; rotation: peaks 0 and 1 of the sensed ``theta_dd`` (of the
+    mount deflection ``theta`` with ``hda.flexible`` enabled). The reference is the
+    analytic model's mount modes (the flexible ones are not what a hammer test of the
+    mounts identifies; :func:`adcs_mj.validation.modes.compare_modes` checks them).
     See the module docstring for why.
     """
     plant = DrivePlant(cfg, frame="rigid", scene=False)
-    tr = tuple(impact_test(plant, "x", translation_impulse_n_s, name, first_peak=1, n_pairs=2)
+    fx = cfg.hda.flexible
+    # With flexible modes the sensed acceleration rings at 540 Hz and above: the mount
+    # deflection weighs them down by (f_mount / f_flex)^2, and a running mean over each
+    # flexible period removes what is left of them.
+    rot_signal, smooth = "theta_dd", ()
+    if fx.enabled:
+        rot_signal = "theta"
+        smooth = (1.0 / fx.rotation_freq_hz, 1.0 / fx.translation_freq_hz)
+    tr = tuple(impact_test(plant, "x", translation_impulse_n_s, name, first_peak=1, n_pairs=2,
+                           smooth_periods_s=smooth)
                for name in ("x+y", "x-y"))
-    rot = impact_test(plant, "theta", rotation_impulse_n_m_s, "theta_dd", first_peak=0,
-                      n_pairs=1)
+    rot = impact_test(plant, "theta", rotation_impulse_n_m_s, rot_signal, first_peak=0,
+                      n_pairs=1, smooth_periods_s=smooth)
     ref = cfg if analytic_cfg is None else analytic_cfg
-    modes = hda_modes(ref)
+    modes = [m for m in hda_modes(ref) if m.group == "mount"]  # the hammer tests' modes
     trans = [m for m in modes if m.kind == "translation"]
     rotm = [m for m in modes if m.kind == "rotation"]
     h = ref.hda

@@ -39,6 +39,8 @@ class ModeComparison:
         Damped frequencies ``Im(s) / (2 pi)``, Hz.
     analytic_zeta, mujoco_zeta : float
         Damping ratios ``-Re(s) / |s|``.
+    group : str
+        ``"mount"`` or ``"flexible"`` (analytic, see :class:`adcs_mj.analytic.HDAMode`).
     """
 
     kind: str
@@ -50,6 +52,7 @@ class ModeComparison:
     mujoco_damped_hz: float
     analytic_zeta: float
     mujoco_zeta: float
+    group: str = "mount"
 
     @property
     def rel_error_hz(self) -> float:
@@ -115,6 +118,7 @@ def compare_modes(cfg: DriveConfig, *, analytic_cfg: DriveConfig | None = None) 
         ModeComparison(kind=a.kind, dominant_dof=a.dominant_dof, mujoco_joint=m.dominant_joint,
                        analytic_hz=a.natural_freq_hz, mujoco_hz=m.natural_hz,
                        analytic_damped_hz=a.damped_freq_hz, mujoco_damped_hz=m.damped_hz,
-                       analytic_zeta=a.damping_ratio, mujoco_zeta=m.damping_ratio)
+                       analytic_zeta=a.damping_ratio, mujoco_zeta=m.damping_ratio,
+                       group=a.group)
         for a, m in zip(an, mj, strict=False))
     return ModesResult(pairs, len(an), len(mj))

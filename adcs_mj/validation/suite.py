@@ -15,8 +15,19 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.progress import Progress
-from adcs_mj.validation.closed_loop import DEFAULT_CASES, QUICK_CASES, compare_closed_loop
-from adcs_mj.validation.frf import DEFAULT_FRF_FREQS_HZ, FRF_AXES, FRFResult, frame_frf
+from adcs_mj.validation.closed_loop import (
+    DEFAULT_CASES,
+    FLEX_CASES,
+    QUICK_CASES,
+    compare_closed_loop,
+)
+from adcs_mj.validation.frf import (
+    DEFAULT_FRF_FREQS_HZ,
+    FLEX_FRF_FREQS_HZ,
+    FRF_AXES,
+    FRFResult,
+    frame_frf,
+)
 from adcs_mj.validation.identification import IdentificationResult, identify_modes
 from adcs_mj.validation.modes import compare_modes
 
@@ -26,6 +37,9 @@ __all__ = ["Tolerances", "TOLERANCES", "QUICK_FRF_FREQS_HZ", "CHECKS", "validate
 CHECKS = ("modes", "frf", "closed_loop", "identification")
 #: FRF frequencies of ``--quick``: 6 points, logarithmic from 10 to 500 Hz.
 QUICK_FRF_FREQS_HZ = tuple(float(f) for f in np.geomspace(10.0, 500.0, 6))
+#: ``--quick`` with ``hda.flexible`` enabled: 10 to 500 Hz as above, plus 540, 1000,
+#: 1700 and 2500 Hz (the flexible modes and beyond).
+QUICK_FLEX_FRF_FREQS_HZ = QUICK_FRF_FREQS_HZ + (540.0, 1000.0, 1700.0, 2500.0)
 
 
 @dataclass(frozen=True)
@@ -72,6 +86,8 @@ def _modes_report(cfg, analytic_cfg, tol: Tolerances):
             "analytic_zeta": p.analytic_zeta, "mujoco_zeta": p.mujoco_zeta,
             "rel_error_hz": p.rel_error_hz, "rel_error_zeta": p.rel_error_zeta, "pass": ok,
         })
+        if (analytic_cfg or cfg).hda.flexible.enabled:
+            rows[-1]["group"] = p.group  # mount or flexible (absent for the rigid HDA)
     extra = {"n_analytic": res.n_analytic, "n_mujoco": res.n_mujoco}
     return rows, res.passed(tol.mode_freq_rel, tol.mode_zeta_rel), extra
 
@@ -147,6 +163,12 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
         Drive of the analytic reference (default ``cfg``): another drive shows that
         the checks can fail.
 
+    With ``cfg.hda.flexible`` enabled every check covers the flexible modes too, with
+    the same tolerances: six modes, FRFs from 10 to 2500 Hz
+    (:data:`adcs_mj.validation.frf.FLEX_FRF_FREQS_HZ`) with the core's angular
+    acceleration and the open-loop track error as extra outputs, and the closed-loop
+    cases :data:`adcs_mj.validation.closed_loop.FLEX_CASES` on the rotational mode.
+
     Returns
     -------
     dict
@@ -164,6 +186,9 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
     axes = ("x",) if quick else FRF_AXES
     freqs = QUICK_FRF_FREQS_HZ if quick else DEFAULT_FRF_FREQS_HZ
     cases = QUICK_CASES if quick else DEFAULT_CASES
+    if cfg.hda.flexible.enabled:
+        freqs = QUICK_FLEX_FRF_FREQS_HZ if quick else FLEX_FRF_FREQS_HZ
+        cases = cases + FLEX_CASES
     progress = Progress("validate", total=2 + len(axes) + len(cases), quiet=quiet,
                         min_interval_s=0.0)
     checks = {}
