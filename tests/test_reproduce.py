@@ -68,7 +68,7 @@ def _col(table, name):
 # -- structure -------------------------------------------------------------------------
 def test_every_section_and_heading(quick):
     out, rec, doc = quick
-    assert sorted(int(k) for k in doc["sections"]) == list(range(1, 10))
+    assert sorted(int(k) for k in doc["sections"]) == list(range(1, 11))
     md = (out / "index.md").read_text()
     page = (out / "index.html").read_text()
     for n, (_, title) in rp.ANALYSES.items():
@@ -79,7 +79,7 @@ def test_every_section_and_heading(quick):
         assert sec["figures"] and sec["tables"], f"section {n} has no figure or table"
         assert sec["command"].endswith(f"--only {n}") and "--quick" in sec["command"]
         assert f"    {sec['command']}" in md
-    assert rec["regenerated"] == list(range(1, 10)) and rec["n_analyses"] == 9
+    assert rec["regenerated"] == list(range(1, 11)) and rec["n_analyses"] == 10
     assert "## Configuration, seed and versions" in md
 
 
@@ -271,7 +271,7 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
     before = (out / "results.json").read_text()
     assert main(["reproduce", "--out", str(out), "--quick", "--quiet", "--only", "2"]) == 0
     after = _strict((out / "results.json").read_text())
-    assert sorted(int(k) for k in after["sections"]) == list(range(1, 10))
+    assert sorted(int(k) for k in after["sections"]) == list(range(1, 11))
     # section 2 regenerated bit for bit; the others carried over untouched
     assert after["sections"]["2"]["results"] == doc["sections"]["2"]["results"]
     assert after["sections"]["5"] == _strict(before)["sections"]["5"]
@@ -291,11 +291,11 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
     assert "## 4. " in (fresh / "index.md").read_text()
 
 
-@pytest.mark.parametrize("only", ["0", "10", "x", "2,,a", ","])
+@pytest.mark.parametrize("only", ["0", "11", "x", "2,,a", ","])
 def test_bad_only_exits_2(only, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--only", only]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--only" in err[0] and "1 to 9" in err[0], err
+    assert len(err) == 1 and "--only" in err[0] and "1 to 10" in err[0], err
 
 
 def test_summary_is_readable(quick):
@@ -303,3 +303,27 @@ def test_summary_is_readable(quick):
 
     text = reproduce.summary(quick[1])
     assert "index.html" in text and "9. Seeks" in text
+
+
+def test_section10_flexible_modes_numbers(quick):
+    """Section 10: limits and improvements equal the sampled loop of the flexible drive."""
+    from adcs_mj.analytic import sampled_stability_limit
+    from adcs_mj.config import with_overrides
+
+    _, _, doc = quick
+    flex = with_overrides(CFG, {"hda.flexible.enabled": True})
+    res = doc["sections"]["10"]["results"]["filters"]
+    for name in ("none", "lp200", "lp400"):
+        lim = sampled_stability_limit(flex, name)
+        assert_allclose(res[name]["sampled_stability_limit_flexible"], lim, rtol=1e-9)
+        e0 = abs(sampled_track_error_response(flex, 0.0, name, [rp.VIB_FREQ_HZ])[0])
+        e1 = abs(sampled_track_error_response(flex, flex.l_opt, name, [rp.VIB_FREQ_HZ])[0])
+        assert_allclose(res[name]["improvement_80hz_flexible"], e0 / e1, rtol=1e-9)
+        # MuJoCo's 80 Hz improvement within 2 % of the sampled loop's (closed-loop tolerance)
+        assert_allclose(res[name]["improvement_80hz_mujoco_flexible"], e0 / e1, rtol=0.02)
+    # the rigid drive's unfiltered limit is the one of section 6
+    assert_allclose(res["none"]["sampled_stability_limit_rigid"],
+                    sampled_stability_limit(CFG, "none"), rtol=1e-9)
+    modes = _table(doc, 10, "HDA modes")
+    flexible = [r for r in modes["rows"] if r[0] == "flexible"]
+    assert len(flexible) == 3 and abs(flexible[0][3] - 540.0) < 1e-6

@@ -1,6 +1,9 @@
-"""The reproduction report's nine studies: every analysis of the source, regenerated.
+"""The reproduction report's studies: every analysis of the source, regenerated.
 
-:func:`build_report` runs the nine analyses (or a chosen subset) on one configured
+Sections 1-9 are the source's chapter 5; section 10 adds the HDA's flexible modes
+(``[hda.flexible]``, ``docs/flexible_modes.md``).
+
+:func:`build_report` runs the ten analyses (or a chosen subset) on one configured
 drive -- analytic computations and MuJoCo runs -- draws their figures with
 :mod:`adcs_mj.viz.plots` and writes, into one directory (through
 :func:`adcs_mj.viz.report.write_report`):
@@ -58,6 +61,7 @@ ANALYSES = {
     7: ("gain_error", "Improvement factor versus relative gain error, 0-50 %"),
     8: ("simulated", "Simulated track error: 15 ms seek and 80 Hz frame vibration"),
     9: ("drive_seeks", "Seeks on the rigidly bolted drive, seek mix and hammer impulse"),
+    10: ("flexible_modes", "HDA flexible modes: digital stability limit and 80 Hz improvement"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -773,20 +777,134 @@ def _s9_drive_seeks(ctx: _Context) -> dict:
         "seeks": seeks, "seek_mix": mix, "impulse": ires})
 
 
+def _pole_freq_hz(z, period_s: float) -> float:
+    """Frequency of the largest-modulus pole ``z`` of a loop sampled at ``period_s``, Hz."""
+    k = int(np.argmax(np.abs(z)))
+    return float(abs(np.angle(z[k])) / (2.0 * np.pi * period_s))
+
+
+def _s10_flexible_modes(ctx: _Context) -> dict:
+    from adcs_mj.analytic import hda_modes, sampled_closed_loop_poles, sampled_track_error_response
+    from adcs_mj.config import with_overrides
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+    from adcs_mj.validation.modes import compare_modes
+
+    rigid = ctx.cfg
+    if rigid.hda.flexible.enabled:
+        flex, rigid = rigid, with_overrides(rigid, {"hda.flexible.enabled": False})
+    else:
+        flex = with_overrides(rigid, {"hda.flexible.enabled": True})
+    fx = flex.hda.flexible
+    lopt, T = flex.l_opt, flex.servo.sample_period_s
+    # modes: analytic against MuJoCo's linearisation
+    mode_rows = []
+    for pair in compare_modes(flex).pairs:
+        mode_rows.append([pair.group, pair.kind, pair.mujoco_joint, pair.analytic_damped_hz,
+                          pair.mujoco_damped_hz, pair.analytic_zeta, pair.mujoco_zeta])
+    rot = next(m for m in hda_modes(flex) if m.group == "flexible" and m.kind == "rotation")
+    f_rot = rot.damped_freq_hz
+    # digital stability limits and the 80 Hz improvement, analytic (sampled loop)
+    results, stab_rows, imp_rows = {"filters": {}}, [], []
+    scn = scenarios.vibration("x", VIB_FREQ_HZ, VIB_AMP_G, duration_s=ctx.settings.vib_duration_s)
+    base_run = Simulator(flex, scn, gain=0.0, filter="none", seed=ctx.settings.seed).run()
+    for name in FILTER_NAMES:
+        lim_r, lim_f = sampled_stability_limit(rigid, name), sampled_stability_limit(flex, name)
+        f_unst = (_pole_freq_hz(sampled_closed_loop_poles(flex, lim_f * (1 + 1e-4), name), T)
+                  if math.isfinite(lim_f) else None)
+        imp = {}
+        for label, c in (("rigid", rigid), ("flexible", flex)):
+            e0 = abs(sampled_track_error_response(c, 0.0, name, [VIB_FREQ_HZ])[0])
+            e1 = abs(sampled_track_error_response(c, c.l_opt, name, [VIB_FREQ_HZ])[0])
+            imp[label] = _ratio(e0, e1)
+        run = Simulator(flex, scn, gain=lopt, filter=name, seed=ctx.settings.seed).run()
+        imp["mujoco_flexible"] = _ratio(base_run.metrics["pes_amplitude_tracks"],
+                                        run.metrics["pes_amplitude_tracks"])
+        path = plots.adcs_path_gain(flex, lopt, name, [VIB_FREQ_HZ, f_rot])
+        stab_rows.append([plots.FILTER_LABELS[name], _ratio(lim_r, lopt), _ratio(lim_f, lopt),
+                          f_unst, float(path[1])])
+        imp_rows.append([plots.FILTER_LABELS[name], imp["rigid"], imp["flexible"],
+                         imp["mujoco_flexible"]])
+        results["filters"][name] = {
+            "sampled_stability_limit_rigid": lim_r, "sampled_stability_limit_flexible": lim_f,
+            "limit_over_L_opt_rigid": _ratio(lim_r, lopt),
+            "limit_over_L_opt_flexible": _ratio(lim_f, lopt),
+            "unstable_pole_hz_flexible": f_unst,
+            "improvement_80hz_rigid": imp["rigid"], "improvement_80hz_flexible": imp["flexible"],
+            "improvement_80hz_mujoco_flexible": imp["mujoco_flexible"],
+            "adcs_path_gain_80hz": float(path[0]), "adcs_path_gain_rotational_mode": float(path[1]),
+        }
+    freqs = np.geomspace(10.0, 3000.0, 300 if ctx.settings.quick else 800)
+    figs = [ctx.figure(10, "flexible_modes",
+                       plots.plot_flexible_modes(rigid, flex, freqs),
+                       "Left: frame x to the sensed HDA angular acceleration, servo off, rigid "
+                       "and flexible HDA. Right: gain of the ADCS path alone at L_opt (coil "
+                       "current -> accelerometers -> filter -> coil current); grey lines: "
+                       "the flexible modes.")]
+    fr = results["filters"]
+    tables = [
+        _table("HDA modes with the flexible modes: analytic and MuJoCo (linearised at rest)",
+               ["group", "kind", "MuJoCo joint", "analytic fd, Hz", "MuJoCo fd, Hz",
+                "analytic zeta", "MuJoCo zeta"], mode_rows,
+               f"[hda.flexible]: carries = {fx.carries!r}, core {fx.mass_kg:g} kg, "
+               f"{fx.inertia_kg_m2:g} kg m^2 at ({fx.com_x_m * 1e3:g}, {fx.com_y_m * 1e3:g}) "
+               f"mm; configured {fx.rotation_freq_hz:g} Hz / {fx.rotation_damping_ratio:g} "
+               f"(rotation), {fx.translation_freq_hz:g} Hz / "
+               f"{fx.translation_damping_ratio:g} (translation, mean of the pair)."),
+        _table("Digital (20 kHz) stability limit of L, and the ADCS path at the rotational mode",
+               ["filter", "limit / L_opt, rigid", "limit / L_opt, flexible",
+                "unstable pole at the limit, Hz", f"|ADCS path| at L_opt, {f_rot:.0f} Hz"],
+               stab_rows,
+               "sampled_stability_limit (the loop the simulator runs); the pole that leaves "
+               "the unit circle just above the flexible limit, and the ADCS path's gain "
+               "|amp L Q F G| at the rotational flexible mode."),
+        _table(f"Improvement at {VIB_FREQ_HZ:g} Hz (frame x, L = L_opt): error without / with "
+               "ADCS", ["filter", "rigid, sampled analytic", "flexible, sampled analytic",
+                        "flexible, MuJoCo"], imp_rows,
+               f"MuJoCo: pes_amplitude_tracks of a {VIB_AMP_G:g} g run at L = 0 over one at "
+               "L_opt."),
+    ]
+    text = (
+        f"The HDA split into a base on the mounts and a core on stiff springs "
+        f"(docs/flexible_modes.md) has the source's modes: rotation {f_rot:.1f} Hz, "
+        "translation pair around 1700 Hz, MuJoCo's linearisation agreeing with the "
+        "analytic model. With them, the digital loop's unfiltered stability limit is "
+        f"{format_cell(fr['none']['limit_over_L_opt_flexible'])} L_opt (rigid HDA: "
+        f"{format_cell(fr['none']['limit_over_L_opt_rigid'])}); with the 200 / 400 Hz "
+        f"low-passes {format_cell(fr['lp200']['limit_over_L_opt_flexible'])} / "
+        f"{format_cell(fr['lp400']['limit_over_L_opt_flexible'])} L_opt. The 80 Hz "
+        f"improvement is {format_cell(fr['none']['improvement_80hz_flexible'])}x unfiltered, "
+        f"{format_cell(fr['lp200']['improvement_80hz_flexible'])}x and "
+        f"{format_cell(fr['lp400']['improvement_80hz_flexible'])}x filtered (MuJoCo "
+        + ", ".join(format_cell(fr[k]['improvement_80hz_mujoco_flexible']) for k in FILTER_NAMES)
+        + "). Why the filters exist: the accelerometers see the flexible modes "
+        "(the left panel's resonances), so the ADCS path feeds them back into the coil "
+        "current; at L_opt its gain at the rotational mode is "
+        f"{format_cell(fr['none']['adcs_path_gain_rotational_mode'])} unfiltered, and "
+        f"{format_cell(fr['lp200']['adcs_path_gain_rotational_mode'])} / "
+        f"{format_cell(fr['lp400']['adcs_path_gain_rotational_mode'])} through the 200 / "
+        "400 Hz low-passes, which cut it (and the structural ringing the servo would "
+        "otherwise drive) at the price of the improvement in the band. In this lumped model "
+        "the filters' phase lag at the mode also lowers the stability limit: the unstable "
+        "pole at each filtered limit is the rotational flexible mode (table).")
+    return _section(ctx, 10, text=text, figures=figs, tables=tables, results=results)
+
+
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
-            6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks}
+            6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
+            10: _s10_flexible_modes}
 
 
 # --------------------------------------------------------------------------------------
 # entry point
 # --------------------------------------------------------------------------------------
 def parse_only(text: str | None) -> list[int]:
-    """Parse ``"N[,M...]"`` into sorted analysis numbers (all nine when empty).
+    """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them when empty).
 
     Parameters
     ----------
     text : str or None
-        Comma-separated analysis numbers, 1-9.
+        Comma-separated analysis numbers, 1-10.
 
     Returns
     -------
@@ -804,8 +922,8 @@ def parse_only(text: str | None) -> list[int]:
     except ValueError:
         nums = []
     if not nums or any(n not in ANALYSES for n in nums):
-        raise OptionError("only", text, "comma-separated analysis numbers from 1 to 9, "
-                          "e.g. 5 or 2,8")
+        raise OptionError("only", text, f"comma-separated analysis numbers from 1 to "
+                          f"{max(ANALYSES)}, e.g. 5 or 2,8")
     return nums
 
 
@@ -873,7 +991,7 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
     ctx = _Context(cfg, out_dir, settings, quiet, base, prog)
     t_all = time.perf_counter()
     for n in numbers:
-        prog.log(f"section {n}/9: {ANALYSES[n][1]} ...")
+        prog.log(f"section {n}/{max(ANALYSES)}: {ANALYSES[n][1]} ...")
         t0 = time.perf_counter()
         sec = _RUNNERS[n](ctx)
         sec["wall_time_s"] = time.perf_counter() - t0

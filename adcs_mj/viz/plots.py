@@ -47,6 +47,8 @@ __all__ = [
     "plot_root_locus",
     "plot_error_surface",
     "plot_gain_error",
+    "adcs_path_gain",
+    "plot_flexible_modes",
     "plot_runs",
     "plot_seeks",
     "plot_vibration",
@@ -476,6 +478,91 @@ def plot_gain_error(errors, factors, *, reference: bool = True, points: Mapping 
                     + (f"\n{measure}" if measure else ""))
         a.set_xlim(0, 100 * e.max() * 1.02)
         a.legend(loc="upper right")
+        return finish(fig, out)
+
+
+def adcs_path_gain(cfg: DriveConfig, gain: float, filter, freqs_hz) -> np.ndarray:
+    """Gain of the ADCS path alone: coil current -> sensed acceleration -> filter -> current.
+
+    ``|amp L Q (1 + e) F(j w) G(j w)|`` with ``G`` the plant's transfer from coil current
+    to the accelerometers' angular acceleration (position loop open). Rigid HDA: the
+    flat ``L / L_opt * I_act (M^-1)_33`` above the mount modes; with flexible modes it
+    peaks at them. Dimensionless.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    gain : float
+        ADCS gain L, V/V.
+    filter : str
+        Sensor filter (see :func:`adcs_mj.analytic.resolve_filter`).
+    freqs_hz : array_like of float
+
+    Returns
+    -------
+    ndarray of float, shape (n,)
+    """
+    from adcs_mj.analytic import PLANT_OUTPUTS, freqresp, plant_matrices, resolve_filter
+
+    p = plant_matrices(cfg)
+    i = PLANT_OUTPUTS.index("theta_hda_dd")
+    s = 2j * np.pi * np.asarray(freqs_hz, float)
+    g = freqresp(p.A, p.Bu, p.C[i:i + 1], p.Du[i:i + 1], s)[:, 0, 0]
+    f = resolve_filter(filter, damping_ratio=cfg.sensor.filter_damping_ratio)
+    fs = np.polyval(f.num, s) / np.polyval(f.den, s)
+    lq = gain * cfg.sensor.gain_v_per_rad_s2 * (1.0 + cfg.sensor.gain_error)
+    return np.abs(cfg.actuator.amplifier_a_per_v * lq * fs * g)
+
+
+def plot_flexible_modes(rigid: DriveConfig, flexible: DriveConfig, freqs_hz, *,
+                        filters: Sequence[str] = ("none", "lp200", "lp400"), out=None):
+    """The flexible modes in the accelerometer signal and in the ADCS path.
+
+    Left: frame x acceleration to the sensed HDA angular acceleration (servo off),
+    rigid and flexible HDA. Right: :func:`adcs_path_gain` at ``L_opt`` for each
+    filter, flexible HDA (the rigid, unfiltered one dotted).
+
+    Parameters
+    ----------
+    rigid, flexible : DriveConfig
+        The drive without and with ``hda.flexible``.
+    freqs_hz : array_like of float
+    filters : sequence of str
+    out : path, optional
+
+    Returns
+    -------
+    Figure or Path
+    """
+    from adcs_mj.analytic import hda_modes, hda_transfer_matrix
+
+    f = np.asarray(freqs_hz, float)
+    sens = "theta_dd" if flexible.hda.flexible.carries == "arm" else "core_theta_dd"
+    t_rigid = np.abs(hda_transfer_matrix(rigid, f, outputs=("theta_dd",))[:, 0, 0])
+    t_flex = np.abs(hda_transfer_matrix(flexible, f, outputs=(sens,))[:, 0, 0])
+    flex_modes = [m for m in hda_modes(flexible) if m.group == "flexible"]
+    with _styled():
+        fig, ax = _figure(1, 2, size=(11.0, 4.2))
+        a = ax[0, 0]
+        a.loglog(f, t_rigid, ":", color="0.4", label="rigid HDA")
+        a.loglog(f, t_flex, "-", color=COLORS["analytic"], label="flexible HDA")
+        a.set_xlabel("frequency, Hz")
+        a.set_ylabel("|sensed angular acc. / frame x acc.|, (rad/s$^2$)/(m/s$^2$)")
+        a.set_title("Accelerometer signal, servo off")
+        b = ax[0, 1]
+        b.loglog(f, adcs_path_gain(rigid, rigid.l_opt, "none", f), ":", color="0.4",
+                 label="rigid HDA, unfiltered")
+        for name in filters:
+            b.loglog(f, adcs_path_gain(flexible, flexible.l_opt, name, f), "-",
+                     color=COLORS.get(name, None), label=f"flexible, {_filter_label(name)}")
+        b.axhline(1.0, color="0.6", lw=0.8)
+        b.set_xlabel("frequency, Hz")
+        b.set_ylabel("|ADCS path gain| at L_opt")
+        b.set_title("Coil current -> accelerometers -> filter -> coil current")
+        for ax_ in (a, b):
+            for m in flex_modes:
+                ax_.axvline(m.damped_freq_hz, color="0.8", lw=0.8, zorder=0)
+            ax_.legend(loc="lower left" if ax_ is b else "upper right", fontsize=8)
         return finish(fig, out)
 
 
