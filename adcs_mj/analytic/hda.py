@@ -265,7 +265,6 @@ def hda_state_space(cfg: DriveConfig) -> control.StateSpace:
     Examples
     --------
     >>> from adcs_mj.config import DriveConfig
-from adcs_mj.errors import ConfigError
     >>> sys = hda_state_space(DriveConfig())
     >>> sys.nstates, sys.ninputs, sys.noutputs
     (12, 6, 9)
