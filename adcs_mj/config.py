@@ -508,16 +508,20 @@ _POSITIVE = {
     "servo.detent_switch_tracks",
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
-    "hda.flexible.mass_kg", "hda.flexible.inertia_kg_m2", "hda.flexible.rotation_freq_hz",
-    "hda.flexible.translation_freq_hz",
 }
 
 #: Fields that are ratios in the open interval (0, 1).
 _UNIT_INTERVAL = {
     "hda.translation_damping_ratio", "hda.rotation_damping_ratio",
     "servo.seek_decel_fraction", "sensor.filter_damping_ratio",
-    "hda.flexible.rotation_damping_ratio", "hda.flexible.translation_damping_ratio",
 }
+
+#: The same two kinds of field in the nested table ``[hda.flexible]`` (kept apart: the
+#: flat sets above hold ``section.field`` names only).
+_FLEX_POSITIVE = {"hda.flexible.mass_kg", "hda.flexible.inertia_kg_m2",
+                  "hda.flexible.rotation_freq_hz", "hda.flexible.translation_freq_hz"}
+_FLEX_UNIT_INTERVAL = {"hda.flexible.rotation_damping_ratio",
+                       "hda.flexible.translation_damping_ratio"}
 
 #: Lowest servo rate accepted: ten times the ~400 Hz position-loop bandwidth.
 MIN_SAMPLE_RATE_HZ = 4000.0
@@ -607,9 +611,9 @@ def _validate(cfg: DriveConfig) -> None:
                     _check_number(f"{name}[{i}]", x)
                 continue
             _check_number(name, v)
-            if name in _POSITIVE and not v > 0:
+            if name in _POSITIVE | _FLEX_POSITIVE and not v > 0:
                 raise ConfigError(name, v, "a finite number > 0")
-            if name in _UNIT_INTERVAL and not 0 < v < 1:
+            if name in _UNIT_INTERVAL | _FLEX_UNIT_INTERVAL and not 0 < v < 1:
                 raise ConfigError(name, v, "a number in the open interval (0, 1)")
 
     h = cfg.hda

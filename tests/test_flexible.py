@@ -190,3 +190,14 @@ def test_closed_loop_near_the_flexible_mode():
     ref = abs(sampled_track_error_response(FLEX, FLEX.l_opt, "none", [540.0])[0])
     assert_allclose(c.analytic_tracks, ref * c.amp_si, rtol=1e-12)
     assert_allclose(c.mujoco_tracks, ref * c.amp_si, rtol=0.02)
+
+
+@pytest.mark.parametrize("field,value,allowed", [
+    ("mass_kg", 0.0, "a finite number > 0"),
+    ("translation_freq_hz", -1.0, "a finite number > 0"),
+    ("rotation_damping_ratio", 1.0, "a number in the open interval (0, 1)"),
+])
+def test_flexible_ranges(field, value, allowed):
+    with pytest.raises(ConfigError) as info:
+        config_from_dict({"hda": {"flexible": {field: value}}})
+    assert (info.value.field, info.value.allowed) == (f"hda.flexible.{field}", allowed)

@@ -3,7 +3,8 @@
 Modules, by concept:
 
 - :mod:`adcs_mj.analytic.hda` -- the HDA on its mounts: ``M, B, K``, the 12-state
-  model with frame inputs, the transfer matrix ``T``, mount modes, row 3 of ``T``.
+  model with frame inputs, the transfer matrix ``T``, mount modes, row 3 of ``T``; with
+  ``[hda.flexible]`` the 18-state base + core model and its flexible modes.
 - :mod:`adcs_mj.analytic.loop` -- the continuous detent loop with ADCS and sensor filters.
 - :mod:`adcs_mj.analytic.analyses` -- stability limit, root locus, optimal gain,
   improvement factors.
@@ -38,6 +39,8 @@ from adcs_mj.analytic.discrete import (
     simulate_sampled_loop,
 )
 from adcs_mj.analytic.hda import (
+    FLEX_OUTPUTS,
+    FLEX_STATES,
     FRAME_STATE_SLICE,
     HDA_INPUTS,
     HDA_OUTPUTS,
@@ -45,8 +48,11 @@ from adcs_mj.analytic.hda import (
     HDAMode,
     RationalTF,
     damping_matrix,
+    flexible_matrices,
     hda_matrices,
     hda_modes,
+    hda_output_names,
+    hda_state_names,
     hda_state_space,
     hda_tf_row3,
     hda_transfer_matrix,
@@ -73,6 +79,7 @@ __all__ = [
     "mass_matrix", "damping_matrix", "stiffness_matrix", "HDA_STATES", "HDA_INPUTS",
     "HDA_OUTPUTS", "FRAME_STATE_SLICE", "HDAMode", "RationalTF", "hda_matrices",
     "hda_state_space", "hda_transfer_matrix", "hda_modes", "hda_tf_row3",
+    "FLEX_STATES", "FLEX_OUTPUTS", "flexible_matrices", "hda_state_names", "hda_output_names",
     # loop
     "LOOP_INPUTS", "LOOP_OUTPUTS", "PLANT_OUTPUTS", "LoopPlant", "SensorFilter",
     "resolve_filter", "sensor_filter", "plant_matrices", "closed_loop",
