@@ -330,3 +330,27 @@ def test_s11_sensor_chain_rows_against_the_sampled_loop(quick):
     assert rows["all together"][0] < rows["ideal"][0]
     table = _table(doc, 11, "ADCS improvement factor")
     assert [r[0] for r in table["rows"]] == list(rows)
+
+
+def test_section10_flexible_modes_numbers(quick):
+    """Section 10: limits and improvements equal the sampled loop of the flexible drive."""
+    from adcs_mj.analytic import sampled_stability_limit
+    from adcs_mj.config import with_overrides
+
+    _, _, doc = quick
+    flex = with_overrides(CFG, {"hda.flexible.enabled": True})
+    res = doc["sections"]["10"]["results"]["filters"]
+    for name in ("none", "lp200", "lp400"):
+        lim = sampled_stability_limit(flex, name)
+        assert_allclose(res[name]["sampled_stability_limit_flexible"], lim, rtol=1e-9)
+        e0 = abs(sampled_track_error_response(flex, 0.0, name, [rp.VIB_FREQ_HZ])[0])
+        e1 = abs(sampled_track_error_response(flex, flex.l_opt, name, [rp.VIB_FREQ_HZ])[0])
+        assert_allclose(res[name]["improvement_80hz_flexible"], e0 / e1, rtol=1e-9)
+        # MuJoCo's 80 Hz improvement within 2 % of the sampled loop's (closed-loop tolerance)
+        assert_allclose(res[name]["improvement_80hz_mujoco_flexible"], e0 / e1, rtol=0.02)
+    # the rigid drive's unfiltered limit is the one of section 6
+    assert_allclose(res["none"]["sampled_stability_limit_rigid"],
+                    sampled_stability_limit(CFG, "none"), rtol=1e-9)
+    modes = _table(doc, 10, "HDA modes")
+    flexible = [r for r in modes["rows"] if r[0] == "flexible"]
+    assert len(flexible) == 3 and abs(flexible[0][3] - 540.0) < 1e-6
