@@ -30,6 +30,8 @@ def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
         assert np.isfinite(rec[key]) and rec[key] > 0, key
     assert rec["controlled_ratio"] == rec["controlled_step_us"] / rec["raw_step_us"]
     assert rec["batched_ratio"] == rec["batched_world_step_us"] / rec["raw_step_us"]
+    assert rec["random_step_us"] == statistics.median(rec["random_samples_us"]) > 0
+    assert rec["random_ratio"] == rec["random_step_us"] / rec["raw_step_us"]
     assert rec["raw_step_us"] == statistics.median(rec["raw_samples_us"])
     assert rec["controlled_step_us"] == statistics.median(rec["controlled_samples_us"])
     assert rec["batched_world_step_us"] == statistics.median(rec["batched_samples_us"])

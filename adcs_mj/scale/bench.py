@@ -17,6 +17,10 @@ frame drive all active), each as wall-clock microseconds per physics step:
     ``Simulator(...).run()`` -- readings at every sample instant, servo, ADCS, frame
     drive, logging, divergence checks, signals and metrics -- over the same simulated
     time.
+``random_step_us``
+    The controlled Simulator under ``rv-enterprise`` random rotational vibration of
+    the same length (``random_ratio`` against ``raw_step_us``): a random drive costs
+    what a sine does.
 ``batched_world_step_us``
     ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
     no two worlds are alike) on ``threads`` rollout threads, wall time per world per
@@ -150,13 +154,21 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     held = sim.plant.data.ctrl.copy()
     zero = np.zeros_like(held)
     render_model = build_model(cfg, frame=scn.frame, scene=False, hammer=False)
-    raw, raw0, rawp, ctl = [], [], [], []
+    # random rotational vibration of the same length: its drive is a precomputed sequence
+    from adcs_mj.simulation.random_vibration import random_vibration
+
+    rnd = Simulator(cfg, random_vibration("rv-enterprise", duration_s=scn.duration_s,
+                                          discard_s=0.0,
+                                          sample_rate_hz=cfg.servo.sample_rate_hz), gain="opt")
+    _controlled_once(rnd)
+    raw, raw0, rawp, ctl, rnd_us = [], [], [], [], []
     for _ in range(repeats):
         raw.append(_raw_once(sim, held) / steps * 1e6)
         raw0.append(_raw_once(sim, zero) / steps * 1e6)
         rawp.append(_raw_once(sim, held, render_model) / steps * 1e6)
         progress.advance(note="raw")
         ctl.append(_controlled_once(sim) / steps * 1e6)
+        rnd_us.append(_controlled_once(rnd) / (rnd.n_samples * cfg.steps_per_sample) * 1e6)
         progress.advance(note="controlled")
 
     gains = np.linspace(0.0, cfg.l_opt, worlds) if worlds > 1 else np.array([cfg.l_opt])
@@ -180,6 +192,9 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "raw_held_ctrl": held.tolist(),
         "controlled_step_us": ctl_us,
         "controlled_ratio": ctl_us / raw_us,
+        "random_step_us": statistics.median(rnd_us),
+        "random_ratio": statistics.median(rnd_us) / raw_us,
+        "random_samples_us": rnd_us,
         "batched_world_step_us": bat_us,
         "batched_ratio": bat_us / raw_us,
         "worlds": worlds,
