@@ -65,7 +65,7 @@ def test_command_line_defaults_are_unchanged(name):
     values, run = registry.cli_values(_parsed(name), registry.get(name))
     assert {k: values[k] for k in OLD_CLI_DEFAULTS[name]} == OLD_CLI_DEFAULTS[name]
     assert run == {"gain": "opt", "filter": None, "sample_rate": None, "timestep": None,
-                   "seed": 0}
+                   "seed": 0, "adcs_path": None}
 
 
 #: Factors added since, after the old ones (issue 9: snubbers and large shocks).
@@ -73,14 +73,16 @@ NEW_SWEEP_OPTIONS = {"shock": {"snubbers": (str, None), "write_fault_tracks": (f
 
 
 def test_sweep_options_are_unchanged_in_content_and_order():
-    got = {k: dict(v) for k, v in sweep_spec.SCENARIO_OPTIONS.items()}
+    # scenarios added since (random vibration) come after the old ones
+    got = {k: dict(v) for k, v in sweep_spec.SCENARIO_OPTIONS.items() if k in OLD_SWEEP_OPTIONS}
+    assert list(sweep_spec.SCENARIO_OPTIONS)[:len(OLD_SWEEP_OPTIONS)] == list(OLD_SWEEP_OPTIONS)
     for name, extra in NEW_SWEEP_OPTIONS.items():
         assert list(got[name])[-len(extra):] == list(extra)
         assert {k: got[name].pop(k) for k in extra} == extra
     assert got == OLD_SWEEP_OPTIONS
     assert [list(v) for v in got.values()] == [list(v) for v in OLD_SWEEP_OPTIONS.values()]
-    assert tuple(sweep_spec.SWEEP_SCENARIOS) == ("vibration", "seek", "shock", "impulse")
-    assert dict(sweep_spec.DEFAULT_METRIC) == {
+    assert tuple(sweep_spec.SWEEP_SCENARIOS)[:4] == ("vibration", "seek", "shock", "impulse")
+    assert {k: v for k, v in sweep_spec.DEFAULT_METRIC.items() if k in OLD_SWEEP_OPTIONS} == {
         "vibration": "pes_amplitude_tracks", "seek": "pes_rms_post_arrival_tracks",
         "shock": "pes_peak_tracks", "impulse": "pes_peak_tracks"}
 
@@ -89,8 +91,12 @@ def test_sweep_options_are_unchanged_in_content_and_order():
 def test_command_line_and_sweep_agree_on_every_shared_option(name):
     """Both come from the same Option objects: same names, types and defaults."""
     sdef = registry.get(name)
-    values, _ = registry.cli_values(_parsed(name), sdef)
+    # a scenario without a default duration (random vibration) is given one both ways
+    given = {} if name != "random" else {"duration": 0.3}
+    values, _ = registry.cli_values(_parsed(name, *(["--duration", "0.3"] if given else [])),
+                                    sdef)
     factors = {k: d for k, (_, d) in sweep_spec.SCENARIO_OPTIONS[name].items()}
+    factors.update(given)
     as_options = registry.sweep_values(name, factors)  # at_x, at_y -> at
     assert set(as_options) == {o.name for o in sdef.options if o.sweep}
     for option in sdef.options:
@@ -100,7 +106,7 @@ def test_command_line_and_sweep_agree_on_every_shared_option(name):
             assert sweep_spec.SCENARIO_OPTIONS[name][option.name][0] is option.type
     # the built scenario is the same whichever door it came in by
     a = registry.get(name).make(values, CFG)
-    b = sweep_spec.build_scenario(name, {}, CFG)
+    b = sweep_spec.build_scenario(name, given, CFG)
     assert a == b
 
 
