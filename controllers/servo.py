@@ -513,6 +513,30 @@ class DriveServo:
             return i
         return np.minimum(np.maximum(self._amp * (u + adcs), self._nlim), self._lim)
 
+    def retarget(self, worlds=None) -> None:
+        """Re-enter seek mode: a new target was commanded mid-run.
+
+        The measurements already carry the new target (the track error jumps by the
+        seek length); the seek law takes over at the next :meth:`update` and switches
+        back to detent, bumplessly, near the new track. The lead's state needs no reset:
+        the seek law overwrites it at every sample.
+
+        Parameters
+        ----------
+        worlds : int, array of int or bool mask, optional
+            Batched servo: the worlds that seek again (all when ``None``). Ignored by
+            the scalar servo.
+        """
+        if not self._batched:
+            self._detent = False
+            self.mode = MODE_SEEK
+            return
+        sel = slice(None) if worlds is None else worlds
+        det, mode = self._detent.copy(), np.array(self.mode, dtype=float)
+        det[sel] = False
+        mode[sel] = MODE_SEEK
+        self._detent, self.mode = det, mode
+
     # -- for analysis -------------------------------------------------------------
     def velocity_reference(self, distance_tracks):
         """The seek loop's velocity reference, rad/s (see :class:`SeekProfile`)."""

@@ -374,10 +374,10 @@ class OpenLoopPlayer:
         return float(i) if self._scalar else i
 
 
-def _default_controller(preps: list[_Prepared]):
+def _default_controller(preps: list[_Prepared], *, vector: bool = False):
     from adcs_mj.controllers.servo import DriveServo
 
-    if len(preps) == 1:
+    if len(preps) == 1 and not vector:
         p = preps[0]
         return DriveServo(p.cfg, gain=p.gain, filter=p.filter)
     return DriveServo.for_worlds([p.cfg for p in preps], gain=[p.gain for p in preps],
@@ -640,20 +640,35 @@ class Engine:
     name_worlds : bool
         Name the world (its index in the batch) in a raised divergence.
     progress : Progress, optional
+    stepper : callable, optional
+        ``stepper(preps, channel)`` returns the stepper to use instead of one world on
+        its ``MjData`` or many on a rollout pool (a rack: N drives in one ``MjData``,
+        :mod:`adcs_mj.simulation.rack`). It follows the batched stepper's interface
+        (``(N,)`` measurements, ``n_worlds = N`` even for one drive), and so do the
+        channel and the default servo it is given.
+
+    Notes
+    -----
+    A world whose ``extra["targets"]`` holds ``((k, target_tracks), ...)`` (sample
+    indices increasing) gets a new target at each sample k, before its measurements:
+    the stepper's ``target`` changes and the controller's ``retarget`` re-enters seek
+    mode. Its track error, checks and signals then follow the target in effect at each
+    sample (signal ``target_tracks``).
     """
 
     def __init__(self, preps: list[_Prepared], *, controller=None, pool=None,
                  n_threads: int = 1, signals: str = "all", on_diverge: str = "raise",
-                 name_worlds: bool = False, progress: Progress | None = None):
+                 name_worlds: bool = False, progress: Progress | None = None,
+                 stepper=None):
         self.preps = preps
         self.name_worlds = name_worlds
         self.signals = signals
         self.on_diverge = on_diverge
         self.progress = progress
         seeds = [int(p.world.seed) for p in preps]
-        channel = AccelerometerChannel(preps[0].cfg if len(preps) == 1
-                                       else [p.cfg for p in preps],
-                                       seeds[0] if len(preps) == 1 else seeds)
+        scalar = len(preps) == 1 and stepper is None
+        channel = AccelerometerChannel(preps[0].cfg if scalar else [p.cfg for p in preps],
+                                       seeds[0] if scalar else seeds)
         scn0 = preps[0].world.scenario
         if scn0.open_loop is not None:
             cur = [p.world.scenario.open_loop.current(p.t_s) for p in preps]
@@ -664,7 +679,7 @@ class Engine:
             self.ctl = controller
             self.controller_name = type(controller).__name__
         else:
-            self.ctl = _default_controller(preps)
+            self.ctl = _default_controller(preps, vector=not scalar)
             self.controller_name = "DriveServo"
         # the drive's own servo: its detent loop is known in closed form, so a gain above
         # the digital stability limit is said before the run, not found after it
@@ -682,7 +697,9 @@ class Engine:
                 if self._radius[j] >= UNSTABLE_RADIUS:
                     warnings.warn(_unstable_text(p, self._radius[j]) + "; the run may diverge",
                                   LoopStabilityWarning, stacklevel=3)
-        if len(preps) == 1:
+        if stepper is not None:
+            self.stepper = stepper(preps, channel)
+        elif len(preps) == 1:
             self.stepper = _OneWorld(preps[0], channel)
         else:
             self.stepper = _Worlds(preps, pool, max(1, n_threads), channel)
@@ -739,6 +756,17 @@ class Engine:
         errors: list = [None] * nw
         alive = np.ones(nw, bool)
         limit = np.array([divergence_limit_tracks(p.world.scenario) for p in preps])
+        # new targets mid-run, by sample: [(world, target), ...]
+        retargets: dict[int, list] = {}
+        for j, p in enumerate(preps):
+            for kt, tt in p.extra.get("targets", ()):
+                retargets.setdefault(int(kt), []).append((j, float(tt)))
+                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
+        self._tlog = np.empty((n, nw)) if retargets else None
+        if retargets and single:
+            raise ScenarioError("targets", sorted(retargets),
+                                "a batched stepper (new targets mid-run are not inlined "
+                                "in the single-world loop)")
         with captured_mujoco_warnings() as self._warnings:
             k = 0
             while k < n:
@@ -775,6 +803,10 @@ class Engine:
                         k += 1
                 else:
                     while k < stop:
+                        if k in retargets:
+                            self._retarget(retargets[k])
+                        if self._tlog is not None:
+                            self._tlog[k] = sp.target
                         qlog[k] = qpos
                         if full:
                             vlog[k] = qvel
@@ -812,6 +844,15 @@ class Engine:
                                          controller_name=self.controller_name), None))
         return out
 
+    def _retarget(self, due: list) -> None:
+        """New targets due at this sample: the stepper measures against them, the
+        controller re-enters seek mode for those worlds."""
+        worlds = np.array([j for j, _ in due])
+        target = self.stepper.target.copy()  # a fresh array: logs keep their own copies
+        target[worlds] = [t for _, t in due]
+        self.stepper.target = target
+        self.ctl.retarget(worlds)
+
     # -- checks -------------------------------------------------------------------
     def _check(self, start, stop, qlog, cur_log, mode_log, limit, alive, errors) -> None:
         """Divergence per world over the window ``[start, stop)`` and the state after it.
@@ -832,9 +873,12 @@ class Engine:
         qpos, qvel = np.atleast_2d(qpos), np.atleast_2d(qvel)
         ia = preps[0].plant.arm_qpos_adr
         finite = np.all(np.isfinite(qpos), axis=1) & np.all(np.isfinite(qvel), axis=1)
+        t_win = t_end = target
+        if self._tlog is not None:  # targets change mid-run: the one in effect per sample
+            t_win, t_end = self._tlog[start:stop], sp.target
         with np.errstate(invalid="ignore"):
-            pes_win = np.abs(ktpd * qlog[start:stop, :, ia] - target)
-            pes_end = np.abs(ktpd * qpos[:, ia] - target)
+            pes_win = np.abs(ktpd * qlog[start:stop, :, ia] - t_win)
+            pes_end = np.abs(ktpd * qpos[:, ia] - t_end)
             peak = np.where(detent.all(axis=0), pes_win.max(axis=0), np.nan)
         self._peaks.append(peak)
         warned = sp.warned()
@@ -892,7 +936,8 @@ class Engine:
         for j in np.flatnonzero(alive & (self._radius >= UNSTABLE_RADIUS)):
             p = self.preps[j]
             with np.errstate(invalid="ignore"):
-                pes = np.abs(self._ktpd[j] * qlog[:, j, p.plant.arm_qpos_adr] - self._target[j])
+                target = self._target[j] if self._tlog is None else self._tlog[:, j]
+                pes = np.abs(self._ktpd[j] * qlog[:, j, p.plant.arm_qpos_adr] - target)
             tail = pes[-min(n, CHECK_EVERY_SAMPLES):]
             if not tail.max() > p.world.scenario.settle_tracks:
                 continue
@@ -933,12 +978,14 @@ class Engine:
         plant = p.plant
         scn = p.world.scenario
         ktpd = p.cfg.servo.tracks_per_rad
-        target = float(scn.target_tracks)
+        target = float(scn.target_tracks) if self._tlog is None else self._tlog[:, j].copy()
         q = qlog[:, j]
         out = {"time_s": p.t_s.copy(),
                "pes_tracks": ktpd * q[:, plant.arm_qpos_adr] - target,
                "current_a": cur_log[:, j].copy(), "mode": mode_log[:, j].copy(),
                "hda_theta_rad": q[:, plant.hda_qpos_adr[2]].copy()}
+        if self._tlog is not None:
+            out["target_tracks"] = target
         if self.signals != "all":
             return out
         v, s = vlog[:, j], slog[:, j]
