@@ -1,0 +1,403 @@
+"""A rack run: N drives in one MuJoCo world, every servo driven by the one run kernel.
+
+:class:`RackStepper` is a stepper of :class:`~adcs_mj.simulation.engine.Engine`: its
+``measure``/``command``/``advance`` read and write the N drives' addresses in one
+``MjData``, with the readings of ``mj_forward`` at the sample instant as for one drive
+(``docs/timing.md``). Each drive's logs are gathered into the layout of the
+single-drive mounted model (frame joints = the cage's pose; zeros when the cage or the
+HDA mounts are rigid), so the engine's checks and signals apply per drive unchanged.
+
+Workloads (:func:`workload_targets`) are per-drive target schedules: seeks arrive as a
+Poisson process at ``seek_rate_hz``, lengths uniform in 1..``max_tracks`` with a random
+direction, each drive from its own seeded stream; a new seek replaces one still under
+way (the servo re-enters seek mode).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.constants import MODE_DETENT, STANDARD_GRAVITY_M_S2
+from adcs_mj.errors import ScenarioError
+from adcs_mj.physics.model import physics_model
+from adcs_mj.physics.plant import DrivePlant
+from adcs_mj.physics.rack import RackConfig, RackModel, build_rack_model
+from adcs_mj.physics.sensors import delay_split
+from adcs_mj.simulation.engine import (
+    _STAGE_VEL,
+    Engine,
+    World,
+    _check_seed,
+    _Prepared,
+    resolve_gain,
+    sample_count,
+)
+from adcs_mj.simulation.scenarios import Scenario
+
+__all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
+           "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S"]
+
+WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
+#: Write-fault threshold: a track-following |PES| beyond it inhibits writing, tracks.
+WRITE_FAULT_TRACKS = 0.15
+#: A seek has settled when |PES| stays within the settle band this long, s.
+SETTLE_HOLD_S = 1e-3
+
+
+def drive_seed(seed: int, i: int, stream: int = 0) -> int:
+    """Seed of drive i's stream (0: sensor noise, 1: workload) from the run's seed."""
+    return int(np.random.SeedSequence([seed, i, stream]).generate_state(1)[0])
+
+
+def _poisson_times(rng, rate_hz: float, duration_s: float) -> np.ndarray:
+    if rate_hz <= 0:
+        return np.zeros(0)
+    # enough exponential gaps to pass the end with overwhelming probability
+    n = int(rate_hz * duration_s + 10 * math.sqrt(rate_hz * duration_s + 1) + 10)
+    t = np.cumsum(rng.exponential(1.0 / rate_hz, n))
+    return t[t < duration_s]
+
+
+def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
+                     max_tracks: int, duration_s: float, sample_rate_hz: float,
+                     seed: int, victim: int = 0) -> list[tuple[tuple[int, float], ...]]:
+    """Per-drive target schedules ``((sample, target_tracks), ...)`` of a workload.
+
+    Parameters
+    ----------
+    workload : {"random-seeks", "idle-victim", "sync-seeks"}
+        Every drive seeks on its own; all but ``victim`` seek while it track-follows;
+        all but ``victim`` seek at the same instants, same length and direction (the
+        worst case for the victim).
+    n_drives : int
+    seek_rate_hz : float
+        Poisson arrival rate of seeks per drive, Hz (> 0).
+    max_tracks : int
+        Seek lengths are uniform in 1..max_tracks, tracks.
+    duration_s, sample_rate_hz : float
+        Run length (s) and servo rate (Hz): arrivals fall on the next servo sample.
+    seed : int
+        The run's seed; drive i draws from :func:`drive_seed` ``(seed, i, 1)``.
+    victim : int
+        The track-following drive of ``idle-victim`` and ``sync-seeks``.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--workload``, ``--seek-rate``, ``--max-tracks`` or ``--victim``.
+    """
+    if workload not in WORKLOADS:
+        raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
+    if not (math.isfinite(seek_rate_hz) and seek_rate_hz > 0):
+        raise ScenarioError("--seek-rate", seek_rate_hz, "a finite rate > 0 Hz")
+    if isinstance(max_tracks, bool) or int(max_tracks) != max_tracks or max_tracks < 1:
+        raise ScenarioError("--max-tracks", max_tracks, "an integer >= 1")
+    if workload != "random-seeks" and not 0 <= victim < n_drives:
+        raise ScenarioError("--victim", victim, f"a drive index from 0 to {n_drives - 1}")
+
+    n_samples = int(round(duration_s * sample_rate_hz))
+
+    def to_schedule(times, lengths, signs):
+        k = np.ceil(times * sample_rate_hz - 1e-9).astype(int)
+        out, target, last = [], 0.0, -1
+        for kk, ln, sg in zip(k, lengths, signs, strict=True):
+            if kk >= n_samples:
+                break
+            if kk == last:  # two arrivals in one period: the later one stands
+                out.pop()
+            target += float(sg * ln)
+            out.append((int(kk), target))
+            last = kk
+        return tuple(out)
+
+    scheds = []
+    if workload == "sync-seeks":
+        rng = np.random.default_rng(drive_seed(seed, n_drives, 1))
+        t = _poisson_times(rng, seek_rate_hz, duration_s)
+        ln = rng.integers(1, int(max_tracks) + 1, len(t))
+        sg = rng.choice([-1.0, 1.0], len(t))
+        shared = to_schedule(t, ln, sg)
+        return [() if i == victim else shared for i in range(n_drives)]
+    for i in range(n_drives):
+        if workload == "idle-victim" and i == victim:
+            scheds.append(())
+            continue
+        rng = np.random.default_rng(drive_seed(seed, i, 1))
+        t = _poisson_times(rng, seek_rate_hz, duration_s)
+        scheds.append(to_schedule(t, rng.integers(1, int(max_tracks) + 1, len(t)),
+                                  rng.choice([-1.0, 1.0], len(t))))
+    return scheds
+
+
+class RackStepper:
+    """N drives in one ``MjData``: the engine's batched stepper interface.
+
+    Parameters
+    ----------
+    preps : list of _Prepared
+        One per drive, in drive order; their ``plant`` is the single-drive mounted
+        model whose layout the logs use.
+    channel : AccelerometerChannel
+        Over the N drives' configurations and seeds.
+    rack_model : RackModel
+    """
+
+    def __init__(self, preps: list[_Prepared], channel, rack_model: RackModel):
+        rm, ref = rack_model, preps[0].plant
+        m = rm.model
+        self.m, self.d, self.rm = m, mujoco.MjData(m), rm
+        d = self.d
+        mujoco.mj_resetData(m, d)
+        mujoco.mj_forward(m, d)
+        nw = rm.rack.drives
+        self.n_worlds = nw
+        cfg0 = preps[0].cfg
+        for p in preps:
+            if p.cfg.steps_per_sample != cfg0.steps_per_sample or \
+                    delay_split(p.cfg) != delay_split(cfg0):
+                raise ScenarioError("servo.sample_rate_hz", p.cfg.servo.sample_rate_hz,
+                                    "one servo rate and sensor delay for every drive of a rack")
+        self.nstep = cfg0.steps_per_sample
+        self.read_after = self.nstep - delay_split(cfg0)[1]
+        self.qidx, self.vidx = self._joint_maps(ref, nw)
+        self.sidx = self._sensor_maps(ref, nw)
+        self._q = np.zeros(m.nq + 1)  # the last slot is the zero of a missing joint
+        self._v = np.zeros(m.nv + 1)
+        self._s = np.zeros(m.nsensordata + 1)
+        self.qpos = np.empty(self.qidx.shape)
+        self.qvel = np.empty(self.vidx.shape)
+        self.sens = np.empty(self.sidx.shape)
+        self.st = np.zeros((nw, 1))  # column 0: time (a reset world's clock falls behind)
+        self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
+        self.target = np.array([float(p.world.scenario.target_tracks) for p in preps])
+        self.alive = np.ones(nw, bool)
+        self.ia, self.iv, self.ivcm = rm.arm_qpos_adr, rm.arm_dof_adr, rm.vcm_ctrl_adr
+        self.sa, self.sb = rm.accel_a_adr, rm.accel_b_adr
+        self.channel = channel
+        sd = d.sensordata
+        channel.reset(sd[self.sa], sd[self.sb], sd[self.sa + 1], sd[self.sb + 1])
+        self.fresh = True
+        self.rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        self._gather()
+
+    def _resolve_joint(self, name: str, i: int) -> str:
+        return {"frame_x": "cage_x", "frame_y": "cage_y",
+                "frame_theta": "cage_theta"}.get(name, f"d{i}_{name}")
+
+    def _joint_maps(self, ref: DrivePlant, nw: int):
+        m, mr = self.m, ref.model
+        q = np.full((nw, mr.nq), m.nq)
+        v = np.full((nw, mr.nv), m.nv)
+        for j in range(mr.njnt):
+            name = mujoco.mj_id2name(mr, mujoco.mjtObj.mjOBJ_JOINT, j)
+            for i in range(nw):
+                jid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self._resolve_joint(name, i))
+                if jid >= 0:
+                    q[i, mr.jnt_qposadr[j]] = m.jnt_qposadr[jid]
+                    v[i, mr.jnt_dofadr[j]] = m.jnt_dofadr[jid]
+        return q, v
+
+    def _sensor_maps(self, ref: DrivePlant, nw: int):
+        m, mr = self.m, ref.model
+        s = np.full((nw, mr.nsensordata), m.nsensordata)
+        for k in range(mr.nsensor):
+            name = mujoco.mj_id2name(mr, mujoco.mjtObj.mjOBJ_SENSOR, k)
+            a, dim = mr.sensor_adr[k], mr.sensor_dim[k]
+            for i in range(nw):
+                sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"d{i}_{name}")
+                if sid >= 0:
+                    s[i, a:a + dim] = m.sensor_adr[sid] + np.arange(dim)
+        return s
+
+    def _gather(self) -> None:
+        d = self.d
+        self._q[:-1], self._v[:-1], self._s[:-1] = d.qpos, d.qvel, d.sensordata
+        np.take(self._q, self.qidx, out=self.qpos)
+        np.take(self._v, self.vidx, out=self.qvel)
+        np.take(self._s, self.sidx, out=self.sens)
+        self.st[:, 0] = d.time
+
+    def state(self):
+        return self.qpos, self.qvel
+
+    def measure(self):
+        d = self.d
+        pes = self.ktpd * d.qpos[self.ia] - self.target
+        a, b = self.channel.measure()
+        return pes, d.qvel[self.iv], a, b
+
+    def impulse(self, j: int, imp) -> None:
+        raise ScenarioError("impulses", imp, "none in a rack run")
+
+    def command(self, k: int, current_a) -> None:
+        self.d.ctrl[self.ivcm] = np.where(self.alive, current_a, 0.0)
+
+    def advance(self) -> None:
+        m, d, nstep, read = self.m, self.d, self.nstep, self.read_after
+        if self.fresh and self.rk4:
+            # the forward just done at this state: only the acceleration stage depends
+            # on the new controls (bit-identical to mj_step)
+            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 1)
+            mujoco.mj_RungeKutta(m, d, 4)
+            done = 1
+        else:
+            done = 0
+            self.fresh = True
+        if read > done:
+            mujoco.mj_step(m, d, read - done)
+        if read < nstep:
+            mujoco.mj_forward(m, d)
+            self._push()
+            mujoco.mj_step(m, d, nstep - read)
+        mujoco.mj_forward(m, d)  # the readings at the next sample instant
+        if read == nstep:
+            self._push()
+        self._gather()
+
+    def _push(self) -> None:
+        sd, sa, sb = self.d.sensordata, self.sa, self.sb
+        self.channel.push(sd[sa], sd[sb], sd[sa + 1], sd[sb + 1])
+
+    def warned(self) -> str | None:
+        if self.d.warning.number.any():
+            found = [(mujoco.mjtWarning(i).name, int(w.number))
+                     for i, w in enumerate(self.d.warning) if w.number > 0]
+            return "MuJoCo warned " + ", ".join(f"{n} x{c}" for n, c in found)
+        return None
+
+
+def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
+             targets=None, gain="opt", filter=None, seed: int = 0,
+             signals: str = "all", progress=None) -> list:
+    """Simulate a rack: every drive's servo and ADCS in one world.
+
+    Parameters
+    ----------
+    cfg : DriveConfig or sequence of DriveConfig
+        The drive (for all) or one per drive.
+    rack : RackConfig
+    duration_s : float
+        Simulated time, s.
+    targets : sequence of schedules, optional
+        Per drive ``((sample, target_tracks), ...)`` (:func:`workload_targets`);
+        default: every drive track-follows on track 0.
+    gain : "opt", float or sequence
+        ADCS gain L for every drive, or one per drive (0: no ADCS).
+    filter : str, float or None
+        ADCS sensor filter (``None``: the configuration's).
+    seed : int
+        Drive i's sensor noise is seeded with :func:`drive_seed` ``(seed, i)``.
+    signals : {"all", "metrics"}
+
+    Returns
+    -------
+    list of SimulationResult
+        One per drive; its signals carry ``target_tracks`` when it had a schedule.
+    """
+    seed = _check_seed("--seed", seed)
+    n = rack.drives
+    cfgs = [cfg] * n if isinstance(cfg, DriveConfig) else list(cfg)
+    gains = list(gain) if isinstance(gain, (list, tuple, np.ndarray)) else [gain] * n
+    targets = [()] * n if targets is None else [tuple(t) for t in targets]
+    if len(gains) != n or len(targets) != n or len(cfgs) != n:
+        raise ScenarioError("drives", n, "one configuration, gain and schedule per drive")
+    rm = build_rack_model(rack, cfgs)
+    refs: dict = {}
+    preps = []
+    for i, c in enumerate(cfgs):
+        ref = refs.get(c)
+        if ref is None:
+            ref = DrivePlant.from_model(physics_model(c, "mounted", hammer=False))
+            ref.cfg = c
+            refs[c] = ref
+        scn = Scenario(name="rack", duration_s=duration_s)
+        ns = sample_count(c, scn)
+        for k, _ in targets[i]:
+            if not 0 <= k < ns:
+                raise ScenarioError("targets", k, f"a sample from 0 to {ns - 1}")
+        world = World(c, scn, gains[i], filter, drive_seed(seed, i))
+        preps.append(_Prepared(i, world, c, resolve_gain(c, gains[i]),
+                               c.sensor.filter if filter is None else filter, ref, ns,
+                               np.arange(ns) * c.servo.sample_period_s, None, {}, None,
+                               None, None, None, extra={"targets": targets[i]}))
+    if len({p.n_samples for p in preps}) != 1:
+        raise ScenarioError("servo.sample_rate_hz", [c.servo.sample_rate_hz for c in cfgs],
+                            "one servo rate for every drive of a rack")
+    engine = Engine(preps, signals=signals, name_worlds=True, progress=progress,
+                    stepper=lambda pr, ch: RackStepper(pr, ch, rm))
+    return [res for res, _ in engine.run()]
+
+
+def _settle_index(pes: np.ndarray, k0: int, k1: int, band: float, hold: int) -> int | None:
+    """First sample in [k0, k1) from which |pes| stays within band for ``hold`` samples."""
+    inside = np.abs(pes[k0:k1]) < band
+    if inside.size < hold:
+        return None
+    run = np.convolve(inside.astype(int), np.ones(hold, int), "valid")
+    ok = np.flatnonzero(run == hold)
+    return k0 + int(ok[0]) if ok.size else None
+
+
+def rack_metrics(res, schedule=(), *, settle_tracks: float = 0.1,
+                 write_fault_tracks: float = WRITE_FAULT_TRACKS) -> dict:
+    """One drive's rack metrics from its run.
+
+    Track following is every sample from a seek's settling (|PES| within
+    ``settle_tracks`` for :data:`SETTLE_HOLD_S`) to the next seek; a drive without
+    seeks track-follows throughout.
+
+    Returns
+    -------
+    dict
+        ``pes_sigma_tracks``, ``pes_3sigma_tracks``, ``offtrack_fraction`` (|PES| above
+        ``write_fault_tracks`` while track following), ``seeks_commanded``,
+        ``seeks_completed``, ``settle_ms_mean`` (None without a completed seek),
+        ``cage_angacc_peak_rad_s2``, ``cage_acc_peak_g`` (at the drive's frame) and
+        ``track_following_fraction``.
+    """
+    sig = res.signals
+    pes = sig["pes_tracks"]
+    n = len(pes)
+    period = 1.0 / res.config.servo.sample_rate_hz
+    hold = max(1, int(round(SETTLE_HOLD_S / period)))
+    tf = np.zeros(n, bool)
+    ks = [int(k) for k, _ in schedule]
+    if not ks or ks[0] > 0:
+        tf[:ks[0] if ks else n] = True
+    settles = []
+    for a, k0 in enumerate(ks):
+        k1 = ks[a + 1] if a + 1 < len(ks) else n
+        ks_ = _settle_index(pes, k0, k1, settle_tracks, hold)
+        if ks_ is not None:
+            settles.append((ks_ - k0) * period * 1e3)
+            tf[ks_:k1] = True
+    mode = sig["mode"]
+    tf &= mode == MODE_DETENT
+    p = pes[tf]
+    fa = sig.get("frame_accel_sensed")
+    out = {
+        "pes_sigma_tracks": float(np.std(p)) if p.size else None,
+        "pes_3sigma_tracks": float(3 * np.std(p)) if p.size else None,
+        "pes_peak_tracks": float(np.max(np.abs(p))) if p.size else None,
+        "offtrack_fraction": float(np.mean(np.abs(p) > write_fault_tracks)) if p.size
+        else None,
+        "track_following_fraction": float(np.mean(tf)),
+        "seeks_commanded": len(ks),
+        "seeks_completed": len(settles),
+        "settle_ms_mean": float(np.mean(settles)) if settles else None,
+    }
+    if fa is not None:
+        out["cage_angacc_peak_rad_s2"] = float(np.max(np.abs(fa[:, 2])))
+        out["cage_acc_peak_g"] = float(np.max(np.hypot(fa[:, 0], fa[:, 1]))
+                                       / STANDARD_GRAVITY_M_S2)
+    return out
+
+
+def with_cage(rack: RackConfig, cage: str) -> RackConfig:
+    """The same rack with another cage mode (``"compliant"`` or ``"rigid"``)."""
+    return replace(rack, cage=cage)
