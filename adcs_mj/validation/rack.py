@@ -1,0 +1,192 @@
+"""The rack against the analytic model of N drives on a cage.
+
+- :func:`rack_modes_check`: the oscillatory modes of MuJoCo's linearised rack (one
+  physics step, finite differences at rest) against the eigenvalues of the analytic
+  M, B, K (:func:`adcs_mj.physics.rack.rack_matrices`).
+- :func:`rack_frf_check`: the frequency response from one drive's coil current to
+  another drive's PES (servos open, arm of the victim free), MuJoCo's linearisation
+  against the analytic model discretised with the same zero-order hold at ``h``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+from scipy.linalg import expm
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.physics.plant import _transition_fd_rk4
+from adcs_mj.physics.rack import (
+    RackConfig,
+    _transforms,
+    build_rack_model,
+    rack_matrices,
+    rack_modes_analytic,
+)
+
+__all__ = ["rack_linearization", "rack_modes_check", "rack_frf_check", "RACK_TOLERANCES",
+           "validate_rack"]
+
+#: Tolerances of ``validate``'s rack checks: mode frequency and damping ratio
+#: (relative), FRF magnitude (dB) and phase (degrees) over 10-1000 Hz.
+RACK_TOLERANCES = {"mode_rel": 0.005, "frf_db": 0.5, "frf_deg": 3.0}
+
+
+def rack_linearization(rack: RackConfig, cfg) -> tuple:
+    """``(A, B, RackModel)``: one physics step of the rack, linearised at rest.
+
+    ``x = [dq, qvel]``, ``u = ctrl`` (every drive's coil current, A).
+    """
+    rm = build_rack_model(rack, cfg)
+    m = rm.model
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    nx = 2 * m.nv
+    A, B = np.zeros((nx, nx)), np.zeros((nx, m.nu))
+    C, D = np.zeros((m.nsensordata, nx)), np.zeros((m.nsensordata, m.nu))
+    if m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
+        _transition_fd_rk4(m, d, 1e-6, True, A, B, C, D)
+    else:
+        mujoco.mjd_transitionFD(m, d, 1e-6, True, A, B, C, D)
+    return A, B, rm
+
+
+def rack_modes_check(rack: RackConfig, cfg: DriveConfig, *, min_freq_hz: float = 1.0) -> list:
+    """MuJoCo's rack modes against the analytic ones, paired in order of |s|.
+
+    Returns
+    -------
+    list of dict
+        ``mujoco_hz``, ``analytic_hz`` (natural frequencies), ``mujoco_zeta``,
+        ``analytic_zeta``, ``freq_error`` (relative), ``zeta_error`` (relative).
+
+    Raises
+    ------
+    AssertionError
+        If the two models have a different number of oscillatory modes.
+    """
+    A, _, rm = rack_linearization(rack, cfg)
+    h = rm.model.opt.timestep
+    s = np.log(np.linalg.eigvals(A).astype(complex)) / h
+    s = s[(s.imag > 0) & (np.abs(s) >= 2 * math.pi * min_freq_hz)]
+    s = s[np.argsort(np.abs(s))]
+    sa = rack_modes_analytic(rack, rm.cfgs)
+    if len(s) != len(sa):
+        raise AssertionError(f"MuJoCo has {len(s)} oscillatory modes, the analytic rack "
+                             f"{len(sa)}")
+    rows = []
+    for a, b in zip(s, sa, strict=True):
+        za, zb = -a.real / abs(a), -b.real / abs(b)
+        rows.append({"mujoco_hz": abs(a) / (2 * math.pi), "analytic_hz": abs(b) / (2 * math.pi),
+                     "mujoco_zeta": za, "analytic_zeta": zb,
+                     "freq_error": abs(abs(a) / abs(b) - 1), "zeta_error": abs(za / zb - 1)})
+    return rows
+
+
+def _analytic_coil_to_pes(rack: RackConfig, cfgs, source: int, victim: int, h: float,
+                          freqs_hz: np.ndarray) -> np.ndarray:
+    """Analytic FRF coil current of ``source`` -> PES of ``victim`` (tracks/A), ZOH at h.
+
+    The coil's reaction ``-K_t i`` acts on the source's HDA body: generalised forces
+    ``-K_t i Tc^T e3`` on the cage and ``-K_t i e3`` on its own HDA coordinates. The
+    victim's unpowered balanced arm keeps its inertial angle, so its PES is
+    ``-K_tpd (theta_c + theta_victim)``.
+    """
+    M, Bm, K, names = rack_matrices(rack, cfgs)
+    n = len(M)
+    cage = rack.cage == "compliant"
+    q = np.zeros(n)
+    tc, _ = _transforms(rack, source)
+    kt = cfgs[source].actuator.torque_constant_n_m_per_a
+    if cage:
+        q[:3] -= kt * tc.T @ np.array([0.0, 0.0, 1.0])
+    if f"d{source}_hda_theta" in names:
+        q[names.index(f"d{source}_hda_theta")] -= kt
+    c = np.zeros(n)
+    if cage:
+        c[2] = -1.0
+    if f"d{victim}_hda_theta" in names:
+        c[names.index(f"d{victim}_hda_theta")] = -1.0
+    c *= cfgs[victim].servo.tracks_per_rad
+    minv = np.linalg.inv(M)
+    a = np.block([[np.zeros((n, n)), np.eye(n)], [-minv @ K, -minv @ Bm]])
+    b = np.concatenate([np.zeros(n), minv @ q])
+    # zero-order hold at h: the exponential of the augmented matrix
+    big = np.zeros((2 * n + 1, 2 * n + 1))
+    big[:2 * n, :2 * n], big[:2 * n, 2 * n] = a * h, b * h
+    e = expm(big)
+    ad, bd = e[:2 * n, :2 * n], e[:2 * n, 2 * n]
+    cd = np.concatenate([c, np.zeros(n)])
+    z = np.exp(1j * 2 * math.pi * freqs_hz * h)
+    eye = np.eye(2 * n)
+    return np.array([cd @ np.linalg.solve(zk * eye - ad, bd) for zk in z])
+
+
+def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
+                   freqs_hz=None) -> dict:
+    """FRF from drive ``source``'s coil current to drive ``victim``'s PES, both models.
+
+    Parameters
+    ----------
+    rack : RackConfig
+        A compliant cage (with a rigid one the drives do not couple).
+    cfg : DriveConfig or sequence
+    source, victim : int
+        Distinct drive indices.
+    freqs_hz : array, optional
+        Default 40 log-spaced points over 10-1000 Hz.
+
+    Returns
+    -------
+    dict
+        ``freqs_hz``, ``mujoco`` and ``analytic`` (complex, tracks/A),
+        ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a``.
+    """
+    if source == victim:
+        raise ValueError(f"source and victim must differ, got {source} for both")
+    f = np.geomspace(10.0, 1000.0, 40) if freqs_hz is None else np.asarray(freqs_hz, float)
+    A, B, rm = rack_linearization(rack, cfg)
+    m = rm.model
+    h = m.opt.timestep
+    c = np.zeros(2 * m.nv)
+    c[rm.arm_dof_adr[victim]] = rm.cfgs[victim].servo.tracks_per_rad
+    bj = B[:, rm.vcm_ctrl_adr[source]]
+    z = np.exp(1j * 2 * math.pi * f * h)
+    eye = np.eye(2 * m.nv)
+    hm = np.array([c @ np.linalg.solve(zk * eye - A, bj) for zk in z])
+    ha = _analytic_coil_to_pes(rack, list(rm.cfgs), source, victim, h, f)
+    db = 20 * np.log10(np.abs(hm) / np.abs(ha))
+    deg = np.degrees(np.angle(hm / ha))
+    return {"freqs_hz": f, "mujoco": hm, "analytic": ha,
+            "max_db_error": float(np.max(np.abs(db))),
+            "max_deg_error": float(np.max(np.abs(deg))),
+            "peak_tracks_per_a": float(np.max(np.abs(hm)))}
+
+
+def validate_rack(rack: RackConfig, cfg) -> dict:
+    """Both rack checks with their pass flags (the rack part of ``validate``).
+
+    Returns
+    -------
+    dict
+        ``modes`` (rows), ``modes_pass``, ``frf`` (errors, without the complex arrays),
+        ``frf_pass``, ``tolerances``, ``pass``.
+    """
+    rows = rack_modes_check(rack, cfg)
+    tol = RACK_TOLERANCES
+    modes_ok = all(r["freq_error"] < tol["mode_rel"] and r["zeta_error"] < tol["mode_rel"]
+                   for r in rows)
+    out = {"modes": rows, "modes_pass": modes_ok, "tolerances": dict(tol)}
+    if rack.cage == "compliant" and rack.drives >= 2:
+        frf = rack_frf_check(rack, cfg)
+        out["frf"] = {"source": 1, "victim": 0, "freqs_hz": [10.0, 1000.0],
+                      "max_db_error": frf["max_db_error"],
+                      "max_deg_error": frf["max_deg_error"]}
+        out["frf_pass"] = (frf["max_db_error"] < tol["frf_db"]
+                           and frf["max_deg_error"] < tol["frf_deg"])
+    else:
+        out["frf"], out["frf_pass"] = None, True
+    out["pass"] = bool(modes_ok and out["frf_pass"])
+    return out
