@@ -1,0 +1,152 @@
+"""``adcs-mj rack``: N drives in one enclosure, neighbours' seeks as rotational vibration.
+
+Every drive's servo and ADCS run in one MuJoCo world (:mod:`adcs_mj.simulation.rack`);
+the same workload is run again with the cage rigid (each drive alone), so the penalty
+of the enclosure is explicit. ``--validate`` adds the rack's checks against the
+analytic model (:mod:`adcs_mj.validation.rack`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ScenarioError
+from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack
+
+NAME = "rack"
+HELP = "a rack of drives in one MuJoCo world: neighbours' seeks as rotational vibration"
+
+__all__ = ["NAME", "HELP", "add_arguments", "load_config", "run", "summary", "exit_status"]
+
+
+def load_config(path) -> DriveConfig:
+    """The drive of a rack file (its ``[rack]`` table is read again by :func:`run`)."""
+    return load_rack(path)[0]
+
+
+def add_arguments(p) -> None:
+    from adcs_mj.simulation.rack import WORKLOADS, WRITE_FAULT_TRACKS
+
+    p.add_argument("--drives", type=int, default=None, metavar="N",
+                   help=f"number of drives, 1-{MAX_DRIVES} (default: [rack].drives)")
+    p.add_argument("--workload", default="idle-victim", choices=WORKLOADS)
+    p.add_argument("--victim", type=int, default=0, metavar="I",
+                   help="the track-following drive (idle-victim, sync-seeks)")
+    p.add_argument("--seek-rate", type=float, default=100.0, metavar="HZ",
+                   help="Poisson arrival rate of seeks per drive, Hz")
+    p.add_argument("--max-tracks", type=int, default=1000, metavar="T",
+                   help="seek lengths uniform in 1..T tracks")
+    p.add_argument("--duration", type=float, default=0.5, metavar="S", help="simulated time, s")
+    p.add_argument("--seed", type=int, default=0, metavar="N")
+    p.add_argument("--gain", default="opt", metavar="{opt,FLOAT}",
+                   help="ADCS gain of every drive (0: no ADCS)")
+    p.add_argument("--filter", default=None, choices=["none", "lp200", "lp400"])
+    p.add_argument("--cage", default=None, choices=CAGE_MODES,
+                   help="cage on its mounts or welded (default: [rack].cage)")
+    p.add_argument("--write-fault", type=float, default=WRITE_FAULT_TRACKS, metavar="TRACKS",
+                   help="write-fault threshold of offtrack_fraction, tracks")
+    p.add_argument("--no-alone", action="store_true",
+                   help="skip the comparison run with each drive alone (rigid cage)")
+    p.add_argument("--validate", action="store_true",
+                   help="also check the rack's modes and FRF against the analytic model")
+    p.add_argument("--out", default=None, metavar="FILE.npz",
+                   help="save every drive's signals (drive i's keys prefixed d{i}_)")
+
+
+def _drive_record(m: dict, alone: dict | None) -> dict:
+    out = {k: v for k, v in m.items() if k != "res"}
+    if alone is not None:
+        out["alone"] = {k: v for k, v in alone.items() if k != "res"}
+    return out
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    import numpy as np
+
+    from adcs_mj.simulation.rack import rack_metrics, run_rack, workload_targets
+
+    _, rack = load_rack(args.config)
+    if args.drives is not None and args.drives != rack.drives:
+        rack = rack.with_drives(args.drives)  # the default layout for that many
+    if args.cage is not None:
+        rack = replace(rack, cage=args.cage)
+    if not args.duration > 0:
+        raise ScenarioError("--duration", args.duration, "a simulated time > 0 s")
+    sched = workload_targets(args.workload, rack.drives, seek_rate_hz=args.seek_rate,
+                             max_tracks=args.max_tracks, duration_s=args.duration,
+                             sample_rate_hz=cfg.servo.sample_rate_hz, seed=args.seed,
+                             victim=args.victim)
+
+    def metrics(r):
+        res = run_rack(cfg, r, duration_s=args.duration, targets=sched, gain=args.gain,
+                       filter=args.filter, seed=args.seed)
+        return res, [rack_metrics(x, s, write_fault_tracks=args.write_fault)
+                     for x, s in zip(res, sched, strict=True)]
+
+    res, drives = metrics(rack)
+    alone = None
+    if not args.no_alone and rack.cage != "rigid":
+        alone = metrics(replace(rack, cage="rigid"))[1]
+    recs = [_drive_record(m, None if alone is None else alone[i]) for i, m in enumerate(drives)]
+    out = {
+        "drives": recs,
+        "rack": {"drives": rack.drives, "cage": rack.cage, "hda_mounting": rack.hda_mounting,
+                 "positions_m": [list(p) for p in rack.positions_m],
+                 "angles_deg": list(rack.angles_deg)},
+        "workload": args.workload, "seek_rate_hz": args.seek_rate,
+        "max_tracks": args.max_tracks, "duration_s": args.duration, "seed": args.seed,
+        "gain": args.gain,
+        "cage": {"angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0)
+                                           for m in drives),
+                 "acc_peak_g": max(m.get("cage_acc_peak_g", 0.0) for m in drives)},
+    }
+    if args.workload != "random-seeks":
+        out["victim"] = dict(recs[args.victim], index=args.victim)
+    if args.validate:
+        from adcs_mj.validation.rack import validate_rack
+
+        out["validation"] = validate_rack(rack, cfg)
+    if args.out:
+        arrays = {f"d{i}_{k}": np.asarray(v) for i, r in enumerate(res)
+                  for k, v in r.signals.items()}
+        np.savez_compressed(args.out, **arrays)
+        out["out"] = args.out
+    return out
+
+
+def exit_status(rec: dict) -> int:
+    val = rec.get("validation")
+    return 0 if val is None or val["pass"] else 1
+
+
+def _fmt(v, spec=".4g") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def summary(rec: dict) -> str:
+    r = rec["rack"]
+    lines = [f"rack: {r['drives']} drives, cage {r['cage']}, HDA mounts {r['hda_mounting']}, "
+             f"{rec['workload']} at {rec['seek_rate_hz']:g} Hz, {rec['duration_s']:g} s, "
+             f"gain {rec['gain']}, seed {rec['seed']}",
+             "drive  PES sigma  3 sigma  offtrack  seeks done/cmd  settle ms  cage rad/s^2"
+             "  (alone: sigma, seeks)"]
+    for i, d in enumerate(rec["drives"]):
+        a = d.get("alone")
+        alone = "" if a is None else f"  ({_fmt(a['pes_sigma_tracks'])}, {a['seeks_completed']})"
+        lines.append(f"{i:5d}  {_fmt(d['pes_sigma_tracks']):>9}  "
+                     f"{_fmt(d['pes_3sigma_tracks']):>7}  {_fmt(d['offtrack_fraction'], '.3f'):>8}"
+                     f"  {d['seeks_completed']:>5d}/{d['seeks_commanded']:<5d}     "
+                     f"{_fmt(d['settle_ms_mean'], '.3f'):>9}  "
+                     f"{_fmt(d.get('cage_angacc_peak_rad_s2'), '.3g'):>12}{alone}")
+    val = rec.get("validation")
+    if val is not None:
+        worst = max(m["freq_error"] for m in val["modes"]) if val["modes"] else 0.0
+        lines.append(f"validation: {len(val['modes'])} modes, worst frequency error "
+                     f"{worst:.2e} ({'pass' if val['modes_pass'] else 'FAIL'})")
+        if val["frf"]:
+            f = val["frf"]
+            lines.append(f"  FRF coil {f['source']} -> PES {f['victim']}, 10-1000 Hz: "
+                         f"{f['max_db_error']:.2e} dB, {f['max_deg_error']:.2e} deg "
+                         f"({'pass' if val['frf_pass'] else 'FAIL'})")
+    return "\n".join(lines)
