@@ -29,6 +29,7 @@ __all__ = ["main", "strict_json", "to_jsonable", "SUBCOMMANDS"]
 SUBCOMMANDS = [
     "analyze", "simulate", "validate", "seek_stats", "render", "reproduce", "demo",
     "bench", "sweep",
+    "rack",
 ]
 
 
@@ -81,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from adcs_mj.config import load_config
 
-        cfg = load_config(args.config)
+        cfg = getattr(mod, "load_config", load_config)(args.config)  # a rack file has [rack]
         result = mod.run(args, cfg)
     except (ConfigError, ScenarioError, OptionError) as exc:
         if isinstance(exc, ScenarioError):  # the library names parameters, users typed flags
