@@ -128,3 +128,16 @@ def test_workloads_are_seeded_per_drive():
     assert lengths.min() >= 1 and lengths.max() <= 50
     s = workload_targets("sync-seeks", 3, victim=1, **kw)
     assert s[1] == () and s[0] == s[2]
+
+
+def test_cli_rack_json(capsys):
+    from adcs_mj.cli import main
+
+    assert main(["rack", "--drives", "2", "--duration", "0.02", "--no-alone", "--json",
+                 "--seek-rate", "200"]) == 0
+    import json
+
+    rec = json.loads(capsys.readouterr().out)
+    assert len(rec["drives"]) == 2 and rec["victim"]["index"] == 0
+    assert rec["victim"]["seeks_commanded"] == 0 and rec["cage"]["angacc_peak_rad_s2"] >= 0
+    assert main(["rack", "--drives", "17", "--duration", "0.02"]) == 2
