@@ -422,30 +422,7 @@ class DriveServo:
                                           accel_b_m_s2)
         adcs = self._adcs(accel_a_m_s2, accel_b_m_s2)
         self.adcs_v = adcs
-        if self._detent:
-            # lead, direct form II transposed (scipy.signal.lfilter's order of operations)
-            y = self._s + self._b0 * pes_tracks
-            self._s = pes_tracks * self._b1 - y * self._a1
-            i = self._amp * (self._nkpd * y + adcs)
-        else:
-            dist = -pes_tracks if pes_tracks < 0.0 else pes_tracks
-            if dist <= self._x0:
-                m = self._klin * dist
-            else:
-                m = _sqrt(self._k2a * dist) - self._vlag
-            if m > self._vc:
-                m = self._vc
-            vref = -m if pes_tracks > 0.0 else m
-            u = self._kps * (vref - arm_velocity_rad_s)
-            self.velocity_ref_rad_s = vref
-            if dist < self._thr:
-                # bumpless: the lead's state as if its output had commanded u
-                y = u / self._nkpd
-                self._s = pes_tracks * self._b1 - y * self._a1
-                self._detent = True
-                self.mode = MODE_DETENT
-                self.velocity_ref_rad_s = 0.0
-            i = self._amp * (u + adcs)
+        i = self._amp * (self._servo_voltage(pes_tracks, arm_velocity_rad_s) + adcs)
         if i > self._lim:
             return self._lim
         if i < self._nlim:
@@ -455,6 +432,7 @@ class DriveServo:
     def _servo_voltage(self, pes, vel):
         """The position loop's amplifier input (seek or detent), V, with its state update."""
         if self._detent:
+            # lead, direct form II transposed (scipy.signal.lfilter's order of operations)
             y = self._s + self._b0 * pes
             self._s = pes * self._b1 - y * self._a1
             return self._nkpd * y
@@ -469,6 +447,7 @@ class DriveServo:
         u = self._kps * (vref - vel)
         self.velocity_ref_rad_s = vref
         if dist < self._thr:
+            # bumpless: the lead's state as if its output had commanded u
             y = u / self._nkpd
             self._s = pes * self._b1 - y * self._a1
             self._detent = True
