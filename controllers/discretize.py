@@ -3,6 +3,8 @@ controllers and the sampled analytic loop so that both use the same numbers."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from scipy import signal
 
@@ -35,9 +37,16 @@ def tustin(num, den, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
     >>> round(float(sum(b) / sum(a)), 12)  # DC gain is kept
     1.0
     """
-    num = np.atleast_1d(np.asarray(num, dtype=float))
-    den = np.atleast_1d(np.asarray(den, dtype=float))
-    num = np.concatenate([np.zeros(len(den) - len(num)), num])
-    b, a = signal.bilinear(num, den, fs=1.0 / sample_period_s)
+    num = tuple(float(x) for x in np.atleast_1d(np.asarray(num, dtype=float)))
+    den = tuple(float(x) for x in np.atleast_1d(np.asarray(den, dtype=float)))
+    b, a = _tustin(num, den, float(sample_period_s))
+    return b.copy(), a.copy()
+
+
+@functools.lru_cache(maxsize=4096)
+def _tustin(num: tuple, den: tuple, sample_period_s: float):
+    # a batch of many drives asks for the same few filters: scipy's bilinear costs ~5 ms
+    num = np.concatenate([np.zeros(len(den) - len(num)), np.array(num)])
+    b, a = signal.bilinear(num, np.array(den), fs=1.0 / sample_period_s)
     b = np.concatenate([np.zeros(len(den) - len(b)), b]) / a[0]
     return b, a / a[0]

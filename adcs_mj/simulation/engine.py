@@ -508,14 +508,18 @@ class _Worlds:
         self.datas = [mujoco.MjData(self.models[0]) for _ in range(n_data)]
         # readings without stepping: the same model with a zero Euler step (the forward
         # pass alone; Euler with h = 0 leaves the state bit for bit as it was)
+        copies: dict[int, mujoco.MjModel] = {}  # one copy per distinct model
         self.read_models = []
         for mdl in self.models:
-            r = mdl.__copy__()
-            r.opt.timestep = 0.0
-            r.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
-            # no implicit damping solve for a step of zero length (the readings come
-            # from the forward pass before it)
-            r.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+            r = copies.get(id(mdl))
+            if r is None:
+                r = mdl.__copy__()
+                r.opt.timestep = 0.0
+                r.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+                # no implicit damping solve for a step of zero length (the readings come
+                # from the forward pass before it)
+                r.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
+                copies[id(mdl)] = r
             self.read_models.append(r)
         m0 = self.models[0]
         nw = len(group)
@@ -544,6 +548,7 @@ class _Worlds:
         nv = m0.nv
         self.qpos, self.qvel = self.st[:, q0:v0], self.st[:, v0:v0 + nv]
         self.channel = channel
+        self.pass_through = channel.passthrough and self.read_after == self.nstep
         sa, sb = self.sa, self.sb
         channel.reset(*(self.sens[:, i].copy() for i in (sa, sb, sa + 1, sb + 1)))
         self.alive = np.ones(nw, bool)
@@ -568,6 +573,8 @@ class _Worlds:
     def measure(self):
         st = self.st
         pes = self.ktpd * st[:, self.ia] - self.target
+        if self.pass_through:  # the ideal channel: MuJoCo's readings at the sample
+            return pes, st[:, self.iv], self.sens[:, self.sa], self.sens[:, self.sb]
         a, b = self.channel.measure()
         return pes, st[:, self.iv], a, b
 
@@ -613,7 +620,7 @@ class _Worlds:
             self._push(self._read())
             self._steps(nstep - read)
         self.sens[:] = self._read()
-        if read == nstep:
+        if read == nstep and not self.pass_through:
             self._push(self.sens)
         if not self.alive.all():
             self.st[~self.alive] = self.state0[~self.alive]
