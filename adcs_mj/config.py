@@ -36,6 +36,7 @@ __all__ = [
     "SensorConfig",
     "FrameConfig",
     "SimulationConfig",
+    "AdcsConfig",
     "DriveConfig",
     "default_config",
     "load_config",
@@ -382,10 +383,25 @@ class AdcsConfig:
     coupling_error : float
         Relative error of the coil-current-to-measured-HDA-acceleration coefficient the
         ``"decoupled"`` path assumes (0: the model's exact value). Dimensionless, > -1.
+    compensator_num, compensator_den : tuple of float
+        A discrete-time filter ``C(z) = num(z) / den(z)`` (descending powers of z, at
+        the servo period) in the ADCS path after the sensor filter, dimensionless
+        (``L_opt`` with ``C = 1`` is the static compensation). Proper
+        (``len(num) <= len(den)``), ``den[0] != 0``, poles inside the unit circle.
+        Default ``(1.0,) / (1.0,)``: none. In TOML also as ``[adcs.compensator]`` with
+        ``num`` and ``den``; ``adcs-mj design`` writes one (``docs/design.md``).
     """
 
     path: str = "digital"
     coupling_error: float = 0.0
+    compensator_num: tuple[float, ...] = (1.0,)
+    compensator_den: tuple[float, ...] = (1.0,)
+
+    @property
+    def has_compensator(self) -> bool:
+        """Whether ``C(z)`` is anything but the identity."""
+        return not (len(self.compensator_num) == 1 and len(self.compensator_den) == 1
+                    and self.compensator_num[0] == self.compensator_den[0])
 
 
 @dataclass(frozen=True)
@@ -603,6 +619,7 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("sensor.noise_rms_g", cfg.sensor.noise_rms_g, "a number >= 0")
     if cfg.adcs.coupling_error <= -1:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
+    _validate_compensator(cfg.adcs)
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:
@@ -630,6 +647,46 @@ def _validate(cfg: DriveConfig) -> None:
             "sensor.delay_s", delay,
             f"0 or a whole number of physics steps >= 0 (a multiple of "
             f"simulation.timestep_s = {h:g} s)")
+
+
+def _validate_compensator(adcs: AdcsConfig) -> None:
+    """A causal, stable ``C(z)``: the servo runs it as a difference equation."""
+    num, den = adcs.compensator_num, adcs.compensator_den
+    if den[0] == 0:
+        raise ConfigError("adcs.compensator_den", list(den),
+                          "a non-zero leading coefficient (descending powers of z)")
+    if len(num) > len(den):
+        raise ConfigError("adcs.compensator_num", list(num),
+                          f"at most {len(den)} coefficients (as many as compensator_den): "
+                          "a causal filter")
+    if len(den) > 1:
+        import numpy as np
+
+        radius = float(np.abs(np.roots(den)).max())
+        if not radius < 1.0:
+            raise ConfigError("adcs.compensator_den", list(den),
+                              f"poles strictly inside the unit circle (a stable filter; "
+                              f"the largest |z| is {radius:.6g})")
+
+
+def _flatten_adcs(table: Mapping[str, Any]) -> dict[str, Any]:
+    """``[adcs.compensator] num/den`` as the flat fields ``compensator_num/_den``."""
+    sub = table.get("compensator")
+    if sub is None:
+        return dict(table)
+    if not isinstance(sub, Mapping):
+        raise ConfigError("adcs.compensator", sub, "a table with 'num' and 'den'")
+    out = {k: v for k, v in table.items() if k != "compensator"}
+    for key, value in sub.items():
+        if key not in ("num", "den"):
+            raise ConfigError(f"adcs.compensator.{key}", value,
+                              "a known field of [adcs.compensator], one of ['den', 'num']")
+        flat = f"compensator_{key}"
+        if flat in out:
+            raise ConfigError(f"adcs.{flat}", value,
+                              f"one of [adcs.compensator] {key} or adcs.{flat}, not both")
+        out[flat] = value
+    return out
 
 
 def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None) -> DriveConfig:
@@ -662,6 +719,8 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
         if not isinstance(table, Mapping):
             raise ConfigError(sec, table, "a table of fields")
         cls = _SECTIONS[sec]
+        if sec == "adcs":
+            table = _flatten_adcs(table)
         known = {f.name for f in fields(cls)}
         current = getattr(base, sec)
         updates = {}

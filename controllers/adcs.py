@@ -18,14 +18,20 @@ direct-form-II-transposed difference equation. ``F`` is linear, so scaling its i
 ``L Q`` equals the source's ``L * F(Q theta_dd)``; doing it first saves one
 multiplication per sample. Unfiltered, ``v_ADCS = (L Q) * theta_dd`` exactly.
 
+``adcs.compensator_num`` / ``compensator_den`` (``C(z)``, e.g. from ``adcs-mj design``)
+add a stage after the filter, ``v_ADCS = C(z) F(z) [L Q theta_dd_meas]``, run as a
+direct-form-II-transposed difference equation of any order with ``a[0]`` normalised
+to 1 (:func:`compensator_coefficients`); the identity default skips it, so a drive
+without one computes exactly what it did before.
+
 ``adcs.path = "decoupled"`` (:meth:`AdcsPath.free` / :meth:`AdcsPath.commit`): the sample
 ``theta_meas`` still holds the reaction of the current held before it,
 ``theta_meas = theta_d - c i_(k-1)`` with ``c`` the coil-to-HDA coupling
 (:func:`adcs_mj.analytic.loop.coil_coupling`, times ``1 + adcs.coupling_error``). The
 path adds ``c i_(k-1)`` back, and the servo solves the algebraic loop of the sample,
 ``i = amp (u + F[L Q (theta_est - c i)])``, as the continuous loop does:
-``i = amp (u + v_free) / (1 + amp b0 L Q c)`` with ``v_free`` the filter's output for
-``theta_est`` and ``b0`` its direct feedthrough.
+``i = amp (u + v_free) / (1 + amp b0 L Q c)`` with ``v_free`` the path's output for
+``theta_est`` and ``b0`` its direct feedthrough (filter's times compensator's).
 
 The same object serves one drive (floats) or N drives at once (``(N,)`` arrays): the
 per-sample arithmetic has no branch, so world i of a batch is bit-identical to the
@@ -49,6 +55,7 @@ __all__ = [
     "resolve_gain",
     "resolve_filter_corners",
     "sensor_filter_coefficients",
+    "compensator_coefficients",
 ]
 
 _GAIN_ALLOWED = "'opt', a finite number >= 0, or a 1-D sequence of them (one per world)"
@@ -186,6 +193,35 @@ def sensor_filter_coefficients(cfg: DriveConfig, corner_hz: float | None):
     return tustin([wc * wc], [1.0, 2.0 * zeta * wc, wc * wc], cfg.servo.sample_period_s)
 
 
+def compensator_coefficients(cfg: DriveConfig):
+    """The ADCS compensator ``C(z)`` as difference-equation coefficients, or None.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (``adcs.compensator_num``, ``adcs.compensator_den``).
+
+    Returns
+    -------
+    (b, a) or None
+        Both of length ``n + 1`` (``n = len(den) - 1``, the order; ``b`` zero-padded
+        in front, since the coefficients are in descending powers of z), ``a[0] == 1``:
+        ``y_k = sum_i b_i x_(k-i) - sum_(i>=1) a_i y_(k-i)``. ``None`` for the
+        identity (no compensator).
+    """
+    if not cfg.adcs.has_compensator:
+        return None
+    num = np.asarray(cfg.adcs.compensator_num, dtype=float)
+    den = np.asarray(cfg.adcs.compensator_den, dtype=float)
+    b = np.concatenate([np.zeros(len(den) - len(num)), num]) / den[0]
+    return b, den / den[0]
+
+
+def _pad(coeffs, n: int) -> np.ndarray:
+    """Coefficients of order ``n``: trailing zeros add states that stay exactly 0."""
+    return np.concatenate([coeffs, np.zeros(n + 1 - len(coeffs))])
+
+
 def _per_world_len(**params) -> tuple[int | None, str | None]:
     """Common number of worlds of the per-world parameters, checking they agree."""
     n, who = None, None
@@ -234,6 +270,10 @@ class AdcsPath:
     filter_b, filter_a : ndarray or None
         Tustin coefficients, shape (3,) (one filter) or (N, 3) (per world); ``None``
         when unfiltered.
+    comp_b, comp_a : ndarray or None
+        The compensator's coefficients (:func:`compensator_coefficients`), shape
+        (n + 1,) or (N, n + 1) (per world, see :meth:`set_compensators`); ``None``
+        without one.
 
     Examples
     --------
@@ -249,6 +289,7 @@ class AdcsPath:
         "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
         "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
         "_c", "_i_prev", "_theta",
+        "comp_b", "comp_a", "_cb", "_ca", "_cs", "_cn", "_cb0", "_stage",
     )
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
@@ -273,8 +314,31 @@ class AdcsPath:
             from adcs_mj.analytic.loop import coil_coupling
 
             self.coupling = coil_coupling(cfg) * (1.0 + cfg.adcs.coupling_error)
+        coeffs = compensator_coefficients(cfg)
+        self.comp_b, self.comp_a = (None, None) if coeffs is None else coeffs
         self.n_worlds = None
         self.reset(n_worlds=self._per_world)
+
+    def set_compensators(self, coefficients) -> None:
+        """One compensator per world (the batched servo of ``DriveServo.for_worlds``).
+
+        Parameters
+        ----------
+        coefficients : sequence of (b, a) or None
+            Each world's :func:`compensator_coefficients`. Orders may differ: the
+            shorter are zero-padded (their extra states stay exactly 0, so world i
+            still equals its scalar run).
+        """
+        coefficients = list(coefficients)
+        if all(c is None for c in coefficients):
+            self.comp_b = self.comp_a = None
+        else:
+            n = max(len(c[1]) - 1 for c in coefficients if c is not None)
+            ident = (np.array([1.0]), np.array([1.0]))
+            pairs = [ident if c is None else c for c in coefficients]
+            self.comp_b = np.array([_pad(b, n) for b, _ in pairs])
+            self.comp_a = np.array([_pad(a, n) for _, a in pairs])
+        self.reset(n_worlds=len(coefficients))
 
     @property
     def filtered(self) -> bool:
@@ -312,6 +376,20 @@ class AdcsPath:
             self._s1 = zero
             self._s2 = zero
         self._impl = self._plain if self.filter_b is None else self._filtered
+        self._stage = self.comp_b is not None
+        self._cb0 = 1.0
+        if self._stage:
+            b, a = self.comp_b, self.comp_a
+            self._cn = b.shape[-1] - 1
+            if b.ndim == 1:
+                self._cb = [float(x) for x in b]
+                self._ca = [float(x) for x in a]
+            else:
+                self._cb = [b[:, i].copy() for i in range(b.shape[1])]
+                self._ca = [a[:, i].copy() for i in range(a.shape[1])]
+            self._cb0 = self._cb[0]
+            self._cs = [zero] * self._cn
+            self._impl = self._plain_comp if self.filter_b is None else self._filtered_comp
         # the decoupled path: its coefficient, the previous current, this sample's estimate
         self._c = self.coupling
         self._i_prev = zero
@@ -342,9 +420,11 @@ class AdcsPath:
         theta = (accel_a_m_s2 - accel_b_m_s2) / self._sep + self._c * self._i_prev
         self._theta = theta
         x = self._gq * theta
-        if self.filter_b is None:
-            return x
-        return self._s1 + self._b0 * x
+        if self.filter_b is not None:
+            x = self._s1 + self._b0 * x
+        if self._stage:
+            return (self._cs[0] + self._cb0 * x) if self._cn else self._cb0 * x
+        return x
 
     def commit(self, current_a):
         """Decoupled path, second half: advance the filter with ``theta_est - c i``, V.
@@ -353,12 +433,12 @@ class AdcsPath:
         """
         self._i_prev = current_a
         x = self._gq * (self._theta - self._c * current_a)
-        if self.filter_b is None:
-            return x
-        y = self._s1 + self._b0 * x
-        self._s1 = (self._s2 + x * self._b1) - y * self._a1
-        self._s2 = x * self._b2 - y * self._a2
-        return y
+        if self.filter_b is not None:
+            y = self._s1 + self._b0 * x
+            self._s1 = (self._s2 + x * self._b1) - y * self._a1
+            self._s2 = x * self._b2 - y * self._a2
+            x = y
+        return self._compensate(x) if self._stage else x
 
     # -- the two per-sample variants (chosen in reset) --------------------------
     # (a_A - a_B) / s is sensors.angular_acceleration, inlined: this is the hot path
@@ -372,3 +452,21 @@ class AdcsPath:
         self._s1 = (self._s2 + x * self._b1) - y * self._a1
         self._s2 = x * self._b2 - y * self._a2
         return y
+
+    # the compensator C(z) after the filter: direct form II transposed of order n,
+    # the biquad's order of operations generalised (s_n is 0, so it is left out)
+    def _compensate(self, x):
+        b, a, s, n = self._cb, self._ca, self._cs, self._cn
+        if n == 0:
+            return b[0] * x
+        y = s[0] + b[0] * x
+        for j in range(n - 1):
+            s[j] = (s[j + 1] + x * b[j + 1]) - y * a[j + 1]
+        s[n - 1] = x * b[n] - y * a[n]
+        return y
+
+    def _plain_comp(self, accel_a_m_s2, accel_b_m_s2):
+        return self._compensate(self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep))
+
+    def _filtered_comp(self, accel_a_m_s2, accel_b_m_s2):
+        return self._compensate(self._filtered(accel_a_m_s2, accel_b_m_s2))

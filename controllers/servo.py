@@ -302,7 +302,7 @@ class DriveServo:
         World i computes, bit for bit, what ``DriveServo(cfgs[i], gain=gain[i], ...)``
         computes alone: every constant of the servo law (lead coefficients, gains,
         current limit, seek profile) becomes an ``(N,)`` array, and the ADCS path
-        takes each world's gain and filter.
+        takes each world's gain, filter and compensator ``C(z)``.
 
         Parameters
         ----------
@@ -351,6 +351,10 @@ class DriveServo:
             setattr(servo, name, np.array([getattr(p, name) for p in parts]))
         if servo.adcs.decoupled:  # each drive's own coil coupling
             servo.adcs.coupling = np.array([p.adcs.coupling for p in parts])
+        if any(p.adcs.comp_b is not None for p in parts):  # each drive's own C(z)
+            servo.adcs.set_compensators(
+                [None if p.adcs.comp_b is None else (p.adcs.comp_b, p.adcs.comp_a)
+                 for p in parts])
         servo.seek_profile = tuple(p.seek_profile for p in parts)
         servo.lead_coefficients = tuple(p.lead_coefficients for p in parts)
         return servo
@@ -382,7 +386,8 @@ class DriveServo:
         ad = self.adcs
         self._dec = ad.decoupled
         b0 = 1.0 if ad.filter_b is None else ad._b0
-        self._inv = 1.0 / (1.0 + self._amp * b0 * ad._gq * ad._c)
+        # the total direct feedthrough: filter's times the compensator's
+        self._inv = 1.0 / (1.0 + self._amp * (b0 * ad._cb0) * ad._gq * ad._c)
         detent = self.start == "detent"
         if n is None:
             self._detent = detent

@@ -114,6 +114,50 @@ def _discrete_ss(num, den, T: float):
     return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
 
 
+def _compensator_ss(cfg: DriveConfig):
+    """``C(z)`` of ``[adcs]`` (already in z) as ``A, B, C, D``; the identity without one."""
+    from adcs_mj.controllers.adcs import compensator_coefficients
+
+    coeffs = compensator_coefficients(cfg)
+    if coeffs is None or len(coeffs[1]) == 1:
+        d = 1.0 if coeffs is None else coeffs[0][0]
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[d]])
+    A, B, C, D = tf2ss(*coeffs)
+    n = A.shape[0]
+    return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
+
+
+def _sensor_chain_ss(cfg: DriveConfig):
+    """The accelerometers' resonance then AC coupling at the servo rate, as ``A, B, C, D``.
+
+    The same Tustin filters :class:`adcs_mj.physics.sensors.AccelerometerChannel` runs
+    on each reading (identity when both are off).
+    """
+    from adcs_mj.physics.sensors import _hp_coefficients, _resonance_coefficients
+
+    se, T = cfg.sensor, cfg.servo.sample_period_s
+    out = (np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[1.0]]))
+    if se.resonance_hz > 0.0:
+        b0, b1, b2, a1, a2 = _resonance_coefficients(se.resonance_hz,
+                                                     se.resonance_damping_ratio, T)
+        A, B, C, D = tf2ss([b0, b1, b2], [1.0, a1, a2])
+        out = _series(out, (A, B.reshape(2, 1), C.reshape(1, 2), D.reshape(1, 1)))
+    if se.discharge_time_s > 0.0:
+        b0, b1, a1 = _hp_coefficients(se.discharge_time_s, T)
+        A, B, C, D = tf2ss([b0, b1], [1.0, a1])
+        out = _series(out, (A.reshape(1, 1), B.reshape(1, 1), C.reshape(1, 1), D.reshape(1, 1)))
+    return out
+
+
+def _series(first, second):
+    """``second(first(x))`` of two single-input single-output ``(A, B, C, D)``."""
+    A1, B1, C1, D1 = first
+    A2, B2, C2, D2 = second
+    n1, n2 = A1.shape[0], A2.shape[0]
+    A = np.block([[A1, np.zeros((n1, n2))], [B2 @ C1, A2]])
+    return A, np.vstack([B1, B2 @ D1]), np.hstack([D2 @ C1, C2]), D2 @ D1
+
+
 class _SampledBuilder:
     """The gain-independent pieces of the sampled loop."""
 
@@ -142,7 +186,14 @@ class _SampledBuilder:
         self.Cm = Ca @ powers[N - r]
         self.Dm = Ca @ sums[N - r] + Da
         self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
-        self.filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
+        filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
+        self.comp = _compensator_ss(cfg)
+        nc = self.comp[0].shape[0]
+        # the compensator runs after the filter: one series system, whose direct
+        # feedthrough (the filter's times C's) the decoupled path's algebraic loop uses
+        self.filt_only = filt
+        self.filt = _series(filt, self.comp)
+        self.chain = _sensor_chain_ss(cfg)
         nl, nf = self.lead[0].shape[0], self.filt[0].shape[0]
         nd = self.delay_periods
         self.decoupled = cfg.adcs.path == "decoupled"
@@ -151,71 +202,140 @@ class _SampledBuilder:
         self.states = p.states + ("theta_dd_meas",) + tuple(
             f"theta_dd_meas_delayed_{i + 1}" for i in range(nd)) + (
             ("current_prev",) if self.decoupled else ()) + tuple(
-            f"lead_{i + 1}" for i in range(nl)) + tuple(f"filt_{i + 1}" for i in range(nf))
+            f"sensor_chain_{i + 1}" for i in range(self.chain[0].shape[0])) + tuple(
+            f"lead_{i + 1}" for i in range(nl)) + tuple(
+            f"filt_{i + 1}" for i in range(nf - nc)) + tuple(f"comp_{i + 1}" for i in range(nc))
 
-    def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
+    def _z_parts(self):
+        """The loop's state ``z`` without the controller: plant, readings, chain.
+
+        ``z_k = [x_k, m_k, m_(k-1), ..., m_(k-q), (u_(k-1)), s_k]`` with ``s`` the
+        accelerometer chain's resonance and AC coupling (``sensor.resonance_hz``,
+        ``sensor.discharge_time_s``; run on each reading before the delay in the
+        simulator -- linear and time-invariant, so here after it).
+        Returns ``Az, Bzu, Bzd, Cy, nz, im``: ``z_(k+1) = Az z + Bzu u + Bzd d`` and
+        ``Cy z = [theta_est_k, Xe_k]`` (the controller's inputs, without ``-c u_k``).
+        """
         cfg, p = self.cfg, self.plant
         n = p.A.shape[0]
+        nd, nu = self.delay_periods, 1 if self.decoupled else 0
+        As, Bs, Cs, Ds = self.chain
+        ns = As.shape[0]
+        nz = n + 1 + nd + nu + ns
+        im = n + nd                                  # the reading the controller uses
+        iu, i_s = n + 1 + nd, n + 1 + nd + nu
+        g_s = 1.0 + cfg.sensor.gain_error             # the sensor's sensitivity error
+        # theta_est = (1 + e) chain(m_(k-q)) (+ c u_(k-1), the decoupled path's own share)
+        Cy = np.zeros((2, nz))
+        Cy[0, im] = g_s * Ds[0, 0]
+        Cy[0, i_s:] = g_s * Cs[0]
+        if nu:
+            Cy[0, iu] = self.coupling
+        Cy[1, :n] = p.C[PLANT_OUTPUTS.index("Xe")]
+        Az = np.zeros((nz, nz))
+        Az[:n, :n] = self.AT
+        Az[n, :n] = self.Cm[0]
+        for i in range(nd):                          # the delay line shifts by one sample
+            Az[n + 1 + i, n + i] = 1.0
+        Az[i_s:, i_s:] = As
+        Az[i_s:, im] = Bs[:, 0]
+        Bzu = np.vstack([self.BT[:, 6:], self.Dm[:, 6:], np.zeros((nd, 1)), np.ones((nu, 1)),
+                         np.zeros((ns, 1))])
+        Bzd = np.vstack([self.BT[:, :6], self.Dm[:, :6], np.zeros((nd + nu + ns, 6))])
+        return Az, Bzu, Bzd, Cy, nz, im
+
+    def _meas_row(self, nz: int, im: int) -> np.ndarray:
+        """``theta_hda_dd_meas``: the chain's output for the reading the controller uses."""
+        As, Bs, Cs, Ds = self.chain
+        c = np.zeros(nz)
+        c[im] = Ds[0, 0]
+        c[nz - As.shape[0]:] = Cs[0]
+        return c
+
+    def _output_rows(self, outputs, nz, im, u_row, extra):
+        """Rows ``(C, D)`` over ``[z, controller]`` of the named outputs, ``u = u_row``."""
+        p = self.plant
+        n = p.A.shape[0]
+        rows_c, rows_d = [], []
+        for name in outputs:
+            if name == "current":
+                rows_c.append(u_row)
+                rows_d.append(np.zeros(6))
+            elif name == "theta_hda_dd_meas":
+                rows_c.append(np.concatenate([self._meas_row(nz, im), np.zeros(extra)]))
+                rows_d.append(np.zeros(6))
+            elif name in PLANT_OUTPUTS:
+                i = PLANT_OUTPUTS.index(name)
+                cz = np.concatenate([p.C[i], np.zeros(nz - n + extra)])
+                rows_c.append(cz + p.Du[i, 0] * u_row)
+                rows_d.append(p.Dd[i])
+            else:
+                raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
+        return rows_c, rows_d
+
+    def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
+        cfg = self.cfg
         amp = cfg.actuator.amplifier_a_per_v
         kp = cfg.servo.detent_gain
         lq = gain * cfg.sensor.gain_v_per_rad_s2
-        g_s = 1.0 + cfg.sensor.gain_error             # the sensor's sensitivity error
         Al, Bl, Cl, Dl = self.lead
         Af, Bf, Cf, Df = self.filt
         nl, nf = Al.shape[0], Af.shape[0]
-        nd = self.delay_periods
         # the decoupled path keeps the previous current as a state (docs/compensators.md)
         c_m = self.coupling
-        nu = 1 if self.decoupled else 0
-        nz = n + 1 + nd + nu
-        im = n + nd                                  # the reading the controller uses
-        ixe = PLANT_OUTPUTS.index("Xe")
-        # Controller inputs y_k = [theta_est_k, Xe_k], functions of the state
-        # z_k = [x_k, m_k, m_(k-1), ..., m_(k-q), (u_(k-1))]:
-        # theta_est = (1 + e) m_(k-q) (+ c u_(k-1), the decoupled path's own share back)
-        Cy = np.zeros((2, nz))
-        Cy[0, im] = g_s
-        if nu:
-            Cy[0, nz - 1] = c_m
-        Cy[1, :n] = p.C[ixe]
+        Az, Bzu, Bzd, Cy, nz, im = self._z_parts()
         Ak = np.block([[Al, np.zeros((nl, nf))], [np.zeros((nf, nl)), Af]])
         Bk = np.block([[np.zeros((nl, 1)), Bl], [Bf, np.zeros((nf, 1))]])
         Bf_col = np.vstack([np.zeros((nl, 1)), Bf])  # where the filter's input enters
         Ck = amp * np.hstack([-kp * Cl, lq * Cf])
         Dk = amp * np.array([[lq * Df[0, 0], -kp * Dl[0, 0]]])
         # the sample's algebraic loop: the filter's input is theta_est - c u (c = 0 digital)
-        beta = 1.0 / (1.0 + amp * lq * Df[0, 0] * c_m) if nu else 1.0
+        beta = 1.0 / (1.0 + amp * lq * Df[0, 0] * c_m) if self.decoupled else 1.0
         Uz, Uk = beta * (Dk @ Cy), beta * Ck         # u_k = Uz z_k + Uk xk_k (current, A)
-        Bd, Bu = self.BT[:, :6], self.BT[:, 6:]
-        Dmd, Dmu = self.Dm[:, :6], self.Dm[:, 6:]
-        Az = np.zeros((nz, nz))
-        Az[:n, :n] = self.AT
-        Az[n, :n] = self.Cm[0]
-        for i in range(nd):                          # the delay line shifts by one sample
-            Az[n + 1 + i, n + i] = 1.0
-        Bzu = np.vstack([Bu, Dmu, np.zeros((nd, 1)), np.ones((nu, 1))])
-        corr = c_m * Bf_col if nu else np.zeros_like(Bf_col)
+        corr = c_m * Bf_col if self.decoupled else np.zeros_like(Bf_col)
         A = np.block([[Az + Bzu @ Uz, Bzu @ Uk],
                       [Bk @ Cy - corr @ Uz, Ak - corr @ Uk]])
-        B = np.vstack([Bd, Dmd, np.zeros((nd + nu + nl + nf, 6))])
-        rows_c, rows_d = [], []
-        for name in outputs:
-            if name == "current":
-                rows_c.append(np.hstack([Uz, Uk])[0])
-                rows_d.append(np.zeros(6))
-            elif name == "theta_hda_dd_meas":
-                c = np.zeros(nz + nl + nf)
-                c[im] = 1.0
-                rows_c.append(c)
-                rows_d.append(np.zeros(6))
-            elif name in PLANT_OUTPUTS:
-                i = PLANT_OUTPUTS.index(name)
-                cz = np.concatenate([p.C[i], np.zeros(1 + nd + nu)])
-                rows_c.append(np.concatenate([cz + p.Du[i] @ Uz, (p.Du[i:i + 1] @ Uk)[0]]))
-                rows_d.append(p.Dd[i])
-            else:
-                raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
+        B = np.vstack([Bzd, np.zeros((nl + nf, 6))])
+        rows_c, rows_d = self._output_rows(outputs, nz, im, np.hstack([Uz, Uk])[0], nl + nf)
         return A, B, np.array(rows_c), np.array(rows_d)
+
+    def open_matrices(self, gain: float, *, compensator: bool = True):
+        """The loop broken at the ADCS path's output (the volts summed into the amplifier).
+
+        Inputs ``[d (6), w]``: the disturbances and the voltage ``w`` put in the
+        path's place, ``i_k = amp (u_servo + w_k)``; outputs ``[Xe, v]``: the track
+        error and the voltage the path computes (its filter input ``theta_est - c i_k``
+        on the decoupled path). ``w = v`` closes the loop; ``-P_vw(z)`` is the loop gain.
+        ``compensator=False`` breaks it before ``C(z)`` instead (``v`` = the filter's
+        output scaled by ``L Q``), the place a design puts its ``C(z)``.
+        """
+        cfg = self.cfg
+        amp = cfg.actuator.amplifier_a_per_v
+        kp = cfg.servo.detent_gain
+        lq = gain * cfg.sensor.gain_v_per_rad_s2
+        Al, Bl, Cl, Dl = self.lead
+        Af, Bf, Cf, Df = self.filt if compensator else self.filt_only
+        nl, nf = Al.shape[0], Af.shape[0]
+        c_m = self.coupling if self.decoupled else 0.0
+        Az, Bzu, Bzd, Cy, nz, im = self._z_parts()
+        Ak = np.block([[Al, np.zeros((nl, nf))], [np.zeros((nf, nl)), Af]])
+        Bk = np.block([[np.zeros((nl, 1)), Bl], [Bf, np.zeros((nf, 1))]])
+        Bf_col = np.vstack([np.zeros((nl, 1)), Bf])
+        # i_k = Uz z + Uk xk + amp w: the position loop's volts and the injected ones
+        Uz = -amp * kp * Dl[0, 0] * Cy[1:2]
+        Uk = np.hstack([-amp * kp * Cl, np.zeros((1, nf))])
+        A = np.block([[Az + Bzu @ Uz, Bzu @ Uk],
+                      [Bk @ Cy - c_m * Bf_col @ Uz, Ak - c_m * Bf_col @ Uk]])
+        Bw = np.vstack([amp * Bzu, -c_m * amp * Bf_col])
+        B = np.hstack([np.vstack([Bzd, np.zeros((nl + nf, 6))]), Bw])
+        # v = lq (Cf xf + Df e), e = theta_est - c i_k
+        v_c = lq * np.hstack([Df[0, 0] * (Cy[0:1] - c_m * Uz),
+                              -c_m * Df[0, 0] * Uk + np.hstack([np.zeros((1, nl)), Cf])])
+        v_d = np.hstack([np.zeros((1, 6)), [[-lq * Df[0, 0] * c_m * amp]]])
+        rows_c, rows_d = self._output_rows(("Xe",), nz, im, np.hstack([Uz, Uk])[0], nl + nf)
+        C = np.vstack([rows_c[0], v_c[0]])
+        D = np.vstack([np.concatenate([rows_d[0], [0.0]]), v_d[0]])
+        return A, B, C, D
 
     def poles(self, gain: float) -> np.ndarray:
         A = self.matrices(gain, outputs=("Xe",))[0]
@@ -270,7 +390,8 @@ def sampled_closed_loop(cfg: DriveConfig, gain: float, filter="none", *,
         Inputs :data:`LOOP_INPUTS`, held over each sample (m/s^2, rad/s^2, N, N m);
         outputs :data:`SAMPLED_OUTPUTS` at the sample instants ``t_k`` (``Xe`` in
         tracks, ``current`` in A); states the 14 plant states, ``theta_dd_meas``, the
-        lead's and the filter's.
+        lead's, the filter's and the compensator's (``adcs.compensator_num/_den``,
+        after the filter).
 
     Examples
     --------
