@@ -29,6 +29,7 @@ __all__ = ["main", "strict_json", "to_jsonable", "SUBCOMMANDS"]
 SUBCOMMANDS = [
     "analyze", "simulate", "validate", "seek_stats", "render", "reproduce", "demo",
     "bench", "sweep",
+    "design",
 ]
 
 
