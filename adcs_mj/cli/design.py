@@ -135,14 +135,18 @@ def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     }
 
 
+def _coeffs(xs) -> str:
+    return ", ".join(f"{x:.6g}" for x in xs)
+
+
 def summary(r: dict) -> str:
     """The design in a few lines."""
     imp = dict((round(f), v) for f, v in r["improvement_hz"])
     show = [f for f in (20, 40, 80, 150, 200, 250, 300) if f in imp]
     pm = r["phase_margin_deg"]
     lines = [
-        f"C(z) order {r['order']}: num {['%.6g' % x for x in r['compensator']['num']]}",
-        f"                den {['%.6g' % x for x in r['compensator']['den']]}",
+        f"C(z) order {r['order']}: num [{_coeffs(r['compensator']['num'])}]",
+        f"                den [{_coeffs(r['compensator']['den'])}]",
         f"assumes adcs.path = {r['adcs_path']}, sensor.filter = {r['filter']}; "
         f"targets {'met' if r['meets_targets'] else 'NOT met'} "
         f"(worst improvement / target {r['worst_ratio_to_target']:.3f})",
