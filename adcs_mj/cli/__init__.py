@@ -30,6 +30,7 @@ SUBCOMMANDS = [
     "analyze", "simulate", "validate", "seek_stats", "render", "reproduce", "demo",
     "bench", "sweep",
     "rack",
+    "design",
 ]
 
 
