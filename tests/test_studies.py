@@ -82,7 +82,7 @@ def test_non_scenario_options_raise_option_error():
     from adcs_mj.studies.report import parse_only
 
     for call in (lambda: run_bench(CFG, worlds=0), lambda: make_executor("nope"),
-                 lambda: make_executor(workers=0), lambda: parse_only("11")):
+                 lambda: make_executor(workers=0), lambda: parse_only("99")):
         with pytest.raises(OptionError) as info:
             call()
         assert not isinstance(info.value, ScenarioError)
