@@ -15,8 +15,10 @@ class Progress:
     ----------
     label : str
         What is being done, printed before each update.
-    total : int, optional
-        Number of units of work; enables percent and ETA.
+    total : int or float, optional
+        Amount of work; enables percent and ETA. Units of unequal cost are advanced by
+        their cost (``advance(3.5)``), so that the ETA, which assumes the rest goes at
+        the pace so far, is right; a float total shows percent only.
     quiet : bool
         Print nothing.
     min_interval_s : float
@@ -48,21 +50,25 @@ class Progress:
             sys.stderr.write(f"[{self.label}] {message}\n")
             sys.stderr.flush()
 
-    def advance(self, n: int = 1, note: str = "") -> None:
+    def advance(self, n: float = 1, note: str = "") -> None:
         """Record ``n`` more units done and print an update if enough time has passed."""
         self.done += n
         now = time.monotonic()
         if self.quiet or now - self._last < self.min_interval_s:
             # the closing 100 % line is printed only for work long enough to have shown
             # progress before
-            if not (self.done == self.total and self._printed):
+            if not (self.done >= self.total and self._printed):
                 return
         self._last = now
         elapsed = now - self._t0
         if self.total:
             eta = elapsed / self.done * (self.total - self.done) if self.done else float("nan")
-            pct = 100 * self.done / self.total
-            msg = f"{self.done}/{self.total} ({pct:.0f} %), ETA {eta:.0f} s"
+            eta = max(eta, 0.0)
+            pct = min(100.0, 100 * self.done / self.total)
+            if isinstance(self.total, int) and isinstance(self.done, int):
+                msg = f"{self.done}/{self.total} ({pct:.0f} %), ETA {eta:.0f} s"
+            else:
+                msg = f"{pct:.0f} %, ETA {eta:.0f} s"
         else:
             msg = f"{self.done} done, {elapsed:.1f} s"
         self._printed = True

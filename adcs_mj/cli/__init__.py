@@ -5,13 +5,26 @@ Each subcommand module defines ``NAME``, ``HELP``, ``add_arguments(parser)`` and
 ``run(args, cfg) -> dict``. ``run`` returns the JSON-able result; this module prints
 it (strict JSON with ``--json``, else the module's ``summary(result)`` text) and
 turns every user error into one line on stderr and exit status 2.
+
+One mechanism here serves every command:
+
+- a module's ``outputs(args)`` lists the files and folders it will write; they are
+  checked before any work (:mod:`adcs_mj.cli._outputs`), and a failure at write time
+  is one line (exit 1), with folders the run created but left empty removed again;
+- Ctrl-C ends every command with one line and exit status 130, leaving no partial file
+  (files are written atomically; empty folders the run made are removed);
+- warnings (a loop above its stability limit, ...) are one line,
+  ``adcs-mj COMMAND: warning: ...``, on stderr, also under ``--quiet`` (they are not
+  progress).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
+import warnings
 
 from adcs_mj.cli._flags import in_flag_terms
 from adcs_mj.errors import (
@@ -40,8 +53,19 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
 
 
+#: What argparse must take as a (negative) number, not an option: ``-1e-5``, ``-.5``,
+#: ``-inf`` (its own pattern misses exponents, so ``--timestep -1e-5`` was "expected one
+#: argument" instead of a message about the value).
+_NEGATIVE_NUMBER = re.compile(
+    r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
     """argparse that reports usage errors as one line and exit status 2."""
+
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # noqa: D401 - argparse API
         sys.stderr.write(f"adcs-mj: error: {message}\n")
@@ -73,16 +97,77 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
     return parser, modules
 
 
+def _one_line_warnings(command: str):
+    """A ``warnings.showwarning`` printing ``adcs-mj COMMAND: warning: MESSAGE``."""
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = " ".join(str(message).split())
+        sys.stderr.write(f"adcs-mj {command}: warning: {text}\n")
+        sys.stderr.flush()
+    return show
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    parser, modules = build_parser()
-    args = parser.parse_args(argv)
-    mod = modules[args.command]
+    command = "adcs-mj"
+    try:
+        parser, modules = build_parser()
+        args = parser.parse_args(argv)
+        command = args.command
+        with warnings.catch_warnings():
+            warnings.showwarning = _one_line_warnings(command)
+            return _run(parser, modules[command], args)
+    except KeyboardInterrupt:
+        sys.stderr.write(f"{'adcs-mj ' if command != 'adcs-mj' else ''}{command}: "
+                         "interrupted\n")
+        return 130
+
+
+def _check_servo(cfg, args) -> None:
+    """Refuse a drive whose position loop is unstable by itself (L = 0), at load time.
+
+    ``analyze`` says so from its own pole analysis; every command that runs the servo
+    would otherwise simulate first and diagnose a divergence after.
+    """
+    if args.command == "analyze" or getattr(args, "scenario", None) == "windup":
+        return
+    import numpy as np
+
+    from adcs_mj.simulation.engine import UNSTABLE_RADIUS, detent_pole_radius
+
+    try:
+        radius = detent_pole_radius(cfg, 0.0, "none")
+    except (ValueError, np.linalg.LinAlgError):  # no closed form: the run will tell
+        return
+    if radius < UNSTABLE_RADIUS:
+        return
+    den = list(cfg.servo.detent_lead_den)
+    lead_unstable = bool(np.any(np.roots(den).real > 0)) if len(den) > 1 else False
+    field, value = (("servo.detent_lead_den", den) if lead_unstable
+                    else ("servo.detent_gain", cfg.servo.detent_gain))
+    raise ConfigError(field, value,
+                      "a position loop that is stable by itself (without ADCS, L = 0): "
+                      f"it has a sampled pole at |z| = {radius:.4g}"
+                      + (" (the lead filter's own pole is in the right half-plane)"
+                         if lead_unstable else ""))
+
+
+def _run(parser, mod, args) -> int:
+    from adcs_mj.cli import _outputs
+
+    guard = None
+    ok = False
     try:
         from adcs_mj.config import load_config
 
         cfg = load_config(args.config)
+        _check_servo(cfg, args)
+        targets = mod.outputs(args) if hasattr(mod, "outputs") else []
+        _outputs.check(targets)  # before any work: a bad path costs nothing
+        guard = _outputs.Guard(targets)
         result = mod.run(args, cfg)
+        text = (strict_json(result) if args.json else
+                getattr(mod, "summary", strict_json)(result))
+        ok = True
     except (ConfigError, ScenarioError, OptionError) as exc:
         if isinstance(exc, ScenarioError):  # the library names parameters, users typed flags
             from adcs_mj.simulation.registry import cli_error
@@ -97,13 +182,13 @@ def main(argv: list[str] | None = None) -> int:
     except RenderBackendError as exc:
         sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
         return 4
-    except KeyboardInterrupt:
-        sys.stderr.write(f"adcs-mj {args.command}: interrupted\n")
-        return 130
-    if args.json:
-        sys.stdout.write(strict_json(result) + "\n")
-    else:
-        summary = getattr(mod, "summary", None)
-        sys.stdout.write((summary(result) if summary else strict_json(result)) + "\n")
+    except OSError as exc:  # at write time (disk full, a folder removed meanwhile)
+        where = guard.describe(exc) if guard is not None else str(exc)
+        sys.stderr.write(f"adcs-mj {args.command}: error: {where}\n")
+        return 1
+    finally:
+        if guard is not None and not ok:
+            guard.remove_empty()
+    sys.stdout.write(text + "\n")
     status = getattr(mod, "exit_status", None)
     return int(status(result)) if status else 0

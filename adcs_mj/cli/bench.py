@@ -25,7 +25,13 @@ def add_arguments(p) -> None:
 
 
 def run(args, cfg: DriveConfig) -> dict:
-    from adcs_mj.scale.bench import run_bench
+    from adcs_mj.cli._budget import check_runs
+    from adcs_mj.scale.bench import bench_scenario, run_bench
+
+    if args.duration > 0 and args.worlds > 0 and args.repeats > 0:  # else run_bench says why
+        check_runs(NAME, "--duration", args.duration, bench_scenario(args.duration).duration_s,
+                   cfg.servo.sample_rate_hz, quiet=args.quiet,
+                   runs=4 * args.repeats + args.batched_repeats * args.worlds // 4)
 
     return run_bench(cfg, duration_s=args.duration, worlds=args.worlds, threads=args.threads,
                      repeats=args.repeats, batched_repeats=args.batched_repeats,

@@ -23,7 +23,12 @@ from adcs_mj.studies.demo import VIB_AMP_G, VIB_FREQ_HZ, demo
 NAME = "demo"
 HELP = "the main job: summary numbers, the side-by-side wind-up video and a few plots"
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "VIB_FREQ_HZ", "VIB_AMP_G"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "outputs", "VIB_FREQ_HZ",
+           "VIB_AMP_G"]
+
+#: The files ``demo`` writes in ``--out`` (module docstring).
+FILES = ("windup.mp4", "windup.json", "windup_still.png", "seek.png", "vibration_80hz.png",
+         "root_locus.png", "error_surface.png", "demo.json")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,8 +45,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed")
 
 
+def outputs(args: argparse.Namespace) -> list:
+    """The output folder and the files written in it."""
+    from adcs_mj.cli._outputs import dir_output
+
+    return [dir_output("--out", args.out, *FILES)]
+
+
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     """Run :func:`demo` with the command-line options."""
+    from adcs_mj.simulation.scenarios import check_for_drive, seek
+
+    check_for_drive(seek(args.tracks), cfg)  # before the analyses, not after them
     return demo(cfg, args.out, tracks=args.tracks, vib_filter=args.vib_filter,
                 quick=args.quick, seed=args.seed, quiet=args.quiet)
 

@@ -17,11 +17,12 @@ import time
 from adcs_mj.cli.simulate import config_for_run
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import OptionError
+from adcs_mj.simulation.scenarios import check_for_drive as scenarios_check
 
 NAME = "render"
 HELP = "headless video of a seek's wind-up or a vibration, optionally without | with ADCS"
 
-__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "run", "summary"]
+__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "run", "summary", "outputs"]
 
 #: What ``render`` can show.
 WHAT = ("windup", "vibration")
@@ -77,15 +78,24 @@ def _scenario(args, cfg: DriveConfig):
                                max_freq_hz=0.5 * cfg.servo.sample_rate_hz)
 
 
-def run(args, cfg: DriveConfig) -> dict:
-    from adcs_mj.studies.videos import render_runs
-    from adcs_mj.viz.gl import select_backend
+def outputs(args) -> list:
+    """The video and its ``.json`` sidecar."""
+    from adcs_mj.cli._outputs import file_output
 
     if not args.out.lower().endswith(".mp4"):
         raise OptionError("--out", args.out, "a file name ending in .mp4")
+    return [file_output("--out", args.out, ".json")]
+
+
+def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.cli.simulate import check_budget
+    from adcs_mj.studies.videos import render_runs
+    from adcs_mj.viz.gl import select_backend
+
     wall0 = time.perf_counter()
     cfg = config_for_run(cfg, args)
-    scn = _scenario(args, cfg)
+    scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
+    check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
     filt = args.filter or cfg.sensor.filter
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, runs, plan = render_runs(

@@ -15,7 +15,7 @@ from adcs_mj.config import DriveConfig
 NAME = "reproduce"
 HELP = "regenerate every analysis of the source (figures, tables) into DIR/index.md and .html"
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "summary"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "outputs"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -28,6 +28,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="reduced setting: coarser grids, fewer and shorter MuJoCo runs")
     p.add_argument("--seed", type=int, default=0, metavar="N",
                    help="seed of the seek mix and the simulations")
+
+
+def outputs(args: argparse.Namespace) -> list:
+    """The report's folder and its index and results files."""
+    from adcs_mj.cli._outputs import dir_output
+
+    return [dir_output("--out", args.out, "index.md", "index.html", "results.json")]
 
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:

@@ -35,12 +35,31 @@ def add_arguments(p) -> None:
 
 
 def run(args, cfg: DriveConfig) -> dict:
+    from adcs_mj.cli._budget import check_runs
+    from adcs_mj.simulation.scenarios import ARM_STROKE_RAD, seek
     from adcs_mj.studies.seek_stats import seek_mix, seek_stats
 
     cfg = config_for_run(cfg, args)
+    stroke = ARM_STROKE_RAD * cfg.servo.tracks_per_rad
     if args.lengths:
         lengths = _lengths(args.lengths)
+        bad = [n for n in lengths if n == 0 or abs(n) > stroke]
+        if bad or not lengths:
+            raise ScenarioError("--lengths", args.lengths, "non-zero seek lengths within the "
+                                f"arm's stroke, |N| <= {stroke:.0f} tracks")
     else:
+        if args.max_tracks > stroke:
+            raise ScenarioError("--max-tracks", args.max_tracks,
+                                f"a length within the arm's stroke, <= {stroke:.0f} tracks")
+        if args.max_tracks < 1 or args.mix < 1:
+            raise ScenarioError("--mix" if args.mix < 1 else "--max-tracks",
+                                min(args.mix, args.max_tracks), "a whole number >= 1")
+    # the longest seek bounds the estimate
+    longest = seek(max(map(abs, lengths)) if args.lengths else args.max_tracks).duration_s
+    check_runs(NAME, "--lengths" if args.lengths else "--mix",
+               args.lengths or args.mix, longest, cfg.servo.sample_rate_hz,
+               runs=2 * (len(lengths) if args.lengths else args.mix), quiet=args.quiet)
+    if not args.lengths:
         lengths = seek_mix(args.mix, args.max_tracks, args.seed)
     out = seek_stats(cfg, lengths, gain=args.gain, filter=args.filter or cfg.sensor.filter,
                      settle_tracks=args.settle_tracks, quiet=args.quiet)

@@ -17,7 +17,8 @@ NAME = "simulate"
 HELP = "run one MuJoCo simulation (servo + ADCS) of a disturbance scenario"
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "add_sim_options",
-           "config_for_run", "parse_point", "parse_vibration", "build_scenario"]
+           "config_for_run", "parse_point", "parse_vibration", "build_scenario", "outputs",
+           "check_budget"]
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -69,7 +70,44 @@ def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
     except ConfigError as exc:
         option = {"servo.sample_rate_hz": "--sample-rate",
                   "simulation.timestep_s": "--timestep"}.get(exc.field, exc.field)
+        if option == "--timestep" and "simulation.timestep_s" not in over:
+            # the configured timestep no longer fits the sample rate the user gave
+            steps = 1.0 / (args.sample_rate * exc.value)
+            raise ScenarioError("--sample-rate", args.sample_rate,
+                                f"a rate whose sample period is a whole number of physics "
+                                f"steps of {exc.value:g} s (it is {steps:.6g} steps), or "
+                                "a --timestep dividing it") from None
         raise ScenarioError(option, exc.value, exc.allowed) from None
+
+
+def outputs(args) -> list:
+    """``--out`` (a file) and ``--render`` (a video and its ``.json`` sidecar)."""
+    from adcs_mj.cli._outputs import file_output
+
+    out = getattr(args, "out", None)
+    render = getattr(args, "render", None)
+    if out is not None and not out.endswith((".npz", ".csv")):
+        raise ScenarioError("--out", out, "a file name ending in .npz or .csv")
+    if render is not None and not render.endswith(".mp4"):
+        raise ScenarioError("--render", render, "a file name ending in .mp4")
+    return ([file_output("--out", out)] if out is not None else []) + \
+        ([file_output("--render", render, ".json")] if render is not None else [])
+
+
+def check_budget(command: str, args, cfg: DriveConfig, scn, runs: int = 1) -> dict:
+    """Refuse a run that cannot fit in memory, naming ``--duration`` (or the option that
+    made the run long); print an estimate on stderr for a long one (see
+    :mod:`adcs_mj.cli._budget`)."""
+    from adcs_mj.cli._budget import check_runs
+
+    if getattr(args, "duration", None) is not None:
+        option, value = "--duration", args.duration
+    elif getattr(args, "sample_rate", None) is not None:
+        option, value = "--sample-rate", args.sample_rate
+    else:
+        option, value = "--duration", scn.duration_s
+    return check_runs(command, option, value, scn.duration_s, cfg.servo.sample_rate_hz,
+                      runs=runs, quiet=args.quiet)
 
 
 def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:
@@ -98,10 +136,7 @@ def run(args, cfg: DriveConfig) -> dict:
         gain, filt = 0.0, "none"
     out = getattr(args, "out", None)
     render = getattr(args, "render", None)
-    if out is not None and not out.endswith((".npz", ".csv")):
-        raise ScenarioError("--out", out, "a file name ending in .npz or .csv")
-    if render is not None and not render.endswith(".mp4"):
-        raise ScenarioError("--render", render, "a file name ending in .mp4")
+    check_budget(NAME, args, cfg, scn)
     sim = Simulator(cfg, scn, gain=gain, filter=filt, seed=opts["seed"], quiet=args.quiet)
     res = sim.run()
     rec = res.record()

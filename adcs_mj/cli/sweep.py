@@ -3,15 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import os
 
 from adcs_mj.config import DriveConfig, config_to_dict
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import ConfigError, OptionError, ScenarioError
 
 NAME = "sweep"
 HELP = ("sweep drive parameters, gains and scenario options over a grid or a seeded "
         "Monte Carlo (chunked, resumable, local processes or Dask)")
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status", "build_spec"]
+__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status", "build_spec",
+           "outputs"]
 
 EPILOG_TEMPLATE = """\
 factors (NAME):
@@ -151,6 +155,17 @@ def build_spec(args, cfg: DriveConfig):
         reference_timestep_s=args.reference_timestep, metric=metric or "")
 
 
+def outputs(args) -> list:
+    """The sweep's folder and what it writes there (the study: one sweep per case)."""
+    from adcs_mj.cli._outputs import dir_output
+
+    if args.study is not None:
+        return [dir_output("--out", args.out, "study.json", "study.csv", "vibration/",
+                           "seek/")]
+    return [dir_output("--out", args.out, "table.csv", "table.npz", "sweep.json", "plots/",
+                       "chunks/")]
+
+
 def _on_sigterm(signum, frame):
     # a terminated sweep stops like an interrupted one: pending chunks are cancelled,
     # the finished ones are already on disk, workers are shut down
@@ -170,10 +185,54 @@ def run(args, cfg: DriveConfig) -> dict:
     return _run(args, cfg)
 
 
+def _check_plain_options(args) -> None:
+    """The sweep's own numbers, before anything is planned or written."""
+    for flag, value, low in (("--retries", args.retries, 0), ("--workers", args.workers, 1),
+                             ("--chunk-size", args.chunk_size, 1), ("--mc", args.mc, 1)):
+        if value is not None and value < low:
+            raise OptionError(flag, value, f"an integer >= {low}")
+    ref = args.reference_timestep
+    if ref is not None and not (math.isfinite(ref) and ref > 0):
+        raise OptionError("--reference-timestep", ref, "a physics timestep > 0 s")
+    if args.no_reference and ref is not None:
+        raise OptionError("--reference-timestep", ref, "nothing with --no-reference "
+                          "(there are no runs without ADCS)")
+
+
+def _check_budget(args, spec, rows) -> None:
+    """Refuse a sweep whose chunks cannot fit in memory; announce a long one."""
+    from adcs_mj.cli._budget import check_runs
+    from adcs_mj.config import with_overrides
+    from adcs_mj.scale.spec import build_scenario, row_settings
+
+    base = spec.base_config()
+    longest, rate, samples, seen = 0.0, base.servo.sample_rate_hz, 0.0, {}
+    for row in rows:
+        cfg_over, opts, _, _ = row_settings(spec, row)
+        key = json.dumps([cfg_over, opts], sort_keys=True, default=str)
+        if key not in seen:
+            cfg = with_overrides(base, cfg_over) if cfg_over else base
+            seen[key] = (build_scenario(spec.scenario, opts, cfg).duration_s,
+                         cfg.servo.sample_rate_hz)
+        dur, fs = seen[key]
+        samples += dur * fs
+        if dur * fs > longest * rate:
+            longest, rate = dur, fs
+    runs = len(rows) * (2 if spec.reference else 1)
+    chunk = args.chunk_size or min(64, max(1, len(rows)))
+    workers = args.workers or (os.cpu_count() or 1)
+    check_runs(NAME, "--set duration" if "duration" in spec.fixed else "--scenario",
+               spec.fixed.get("duration", spec.scenario), longest, rate,
+               runs=max(1, round(runs * samples / max(1.0, len(rows) * longest * rate))),
+               at_once=chunk, batched=True, workers=min(workers, max(1, len(rows))),
+               quiet=args.quiet)
+
+
 def _run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.scale.executors import make_executor
     from adcs_mj.scale.sweep import Sweep, study_tolerances
 
+    _check_plain_options(args)
     if args.study is not None:
         for opt, val in (("--scenario", args.scenario), ("--grid", args.grid),
                          ("--vary", args.vary), ("--set", args.set),
@@ -200,7 +259,15 @@ def _run(args, cfg: DriveConfig) -> dict:
     spec = build_spec(args, cfg)
     from adcs_mj.scale.spec import plan_rows, validate_rows
 
-    validate_rows(spec, plan_rows(spec))  # bad values fail before any worker starts
+    rows = plan_rows(spec)
+    try:
+        validate_rows(spec, rows)  # bad values fail before any worker starts
+    except ConfigError as exc:
+        if exc.field == "simulation.timestep_s" and args.reference_timestep is not None \
+                and exc.value == args.reference_timestep:  # name the flag the user gave
+            raise OptionError("--reference-timestep", exc.value, exc.allowed) from None
+        raise
+    _check_budget(args, spec, rows)
     executor = make_executor(args.executor, workers=args.workers, dask=args.dask)
     try:
         return Sweep(spec, args.out, executor=executor, chunk_size=args.chunk_size,

@@ -140,8 +140,12 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     n = sample_count(cfg, scn)
     steps = n * cfg.steps_per_sample
 
-    progress = Progress("bench", total=2 * repeats + batched_repeats, quiet=quiet,
-                        min_interval_s=0.0)
+    # the units cost very differently: a raw pass is three bare runs (~0.95 of a
+    # controlled run each), a batched repeat ~0.6 x worlds / threads controlled runs; the
+    # ETA counted them as equals and was 15x off once the batched repeats began
+    w_raw, w_bat = 3 * 0.95, 0.6 * worlds / threads
+    progress = Progress("bench", total=repeats * (w_raw + 1.0) + batched_repeats * w_bat,
+                        quiet=quiet, min_interval_s=0.0)
     sim = Simulator(cfg, scn, gain="opt")
     _controlled_once(sim)  # warm caches and imports outside the timings
     # MuJoCo's step costs ~5 % less with all controls at zero than with the motors
@@ -155,7 +159,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         raw.append(_raw_once(sim, held) / steps * 1e6)
         raw0.append(_raw_once(sim, zero) / steps * 1e6)
         rawp.append(_raw_once(sim, held, render_model) / steps * 1e6)
-        progress.advance(note="raw")
+        progress.advance(w_raw, note="raw")
         ctl.append(_controlled_once(sim) / steps * 1e6)
         progress.advance(note="controlled")
 
@@ -167,7 +171,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         t0 = time.perf_counter()
         out = batch.run()
         bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
-        progress.advance(note=f"batched, {worlds} worlds")
+        progress.advance(w_bat, note=f"batched, {worlds} worlds")
     progress.finish()
 
     raw_us, ctl_us, bat_us = (statistics.median(x) for x in (raw, ctl, bat))

@@ -23,6 +23,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import sys
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -50,8 +51,19 @@ def _exit_with_parent(parent_pid: int, interval_s: float = 1.0) -> None:
     A killed parent (SIGKILL, SIGTERM) cannot shut its pool down, and a spawned worker
     blocked on its queue would otherwise run on as an orphan.
     """
+    import signal
     import threading
     import time
+    import warnings
+
+    # Ctrl-C reaches the whole process group: the sweep's process answers it (cancels,
+    # keeps the finished chunks, one line); a worker printing its own traceback would not
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        sys.stderr.write(f"adcs-mj sweep: warning: {' '.join(str(message).split())}\n")
+
+    warnings.showwarning = show  # one line, as the parent prints its own
 
     def watch():
         while True:

@@ -53,7 +53,7 @@ import numpy as np
 
 from adcs_mj.config import config_to_dict, with_overrides
 from adcs_mj.constants import YIELD_THRESHOLDS
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError, ScenarioError
 from adcs_mj.jsonio import to_jsonable
 from adcs_mj.progress import Progress
 from adcs_mj.provenance import machine_info, package_versions
@@ -286,6 +286,9 @@ class Sweep:
             raise ScenarioError("--chunk-size", chunk_size, "an integer >= 1")
         if restart and resume:
             raise ScenarioError("--resume", True, "not together with --restart")
+        if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
+            # checked here, not only by run_tasks: a refused sweep writes nothing
+            raise OptionError("retries", retries, "an integer >= 0")
         self.spec = spec
         self.out = Path(out_dir)
         self.executor = executor
@@ -347,7 +350,6 @@ class Sweep:
         ConfigError, ScenarioError
             On bad factors or values, before anything is simulated.
         """
-        from adcs_mj.scale.executors import ProcessExecutor, run_tasks
 
         wall0 = time.perf_counter()
         spec = self.spec
@@ -355,9 +357,23 @@ class Sweep:
         validate_rows(spec, rows)
         self._prepare_dir()
         record = self._record()
+        fresh = not (self.out / "sweep.json").exists()
         atomic_write(self.out / "sweep.json",
                      lambda tmp: Path(tmp).write_text(json.dumps(
                          to_jsonable({**record, "status": "running"}), indent=2)))
+        try:
+            return self._run(wall0, rows, record)
+        except ValueError:
+            # refused before any chunk finished: leave no sweep.json that would make the
+            # next sweep in this folder look like "another sweep's results"
+            if fresh and not any((self.out / "chunks").glob("chunk-*.npz")):
+                (self.out / "sweep.json").unlink(missing_ok=True)
+            raise
+
+    def _run(self, wall0: float, rows: list, record: dict) -> dict:
+        from adcs_mj.scale.executors import ProcessExecutor, run_tasks
+
+        spec = self.spec
 
         done: dict[int, dict] = {}
         reused = 0

@@ -186,6 +186,8 @@ class Option:
                 raise ScenarioError(self.param, value, "a point (x, y) in metres") from None
             if not (_is_number(x) and _is_number(y)):
                 raise ScenarioError(self.param, value, "a finite point (x, y) in metres")
+            if self.high is not None and math.hypot(x, y) > self.high:  # a radius
+                raise ScenarioError(self.param, value, self.allowed_text())
             return (float(x), float(y))
         if self.type is str:
             if self.choices and value not in self.choices:

@@ -335,6 +335,12 @@ def check_for_drive(scenario: Scenario, cfg) -> Scenario:
         would alias, and the servo could not see it); ``contact_ms`` for a hammer
         contact shorter than :data:`MIN_CONTACT_SAMPLES` servo periods.
     """
+    stroke = ARM_STROKE_RAD * cfg.servo.tracks_per_rad
+    if abs(scenario.target_tracks) > stroke:
+        raise ScenarioError("tracks", scenario.target_tracks,
+                            f"a seek within the arm's stroke, |tracks| <= {stroke:.0f} "
+                            f"({ARM_STROKE_RAD:g} rad at servo.tracks_per_rad = "
+                            f"{cfg.servo.tracks_per_rad:g})")
     nyquist = 0.5 * cfg.servo.sample_rate_hz
     for m in scenario.frame_motion:
         if isinstance(m, FrameSine) and m.freq_hz >= nyquist:
@@ -360,6 +366,20 @@ SETTLE_TRACKS = Option("settle_tracks", float, 0.1, unit="tracks", low=0.0,
 AXIS = Option("axis", str, "x", choices=AXES,
               help="axis of the frame acceleration")
 FRAME_AMP_HELP = "g for x/y, rad/s^2 for theta"
+#: Largest frame acceleration amplitude, g (x, y) or rad/s^2 (theta): a drive's
+#: non-operating shock rating is of the order of 1000 g; beyond it the model's linear
+#: mounts mean nothing (docs/ranges.md).
+MAX_FRAME_AMP = 1000.0
+#: Largest hammer impulse, N s (x, y) or N m s (theta): 1e-2 N s moves the 2.5 kg HDA at
+#: 4 mm/s, ten times a hard tap (docs/ranges.md).
+MAX_IMPULSE = 1e-2
+#: Farthest tap from the mount centre, m: the HDA casting is about 0.2 m across.
+MAX_TAP_RADIUS_M = 0.1
+#: Longest half-sine shock pulse, ms (shock standards use 0.5-11 ms).
+MAX_PULSE_MS = 100.0
+#: The arm's stroke, rad: a seek of more than this many radians of arm rotation
+#: (``servo.tracks_per_rad`` tracks per rad) leaves the disk (docs/ranges.md).
+ARM_STROKE_RAD = 0.5
 
 
 # ---------------------------------------------------------------------------------- seek
@@ -469,7 +489,9 @@ def _build_seek(o: dict, cfg) -> Scenario:
 # ----------------------------------------------------------------------------- vibration
 FREQ = Option("freq", float, 80.0, param="freq_hz", unit="Hz", low=0.0,
               allowed="a frequency > 0 Hz", metavar="HZ", help="frequency, Hz")
-VIB_AMP = Option("amp", float, 0.5, metavar="A", help=f"amplitude: {FRAME_AMP_HELP}")
+VIB_AMP = Option("amp", float, 0.5, metavar="A", help=f"amplitude: {FRAME_AMP_HELP}",
+                 low=-MAX_FRAME_AMP, high=MAX_FRAME_AMP, low_open=False,
+                 allowed=f"an amplitude within +-{MAX_FRAME_AMP:g} ({FRAME_AMP_HELP})")
 
 
 def vibration(axis: str, freq_hz: float, amp: float, *, duration_s: float | None = None,
@@ -521,9 +543,12 @@ STEADY_AMPLITUDE = Metric(("pes_amplitude_tracks",), _steady_amplitude_metric)
 
 
 # --------------------------------------------------------------------------------- shock
-SHOCK_AMP = Option("amp", float, 5.0, metavar="A", help=f"peak: {FRAME_AMP_HELP}")
-PULSE_MS = Option("duration_ms", float, 2.0, unit="ms", low=0.0,
-                  allowed="a pulse length > 0 ms", metavar="T", help="pulse length, ms")
+SHOCK_AMP = Option("amp", float, 5.0, metavar="A", help=f"peak: {FRAME_AMP_HELP}",
+                   low=-MAX_FRAME_AMP, high=MAX_FRAME_AMP, low_open=False,
+                   allowed=f"a peak within +-{MAX_FRAME_AMP:g} ({FRAME_AMP_HELP})")
+PULSE_MS = Option("duration_ms", float, 2.0, unit="ms", low=0.0, high=MAX_PULSE_MS,
+                  allowed=f"a pulse length > 0 and <= {MAX_PULSE_MS:g} ms", metavar="T",
+                  help="pulse length, ms")
 
 
 def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None = None,
@@ -552,9 +577,13 @@ def shock(axis: str, amp: float, duration_ms: float, *, duration_s: float | None
 
 # ------------------------------------------------------------------------------- impulse
 IMPULSE_AXIS = with_default(AXIS, "theta", help="axis of the hammer impulse")
-IMPULSE_AMP = Option("amp", float, 1e-4, metavar="J",
+IMPULSE_AMP = Option("amp", float, 1e-4, metavar="J", low=-MAX_IMPULSE, high=MAX_IMPULSE,
+                     low_open=False, allowed=f"an impulse within +-{MAX_IMPULSE:g} "
+                     "(N s for x/y, N m s for theta)",
                      help="impulse: N s for x/y, N m s for theta")
-AT = Option("at", "point", (0.0, 0.0), param="at_m", unit="m",
+AT = Option("at", "point", (0.0, 0.0), param="at_m", unit="m", high=MAX_TAP_RADIUS_M,
+            allowed=f"a point (x, y) on the HDA, within {MAX_TAP_RADIUS_M:g} m of the "
+                    "mount centre",
             help="point of application on the HDA, m from the mount centre")
 TAP_TIME = Option("time", float, 0.002, param="time_s", unit="s", low=0.0, low_open=False,
                   allowed="a time >= 0 s", metavar="S",
