@@ -184,6 +184,8 @@ class Guard:
         if exc.errno == errno.ENOSPC:
             why = "no space left on the device"
         out = self.option_of(exc.filename)
+        if out is None and not exc.filename and len(self.outputs) == 1:
+            out = self.outputs[0]  # the one target this command writes
         where = exc.filename if exc.filename else "an output"
         if out is None:
             return f"could not write {where}: {why}"
