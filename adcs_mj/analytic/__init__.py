@@ -35,6 +35,7 @@ from adcs_mj.analytic.discrete import (
     sampled_config,
     sampled_stability_limit,
     sampled_track_error_response,
+    sampled_voltage_path,
     sampled_vs_continuous,
     simulate_sampled_loop,
 )
@@ -92,7 +93,7 @@ __all__ = [
     "SAMPLED_OUTPUTS", "SampledRun", "sampled_config", "sampled_closed_loop",
     "sampled_closed_loop_matrices", "sampled_closed_loop_poles",
     "sampled_track_error_response", "simulate_sampled_loop", "sampled_stability_limit",
-    "sampled_vs_continuous",
+    "sampled_vs_continuous", "sampled_voltage_path",
     # response
     "freqresp", "check_freqs",
 ]

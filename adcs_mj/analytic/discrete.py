@@ -59,6 +59,7 @@ __all__ = [
     "sampled_track_error_response",
     "simulate_sampled_loop",
     "sampled_vs_continuous",
+    "sampled_voltage_path",
 ]
 
 #: Outputs of the sampled loop at the sample instants: those of the continuous loop
@@ -154,6 +155,21 @@ class _SampledBuilder:
             f"lead_{i + 1}" for i in range(nl)) + tuple(f"filt_{i + 1}" for i in range(nf))
 
     def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
+        return self._assemble(gain, outputs)[:4]
+
+    def voltage_matrices(self, gain: float, outputs=("Xe",)):
+        """``A, Bv, C, Dv`` from a voltage added at the amplifier input to ``outputs``.
+
+        The loop is the one of :meth:`matrices` at ``gain``; the added voltage ``v_k``
+        (V, held over sample k like the current it makes) enters where the servo and
+        ADCS voltages do: ``u_k = beta (amp (u_servo + v_ADCS) + amp v_k)``, with the
+        decoupled path's algebraic factor ``beta = 1 / (1 + amp b0 L Q c')`` (1 for the
+        digital path). ``Bv`` and ``Dv`` are columns, shape ``(n, 1)`` and ``(m, 1)``.
+        """
+        A, _, C, _, Bv, Dv = self._assemble(gain, outputs)
+        return A, Bv, C, Dv
+
+    def _assemble(self, gain: float, outputs):
         cfg, p = self.cfg, self.plant
         n = p.A.shape[0]
         amp = cfg.actuator.amplifier_a_per_v
@@ -186,6 +202,7 @@ class _SampledBuilder:
         # the sample's algebraic loop: the filter's input is theta_est - c u (c = 0 digital)
         beta = 1.0 / (1.0 + amp * lq * Df[0, 0] * c_m) if nu else 1.0
         Uz, Uk = beta * (Dk @ Cy), beta * Ck         # u_k = Uz z_k + Uk xk_k (current, A)
+        Uv = np.array([[beta * amp]])                # an added amplifier-input voltage
         Bd, Bu = self.BT[:, :6], self.BT[:, 6:]
         Dmd, Dmu = self.Dm[:, :6], self.Dm[:, 6:]
         Az = np.zeros((nz, nz))
@@ -198,24 +215,29 @@ class _SampledBuilder:
         A = np.block([[Az + Bzu @ Uz, Bzu @ Uk],
                       [Bk @ Cy - corr @ Uz, Ak - corr @ Uk]])
         B = np.vstack([Bd, Dmd, np.zeros((nd + nu + nl + nf, 6))])
-        rows_c, rows_d = [], []
+        Bv = np.vstack([Bzu @ Uv, -corr @ Uv])
+        rows_c, rows_d, rows_v = [], [], []
         for name in outputs:
             if name == "current":
                 rows_c.append(np.hstack([Uz, Uk])[0])
                 rows_d.append(np.zeros(6))
+                rows_v.append(Uv[0])
             elif name == "theta_hda_dd_meas":
                 c = np.zeros(nz + nl + nf)
                 c[im] = 1.0
                 rows_c.append(c)
                 rows_d.append(np.zeros(6))
+                rows_v.append(np.zeros(1))
             elif name in PLANT_OUTPUTS:
                 i = PLANT_OUTPUTS.index(name)
                 cz = np.concatenate([p.C[i], np.zeros(1 + nd + nu)])
                 rows_c.append(np.concatenate([cz + p.Du[i] @ Uz, (p.Du[i:i + 1] @ Uk)[0]]))
                 rows_d.append(p.Dd[i])
+                rows_v.append(p.Du[i] @ Uv)
             else:
                 raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
-        return A, B, np.array(rows_c), np.array(rows_d)
+        return (A, B, np.array(rows_c), np.array(rows_d), Bv,
+                np.array(rows_v).reshape(len(rows_v), 1))
 
     def poles(self, gain: float) -> np.ndarray:
         A = self.matrices(gain, outputs=("Xe",))[0]
@@ -298,6 +320,43 @@ def sampled_closed_loop_poles(cfg: DriveConfig, gain: float, filter="none", *,
     cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
     z = _SampledBuilder(cfg, filter).poles(_check_gain(gain))
     return z[np.lexsort((z.imag, np.abs(z)))]
+
+
+def sampled_voltage_path(cfg: DriveConfig, gain: float, filter="none", *,
+                         outputs=("Xe",), drop_frame: bool = True):
+    """The sampled loop from a voltage added at the amplifier input: ``A, Bv, C, Dv, T``.
+
+    The secondary path of an adaptive ADCS gain: with ``v_ADCS = L r`` and a gain
+    ``L + dL``, the track error changes by this path applied to ``dL r``
+    (``controllers/adaptive.py``). The loop runs at ``gain`` (the decoupled path's
+    algebraic factor ``1 / (1 + amp b0 L Q c')`` included); ``v_k`` is held over
+    sample k, like the current it adds to.
+
+    Parameters
+    ----------
+    cfg, gain, filter
+        As for :func:`sampled_closed_loop`.
+    outputs : sequence of str
+        Names from :data:`SAMPLED_OUTPUTS` (``Xe`` in tracks, ``current`` in A).
+    drop_frame : bool
+        Leave out the frame-kinematics states (integrators of the frame acceleration
+        that no voltage reaches), as :func:`sampled_closed_loop_poles` does.
+
+    Returns
+    -------
+    A, Bv, C, Dv : ndarray
+        ``Bv`` of shape ``(n, 1)`` (state per V), ``Dv`` ``(len(outputs), 1)``.
+    T : float
+        Sample period, s.
+    """
+    b = _SampledBuilder(cfg, filter)
+    A, Bv, C, Dv = b.voltage_matrices(_check_gain(gain), tuple(outputs))
+    if drop_frame:
+        keep = np.ones(A.shape[0], dtype=bool)
+        keep[FRAME_STATE_SLICE] = False
+        # the frame block is driven by the disturbance only: dropping it is exact here
+        A, Bv, C = A[np.ix_(keep, keep)], Bv[keep], C[:, keep]
+    return A, Bv, C, Dv, b.T
 
 
 def sampled_track_error_response(cfg: DriveConfig, gain: float, filter, freqs_hz,
