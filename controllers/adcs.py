@@ -248,7 +248,7 @@ class AdcsPath:
         "cfg", "gain", "corner_hz", "filter_b", "filter_a", "decoupled", "coupling",
         "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
         "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
-        "_c", "_i_prev", "_theta",
+        "_c", "_i_prev", "_theta", "_q",
     )
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
@@ -298,6 +298,7 @@ class AdcsPath:
         self.n_worlds = n
         # numpy multiplies element by element with the same rounding as floats
         self._gq = self.gain * self.cfg.sensor.gain_v_per_rad_s2
+        self._q = self.cfg.sensor.gain_v_per_rad_s2
         zero = 0.0 if n is None else np.zeros(n)
         self._zero = zero
         self._sep = self.cfg.sensor.separation_m
@@ -353,6 +354,45 @@ class AdcsPath:
         """
         self._i_prev = current_a
         x = self._gq * (self._theta - self._c * current_a)
+        if self.filter_b is None:
+            return x
+        y = self._s1 + self._b0 * x
+        self._s1 = (self._s2 + x * self._b1) - y * self._a1
+        self._s2 = x * self._b2 - y * self._a2
+        return y
+
+    # -- unit gain, for a gain applied after the path (controllers/adaptive.py) -----
+    def unit(self, accel_a_m_s2, accel_b_m_s2):
+        """Digital path at unit gain: ``F[Q theta_dd_meas]``, V (advances the filter).
+
+        A time-varying gain multiplies this output (``v = L_k F[Q theta]``), so that
+        the adaptation's regressor is the filter's output itself.
+        """
+        x = self._q * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
+        if self.filter_b is None:
+            return x
+        y = self._s1 + self._b0 * x
+        self._s1 = (self._s2 + x * self._b1) - y * self._a1
+        self._s2 = x * self._b2 - y * self._a2
+        return y
+
+    def unit_free(self, accel_a_m_s2, accel_b_m_s2):
+        """Decoupled path at unit gain, first half: ``s1 + b0 Q theta_est``, V.
+
+        As :meth:`free` without the gain; the servo solves
+        ``i = amp (u + L r_free) / (1 + amp b0 L Q c')``.
+        """
+        theta = (accel_a_m_s2 - accel_b_m_s2) / self._sep + self._c * self._i_prev
+        self._theta = theta
+        x = self._q * theta
+        if self.filter_b is None:
+            return x
+        return self._s1 + self._b0 * x
+
+    def unit_commit(self, current_a):
+        """Decoupled path at unit gain, second half: ``F[Q (theta_est - c' i)]``, V."""
+        self._i_prev = current_a
+        x = self._q * (self._theta - self._c * current_a)
         if self.filter_b is None:
             return x
         y = self._s1 + self._b0 * x

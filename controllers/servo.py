@@ -346,7 +346,9 @@ class DriveServo:
                     raise ScenarioError(name, get(c), f"{get(first)!r} as in world 0 (world {i} "
                                         "differs; simulate it in another batch)")
         servo = cls(first, gain=gains, filter=filter, profile=profile, start=start)
-        parts = [cls(c, gain=0.0, filter="none", profile=profile, start=start) for c in cfgs]
+        # the per-world constants of the plain servo law (a subclass's extras are its own)
+        parts = [DriveServo(c, gain=0.0, filter="none", profile=profile, start=start)
+                 for c in cfgs]
         for name in cls._PER_WORLD_CONSTANTS:
             setattr(servo, name, np.array([getattr(p, name) for p in parts]))
         if servo.adcs.decoupled:  # each drive's own coil coupling
@@ -495,6 +497,16 @@ class DriveServo:
         else:
             adcs = self._adcs(acc_a, acc_b)
         self.adcs_v = adcs
+        u = self._servo_voltage_batched(pes, vel)
+        if self._dec:
+            i = np.minimum(np.maximum(self._amp * (u + adcs) * self._inv, self._nlim),
+                           self._lim)
+            self.adcs_v = self.adcs.commit(i)
+            return i
+        return np.minimum(np.maximum(self._amp * (u + adcs), self._nlim), self._lim)
+
+    def _servo_voltage_batched(self, pes, vel):
+        """Numpy version of :meth:`_servo_voltage`: both laws evaluated, masked by mode."""
         det = self._detent
         y_det = self._s + self._b0 * pes
         vref = _vref_array(pes, self._x0, self._klin, self._k2a, self._vlag, self._vc)
@@ -506,12 +518,7 @@ class DriveServo:
         self._detent = det
         self.velocity_ref_rad_s = np.where(det, 0.0, vref)
         self.mode = np.where(det, MODE_DETENT, MODE_SEEK)
-        if self._dec:
-            i = np.minimum(np.maximum(self._amp * (u + adcs) * self._inv, self._nlim),
-                           self._lim)
-            self.adcs_v = self.adcs.commit(i)
-            return i
-        return np.minimum(np.maximum(self._amp * (u + adcs), self._nlim), self._lim)
+        return u
 
     # -- for analysis -------------------------------------------------------------
     def velocity_reference(self, distance_tracks):
