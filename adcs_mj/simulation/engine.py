@@ -62,6 +62,7 @@ __all__ = [
     "SIGNAL_SETS",
     "METRIC_SIGNALS",
     "resolve_gain",
+    "is_adaptive",
     "run_config",
     "sample_count",
     "divergence_limit_tracks",
@@ -161,8 +162,9 @@ class World:
         The drive.
     scenario : Scenario
         What happens to it.
-    gain : float or "opt"
-        ADCS gain L (``"opt"``: this drive's ``L_opt``).
+    gain : float, "opt" or "adaptive"
+        ADCS gain L (``"opt"``: this drive's ``L_opt``; ``"adaptive"``: starts from
+        ``L_opt`` and calibrates itself, :mod:`adcs_mj.controllers.adaptive`).
     filter : str, float or None
         ADCS sensor filter (``"none"``, ``"lp200"``, ``"lp400"`` or a corner in Hz);
         ``None`` (default) takes the configuration's ``sensor.filter``.
@@ -180,19 +182,28 @@ class World:
 def resolve_gain(cfg: DriveConfig, gain) -> float:
     """The ADCS gain L as a number: ``"opt"`` is the drive's ``L_opt``, ``0`` turns ADCS off.
 
-    Accepts strings too (``"0.0004"``, as a command line gives them).
+    Accepts strings too (``"0.0004"``, as a command line gives them). ``"adaptive"``
+    gives the gain an adaptive run starts from, the nominal ``L_opt``.
 
     Raises
     ------
     ScenarioError
-        Naming ``gain`` if it is neither ``"opt"`` nor a finite number >= 0.
+        Naming ``gain`` if it is neither ``"opt"``, ``"adaptive"`` nor a finite number >= 0.
     """
+    if is_adaptive(gain):
+        gain = "opt"
     if isinstance(gain, str) and gain != "opt":
         try:
             gain = float(gain)
         except ValueError:
-            raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
+            raise ScenarioError("--gain", gain,
+                                "'opt', 'adaptive', 0 or a finite number >= 0") from None
     return _resolve_gain(cfg, gain)
+
+
+def is_adaptive(gain) -> bool:
+    """Whether a gain option asks for the self-calibrating gain (``"adaptive"``)."""
+    return isinstance(gain, str) and gain == "adaptive"
 
 
 def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:
@@ -351,7 +362,8 @@ def prepare(index: int, world: World, plants: _PlantCache) -> _Prepared:
     state0 = np.empty(mujoco.mj_stateSize(m, _FULLPHYSICS))
     mujoco.mj_getState(m, d, state0, _FULLPHYSICS)
     return _Prepared(index, world, cfg, gain, filt, plant, n, t_s, drive, impulses, hammer,
-                     state0, d.sensordata.copy(), d.ctrl.copy())
+                     state0, d.sensordata.copy(), d.ctrl.copy(),
+                     extra={"adaptive": is_adaptive(world.gain)})
 
 
 # -- controllers the engine supplies -----------------------------------------------------
@@ -384,13 +396,19 @@ class OpenLoopPlayer:
 
 
 def _default_controller(preps: list[_Prepared]):
+    from adcs_mj.controllers.adaptive import AdaptiveDriveServo
     from adcs_mj.controllers.servo import DriveServo
 
+    adaptive = {bool(p.extra.get("adaptive")) for p in preps}
+    if len(adaptive) > 1:
+        raise ScenarioError("gain", [p.world.gain for p in preps],
+                            "one kind of gain per batch group: all adaptive or none")
+    cls = AdaptiveDriveServo if adaptive.pop() else DriveServo
     if len(preps) == 1:
         p = preps[0]
-        return DriveServo(p.cfg, gain=p.gain, filter=p.filter)
-    return DriveServo.for_worlds([p.cfg for p in preps], gain=[p.gain for p in preps],
-                                 filter=[p.filter for p in preps])
+        return cls(p.cfg, gain=p.gain, filter=p.filter)
+    return cls.for_worlds([p.cfg for p in preps], gain=[p.gain for p in preps],
+                          filter=[p.filter for p in preps])
 
 
 # -- steppers: one world on its MjData, many on a rollout pool -------------------------------
@@ -674,11 +692,11 @@ class Engine:
             self.controller_name = type(controller).__name__
         else:
             self.ctl = _default_controller(preps)
-            self.controller_name = "DriveServo"
+            self.controller_name = type(self.ctl).__name__
         # the drive's own servo: its detent loop is known in closed form, so a gain above
         # the digital stability limit is said before the run, not found after it
         self._radius = np.ones(len(preps))
-        if self.controller_name == "DriveServo":
+        if self.controller_name in ("DriveServo", "AdaptiveDriveServo"):
             for j, p in enumerate(preps):
                 # ~30 ms a drive: a batch (Monte Carlo of many drives) checks only gains
                 # near the lowest digital limit (8.3 L_opt unfiltered), one drive always
@@ -691,6 +709,14 @@ class Engine:
                 if self._radius[j] >= UNSTABLE_RADIUS:
                     warnings.warn(_unstable_text(p, self._radius[j]) + "; the run may diverge",
                                   LoopStabilityWarning, stacklevel=3)
+                elif p.extra.get("adaptive"):  # the adaptation's bound, at the true sensor
+                    lmax = float(np.broadcast_to(self.ctl.max_gain, (len(preps),))[j])
+                    r = detent_pole_radius(p.cfg, lmax, p.filter)
+                    if r >= UNSTABLE_RADIUS:
+                        warnings.warn(f"the adaptive gain's bound L_max = {lmax:.4g} is beyond "
+                                      f"the loop's stability limit (|z| = {r:.6g}); the run "
+                                      "may diverge if it gets there",
+                                      LoopStabilityWarning, stacklevel=3)
         if len(preps) == 1:
             self.stepper = _OneWorld(preps[0], channel)
         else:
@@ -815,7 +841,10 @@ class Engine:
                 continue
             signals = self._signals(j, p, qlog, vlog, slog, alog, blog, cur_log, mode_log,
                                     tele)
-            metrics = compute_metrics(signals, p.world.scenario)
+            if p.extra.get("adaptive"):
+                metrics = _adaptive_metrics(p, signals, dict(tele)["adcs_gain"][:, j])
+            else:
+                metrics = compute_metrics(signals, p.world.scenario)
             # array-valued results (a spectrum) go to the npz, not into the JSON record
             arrays = {k: v for k, v in metrics.items() if isinstance(v, np.ndarray)}
             metrics = {k: v for k, v in metrics.items() if k not in arrays}
@@ -996,6 +1025,22 @@ class Engine:
         out["frame_accel_cmd"] = (frame_acceleration(scn, p.t_s) if p.drive is not None
                                   else np.zeros((n, 3)))
         return out
+
+
+def _adaptive_metrics(p: _Prepared, signals: dict, gain_trace: np.ndarray) -> dict:
+    """An adaptive run's metrics: the steady ones over its last
+    :data:`~adcs_mj.controllers.adaptive.STEADY_WINDOW_S`, then the gain's."""
+    from dataclasses import replace
+
+    from adcs_mj.controllers.adaptive import STEADY_WINDOW_S, adaptation_metrics
+
+    scn = p.world.scenario
+    if scn.steady_from_s is not None:
+        last = max(scn.steady_from_s, scn.duration_s - STEADY_WINDOW_S)
+        scn = replace(scn, steady_from_s=last)
+    out = compute_metrics(signals, scn)
+    out.update(adaptation_metrics(p.t_s, gain_trace, p.cfg, p.gain))
+    return out
 
 
 # -- diagnosis ---------------------------------------------------------------------------

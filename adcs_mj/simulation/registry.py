@@ -430,8 +430,9 @@ class SweepMetricView(Mapping):
 #: Options of every simulation that belong to the run, not the scenario. ``servo``:
 #: meaningless without the servo, so refused for open-loop scenarios.
 RUN_OPTIONS = (
-    (Option("gain", str, "opt", metavar="{0,opt,FLOAT}",
-            help="ADCS gain L (opt = L_opt of the configured drive)"), True),
+    (Option("gain", str, "opt", metavar="{0,opt,adaptive,FLOAT}",
+            help="ADCS gain L (opt = L_opt of the configured drive; adaptive = start at "
+                 "L_opt and calibrate L online, see docs/adaptive.md)"), True),
     (Option("filter", str, None, choices=("none", "lp200", "lp400"),
             help="ADCS sensor filter (default: the configuration's sensor.filter)"), True),
     (Option("sample_rate", float, None, metavar="HZ",
