@@ -200,7 +200,7 @@ RV_DURATION_S = 1.1
 
 
 def _random_scenario():
-    """rv-enterprise when the random-vibration scenario is there, else a stand-in.
+    """rv-enterprise (on main since this test was written), else a stand-in.
 
     The stand-in: 11 log-spaced rotational sines from 20 to 1500 Hz (rv-enterprise's
     band) with equal amplitudes and rv-enterprise's 12.5 rad/s^2 rms.
