@@ -59,6 +59,7 @@ __all__ = [
     "sampled_track_error_response",
     "simulate_sampled_loop",
     "sampled_vs_continuous",
+    "sampled_voltage_path",
 ]
 
 #: Outputs of the sampled loop at the sample instants: those of the continuous loop
@@ -252,10 +253,26 @@ class _SampledBuilder:
         c[nz - As.shape[0]:] = Cs[0]
         return c
 
-    def _output_rows(self, outputs, nz, im, u_row, extra):
-        """Rows ``(C, D)`` over ``[z, controller]`` of the named outputs, ``u = u_row``."""
+    def _output_rows(self, outputs, nz, im, u_row, extra, *, u_feed=None):
+        """Rows ``(C, D)`` over ``[z, controller]`` of the named outputs, ``u = u_row``.
+
+        With ``u_feed`` (the current per volt added at the amplifier input), the rows
+        of that input's feedthrough ``Dv`` instead.
+        """
         p = self.plant
         n = p.A.shape[0]
+        if u_feed is not None:
+            rows_v = []
+            for name in outputs:
+                if name == "current":
+                    rows_v.append([u_feed])
+                elif name == "theta_hda_dd_meas":
+                    rows_v.append([0.0])
+                elif name in PLANT_OUTPUTS:
+                    rows_v.append([p.Du[PLANT_OUTPUTS.index(name), 0] * u_feed])
+                else:
+                    raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
+            return rows_v
         rows_c, rows_d = [], []
         for name in outputs:
             if name == "current":
@@ -274,6 +291,21 @@ class _SampledBuilder:
         return rows_c, rows_d
 
     def matrices(self, gain: float, outputs=SAMPLED_OUTPUTS):
+        return self._assemble(gain, outputs)[:4]
+
+    def voltage_matrices(self, gain: float, outputs=("Xe",)):
+        """``A, Bv, C, Dv`` from a voltage added at the amplifier input to ``outputs``.
+
+        The loop is the one of :meth:`matrices` at ``gain``; the added voltage ``v_k``
+        (V, held over sample k like the current it makes) enters where the servo and
+        ADCS voltages do: ``u_k = beta (amp (u_servo + v_ADCS) + amp v_k)``, with the
+        decoupled path's algebraic factor ``beta = 1 / (1 + amp b0 L Q c')`` (1 for the
+        digital path). ``Bv`` and ``Dv`` are columns, shape ``(n, 1)`` and ``(m, 1)``.
+        """
+        A, _, C, _, Bv, Dv = self._assemble(gain, outputs)
+        return A, Bv, C, Dv
+
+    def _assemble(self, gain: float, outputs):
         cfg = self.cfg
         amp = cfg.actuator.amplifier_a_per_v
         kp = cfg.servo.detent_gain
@@ -292,12 +324,17 @@ class _SampledBuilder:
         # the sample's algebraic loop: the filter's input is theta_est - c u (c = 0 digital)
         beta = 1.0 / (1.0 + amp * lq * Df[0, 0] * c_m) if self.decoupled else 1.0
         Uz, Uk = beta * (Dk @ Cy), beta * Ck         # u_k = Uz z_k + Uk xk_k (current, A)
+        Uv = np.array([[beta * amp]])                # an added amplifier-input voltage
         corr = c_m * Bf_col if self.decoupled else np.zeros_like(Bf_col)
         A = np.block([[Az + Bzu @ Uz, Bzu @ Uk],
                       [Bk @ Cy - corr @ Uz, Ak - corr @ Uk]])
         B = np.vstack([Bzd, np.zeros((nl + nf, 6))])
+        Bv = np.vstack([Bzu @ Uv, -corr @ Uv])
         rows_c, rows_d = self._output_rows(outputs, nz, im, np.hstack([Uz, Uk])[0], nl + nf)
-        return A, B, np.array(rows_c), np.array(rows_d)
+        rows_v = self._output_rows(outputs, nz, im, np.hstack([Uz, Uk])[0], nl + nf,
+                                   u_feed=float(Uv[0, 0]))
+        return (A, B, np.array(rows_c), np.array(rows_d), Bv,
+                np.array(rows_v).reshape(len(rows_v), 1))
 
     def open_matrices(self, gain: float, *, compensator: bool = True):
         """The loop broken at the ADCS path's output (the volts summed into the amplifier).
@@ -419,6 +456,43 @@ def sampled_closed_loop_poles(cfg: DriveConfig, gain: float, filter="none", *,
     cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
     z = _SampledBuilder(cfg, filter).poles(_check_gain(gain))
     return z[np.lexsort((z.imag, np.abs(z)))]
+
+
+def sampled_voltage_path(cfg: DriveConfig, gain: float, filter="none", *,
+                         outputs=("Xe",), drop_frame: bool = True):
+    """The sampled loop from a voltage added at the amplifier input: ``A, Bv, C, Dv, T``.
+
+    The secondary path of an adaptive ADCS gain: with ``v_ADCS = L r`` and a gain
+    ``L + dL``, the track error changes by this path applied to ``dL r``
+    (``controllers/adaptive.py``). The loop runs at ``gain`` (the decoupled path's
+    algebraic factor ``1 / (1 + amp b0 L Q c')`` included); ``v_k`` is held over
+    sample k, like the current it adds to.
+
+    Parameters
+    ----------
+    cfg, gain, filter
+        As for :func:`sampled_closed_loop`.
+    outputs : sequence of str
+        Names from :data:`SAMPLED_OUTPUTS` (``Xe`` in tracks, ``current`` in A).
+    drop_frame : bool
+        Leave out the frame-kinematics states (integrators of the frame acceleration
+        that no voltage reaches), as :func:`sampled_closed_loop_poles` does.
+
+    Returns
+    -------
+    A, Bv, C, Dv : ndarray
+        ``Bv`` of shape ``(n, 1)`` (state per V), ``Dv`` ``(len(outputs), 1)``.
+    T : float
+        Sample period, s.
+    """
+    b = _SampledBuilder(cfg, filter)
+    A, Bv, C, Dv = b.voltage_matrices(_check_gain(gain), tuple(outputs))
+    if drop_frame:
+        keep = np.ones(A.shape[0], dtype=bool)
+        keep[FRAME_STATE_SLICE] = False
+        # the frame block is driven by the disturbance only: dropping it is exact here
+        A, Bv, C = A[np.ix_(keep, keep)], Bv[keep], C[:, keep]
+    return A, Bv, C, Dv, b.T
 
 
 def sampled_track_error_response(cfg: DriveConfig, gain: float, filter, freqs_hz,
