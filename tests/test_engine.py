@@ -100,20 +100,41 @@ def test_an_unstable_lead_is_named_as_the_position_loop():
             Simulator(cfg, scenarios.seek(100)).run()
 
 
+class _Huge:
+    """A controller gone wrong: a current far beyond anything physical (MuJoCo warns)."""
+
+    telemetry = ()
+    mode = 1.0
+
+    def reset(self, *, target_tracks, n_worlds=None):
+        pass
+
+    def update(self, pes, vel, a, b):
+        return 1e30
+
+
 def test_mujoco_warnings_are_named_and_neither_printed_nor_logged(tmp_path, monkeypatch,
                                                                    capfd):
     monkeypatch.chdir(tmp_path)
-    scn = scenarios.impulse("theta", 1e3, contact_ms=0.0, duration_s=0.01)
+    scn = scenarios.seek(100, duration_s=0.01)
+    unlimited = with_overrides(CFG, {"servo.current_limit_a": 1e30})  # no ctrlrange clip
     with pytest.raises(SimulationDiverged, match="Nan, Inf or huge value") as one:
-        Simulator(CFG, scn, gain="opt").run()
-    assert math.isclose(one.value.time_s, 0.002, abs_tol=2 * T), "MuJoCo's own time stamp"
-    batch = BatchSimulator([World(CFG, scn), World(CFG, scenarios.seek(100, duration_s=0.01))],
-                           threads=2, on_diverge="record").run()
-    assert batch.errors[0] is not None and "MuJoCo" in str(batch.errors[0])
-    assert batch.errors[1] is None and batch.results[1] is not None
+        Simulator(unlimited, scn, controller=_Huge()).run()
+    assert one.value.time_s < 2 * T, "MuJoCo's own time stamp: the first steps"
     out, err = capfd.readouterr()
     assert "WARNING" not in out + err
     assert not list(tmp_path.iterdir()), "no MUJOCO_LOG.TXT or other file"
+
+
+def test_a_batch_names_the_world_mujoco_reset():
+    """The rollout answers MuJoCo's warning by resetting the world; the batch says so and
+    the other worlds go on."""
+    scn = scenarios.vibration("x", 80.0, 0.5, duration_s=0.02)
+    bad = with_overrides(CFG, {"servo.current_limit_a": 1e30})
+    batch = BatchSimulator([World(bad, scn, gain=0.05), World(CFG, scn, gain="opt")],
+                           threads=2, on_diverge="record").run()
+    assert batch.errors[0] is not None and "MuJoCo" in str(batch.errors[0]), batch.errors[0]
+    assert batch.errors[1] is None and batch.results[1] is not None
 
 
 def test_the_library_checks_what_the_command_line_checks():
