@@ -120,6 +120,7 @@ METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 # -- MuJoCo's own warnings ---------------------------------------------------------------
@@ -420,6 +421,8 @@ class _OneWorld:
         self.plant = plant
         self.m, self.d = plant.model, plant.data
         m, d = self.m, self.d
+        self._flags = int(m.opt.disableflags)
+        self._flags_nosens = self._flags | _NO_SENSORS
         mujoco.mj_setState(m, d, p.state0, _FULLPHYSICS)
         d.ctrl[:] = p.ctrl0
         mujoco.mj_forward(m, d)
@@ -482,6 +485,10 @@ class _OneWorld:
 
     def advance(self) -> None:
         m, d, nstep, read = self.m, self.d, self.nstep, self.read_after
+        opt = m.opt
+        # sensors only where they are read: a fifth of a step's work is the sensor
+        # stage, which the steps between two readings need not do
+        opt.disableflags = self._flags_nosens
         if self.fresh:
             # mj_step's first stage would redo the forward just done at this state: only
             # the acceleration stage depends on the new controls (bit-identical to mj_step)
@@ -493,10 +500,13 @@ class _OneWorld:
             self.fresh = True
         if read > done:
             mujoco.mj_step(m, d, read - done)
+        opt.disableflags = self._flags
         if read < nstep:
             mujoco.mj_forward(m, d)
             self._push()
+            opt.disableflags = self._flags_nosens
             mujoco.mj_step(m, d, nstep - read)
+            opt.disableflags = self._flags
         # the readings at the next sample instant, with this period's inputs still held
         mujoco.mj_forward(m, d)
         if read == nstep and not self.pass_through:
@@ -527,6 +537,15 @@ class _Worlds:
         # readings without stepping: the same model with a zero Euler step (the forward
         # pass alone; Euler with h = 0 leaves the state bit for bit as it was)
         copies: dict[int, mujoco.MjModel] = {}  # one copy per distinct model
+        # the physics steps between two readings: no sensor stage (their sensordata is
+        # never read), bit for bit the same dynamics
+        steppers: dict[int, mujoco.MjModel] = {}
+        for mdl in self.models:
+            if id(mdl) not in steppers:
+                c = mdl.__copy__()
+                c.opt.disableflags |= _NO_SENSORS
+                steppers[id(mdl)] = c
+        self.step_models = [steppers[id(mdl)] for mdl in self.models]
         self.read_models = []
         for mdl in self.models:
             r = copies.get(id(mdl))
@@ -621,7 +640,7 @@ class _Worlds:
             ctrl = np.ascontiguousarray(self.ctrl[:, :nstep])
             out_state = np.empty((self.n_worlds, nstep, self.st.shape[1]))
             out_sens = np.empty((self.n_worlds, nstep, self.out_sens.shape[2]))
-        self.pool.rollout(self.models, self.datas, self.st, ctrl, nstep=nstep,
+        self.pool.rollout(self.step_models, self.datas, self.st, ctrl, nstep=nstep,
                           skip_checks=True, state=out_state, sensordata=out_sens)
         self.st[:] = out_state[:, nstep - 1]
 
