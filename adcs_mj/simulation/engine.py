@@ -421,8 +421,14 @@ class _OneWorld:
         self.plant = plant
         self.m, self.d = plant.model, plant.data
         m, d = self.m, self.d
-        self._flags = int(m.opt.disableflags)
-        self._flags_nosens = self._flags | _NO_SENSORS
+        # the steps between two readings run on a copy without the sensor stage (a fifth
+        # of a step's work); the same MjData serves both (same layout)
+        ms = getattr(plant, "_stepping_model", None)
+        if ms is None:
+            ms = m.__copy__()
+            ms.opt.disableflags |= _NO_SENSORS
+            plant._stepping_model = ms
+        self.ms = ms
         mujoco.mj_setState(m, d, p.state0, _FULLPHYSICS)
         d.ctrl[:] = p.ctrl0
         mujoco.mj_forward(m, d)
@@ -484,29 +490,22 @@ class _OneWorld:
             cmv[self.h0:self.h1] = self.hmv[k * 3:k * 3 + 3]
 
     def advance(self) -> None:
-        m, d, nstep, read = self.m, self.d, self.nstep, self.read_after
-        opt = m.opt
-        # sensors only where they are read: a fifth of a step's work is the sensor
-        # stage, which the steps between two readings need not do
-        opt.disableflags = self._flags_nosens
+        m, ms, d, nstep, read = self.m, self.ms, self.d, self.nstep, self.read_after
         if self.fresh:
             # mj_step's first stage would redo the forward just done at this state: only
             # the acceleration stage depends on the new controls (bit-identical to mj_step)
-            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 1)
-            mujoco.mj_RungeKutta(m, d, 4)
+            mujoco.mj_forwardSkip(ms, d, _STAGE_VEL, 1)
+            mujoco.mj_RungeKutta(ms, d, 4)
             done = 1
         else:
             done = 0
             self.fresh = True
         if read > done:
-            mujoco.mj_step(m, d, read - done)
-        opt.disableflags = self._flags
+            mujoco.mj_step(ms, d, read - done)
         if read < nstep:
             mujoco.mj_forward(m, d)
             self._push()
-            opt.disableflags = self._flags_nosens
-            mujoco.mj_step(m, d, nstep - read)
-            opt.disableflags = self._flags
+            mujoco.mj_step(ms, d, nstep - read)
         # the readings at the next sample instant, with this period's inputs still held
         mujoco.mj_forward(m, d)
         if read == nstep and not self.pass_through:
@@ -799,6 +798,11 @@ class Engine:
             ktpd, target, ia, iav = sp.ktpd, sp.target, sp.ia, sp.iv
             sa, sb, ivcm = sp.sa, sp.sb, sp.ivcm
             raw, chan_measure = sp.pass_through, sp.channel.measure
+            # a period with the readings at its end and nothing to hand the channel
+            inline = raw and sp.read_after == sp.nstep
+            m, ms, d, nstep = sp.m, sp.ms, sp.d, sp.nstep
+            fwd_skip, rk4, step, fwd = (mujoco.mj_forwardSkip, mujoco.mj_RungeKutta,
+                                        mujoco.mj_step, mujoco.mj_forward)
             drive, hammer = sp.drive, sp.hammer
             if drive is not None:
                 dmv, f0, f1, nf = sp.dmv, sp.f0, sp.f1, sp.nf
@@ -860,7 +864,14 @@ class Engine:
                         mv[k] = ctl.mode
                         for name, log in tv:
                             log[k] = getattr(ctl, name)
-                        advance()
+                        if inline and sp.fresh:  # the common period, inlined (see advance)
+                            fwd_skip(ms, d, _STAGE_VEL, 1)
+                            rk4(ms, d, 4)
+                            if nstep > 1:
+                                step(ms, d, nstep - 1)
+                            fwd(m, d)
+                        else:
+                            advance()
                         k += 1
                 else:
                     while k < stop:
