@@ -31,6 +31,9 @@ def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
     assert rec["controlled_ratio"] == rec["controlled_step_us"] / rec["raw_step_us"]
     assert rec["batched_ratio"] == rec["batched_world_step_us"] / rec["raw_step_us"]
     assert rec["random_step_us"] == statistics.median(rec["random_samples_us"]) > 0
+    assert min(c / r for c, r in zip(rec["controlled_samples_us"], rec["raw_samples_us"],
+                                     strict=True)) <= rec["controlled_ratio_paired"]
+    assert rec["batched_ratio_paired"] > 0
     assert rec["random_ratio"] == rec["random_step_us"] / rec["raw_step_us"]
     assert rec["raw_step_us"] == statistics.median(rec["raw_samples_us"])
     assert rec["controlled_step_us"] == statistics.median(rec["controlled_samples_us"])

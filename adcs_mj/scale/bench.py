@@ -28,7 +28,9 @@ frame drive all active), each as wall-clock microseconds per physics step:
     threads'. ``raw_render_model_step_us`` is the raw loop on the full model with its
     visual geoms (what rendering compiles), for reference.
 
-Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``.
+Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``
+(of the medians), and ``*_ratio_paired``, the median of each repeat's ratio to the raw
+run taken beside it (steadier on a machine whose speed drifts).
 Each figure is the median of its repeats; the single-world repeats are interleaved
 (raw, controlled, raw, ...) so that other load on the machine hits both alike. Set-up
 (model compilation) is outside every timing.
@@ -179,7 +181,9 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     batch = BatchSimulator([World(cfg, scn, gain=float(g)) for g in gains], threads=threads,
                            signals="metrics")
     bat = []
+    raw_b = []  # a raw run beside each batched one, for the paired ratio
     for _ in range(batched_repeats):
+        raw_b.append(_raw_once(sim, held) / steps * 1e6)
         t0 = time.perf_counter()
         out = batch.run()
         bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
@@ -196,6 +200,12 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "raw_held_ctrl": held.tolist(),
         "controlled_step_us": ctl_us,
         "controlled_ratio": ctl_us / raw_us,
+        # the median of each repeat's own ratio: a shared or throttled machine drifts
+        # between repeats, and a pair taken side by side sees the same machine
+        "controlled_ratio_paired": statistics.median(c / r for c, r in zip(ctl, raw,
+                                                                            strict=True)),
+        "batched_ratio_paired": statistics.median(b / r for b, r in zip(bat, raw_b,
+                                                                         strict=True)),
         "random_step_us": statistics.median(rnd_us),
         "random_ratio": statistics.median(rnd_us) / raw_us,
         "random_samples_us": rnd_us,
