@@ -144,3 +144,8 @@ def test_the_library_checks_what_the_command_line_checks():
     with pytest.raises(ValueError, match="freq_hz"):
         Simulator(CFG, scn)
     assert np.isfinite(CFG.l_opt)
+
+
+def test_the_library_refuses_a_run_that_cannot_fit_in_memory():
+    with pytest.raises(ValueError, match=r"fits in memory: .* needed, .* available"):
+        Simulator(CFG, scenarios.vibration("x", 80.0, 0.5, duration_s=1e9))

@@ -236,6 +236,21 @@ def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
     if n < 1:
         raise ScenarioError("--duration", scenario.duration_s,
                             f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
+    # the library refuses what cannot fit, as the command line does (adcs_mj.cli._budget)
+    from adcs_mj.cli._budget import (
+        BYTES_PER_SAMPLE,
+        MEMORY_SHARE,
+        available_memory_bytes,
+        human_bytes,
+    )
+
+    need, avail = n * BYTES_PER_SAMPLE, available_memory_bytes()
+    if need > MEMORY_SHARE * avail:
+        fits = MEMORY_SHARE * avail / BYTES_PER_SAMPLE / cfg.servo.sample_rate_hz
+        raise ScenarioError("--duration", scenario.duration_s,
+                            f"a run that fits in memory: {human_bytes(need)} needed, "
+                            f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
+                            "simulated time)")
     return n
 
 
