@@ -1021,12 +1021,7 @@ class Engine:
             cause = likely_divergence_cause(p.cfg, p.gain, p.filter,
                                             saturated=bool(self._saturated[j]))
             err = SimulationDiverged(t, f"{what}; {cause}")
-            if self.on_diverge == "raise":
-                if not self.name_worlds:
-                    raise err
-                raise SimulationDiverged(err.time_s, f"world {p.index}: {err.cause}")
-            errors[j] = err
-            alive[j] = False
+            self._diverged(j, err, errors, alive)
 
     def _check_unstable(self, n, qlog, alive, errors) -> None:
         """At the end of a run: an unstable loop whose error left the settle band diverged.
@@ -1047,12 +1042,17 @@ class Engine:
                 k * float(self._period[j]),
                 f"{_unstable_text(p, self._radius[j])}: the track error reached "
                 f"{pes[k]:.3g} tracks and would keep growing")
-            if self.on_diverge == "raise":
-                if not self.name_worlds:
-                    raise err
-                raise SimulationDiverged(err.time_s, f"world {p.index}: {err.cause}")
-            errors[j] = err
-            alive[j] = False
+            self._diverged(j, err, errors, alive)
+
+    def _diverged(self, j: int, err: SimulationDiverged, errors: list,
+                  alive: np.ndarray) -> None:
+        """World j diverged: raise (naming the world in a batch), or record it and stop it."""
+        if self.on_diverge == "raise":
+            if not self.name_worlds:
+                raise err
+            raise SimulationDiverged(err.time_s, f"world {self.preps[j].index}: {err.cause}")
+        errors[j] = err
+        alive[j] = False
 
     def _warning_text(self) -> str:
         """MuJoCo's captured warnings, the first few, for a message."""
