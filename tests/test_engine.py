@@ -149,3 +149,16 @@ def test_the_library_checks_what_the_command_line_checks():
 def test_the_library_refuses_a_run_that_cannot_fit_in_memory():
     with pytest.raises(ValueError, match=r"fits in memory: .* needed, .* available"):
         Simulator(CFG, scenarios.vibration("x", 80.0, 0.5, duration_s=1e9))
+
+
+@pytest.mark.parametrize("integrator", ["implicitfast", "Euler", "RK4"])
+def test_every_integrator_gives_one_drive_what_a_batch_gives_it(integrator):
+    """The single-drive engine reuses the sample's forward as RK4's first stage; with any
+    other integrator it must step plainly, as the batch's rollout does."""
+    cfg = with_overrides(CFG, {"simulation.integrator": integrator})
+    scn = scenarios.vibration("x", 80.0, 0.5, duration_s=0.03)
+    one = Simulator(cfg, scn, gain="opt").run()
+    batch = BatchSimulator([World(cfg, scn, gain="opt"), World(cfg, scn, gain=0.0)],
+                           threads=2).run()
+    np.testing.assert_array_equal(one.signals["pes_tracks"],
+                                  batch.results[0].signals["pes_tracks"])

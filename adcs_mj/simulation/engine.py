@@ -444,6 +444,8 @@ class _OneWorld:
             ms.opt.disableflags |= _NO_SENSORS
             plant._stepping_model = ms
         self.ms = ms
+        # reusing the sample's forward as the first stage holds for RK4 only
+        self.rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         mujoco.mj_setState(m, d, p.state0, _FULLPHYSICS)
         d.ctrl[:] = p.ctrl0
         mujoco.mj_forward(m, d)
@@ -506,7 +508,7 @@ class _OneWorld:
 
     def advance(self) -> None:
         m, ms, d, nstep, read = self.m, self.ms, self.d, self.nstep, self.read_after
-        if self.fresh:
+        if self.fresh and self.rk4:
             # mj_step's first stage would redo the forward just done at this state: only
             # the acceleration stage depends on the new controls (bit-identical to mj_step)
             mujoco.mj_forwardSkip(ms, d, _STAGE_VEL, 1)
@@ -514,7 +516,7 @@ class _OneWorld:
             done = 1
         else:
             done = 0
-            self.fresh = True
+            self.fresh = self.rk4
         if read > done:
             mujoco.mj_step(ms, d, read - done)
         if read < nstep:
@@ -814,7 +816,7 @@ class Engine:
             sa, sb, ivcm = sp.sa, sp.sb, sp.ivcm
             raw, chan_measure = sp.pass_through, sp.channel.measure
             # a period with the readings at its end and nothing to hand the channel
-            inline = raw and sp.read_after == sp.nstep
+            inline = raw and sp.read_after == sp.nstep and sp.rk4
             m, ms, d, nstep = sp.m, sp.ms, sp.d, sp.nstep
             fwd_skip, rk4, step, fwd = (mujoco.mj_forwardSkip, mujoco.mj_RungeKutta,
                                         mujoco.mj_step, mujoco.mj_forward)
