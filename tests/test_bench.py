@@ -34,6 +34,8 @@ def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
     assert min(c / r for c, r in zip(rec["controlled_samples_us"], rec["raw_samples_us"],
                                      strict=True)) <= rec["controlled_ratio_paired"]
     assert rec["batched_ratio_paired"] > 0
+    assert rec["rack_drives"] == 8 and rec["rack_drive_step_us"] > 0
+    assert rec["rack_ratio"] == rec["rack_drive_step_us"] / rec["controlled_step_us"]
     assert rec["random_ratio"] == rec["random_step_us"] / rec["raw_step_us"]
     assert rec["raw_step_us"] == statistics.median(rec["raw_samples_us"])
     assert rec["controlled_step_us"] == statistics.median(rec["controlled_samples_us"])

@@ -17,6 +17,10 @@ frame drive all active), each as wall-clock microseconds per physics step:
     ``Simulator(...).run()`` -- readings at every sample instant, servo, ADCS, frame
     drive, logging, divergence checks, signals and metrics -- over the same simulated
     time.
+``rack_drive_step_us``
+    A rack of :data:`RACK_DRIVES` drives in one world (compliant cage, every servo
+    track following), wall time per drive per physics step; ``rack_ratio`` against
+    ``controlled_step_us`` (1 if the cost grows linearly with the drives).
 ``random_step_us``
     The controlled Simulator under ``rv-enterprise`` random rotational vibration of
     the same length (``random_ratio`` against ``raw_step_us``): a random drive costs
@@ -60,6 +64,9 @@ from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.engine import sample_count
 from adcs_mj.simulation.simulator import Simulator
+
+#: Drives in the rack benchmark.
+RACK_DRIVES = 8
 
 __all__ = ["run_bench", "BENCH_KEYS", "bench_scenario", "render_frame_bench", "RENDER_KEYS"]
 
@@ -181,6 +188,17 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     batch = BatchSimulator([World(cfg, scn, gain=float(g)) for g in gains], threads=threads,
                            signals="metrics")
     bat = []
+    # a rack of 8 drives in one world (issue 11's scale figure), per drive and physics step
+    from adcs_mj.physics.rack import RackConfig
+    from adcs_mj.simulation.rack import run_rack
+
+    rack = RackConfig().with_drives(RACK_DRIVES)
+    run_rack(cfg, rack, duration_s=scn.duration_s, signals="metrics")  # warm
+    rack_us = []
+    for _ in range(batched_repeats):
+        t0 = time.perf_counter()
+        run_rack(cfg, rack, duration_s=scn.duration_s, signals="metrics")
+        rack_us.append((time.perf_counter() - t0) / (steps * RACK_DRIVES) * 1e6)
     raw_b = []  # a raw run beside each batched one, for the paired ratio
     for _ in range(batched_repeats):
         raw_b.append(_raw_once(sim, held) / steps * 1e6)
@@ -206,6 +224,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
                                                                             strict=True)),
         "batched_ratio_paired": statistics.median(b / r for b, r in zip(bat, raw_b,
                                                                          strict=True)),
+        "rack_drive_step_us": statistics.median(rack_us),
+        "rack_drives": RACK_DRIVES,
+        # against one controlled drive's step: the rack's cost should grow linearly in N
+        "rack_ratio": statistics.median(rack_us) / ctl_us,
         "random_step_us": statistics.median(rnd_us),
         "random_ratio": statistics.median(rnd_us) / raw_us,
         "random_samples_us": rnd_us,

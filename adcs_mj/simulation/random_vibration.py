@@ -653,11 +653,14 @@ def _register() -> None:
                                      "write_fault_tracks": o["write_fault_tracks"]})
 
     def metrics(signals, scenario, window):
+        randoms = [m for m in scenario.frame_motion if isinstance(m, FrameRandom)]
+        if not randoms:  # a scenario built by hand without random vibration
+            return {}
         fault_tracks = scenario.options.get("write_fault_tracks", DEFAULT_WRITE_FAULT_TRACKS)
         out = random_metrics(signals, scenario.steady_from_s or 0.0, fault_tracks,
                              axis=scenario.options.get("axis"))
         if "frame_accel_cmd" not in signals:  # a sweep keeps only the metrics' signals
-            motion = scenario.frame_motion[0]
+            motion = randoms[0]
             seq = motion.sequence()
             unit = STANDARD_GRAVITY_M_S2 if motion.axis in ("x", "y") else 1.0
             out["input_rms"] = float(np.sqrt(np.mean(seq ** 2))) / unit
