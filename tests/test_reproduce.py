@@ -296,7 +296,7 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
 def test_bad_only_exits_2(only, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--only", only]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--only" in err[0] and "from 1 to 11" in err[0], err
+    assert len(err) == 1 and "--only" in err[0] and "from 1 to 12" in err[0], err
 
 
 def test_summary_is_readable(quick):
@@ -354,3 +354,21 @@ def test_section10_flexible_modes_numbers(quick):
     modes = _table(doc, 10, "HDA modes")
     flexible = [r for r in modes["rows"] if r[0] == "flexible"]
     assert len(flexible) == 3 and abs(flexible[0][3] - 540.0) < 1e-6
+
+
+def test_s12_compensators_rows_against_the_sampled_loop(quick):
+    """Section 12: the static rows are the sampled loop's improvement, the decoupled margin
+    is section 6's decoupled limit, and the designed and adaptive rows beat the static
+    ones where the issue asks them to."""
+    from adcs_mj.config import with_overrides
+
+    _, _, doc = quick
+    res = doc["sections"]["12"]["results"]
+    rows = res["rows"]
+    lp400 = with_overrides(CFG, {"sensor.filter": "lp400"})
+    e0 = abs(sampled_track_error_response(lp400, 0.0, "lp400", [80.0])[0])
+    e1 = abs(sampled_track_error_response(lp400, CFG.l_opt, "lp400", [80.0])[0])
+    assert_allclose(rows["static L, lp400"][2], e0 / e1, rtol=1e-9)
+    assert rows["designed C(z), lp400"][2] >= 10.0 > rows["static L, lp400"][2]
+    assert rows["decoupled, none"][6] > 3 * rows["static L, none"][6]
+    assert rows["adaptive L (MuJoCo)"][7] > 5 * rows["static L, none"][7]

@@ -66,7 +66,7 @@ def test_seek_stats_runs_pairs_and_names_parameters():
     (["bench", "--batched-repeats", "0"], "--batched-repeats = 0 is not allowed"),
     (["render", "windup", "--out", "x.mp4", "--width", "321"], "--width = 321 is not allowed"),
     (["render", "windup", "--out", "x.mp4", "--fps", "0"], "--fps = 0.0 is not allowed"),
-    (["reproduce", "--only", "12"], "--only = '12' is not allowed"),
+    (["reproduce", "--only", "99"], "--only = '99' is not allowed"),
     (["demo", "--tracks", "0"], "--tracks = 0.0 is not allowed"),
 ])
 def test_cli_messages_name_the_flag(argv, line, tmp_path, monkeypatch, capsys):

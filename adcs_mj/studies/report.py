@@ -63,6 +63,7 @@ ANALYSES = {
     9: ("drive_seeks", "Seeks on the rigidly bolted drive, seek mix and hammer impulse"),
     10: ("flexible_modes", "HDA flexible modes: digital stability limit and 80 Hz improvement"),
     11: ("sensor_chain", "The real accelerometer pair: ADCS improvement term by term"),
+    12: ("compensators", "ADCS compensators compared: static, decoupled, designed, adaptive"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -923,9 +924,38 @@ def _s11_sensor_chain(ctx: _Context) -> dict:
     return _section(ctx, 11, text=text, figures=figs, tables=tables, results=res)
 
 
+def _s12_compensators(ctx: _Context) -> dict:
+    from adcs_mj.studies.compare import compare_compensators
+
+    res = compare_compensators(ctx.cfg, quick=ctx.settings.quick, seed=ctx.settings.seed)
+    rows = [[name, *vals] for name, vals in res["rows"].items()]
+    tables = [_table("Improvement factor (error at L = 0 / error with ADCS), margin, "
+                     "sensitivity and seek settle per compensator",
+                     ["compensator", *res["columns"]], rows,
+                     "Frequencies: 0.5 g frame x vibration, sampled analytic loop; "
+                     "rv-enterprise: ratio of predicted PES sigmas; margin: the digital "
+                     "stability limit over the nominal gain; sensitivity: the 80 Hz factor "
+                     f"with a {res['sensitivity_error']:.0%} sensor-gain error; settle: "
+                     "MuJoCo (not in the quick setting). The adaptive gain is MuJoCo's, "
+                     "starting from that sensor error. The analog path is not modelled yet.")]
+    figs = [ctx.figure(12, "compensators", plots.plot_chain_improvements(
+        {"cases": res["cases"], "rows": res["improvement_rows"]},
+        title="ADCS compensators: predicted improvement against frequency"),
+        "Predicted improvement factor per compensator and frequency (log scale).")]
+    r = res["rows"]
+    text = (f"Behind the 400 Hz filter the static gain gives {r['static L, lp400'][2]:.3g}x at "
+            f"80 Hz; a designed C(z) gives {r['designed C(z), lp400'][2]:.3g}x and keeps "
+            f"{r['designed C(z), lp400'][7]:.3g}x with a 10 % sensor error (static "
+            f"unfiltered: {r['static L, none'][7]:.3g}x). The decoupled path raises the "
+            f"unfiltered stability margin from {r['static L, none'][6]:.3g} to "
+            f"{r['decoupled, none'][6]:.3g}; the self-calibrating gain recovers "
+            f"{r['adaptive L (MuJoCo)'][2]:.3g}x from the same sensor error.")
+    return _section(ctx, 12, text=text, figures=figs, tables=tables, results=res)
+
+
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
             6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
-            10: _s10_flexible_modes, 11: _s11_sensor_chain}
+            10: _s10_flexible_modes, 11: _s11_sensor_chain, 12: _s12_compensators}
 
 
 # --------------------------------------------------------------------------------------

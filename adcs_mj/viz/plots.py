@@ -879,13 +879,16 @@ def plot_actuator_open_loop(cfg: DriveConfig, freqs_hz=None, *, margins: Mapping
         return finish(fig, out)
 
 
-def plot_chain_improvements(result: Mapping, *, out=None):
+def plot_chain_improvements(result: Mapping, *, title: str | None = None, out=None):
     """ADCS improvement factor per accelerometer-chain configuration and vibration case.
 
     Parameters
     ----------
     result : mapping
-        :func:`adcs_mj.studies.sensor_chain.chain_improvements`'s result.
+        ``{"cases": [[axis, hz], ...], "rows": {name: [factor per case]}}``, as
+        :func:`adcs_mj.studies.sensor_chain.chain_improvements` returns.
+    title : str, optional
+        The figure's title.
     out : path, optional
         Save the figure there (PNG).
 
@@ -906,7 +909,8 @@ def plot_chain_improvements(result: Mapping, *, out=None):
     ax.invert_yaxis()
     ax.set_xscale("log")
     ax.set_xlabel("improvement factor at L_opt (error at L = 0 / error at L_opt)")
-    ax.set_title("ADCS with a real accelerometer pair: each term of the sheet alone, then all")
+    ax.set_title(title or "ADCS with a real accelerometer pair: each term of the sheet alone, "
+                 "then all")
     ax.legend(fontsize=8, loc="lower right")
     ax.grid(True, axis="x", which="both", alpha=0.3)
     if out is not None:

@@ -1,0 +1,97 @@
+"""One comparison of the ADCS compensators: static gains, the decoupled path, a designed
+C(z) and the self-calibrating gain, side by side.
+
+For each variant: the predicted improvement (track error at L = 0 over that with ADCS)
+at 20-300 Hz frame x vibration and under ``rv-enterprise`` random rotational vibration
+(sampled analytic loop), the digital stability margin (limit / nominal gain), the 80 Hz
+improvement with a 10 % sensor-gain error, and the 400-track seek's settle time (MuJoCo).
+The adaptive gain has no closed form: its row is MuJoCo's, at 80 Hz.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adcs_mj.config import DriveConfig, with_overrides
+
+__all__ = ["COMPARE_FREQS_HZ", "compare_compensators"]
+
+#: Frame-vibration frequencies of the comparison, Hz.
+COMPARE_FREQS_HZ = (20.0, 40.0, 80.0, 150.0, 300.0)
+#: The sensor-gain error of the sensitivity column.
+SENSITIVITY_ERROR = 0.10
+
+
+def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
+    from adcs_mj.analytic.design import design_compensator
+
+    base = with_overrides(cfg, {"adcs.path": "digital"})
+    out = {f"static L, {f}": with_overrides(base, {"sensor.filter": f})
+           for f in ("none", "lp200", "lp400")}
+    out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
+                                                    "sensor.filter": "none"})
+    out["designed C(z), lp400"] = design_compensator(base, filter="lp400").cfg
+    return out
+
+
+def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0) -> dict:
+    """The comparison table (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive.
+    quick : bool
+        Skip the MuJoCo seeks (their column is then ``None``) and shorten the adaptive run.
+    seed : int
+        Seed of the MuJoCo runs.
+
+    Returns
+    -------
+    dict
+        ``{"columns": [...], "rows": {variant: [values]}, "cases": [...],
+        "improvement_rows": {variant: [factor per frequency]}}``.
+    """
+    from adcs_mj.analytic import sampled_stability_limit
+    from adcs_mj.analytic.design import predicted_improvement
+    from adcs_mj.analytic.random_vibration import pes_sigma_prediction
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.random_vibration import PROFILES
+    from adcs_mj.simulation.results import steady_amplitude
+    from adcs_mj.simulation.simulator import Simulator
+
+    freqs = np.array(COMPARE_FREQS_HZ)
+    prof = PROFILES["rv-enterprise"]
+    columns = [f"{f:g} Hz" for f in freqs] + [
+        "rv-enterprise", "stability margin (limit / L)",
+        f"80 Hz with a {SENSITIVITY_ERROR:.0%} sensor error", "400-track settle, ms"]
+    rows, impr_rows = {}, {}
+    for name, c in _variants(cfg).items():
+        filt = c.sensor.filter
+        impr = predicted_improvement(c, freqs)
+        rv = (pes_sigma_prediction(c, 0.0, filt, prof).sigma_tracks
+              / pes_sigma_prediction(c, c.l_opt, filt, prof).sigma_tracks)
+        margin = sampled_stability_limit(c, filt) / c.l_opt
+        sens = float(predicted_improvement(
+            with_overrides(c, {"sensor.gain_error": SENSITIVITY_ERROR}), [80.0])[0])
+        settle = None
+        if not quick:
+            settle = Simulator(c, scenarios.seek(400), gain="opt", seed=seed).run() \
+                .metrics["settle_ms"]
+        rows[name] = [*map(float, impr), float(rv), float(margin), sens, settle]
+        impr_rows[name] = [float(x) for x in impr]
+    # the self-calibrating gain, from the sensitivity column's error (MuJoCo, 80 Hz)
+    err = with_overrides(cfg, {"sensor.gain_error": SENSITIVITY_ERROR, "sensor.filter": "none",
+                               "adcs.path": "digital"})
+    duration = 0.4 if quick else 0.6
+    scn = scenarios.vibration("x", 80.0, 0.5, duration_s=duration)
+    amps = []
+    for gain in (0.0, "adaptive"):
+        sig = Simulator(err, scn, gain=gain, seed=seed).run().signals
+        keep = sig["time_s"] >= duration - 0.1
+        amps.append(steady_amplitude(sig["time_s"][keep], sig["pes_tracks"][keep], 80.0))
+    adaptive = amps[0] / amps[1]
+    rows["adaptive L (MuJoCo)"] = [None, None, adaptive, None, None, None, None, adaptive, None]
+    return {"columns": columns, "rows": rows, "improvement_rows": impr_rows,
+            "cases": [["x", float(f)] for f in freqs],
+            "sensitivity_error": SENSITIVITY_ERROR}
