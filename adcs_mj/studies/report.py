@@ -162,8 +162,15 @@ def _stability_probe(ctx: _Context, gain: float, filter: str) -> dict:
     scn = scenarios.impulse("theta", HAMMER_IMPULSE_N_M_S, duration_s=0.15,
                               contact_ms=0.0)  # ideal: the probe must not saturate
     out = {"gain": gain, "filter": filter, "growth": None, "diverged_at_s": None}
+    import warnings
+
+    from adcs_mj.simulation.engine import LoopStabilityWarning
+
     try:
-        res = ctx.sim(("probe",), scn, gain=gain, filter=filter)
+        with warnings.catch_warnings():
+            # probing beyond the limit is the point: the report states the verdict itself
+            warnings.simplefilter("ignore", LoopStabilityWarning)
+            res = ctx.sim(("probe",), scn, gain=gain, filter=filter)
     except SimulationDiverged as exc:
         return {**out, "verdict": "diverged", "diverged_at_s": exc.time_s}
     pes = np.abs(res.signals["pes_tracks"])
