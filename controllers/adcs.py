@@ -433,12 +433,7 @@ class AdcsPath:
         Returns the ADCS voltage the sample actually applied.
         """
         self._i_prev = current_a
-        x = self._gq * (self._theta - self._c * current_a)
-        if self.filter_b is not None:
-            y = self._s1 + self._b0 * x
-            self._s1 = (self._s2 + x * self._b1) - y * self._a1
-            self._s2 = x * self._b2 - y * self._a2
-            x = y
+        x = self._low_pass(self._gq * (self._theta - self._c * current_a))
         return self._compensate(x) if self._stage else x
 
     # -- unit gain, for a gain applied after the path (controllers/adaptive.py) -----
@@ -448,13 +443,7 @@ class AdcsPath:
         A time-varying gain multiplies this output (``v = L_k F[Q theta]``), so that
         the adaptation's regressor is the filter's output itself.
         """
-        x = self._q * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
-        if self.filter_b is None:
-            return x
-        y = self._s1 + self._b0 * x
-        self._s1 = (self._s2 + x * self._b1) - y * self._a1
-        self._s2 = x * self._b2 - y * self._a2
-        return y
+        return self._low_pass(self._q * ((accel_a_m_s2 - accel_b_m_s2) / self._sep))
 
     def unit_free(self, accel_a_m_s2, accel_b_m_s2):
         """Decoupled path at unit gain, first half: ``s1 + b0 Q theta_est``, V.
@@ -472,9 +461,16 @@ class AdcsPath:
     def unit_commit(self, current_a):
         """Decoupled path at unit gain, second half: ``F[Q (theta_est - c' i)]``, V."""
         self._i_prev = current_a
-        x = self._q * (self._theta - self._c * current_a)
+        return self._low_pass(self._q * (self._theta - self._c * current_a))
+
+    def _low_pass(self, x):
+        """One sample of the sensor low-pass (the identity unfiltered), advancing its state.
+
+        The digital path's hot :meth:`_filtered` runs the same lines inline.
+        """
         if self.filter_b is None:
             return x
+        # direct form II transposed, in scipy.signal.lfilter's order of operations
         y = self._s1 + self._b0 * x
         self._s1 = (self._s2 + x * self._b1) - y * self._a1
         self._s2 = x * self._b2 - y * self._a2

@@ -311,6 +311,21 @@ def hda_transfer_matrix(cfg: DriveConfig, freqs_hz, *,
     return freqresp(A, B, C[rows], D[rows], 2j * np.pi * freqs)
 
 
+def _mode(lam: complex, share: np.ndarray, names, **extra) -> HDAMode:
+    """An :class:`HDAMode` from its eigenvalue and kinetic-energy shares per DOF."""
+    wn = abs(lam)
+    return HDAMode(
+        natural_freq_hz=float(wn / (2 * np.pi)),
+        damped_freq_hz=float(lam.imag / (2 * np.pi)),
+        damping_ratio=float(-lam.real / wn),
+        # 1e-9 tolerance: x and y tie exactly in the coupled pair; prefer x.
+        dominant_dof=names[int(np.flatnonzero(share >= share.max() - 1e-9)[0])],
+        participation={d: float(p) for d, p in zip(names, share, strict=True)},
+        eigenvalue=complex(lam),
+        **extra,
+    )
+
+
 def hda_modes(cfg: DriveConfig) -> list[HDAMode]:
     """The damped modes of the HDA, by increasing natural frequency.
 
@@ -341,16 +356,7 @@ def hda_modes(cfg: DriveConfig) -> list[HDAMode]:
         shape = vec[3:6, i]
         energy = m_diag * np.abs(shape) ** 2
         share = energy / energy.sum()
-        wn = abs(lam[i])
-        modes.append(HDAMode(
-            natural_freq_hz=float(wn / (2 * np.pi)),
-            damped_freq_hz=float(lam[i].imag / (2 * np.pi)),
-            damping_ratio=float(-lam[i].real / wn),
-            # 1e-9 tolerance: x and y tie exactly in the coupled pair; prefer x.
-            dominant_dof=_DOF[int(np.flatnonzero(share >= share.max() - 1e-9)[0])],
-            participation={d: float(p) for d, p in zip(_DOF, share, strict=True)},
-            eigenvalue=complex(lam[i]),
-        ))
+        modes.append(_mode(lam[i], share, _DOF))
     if len(modes) != 3:
         raise ValueError(f"hda: expected 3 underdamped mount modes, found {len(modes)} "
                          "(a damping ratio near 1 with strong coupling?)")
@@ -612,16 +618,8 @@ def _flexible_modes(hda, joints) -> list[HDAMode]:
     for i in np.flatnonzero(lam.imag > 0):
         energy = m_diag * np.abs(vec[:6, i]) ** 2
         share = energy / energy.sum()
-        wn = abs(lam[i])
-        modes.append(HDAMode(
-            natural_freq_hz=float(wn / (2 * np.pi)),
-            damped_freq_hz=float(lam[i].imag / (2 * np.pi)),
-            damping_ratio=float(-lam[i].real / wn),
-            dominant_dof=names[int(np.flatnonzero(share >= share.max() - 1e-9)[0])],
-            participation={d: float(p) for d, p in zip(names, share, strict=True)},
-            eigenvalue=complex(lam[i]),
-            group="flexible" if share[3:].sum() > 0.5 else "mount",
-        ))
+        modes.append(_mode(lam[i], share, names,
+                           group="flexible" if share[3:].sum() > 0.5 else "mount"))
     if len(modes) != 6 or sum(md.group == "flexible" for md in modes) != 3:
         raise ValueError(f"hda: expected 3 mount and 3 flexible underdamped modes, found "
                          f"{[(round(md.natural_freq_hz, 1), md.group) for md in modes]}")

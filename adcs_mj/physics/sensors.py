@@ -13,7 +13,7 @@ At servo sample k (``t_k = k T``) a controller is given four measurements (see
   .. math:: a_{meas} = (1 + e)\\, a(t_k - \\delta) + \\sigma z
 
 The engine (:mod:`adcs_mj.simulation.engine`) takes the raw readings from MuJoCo at
-the instant :func:`reading_substep` names and hands them to an
+the physics step the delay names and hands them to an
 :class:`AccelerometerChannel`, which owns the delay line, the gain error and the noise
 streams; controllers never see MuJoCo's indices or buffers.
 
@@ -37,11 +37,9 @@ from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 __all__ = [
     "STANDARD_GRAVITY_M_S2",
     "AccelerometerChannel",
-    "chain_terms",
     "noise_sigma_m_s2",
     "angular_acceleration",
     "delay_split",
-    "reading_substep",
 ]
 
 
@@ -86,14 +84,6 @@ def delay_split(cfg: DriveConfig) -> tuple[int, int]:
     return cfg.sensor_delay_split
 
 
-def reading_substep(cfg: DriveConfig) -> int:
-    """After how many of a period's N physics steps the accelerometers are read.
-
-    ``N`` (the end of the period, i.e. the next sample instant) without a delay.
-    """
-    return cfg.steps_per_sample - delay_split(cfg)[1]
-
-
 def _hp_coefficients(tau_s: float, period_s: float) -> tuple[float, float, float]:
     """Tustin discretisation of the AC coupling ``s tau / (s tau + 1)``: ``b0, b1, a1``."""
     if tau_s == 0.0:
@@ -117,22 +107,6 @@ def _resonance_coefficients(freq_hz: float, zeta: float, period_s: float) -> np.
     b = np.array([wn * wn, 2.0 * wn * wn, wn * wn]) / a0
     a = np.array([2.0 * (wn * wn - k * k), k * k - 2.0 * zeta * wn * k + wn * wn]) / a0
     return np.concatenate([b, a])
-
-
-def chain_terms(cfg: DriveConfig) -> dict[str, bool]:
-    """Which terms of the accelerometer chain a drive switches on (for records)."""
-    se = cfg.sensor
-    return {
-        "gain_error": se.gain_error != 0.0,
-        "mismatch": se.gain_error_a != se.gain_error_b,
-        "transverse": se.transverse_sensitivity != 0.0,
-        "ac_coupling": se.discharge_time_s > 0.0,
-        "resonance": se.resonance_hz > 0.0,
-        "noise": se.noise_rms_g > 0.0 or se.noise_density_g_rthz > 0.0,
-        "range": se.range_g > 0.0,
-        "adc": se.adc_bits > 0.0,
-        "delay": se.delay_s > 0.0,
-    }
 
 
 def noise_sigma_m_s2(cfg: DriveConfig) -> float:
@@ -228,11 +202,6 @@ class AccelerometerChannel:
         return (self.delay_periods == 0 and self._unit and not self._noisy
                 and not self.needs_transverse and not self._res and not self._hp
                 and not self._clip and not self._quant)
-
-    @property
-    def gain(self):
-        """Sensitivity of accelerometer A, ``(1 + gain_error)(1 + gain_error_a)``."""
-        return self._ga
 
     def reset(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
         """Start a run from the readings at t = 0 (the drive at rest before it).

@@ -427,6 +427,48 @@ def _default_controller(preps: list[_Prepared], *, vector: bool = False):
                           filter=[p.filter for p in preps])
 
 
+def step_period(m: mujoco.MjModel, ms: mujoco.MjModel, d: mujoco.MjData, nstep: int,
+                read_after: int, *, reuse_forward: bool, push, push_at_end: bool) -> None:
+    """Advance one ``MjData`` through a servo period with its inputs held.
+
+    The accelerometers are read after ``read_after`` of the ``nstep`` physics steps
+    (``push()`` hands the readings on), and the period ends on a full ``mj_forward``
+    at the next sample instant, which gives that sample's readings and logs.
+
+    Parameters
+    ----------
+    m, ms : mujoco.MjModel
+        The model, and the same model without the sensor stage for the steps between
+        readings (``ms`` may be ``m``); one ``MjData`` serves both.
+    d : mujoco.MjData
+    nstep, read_after : int
+        Physics steps per period; after how many of them the accelerometers are read.
+    reuse_forward : bool
+        ``d`` holds a full forward at this state (RK4 only): the first step redoes only
+        the acceleration stage with the new controls, bit-identical to ``mj_step``.
+    push : callable
+        Hands the readings in ``d.sensordata`` to the accelerometer channel.
+    push_at_end : bool
+        Whether readings taken at the period's end are pushed (not when the servo reads
+        MuJoCo's buffer directly).
+    """
+    done = 0
+    if reuse_forward:
+        mujoco.mj_forwardSkip(ms, d, _STAGE_VEL, 1)
+        mujoco.mj_RungeKutta(ms, d, 4)
+        done = 1
+    if read_after > done:
+        mujoco.mj_step(ms, d, read_after - done)
+    if read_after < nstep:
+        mujoco.mj_forward(m, d)
+        push()
+        mujoco.mj_step(ms, d, nstep - read_after)
+    # the readings at the next sample instant, with this period's inputs still held
+    mujoco.mj_forward(m, d)
+    if read_after == nstep and push_at_end:
+        push()
+
+
 # -- steppers: one world on its MjData, many on a rollout pool -------------------------------
 class _OneWorld:
     """One world on its own ``MjData``; measurements as Python floats."""
@@ -507,26 +549,10 @@ class _OneWorld:
             cmv[self.h0:self.h1] = self.hmv[k * 3:k * 3 + 3]
 
     def advance(self) -> None:
-        m, ms, d, nstep, read = self.m, self.ms, self.d, self.nstep, self.read_after
-        if self.fresh and self.rk4:
-            # mj_step's first stage would redo the forward just done at this state: only
-            # the acceleration stage depends on the new controls (bit-identical to mj_step)
-            mujoco.mj_forwardSkip(ms, d, _STAGE_VEL, 1)
-            mujoco.mj_RungeKutta(ms, d, 4)
-            done = 1
-        else:
-            done = 0
-            self.fresh = self.rk4
-        if read > done:
-            mujoco.mj_step(ms, d, read - done)
-        if read < nstep:
-            mujoco.mj_forward(m, d)
-            self._push()
-            mujoco.mj_step(ms, d, nstep - read)
-        # the readings at the next sample instant, with this period's inputs still held
-        mujoco.mj_forward(m, d)
-        if read == nstep and not self.pass_through:
-            self._push()
+        step_period(self.m, self.ms, self.d, self.nstep, self.read_after,
+                    reuse_forward=self.fresh and self.rk4, push=self._push,
+                    push_at_end=not self.pass_through)
+        self.fresh = self.rk4
 
     def _push(self) -> None:
         s, sa, sb = self.smv, self.sa, self.sb

@@ -29,13 +29,13 @@ from adcs_mj.physics.plant import DrivePlant
 from adcs_mj.physics.rack import RackConfig, RackModel, build_rack_model
 from adcs_mj.physics.sensors import delay_split
 from adcs_mj.simulation.engine import (
-    _STAGE_VEL,
     Engine,
     World,
     _check_seed,
     _Prepared,
     resolve_gain,
     sample_count,
+    step_period,
 )
 from adcs_mj.simulation.scenarios import Scenario
 
@@ -238,25 +238,10 @@ class RackStepper:
         self.d.ctrl[self.ivcm] = np.where(self.alive, current_a, 0.0)
 
     def advance(self) -> None:
-        m, d, nstep, read = self.m, self.d, self.nstep, self.read_after
-        if self.fresh and self.rk4:
-            # the forward just done at this state: only the acceleration stage depends
-            # on the new controls (bit-identical to mj_step)
-            mujoco.mj_forwardSkip(m, d, _STAGE_VEL, 1)
-            mujoco.mj_RungeKutta(m, d, 4)
-            done = 1
-        else:
-            done = 0
-            self.fresh = True
-        if read > done:
-            mujoco.mj_step(m, d, read - done)
-        if read < nstep:
-            mujoco.mj_forward(m, d)
-            self._push()
-            mujoco.mj_step(m, d, nstep - read)
-        mujoco.mj_forward(m, d)  # the readings at the next sample instant
-        if read == nstep:
-            self._push()
+        step_period(self.m, self.m, self.d, self.nstep, self.read_after,
+                    reuse_forward=self.fresh and self.rk4, push=self._push,
+                    push_at_end=True)
+        self.fresh = True
         self._gather()
 
     def _push(self) -> None:

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-import numpy as np
-
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.results import steady_amplitude
@@ -114,8 +112,3 @@ def chain_improvements(cfg: DriveConfig, cases: Sequence[tuple] = (
             "l0_tracks": l0,
             "lopt_tracks": {name: [amp[(name, a, h)] for a, h in cases] for name in configs},
             "amp_g": amp_g, "terms": {k: dict(v) for k, v in SPEC_TERMS.items()}}
-
-
-def improvement_matrix(result: dict) -> np.ndarray:
-    """The factors of :func:`chain_improvements` as an array (configs x cases)."""
-    return np.array([result["rows"][k] for k in result["rows"]])
