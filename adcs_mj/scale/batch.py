@@ -14,9 +14,10 @@ sample, number of samples and accelerometer delay) and a controller (same shared
 sensor fields, all closed loop or all open loop) form a *group*. Per servo sample a
 group evaluates the servo and ADCS for all worlds at once in numpy
 (:meth:`adcs_mj.controllers.servo.DriveServo.for_worlds`) and advances every world's
-physics in C across a :class:`mujoco.rollout.Rollout` thread pool kept for the whole
-run, each world with its own ``MjModel`` (the parameters differ), on the physics-only
-model (:func:`adcs_mj.physics.model.physics_model`).
+physics in C on a :class:`mujoco.batch.Batch` (one ``MjData`` per world, stepped on
+``threads`` threads including the caller's), each world with its own ``MjModel`` (the
+parameters differ), on the physics-only model
+(:func:`adcs_mj.physics.model.physics_model`).
 """
 
 from __future__ import annotations
@@ -26,8 +27,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
-import mujoco
-import mujoco.rollout
 import numpy as np
 
 from adcs_mj.errors import ScenarioError
@@ -62,7 +61,7 @@ class BatchResult:
     wall_time_s : float
         Wall-clock time of the whole batch, s.
     threads : int
-        Threads of the rollout pool.
+        Threads of the batch (the caller's included).
     physics_steps : int
         Physics steps simulated, summed over worlds.
     """
@@ -94,7 +93,7 @@ class BatchSimulator:
     worlds : sequence of World
         The drives.
     threads : int, optional
-        Threads of the rollout pool; default ``os.cpu_count()``. 1 runs the physics on
+        Threads of the batch; default ``os.cpu_count()``. 1 runs the physics on
         the calling thread.
     signals : {"all", "metrics"}
         Record every signal of the Simulator (memory: ~260 bytes per world and sample),
@@ -155,19 +154,17 @@ class BatchSimulator:
         steps = 0
         total = sum(p.n_samples for g in self.groups for p in g[:1])
         progress = Progress("batch", total=total, quiet=self.quiet, min_interval_s=1.0)
-        nthread = 0 if self.threads == 1 else self.threads
-        with mujoco.rollout.Rollout(nthread=nthread) as pool:
-            for group in self.groups:
-                g_wall0 = time.perf_counter()
-                out = Engine(group, pool=pool, n_threads=max(1, nthread),
-                             signals=self.signals, on_diverge=self.on_diverge,
-                             name_worlds=True, progress=progress).run()
-                share = (time.perf_counter() - g_wall0) / len(group)
-                for prep, (res, err) in zip(group, out, strict=True):
-                    if res is not None:
-                        res = _with_wall_time(res, share)
-                    results[prep.index], errors[prep.index] = res, err
-                steps += sum(p.n_samples * p.cfg.steps_per_sample for p in group)
+        for group in self.groups:
+            g_wall0 = time.perf_counter()
+            out = Engine(group, n_threads=self.threads, signals=self.signals,
+                         on_diverge=self.on_diverge, name_worlds=True,
+                         progress=progress).run()
+            share = (time.perf_counter() - g_wall0) / len(group)
+            for prep, (res, err) in zip(group, out, strict=True):
+                if res is not None:
+                    res = _with_wall_time(res, share)
+                results[prep.index], errors[prep.index] = res, err
+            steps += sum(p.n_samples * p.cfg.steps_per_sample for p in group)
         progress.finish()
         return BatchResult(results, errors, time.perf_counter() - wall0, self.threads, steps)
 
@@ -178,7 +175,7 @@ def _with_wall_time(res: SimulationResult, wall_s: float) -> SimulationResult:
 
 def _group_key(p: _Prepared):
     s = p.cfg.sensor
-    # one rollout needs one control layout: worlds with and without hammer motors apart
+    # one batch needs one control layout: worlds with and without hammer motors apart
     return (p.world.scenario.frame, p.hammer is not None, p.cfg.servo.sample_rate_hz,
             p.cfg.steps_per_sample, p.n_samples, p.world.scenario.open_loop is not None,
             s.delay_s, s.gain_v_per_rad_s2, s.separation_m, s.filter_damping_ratio,

@@ -16,7 +16,7 @@ Every simulation of the package runs here: the single-drive
    logs) are those *at* ``t_{k+1}``.
 
 One world advances on its own ``MjData`` (:class:`_OneWorld`); several on a
-:class:`mujoco.rollout.Rollout` thread pool (:class:`_Worlds`). The two steppers
+:class:`mujoco.batch.Batch` of persistent ``MjData`` (:class:`_Worlds`). The two steppers
 compute the same floating-point operations, so world i of a batch equals its single
 run bit for bit (tested). Both run the physics-only model
 (:func:`adcs_mj.physics.model.physics_model`).
@@ -39,6 +39,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import mujoco
+import mujoco.batch
 import numpy as np
 
 from adcs_mj.config import DriveConfig, with_overrides
@@ -121,6 +122,10 @@ METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
+#: The ``MjData`` fields of a full-physics state (``mjSTATE_FULLPHYSICS``), as a batch
+#: binds them.
+_STATE_FIELDS = ("time", "qpos", "qvel", "act", "history", "mocap_pos", "mocap_quat",
+                 "plugin_state")
 
 
 # -- MuJoCo's own warnings ---------------------------------------------------------------
@@ -469,7 +474,7 @@ def step_period(m: mujoco.MjModel, ms: mujoco.MjModel, d: mujoco.MjData, nstep: 
         push()
 
 
-# -- steppers: one world on its MjData, many on a rollout pool -------------------------------
+# -- steppers: one world on its MjData, many on a batch -------------------------------------
 class _OneWorld:
     """One world on its own ``MjData``; measurements as Python floats."""
 
@@ -567,65 +572,55 @@ class _OneWorld:
         return None
 
 class _Worlds:
-    """Many worlds on a rollout thread pool; measurements as ``(N,)`` arrays."""
+    """Many worlds on a :class:`mujoco.batch.Batch`; measurements as ``(N,)`` arrays.
 
-    def __init__(self, group: list[_Prepared], pool, n_data: int,
+    Each world is a state row of the batch (time, positions, velocities, controls and
+    the solver's warm start), stepped by the ``mj_step`` calls of :func:`step_period`
+    and read by an ``mj_forward`` at the sample: the single world's operations, bit for
+    bit. The steps between readings run with the sensor stage switched off on the
+    batch's private model copies (their flags are read live); it is switched on for
+    the forward pass that takes the readings. The batch shares one ``MjData`` per
+    thread (a persistent one per world would cost MuJoCo's 13 MB arena each, and saves
+    nothing with RK4, whose every step begins with a full forward pass).
+    """
+
+    def __init__(self, group: list[_Prepared], n_threads: int,
                  channel: AccelerometerChannel):
         first = group[0]
         plant0 = first.plant
-        self.group, self.pool, self.plant = group, pool, plant0
-        self.models = [p.plant.model for p in group]
-        self.datas = [mujoco.MjData(self.models[0]) for _ in range(n_data)]
-        # readings without stepping: the same model with a zero Euler step (the forward
-        # pass alone; Euler with h = 0 leaves the state bit for bit as it was)
-        copies: dict[int, mujoco.MjModel] = {}  # one copy per distinct model
-        # the physics steps between two readings: no sensor stage (their sensordata is
-        # never read), bit for bit the same dynamics
-        steppers: dict[int, mujoco.MjModel] = {}
-        for mdl in self.models:
-            if id(mdl) not in steppers:
-                c = mdl.__copy__()
-                c.opt.disableflags |= _NO_SENSORS
-                steppers[id(mdl)] = c
-        self.step_models = [steppers[id(mdl)] for mdl in self.models]
-        self.read_models = []
-        for mdl in self.models:
-            r = copies.get(id(mdl))
-            if r is None:
-                r = mdl.__copy__()
-                r.opt.timestep = 0.0
-                r.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
-                # no implicit damping solve for a step of zero length (the readings come
-                # from the forward pass before it)
-                r.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_EULERDAMP
-                copies[id(mdl)] = r
-            self.read_models.append(r)
-        m0 = self.models[0]
+        self.group, self.plant = group, plant0
         nw = len(group)
         self.n_worlds = nw
+        # private copies (the batch reads their flags live): one per distinct model
+        copies: dict[int, mujoco.MjModel] = {}
+        for p in group:
+            copies.setdefault(id(p.plant.model), p.plant.model.__copy__())
+        self.models = list(copies.values())
+        m0 = self.models[0]
+        batch = mujoco.batch.Batch(m0, nsim=nw, nthread=n_threads)
+        batch.set_models(m0 if len(self.models) == 1
+                         else [copies[id(p.plant.model)] for p in group])
+        self.batch = batch
         self.nstep = first.cfg.steps_per_sample
         self.read_after = self.nstep - delay_split(first.cfg)[1]
-        q0 = mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_TIME.value)
-        v0 = q0 + mujoco.mj_stateSize(m0, mujoco.mjtState.mjSTATE_QPOS.value)
-        self.q0, self.v0 = q0, v0
-        self.ia, self.iv = q0 + plant0.arm_qpos_adr, v0 + plant0.arm_dof_adr
+        self.ia, self.iv = plant0.arm_qpos_adr, plant0.arm_dof_adr
         self.sa, self.sb = plant0.accel_a_adr, plant0.accel_b_adr
         self.ivcm = plant0.vcm_ctrl_adr
         self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in group])
         self.target = np.array([float(p.world.scenario.target_tracks) for p in group])
-        self.state0 = np.ascontiguousarray(np.stack([p.state0 for p in group]))
-        self.st = self.state0.copy()
-        self.sens = np.ascontiguousarray(np.stack([p.sens0 for p in group]))
-        self.ctrl0 = np.ascontiguousarray(
-            np.repeat(np.stack([p.ctrl0 for p in group])[:, None, :], self.nstep, axis=1))
-        self.ctrl = self.ctrl0.copy()
-        self.read_ctrl = np.ascontiguousarray(self.ctrl[:, :1])
-        self.out_state = np.empty((nw, self.nstep, self.st.shape[1]))
-        self.out_sens = np.empty((nw, self.nstep, m0.nsensordata))
-        self.read_state = np.empty((nw, 1, self.st.shape[1]))
-        self.read_sens = np.empty((nw, 1, m0.nsensordata))
-        nv = m0.nv
-        self.qpos, self.qvel = self.st[:, q0:v0], self.st[:, v0:v0 + nv]
+        # live (N, ...) views of the batch's state rows, and its readings after each call
+        self.qpos, self.qvel, self.ctrl = (batch.bind(f) for f in ("qpos", "qvel", "ctrl"))
+        self.time = batch.bind("time")  # s; MuJoCo's reset of a world sets its clock back
+        self._scratch = mujoco.MjData(m0)
+        self._rows = [(f, batch.bind(f)) for f in _STATE_FIELDS
+                      if np.size(getattr(self._scratch, f))]
+        self.ctrl0 = np.stack([p.ctrl0 for p in group])
+        for j, p in enumerate(group):
+            self._set_state(j, p.state0)
+        self.ctrl[:] = self.ctrl0
+        # bound before the first call: a derived field is filled by the calls after it
+        self.sens = batch.bind("sensordata")
+        self.batch.forward()
         self.channel = channel
         self.pass_through = channel.passthrough and self.read_after == self.nstep
         sa, sb = self.sa, self.sb
@@ -646,63 +641,63 @@ class _Worlds:
             for j in tapped:
                 self.hammer[:, j, :] = group[j].hammer
 
+    def _set_state(self, j: int, state: np.ndarray) -> None:
+        """World j's state rows from a full-physics state vector."""
+        d = self._scratch
+        mujoco.mj_setState(self.models[0], d, state, _FULLPHYSICS)
+        for f, row in self._rows:
+            row[j] = getattr(d, f)
+
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         return self.qpos, self.qvel
 
     def measure(self):
-        st = self.st
-        pes = self.ktpd * st[:, self.ia] - self.target
+        pes = self.ktpd * self.qpos[:, self.ia] - self.target
         if self.pass_through:  # the ideal channel: MuJoCo's readings at the sample
-            return pes, st[:, self.iv], self.sens[:, self.sa], self.sens[:, self.sb]
+            return pes, self.qvel[:, self.iv], self.sens[:, self.sa], self.sens[:, self.sb]
         a, b = self.channel.measure()
-        return pes, st[:, self.iv], a, b
+        return pes, self.qvel[:, self.iv], a, b
 
     def impulse(self, j: int, imp) -> None:
-        """A hammer tap on world j: the plant's own impulse on a scratch copy of the state."""
+        """A hammer tap on world j: the plant's own impulse on its scratch ``MjData``."""
         p = self.group[j]
-        m, d = p.plant.model, p.plant.data
-        mujoco.mj_setState(m, d, self.st[j], _FULLPHYSICS)
+        d = p.plant.data
+        for f, row in self._rows:
+            getattr(d, f)[...] = row[j]
         p.plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
-        mujoco.mj_getState(m, d, self.st[j], _FULLPHYSICS)
+        self.qvel[j] = d.qvel  # the batch sees the new velocity and recomputes its stages
 
     def command(self, k: int, current_a) -> None:
         ctrl = self.ctrl
-        ctrl[:, :, self.ivcm] = current_a[:, None]
+        ctrl[:, self.ivcm] = current_a
         if self.drive is not None:
-            ctrl[:, :, self.f0:self.f0 + self.nf] = self.drive[k][:, None, :]
+            ctrl[:, self.f0:self.f0 + self.nf] = self.drive[k]
         if self.hammer is not None:
-            ctrl[:, :, self.h0:self.h0 + 3] = self.hammer[k][:, None, :]
-        if not self.alive.all():
-            ctrl[~self.alive] = self.ctrl0[~self.alive]
+            ctrl[:, self.h0:self.h0 + 3] = self.hammer[k]
 
-    def _steps(self, nstep: int) -> None:
-        if nstep == self.nstep:
-            ctrl, out_state, out_sens = self.ctrl, self.out_state, self.out_sens
-        else:  # a delayed reading splits the period: rollout needs contiguous buffers
-            ctrl = np.ascontiguousarray(self.ctrl[:, :nstep])
-            out_state = np.empty((self.n_worlds, nstep, self.st.shape[1]))
-            out_sens = np.empty((self.n_worlds, nstep, self.out_sens.shape[2]))
-        self.pool.rollout(self.step_models, self.datas, self.st, ctrl, nstep=nstep,
-                          skip_checks=True, state=out_state, sensordata=out_sens)
-        self.st[:] = out_state[:, nstep - 1]
+    def _sensors(self, on: bool) -> None:
+        for mdl in self.models:
+            if on:
+                mdl.opt.disableflags &= ~_NO_SENSORS
+            else:
+                mdl.opt.disableflags |= _NO_SENSORS
 
-    def _read(self) -> np.ndarray:
-        self.read_ctrl[:, 0] = self.ctrl[:, 0]
-        self.pool.rollout(self.read_models, self.datas, self.st, self.read_ctrl, nstep=1,
-                          skip_checks=True, state=self.read_state, sensordata=self.read_sens)
-        return self.read_sens[:, 0]
+    def _steps_then_read(self, nstep: int, ids) -> None:
+        self._sensors(False)
+        self.batch.step(ids, nstep=nstep)
+        self._sensors(True)
+        self.batch.forward(ids)
 
     def advance(self) -> None:
+        # a world that has diverged stops: its last state stays, finite, for the logs
+        ids = None if self.alive.all() else np.flatnonzero(self.alive)
         nstep, read = self.nstep, self.read_after
-        self._steps(read)
+        self._steps_then_read(read, ids)
         if read < nstep:
-            self._push(self._read())
-            self._steps(nstep - read)
-        self.sens[:] = self._read()
-        if read == nstep and not self.pass_through:
             self._push(self.sens)
-        if not self.alive.all():
-            self.st[~self.alive] = self.state0[~self.alive]
+            self._steps_then_read(nstep - read, ids)
+        elif not self.pass_through:
+            self._push(self.sens)
 
     def _push(self, sens: np.ndarray) -> None:
         sa, sb = self.sa, self.sb
@@ -724,10 +719,8 @@ class Engine:
     controller : object, optional
         A :class:`~adcs_mj.controllers.protocol.Controller` (one world only); default the
         drive's servo with ADCS (or the scenario's open-loop current).
-    pool : mujoco.rollout.Rollout, optional
-        Required for more than one world.
     n_threads : int
-        Rollout threads (scratch ``MjData`` per thread).
+        Threads of a batch of several worlds (the caller's included).
     signals : {"all", "metrics"}
     on_diverge : {"raise", "record"}
         A diverging world raises :class:`SimulationDiverged`, or is recorded while the
@@ -737,7 +730,7 @@ class Engine:
     progress : Progress, optional
     stepper : callable, optional
         ``stepper(preps, channel)`` returns the stepper to use instead of one world on
-        its ``MjData`` or many on a rollout pool (a rack: N drives in one ``MjData``,
+        its ``MjData`` or many on a batch (a rack: N drives in one ``MjData``,
         :mod:`adcs_mj.simulation.rack`). It follows the batched stepper's interface
         (``(N,)`` measurements, ``n_worlds = N`` even for one drive), and so do the
         channel and the default servo it is given.
@@ -751,10 +744,9 @@ class Engine:
     sample (signal ``target_tracks``).
     """
 
-    def __init__(self, preps: list[_Prepared], *, controller=None, pool=None,
-                 n_threads: int = 1, signals: str = "all", on_diverge: str = "raise",
-                 name_worlds: bool = False, progress: Progress | None = None,
-                 stepper=None):
+    def __init__(self, preps: list[_Prepared], *, controller=None, n_threads: int = 1,
+                 signals: str = "all", on_diverge: str = "raise", name_worlds: bool = False,
+                 progress: Progress | None = None, stepper=None):
         self.preps = preps
         self.name_worlds = name_worlds
         self.signals = signals
@@ -805,7 +797,7 @@ class Engine:
         elif len(preps) == 1:
             self.stepper = _OneWorld(preps[0], channel)
         else:
-            self.stepper = _Worlds(preps, pool, max(1, n_threads), channel)
+            self.stepper = _Worlds(preps, max(1, n_threads), channel)
 
     def run(self) -> list[tuple]:
         """Simulate; per world ``(SimulationResult, None)`` or ``(None, SimulationDiverged)``."""
@@ -981,7 +973,7 @@ class Engine:
 
         In order: track following at the current limit marks the world saturated (for
         the diagnosis); a non-finite state, a MuJoCo warning (one world: its counters;
-        many: the rollout answers a warning by resetting the world, which shows as its
+        many: MuJoCo answers a bad acceleration by resetting the world, which shows as its
         clock falling behind), a lost track (|PES| beyond
         :func:`divergence_limit_tracks`, timed at the first sample past it), a current
         chattering between its limits, and a growing track-error envelope diverge.
@@ -1007,7 +999,7 @@ class Engine:
         if sp.n_worlds is None:
             reset = np.zeros(1, bool)
         else:
-            reset = finite & (sp.st[:, 0] < (stop - 0.5) * period)
+            reset = finite & (sp.time < (stop - 0.5) * period)
         for j in np.flatnonzero(alive):
             what, t = None, stop * float(period[j])
             over = np.flatnonzero(~(pes_win[:, j] <= limit[j]))

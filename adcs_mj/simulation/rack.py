@@ -172,7 +172,7 @@ class RackStepper:
         self.qpos = np.empty(self.qidx.shape)
         self.qvel = np.empty(self.vidx.shape)
         self.sens = np.empty(self.sidx.shape)
-        self.st = np.zeros((nw, 1))  # column 0: time (a reset world's clock falls behind)
+        self.time = np.zeros(nw)  # s (a reset world's clock falls behind)
         self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
         self.target = np.array([float(p.world.scenario.target_tracks) for p in preps])
         self.alive = np.ones(nw, bool)
@@ -220,7 +220,7 @@ class RackStepper:
         np.take(self._q, self.qidx, out=self.qpos)
         np.take(self._v, self.vidx, out=self.qvel)
         np.take(self._s, self.sidx, out=self.sens)
-        self.st[:, 0] = d.time
+        self.time[:] = d.time
 
     def state(self):
         return self.qpos, self.qvel
