@@ -141,3 +141,23 @@ def test_cli_rack_json(capsys):
     assert len(rec["drives"]) == 2 and rec["victim"]["index"] == 0
     assert rec["victim"]["seeks_commanded"] == 0 and rec["cage"]["angacc_peak_rad_s2"] >= 0
     assert main(["rack", "--drives", "17", "--duration", "0.02"]) == 2
+
+
+def test_validate_rack_record_and_flexible_drive_checked_rigid():
+    from adcs_mj.validation.rack import VALIDATION_RACK, validate_rack
+
+    rec = validate_rack(VALIDATION_RACK, CFG)
+    assert rec["pass"] and not rec["hda_flexible_ignored"]
+    assert all(r["pass"] for r in rec["modes"]) and rec["frf"]["n_freqs"] == 40
+    # the analytic rack has mount modes only: a flexible HDA is checked as rigid, said so
+    flex = load_config("models/flexible_hda.toml")
+    frec = validate_rack(VALIDATION_RACK, flex)
+    assert frec["hda_flexible_ignored"] and frec["pass"]
+    assert [r["analytic_hz"] for r in frec["modes"]] == [r["analytic_hz"] for r in rec["modes"]]
+
+
+def test_cli_validate_rack_drives_is_checked(capsys):
+    from adcs_mj.cli import main
+
+    assert main(["validate", "--quick", "--rack-drives", "1"]) == 2
+    assert "--rack-drives" in capsys.readouterr().err

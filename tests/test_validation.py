@@ -285,7 +285,16 @@ def test_validate_json_quick_has_every_contract_key_and_passes(capsys):
     assert set(doc["identification"]) >= CONTRACT["identification"] | {"pass"}
     assert doc["pass"] is True and doc["quick"] is True
     assert doc["checks"] == {"modes": True, "frf": True, "closed_loop": True,
-                             "identification": True}
+                             "identification": True, "rack": True}
+    # the rack: 3 drives offset and turned, one mode per cage and HDA DOF, each against
+    # the analytic N-drive model; the coil-to-neighbour FRF over 10-1000 Hz
+    rack = doc["rack"]
+    assert rack["rack"]["drives"] == 3 and rack["rack"]["cage"] == "compliant"
+    assert len(rack["modes"]) == 3 + 3 * 3
+    assert all(m["pass"] and m["freq_error"] < 0.005 and m["zeta_error"] < 0.005
+               for m in rack["modes"])
+    assert rack["frf"]["freqs_hz"] == [10.0, 1000.0] and rack["frf"]["pass"] is True
+    assert rack["frf"]["max_db_error"] < 0.5 and rack["frf"]["max_deg_error"] < 3.0
     assert doc["tolerances"]["frf_db"] == 0.5 and doc["tolerances"]["mode_freq_rel"] == 0.005
     # quick still covers every check type: all three FRF outputs over 10-500 Hz, both gains
     assert {r["output"] for r in doc["frf"]} == {"x_dd", "y_dd", "theta_dd"}
@@ -302,5 +311,10 @@ def test_validate_fails_against_a_mismatched_drive():
     assert res["checks"]["modes"] is False
     # measured: rotational mode -2.3 %; the theta-axis closed-loop cases are off by 5 %
     assert res["checks"]["closed_loop"] is False
+    # the rack's analytic reference is the mismatched drive too: its HDA modes miss by
+    # 2.3 % (as the drive's alone), the coil-to-neighbour FRF by 1.25 dB / 14.6 deg
+    assert res["checks"]["rack"] is False and res["rack"]["modes_pass"] is False
+    assert max(m["freq_error"] for m in res["rack"]["modes"]) == pytest.approx(0.0233, abs=1e-3)
+    assert res["rack"]["frf"]["max_db_error"] > 1.0 and res["rack"]["frf"]["pass"] is False
     assert cli_validate.exit_status(res) == 1
     assert "FAIL" in cli_validate.summary(res)

@@ -1,9 +1,11 @@
 """``adcs-mj validate``: the MuJoCo testbed against the analytic model, on one configured drive.
 
-Four checks (see :mod:`adcs_mj.validation`): mount modes of MuJoCo linearised at rest;
+Five checks (see :mod:`adcs_mj.validation`): mount modes of MuJoCo linearised at rest;
 stepped-sine frequency responses from frame acceleration to the HDA's accelerations,
 10-500 Hz; closed-loop track error under frame vibration at ``L = 0`` and ``L_opt``
-against the sampled analytic loop; hammer-test identification of the mount modes.
+against the sampled analytic loop; hammer-test identification of the mount modes; a
+rack of drives on a compliant cage (its modes and the FRF from one drive's coil to
+another's PES) against the analytic N-drive model.
 Exit status 1 if any check fails.
 """
 
@@ -25,11 +27,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true",
                    help="FRF from frame x only at 6 frequencies, closed loop at 80 Hz on x "
                         "and theta only (every check is still made)")
+    p.add_argument("--rack-drives", type=int, default=None, metavar="N",
+                   help="drives of the rack check, 2-16 in the default layout (default: 3 "
+                        "drives offset and turned 0, 30, -90 deg)")
 
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     """Run :func:`adcs_mj.validation.validate`."""
-    return validate(cfg, quick=args.quick, quiet=args.quiet)
+    from adcs_mj.errors import ScenarioError
+    from adcs_mj.physics.rack import MAX_DRIVES, RackConfig
+    from adcs_mj.validation.rack import VALIDATION_RACK
+
+    rack = VALIDATION_RACK
+    if args.rack_drives is not None:
+        n = args.rack_drives
+        if not 2 <= n <= MAX_DRIVES:  # one drive has no neighbour to couple to
+            raise ScenarioError("--rack-drives", n, f"an integer from 2 to {MAX_DRIVES}")
+        rack = RackConfig(drives=n)
+    return validate(cfg, quick=args.quick, quiet=args.quiet, rack=rack)
 
 
 def exit_status(result: dict) -> int:
@@ -85,6 +100,24 @@ def summary(result: dict) -> str:
                     "does not match the configured values within the tolerance: the CoM "
                     "offset couples the modes (hda.frequency_convention = \"modal\" "
                     "tunes the mounts to them)"))
+    rk = result["rack"]
+    r = rk["rack"]
+    lines += ["", f"Rack of {r['drives']} drives on a {r['cage']} cage against the analytic "
+              f"N-drive model (tolerance {rk['tolerances']['mode_rel']:.1%} per mode, "
+              f"{rk['tolerances']['frf_db']:g} dB, {rk['tolerances']['frf_deg']:g} deg):"]
+    worst_f = max((m["freq_error"] for m in rk["modes"]), default=0.0)
+    worst_z = max((m["zeta_error"] for m in rk["modes"]), default=0.0)
+    lines.append(f"  {len(rk['modes'])} modes, {rk['modes'][0]['mujoco_hz']:.2f}-"
+                 f"{rk['modes'][-1]['mujoco_hz']:.2f} Hz: worst error {worst_f:.2e} in "
+                 f"frequency, {worst_z:.2e} in damping ratio  {_ok(rk['modes_pass'])}"
+                 if rk["modes"] else f"  no modes  {_ok(rk['modes_pass'])}")
+    f = rk["frf"]
+    if f is not None:
+        lines.append(f"  FRF coil {f['source']} -> PES {f['victim']}, {f['freqs_hz'][0]:g}-"
+                     f"{f['freqs_hz'][1]:g} Hz: {f['max_db_error']:.2e} dB, "
+                     f"{f['max_deg_error']:.2e} deg  {_ok(f['pass'])}")
+    if rk["hda_flexible_ignored"]:
+        lines.append("  (the HDA's flexible modes are not in the analytic rack: checked rigid)")
     checks = ", ".join(f"{k} {_ok(v)}" for k, v in result["checks"].items())
     lines += ["", f"{'PASS' if result['pass'] else 'FAIL'}: {checks} "
               f"({'quick, ' if result['quick'] else ''}{result['wall_time_s']:.1f} s)"]

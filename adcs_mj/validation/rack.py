@@ -27,11 +27,18 @@ from adcs_mj.physics.rack import (
 )
 
 __all__ = ["rack_linearization", "rack_modes_check", "rack_frf_check", "RACK_TOLERANCES",
-           "validate_rack"]
+           "VALIDATION_RACK", "validate_rack"]
 
 #: Tolerances of ``validate``'s rack checks: mode frequency and damping ratio
 #: (relative), FRF magnitude (dB) and phase (degrees) over 10-1000 Hz.
 RACK_TOLERANCES = {"mode_rel": 0.005, "frf_db": 0.5, "frf_deg": 3.0}
+
+#: The rack ``adcs-mj validate`` checks: 3 drives offset in x and y, one raised, turned
+#: 0, 30 and -90 degrees, so every cross term of the cage coupling is exercised (12
+#: modes; both checks take about 0.05 s).
+VALIDATION_RACK = RackConfig(drives=3, positions_m=((-0.16, 0.02, 0.0), (0.0, 0.0, 0.09),
+                                                    (0.16, -0.01, 0.0)),
+                             angles_deg=(0.0, 30.0, -90.0))
 
 
 def rack_linearization(rack: RackConfig, cfg) -> tuple:
@@ -53,8 +60,21 @@ def rack_linearization(rack: RackConfig, cfg) -> tuple:
     return A, B, rm
 
 
-def rack_modes_check(rack: RackConfig, cfg: DriveConfig, *, min_freq_hz: float = 1.0) -> list:
+def _analytic_cfgs(rm, analytic_cfg):
+    """The drives of the analytic reference: MuJoCo's, or ``analytic_cfg`` for every one."""
+    if analytic_cfg is None:
+        return list(rm.cfgs)
+    if isinstance(analytic_cfg, DriveConfig):
+        return [analytic_cfg] * len(rm.cfgs)
+    return list(analytic_cfg)
+
+
+def rack_modes_check(rack: RackConfig, cfg: DriveConfig, *, min_freq_hz: float = 1.0,
+                     analytic_cfg=None) -> list:
     """MuJoCo's rack modes against the analytic ones, paired in order of |s|.
+
+    ``analytic_cfg`` (a drive, or one per drive; default ``cfg``) is the analytic
+    reference's drive: another drive shows that the check can fail.
 
     Returns
     -------
@@ -72,7 +92,7 @@ def rack_modes_check(rack: RackConfig, cfg: DriveConfig, *, min_freq_hz: float =
     s = np.log(np.linalg.eigvals(A).astype(complex)) / h
     s = s[(s.imag > 0) & (np.abs(s) >= 2 * math.pi * min_freq_hz)]
     s = s[np.argsort(np.abs(s))]
-    sa = rack_modes_analytic(rack, rm.cfgs)
+    sa = rack_modes_analytic(rack, _analytic_cfgs(rm, analytic_cfg))
     if len(s) != len(sa):
         raise AssertionError(f"MuJoCo has {len(s)} oscillatory modes, the analytic rack "
                              f"{len(sa)}")
@@ -125,7 +145,7 @@ def _analytic_coil_to_pes(rack: RackConfig, cfgs, source: int, victim: int, h: f
 
 
 def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
-                   freqs_hz=None) -> dict:
+                   freqs_hz=None, analytic_cfg=None) -> dict:
     """FRF from drive ``source``'s coil current to drive ``victim``'s PES, both models.
 
     Parameters
@@ -137,6 +157,8 @@ def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
         Distinct drive indices.
     freqs_hz : array, optional
         Default 40 log-spaced points over 10-1000 Hz.
+    analytic_cfg : DriveConfig or sequence, optional
+        The analytic reference's drive(s) (default: MuJoCo's).
 
     Returns
     -------
@@ -156,7 +178,7 @@ def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
     z = np.exp(1j * 2 * math.pi * f * h)
     eye = np.eye(2 * m.nv)
     hm = np.array([c @ np.linalg.solve(zk * eye - A, bj) for zk in z])
-    ha = _analytic_coil_to_pes(rack, list(rm.cfgs), source, victim, h, f)
+    ha = _analytic_coil_to_pes(rack, _analytic_cfgs(rm, analytic_cfg), source, victim, h, f)
     db = 20 * np.log10(np.abs(hm) / np.abs(ha))
     deg = np.degrees(np.angle(hm / ha))
     return {"freqs_hz": f, "mujoco": hm, "analytic": ha,
@@ -165,27 +187,62 @@ def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
             "peak_tracks_per_a": float(np.max(np.abs(hm)))}
 
 
-def validate_rack(rack: RackConfig, cfg) -> dict:
+def validate_rack(rack: RackConfig, cfg, *, analytic_cfg=None,
+                  tolerances: dict | None = None) -> dict:
     """Both rack checks with their pass flags (the rack part of ``validate``).
+
+    Parameters
+    ----------
+    rack : RackConfig
+    cfg : DriveConfig or sequence
+        The drive(s). A flexible HDA is checked as rigid: the analytic rack
+        (:func:`~adcs_mj.physics.rack.rack_matrices`) has the mount modes only, and the
+        record says so (``hda_flexible_ignored``).
+    analytic_cfg : DriveConfig or sequence, optional
+        The analytic reference's drive(s) (default ``cfg``).
+    tolerances : dict, optional
+        ``mode_rel``, ``frf_db``, ``frf_deg`` (default :data:`RACK_TOLERANCES`).
 
     Returns
     -------
     dict
-        ``modes`` (rows), ``modes_pass``, ``frf`` (errors, without the complex arrays),
-        ``frf_pass``, ``tolerances``, ``pass``.
+        ``rack`` (drives, positions, angles, cage, HDA mounting), ``modes`` (rows, each
+        with ``pass``), ``modes_pass``, ``frf`` (``source``, ``victim``, ``freqs_hz``
+        range, ``n_freqs``, ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a``,
+        ``pass``; ``None`` when the drives do not couple: rigid cage or one drive),
+        ``frf_pass``, ``tolerances``, ``hda_flexible_ignored``, ``pass``.
     """
-    rows = rack_modes_check(rack, cfg)
-    tol = RACK_TOLERANCES
-    modes_ok = all(r["freq_error"] < tol["mode_rel"] and r["zeta_error"] < tol["mode_rel"]
-                   for r in rows)
-    out = {"modes": rows, "modes_pass": modes_ok, "tolerances": dict(tol)}
+    cfgs = [cfg] * rack.drives if isinstance(cfg, DriveConfig) else list(cfg)
+    acfg = analytic_cfg
+    flex = any(c.hda.flexible.enabled for c in cfgs)
+    if flex:
+        from adcs_mj.config import with_overrides
+
+        rigid = {"hda.flexible.enabled": False}
+        cfgs = [with_overrides(c, rigid) if c.hda.flexible.enabled else c for c in cfgs]
+        if acfg is not None:
+            acfg = [acfg] * rack.drives if isinstance(acfg, DriveConfig) else list(acfg)
+            acfg = [with_overrides(c, rigid) if c.hda.flexible.enabled else c for c in acfg]
+    rows = rack_modes_check(rack, cfgs, analytic_cfg=acfg)
+    tol = dict(RACK_TOLERANCES if tolerances is None else tolerances)
+    for r in rows:
+        r["pass"] = bool(r["freq_error"] < tol["mode_rel"] and r["zeta_error"] < tol["mode_rel"])
+    modes_ok = all(r["pass"] for r in rows)
+    out = {"rack": {"drives": rack.drives, "cage": rack.cage,
+                    "hda_mounting": rack.hda_mounting,
+                    "positions_m": [list(p) for p in rack.positions_m],
+                    "angles_deg": list(rack.angles_deg)},
+           "modes": rows, "modes_pass": modes_ok, "tolerances": dict(tol),
+           "hda_flexible_ignored": flex}
     if rack.cage == "compliant" and rack.drives >= 2:
-        frf = rack_frf_check(rack, cfg)
+        frf = rack_frf_check(rack, cfgs, analytic_cfg=acfg)
+        ok = bool(frf["max_db_error"] < tol["frf_db"] and frf["max_deg_error"] < tol["frf_deg"])
         out["frf"] = {"source": 1, "victim": 0, "freqs_hz": [10.0, 1000.0],
+                      "n_freqs": len(frf["freqs_hz"]),
                       "max_db_error": frf["max_db_error"],
-                      "max_deg_error": frf["max_deg_error"]}
-        out["frf_pass"] = (frf["max_db_error"] < tol["frf_db"]
-                           and frf["max_deg_error"] < tol["frf_deg"])
+                      "max_deg_error": frf["max_deg_error"],
+                      "peak_tracks_per_a": frf["peak_tracks_per_a"], "pass": ok}
+        out["frf_pass"] = ok
     else:
         out["frf"], out["frf_pass"] = None, True
     out["pass"] = bool(modes_ok and out["frf_pass"])

@@ -1,8 +1,8 @@
 """The whole cross-validation, MuJoCo against the analytic model, as one JSON-ready report.
 
-:func:`validate` runs the four checks on one configured drive and returns exactly the
+:func:`validate` runs the five checks on one configured drive and returns exactly the
 ``adcs-mj validate`` object of ``docs/commands.md`` (keys ``modes``, ``frf``,
-``closed_loop``, ``identification``, ``pass``) plus the tolerances used, a pass flag
+``closed_loop``, ``identification``, ``rack``, ``pass``) plus the tolerances used, a pass flag
 per entry and per check, and the details a reader needs to judge the numbers.
 """
 
@@ -30,11 +30,12 @@ from adcs_mj.validation.frf import (
 )
 from adcs_mj.validation.identification import IdentificationResult, identify_modes
 from adcs_mj.validation.modes import compare_modes
+from adcs_mj.validation.rack import VALIDATION_RACK, validate_rack
 
 __all__ = ["Tolerances", "TOLERANCES", "QUICK_FRF_FREQS_HZ", "CHECKS", "validate"]
 
-#: The four checks, in the order they run and are reported.
-CHECKS = ("modes", "frf", "closed_loop", "identification")
+#: The five checks, in the order they run and are reported.
+CHECKS = ("modes", "frf", "closed_loop", "identification", "rack")
 #: FRF frequencies of ``--quick``: 6 points, logarithmic from 10 to 500 Hz.
 QUICK_FRF_FREQS_HZ = tuple(float(f) for f in np.geomspace(10.0, 500.0, 6))
 #: ``--quick`` with ``hda.flexible`` enabled: 10 to 500 Hz as above, plus 540, 1000,
@@ -143,7 +144,7 @@ def _identification_report(res: IdentificationResult, tol: Tolerances) -> dict:
 
 def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
              tolerances: Tolerances = TOLERANCES,
-             analytic_cfg: DriveConfig | None = None) -> dict:
+             analytic_cfg: DriveConfig | None = None, rack=VALIDATION_RACK) -> dict:
     """Cross-validate the MuJoCo drive against the analytic model.
 
     Parameters
@@ -162,6 +163,12 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
     analytic_cfg : DriveConfig, optional
         Drive of the analytic reference (default ``cfg``): another drive shows that
         the checks can fail.
+    rack : RackConfig
+        The rack of the rack check (default
+        :data:`~adcs_mj.validation.rack.VALIDATION_RACK`: 3 drives, offset and turned),
+        every drive ``cfg``: its linear modes against the analytic N-drive model
+        (0.5 % in frequency and damping ratio) and the FRF from drive 1's coil current to
+        drive 0's PES over 10-1000 Hz (``frf_db``, ``frf_deg``).
 
     With ``cfg.hda.flexible`` enabled every check covers the flexible modes too, with
     the same tolerances: six modes, FRFs from 10 to 2500 Hz
@@ -179,6 +186,8 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
         from the sampled loop, ``mujoco_tracks``, ``rel_error``, ``continuous_tracks``);
         ``modes_count``: how many modes each model has;
         ``identification``: ``fd_*_hz``, ``zeta_*`` and their references;
+        ``rack``: :func:`~adcs_mj.validation.rack.validate_rack`'s record (the rack,
+        ``modes`` rows, ``frf``, their pass flags);
         ``tolerances``, ``checks`` (pass per check), ``quick``, ``wall_time_s`` and
         ``pass`` (every check passed).
     """
@@ -189,7 +198,7 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
     if cfg.hda.flexible.enabled:
         freqs = QUICK_FLEX_FRF_FREQS_HZ if quick else FLEX_FRF_FREQS_HZ
         cases = cases + FLEX_CASES
-    progress = Progress("validate", total=2 + len(axes) + len(cases), quiet=quiet,
+    progress = Progress("validate", total=3 + len(axes) + len(cases), quiet=quiet,
                         min_interval_s=0.0)
     checks = {}
 
@@ -217,11 +226,20 @@ def validate(cfg: DriveConfig, *, quick: bool = False, quiet: bool = True,
     ident = _identification_report(identify_modes(cfg, analytic_cfg=analytic_cfg), tolerances)
     checks["identification"] = ident["pass"]
     progress.advance(1, "identification")
+
+    # the rack's damping ratios are held to the frequency tolerance (0.5 %): its modes
+    # come from one linearisation, not an identification
+    rack_rec = validate_rack(rack, cfg, analytic_cfg=analytic_cfg,
+                             tolerances={"mode_rel": tolerances.mode_freq_rel,
+                                         "frf_db": tolerances.frf_db,
+                                         "frf_deg": tolerances.frf_deg})
+    checks["rack"] = rack_rec["pass"]
+    progress.advance(1, f"rack of {rack.drives}")
     progress.finish()
 
     return {
         "modes": modes, "modes_count": modes_extra,
-        "frf": frf, "closed_loop": closed, "identification": ident,
+        "frf": frf, "closed_loop": closed, "identification": ident, "rack": rack_rec,
         "tolerances": asdict(tolerances), "checks": checks, "quick": bool(quick),
         "wall_time_s": time.perf_counter() - wall0,
         "pass": all(checks.values()),
