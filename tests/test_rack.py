@@ -161,3 +161,50 @@ def test_cli_validate_rack_drives_is_checked(capsys):
 
     assert main(["validate", "--quick", "--rack-drives", "1"]) == 2
     assert "--rack-drives" in capsys.readouterr().err
+
+
+def test_requests_queue_behind_a_seek_under_way():
+    """Two requests, the second arriving mid-seek: it waits for the first's completion,
+    timed independently by the single-drive simulator's seek of the same length."""
+    from adcs_mj.simulation.rack import SETTLE_HOLD_S, SETTLE_TRACKS, _settle_index
+
+    period = CFG.servo.sample_period_s
+    hold = int(round(SETTLE_HOLD_S / period))
+    sched = ((0, 300.0), (40, 100.0))  # 300 tracks out, then 200 back, requested at 2 ms
+    res, = run_rack(CFG, RackConfig(drives=1, cage="rigid"), duration_s=0.05,
+                    targets=[sched])
+    ref = Simulator(CFG, scenarios.seek(300, duration_s=0.05)).run().signals["pes_tracks"]
+    settle = _settle_index(ref, 0, len(ref), SETTLE_TRACKS, hold)
+    tgt = res.signals["target_tracks"]
+    start2 = int(np.flatnonzero(tgt == 100.0)[0])
+    assert start2 == settle + hold  # the queue moved on the sample after the hold
+    assert np.all(tgt[:start2] == 300.0)
+    m = rack_metrics(res, sched)
+    assert m["seeks_commanded"] == m["seeks_started"] == m["seeks_completed"] == 2
+    assert m["queue_length_end"] == 0
+    assert m["mean_wait_s"] == pytest.approx((start2 - 40) * period / 2, abs=1e-12)
+    # latency: the first request completes at settle + hold, the second after its seek
+    settle2 = _settle_index(res.signals["pes_tracks"], start2, len(tgt), SETTLE_TRACKS, hold)
+    lat = [(settle + hold) * period, (settle2 + hold - 40) * period]
+    assert m["mean_latency_s"] == pytest.approx(np.mean(lat), abs=1e-12)
+    assert m["settle_ms_mean"] == pytest.approx(
+        ((settle - 0) + (settle2 - start2)) * period * 1e3 / 2, abs=1e-9)
+
+
+def test_queue_accounting_under_load(idle_victim):
+    """Overloaded neighbours (100 Hz of up to 1000-track seeks): FIFO bookkeeping holds."""
+    sched, runs = idle_victim
+    for gain in (0.0, "opt"):
+        for m, s in zip(runs["compliant", gain][1:], sched[1:], strict=True):
+            assert m["seeks_commanded"] == len(s)
+            assert m["seeks_started"] + m["queue_length_end"] == m["seeks_commanded"]
+            assert m["seeks_completed"] in (m["seeks_started"], m["seeks_started"] - 1)
+            tgt = m["res"].signals["target_tracks"]
+            starts = np.flatnonzero(np.diff(tgt, prepend=0.0) != 0)
+            # every start is at or after its request's arrival, in order
+            arrivals = np.array([k for k, _ in s[:len(starts)]])
+            assert np.all(starts >= arrivals) and np.all(np.diff(starts) > 0)
+            assert m["mean_latency_s"] >= m["mean_wait_s"] >= 0
+    # ADCS shortens the neighbours' seeks (no wind-up), so they finish more requests
+    done = [sum(m["seeks_completed"] for m in runs["compliant", g][1:]) for g in (0.0, "opt")]
+    assert done[1] > done[0]

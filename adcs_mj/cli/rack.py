@@ -129,15 +129,17 @@ def summary(rec: dict) -> str:
     lines = [f"rack: {r['drives']} drives, cage {r['cage']}, HDA mounts {r['hda_mounting']}, "
              f"{rec['workload']} at {rec['seek_rate_hz']:g} Hz, {rec['duration_s']:g} s, "
              f"gain {rec['gain']}, seed {rec['seed']}",
-             "drive  PES sigma  3 sigma  offtrack  seeks done/cmd  settle ms  cage rad/s^2"
-             "  (alone: sigma, seeks)"]
+             "drive  PES sigma  3 sigma  offtrack  seeks done/cmd  settle ms  latency ms"
+             "  cage rad/s^2  (alone: sigma, seeks)"]
     for i, d in enumerate(rec["drives"]):
         a = d.get("alone")
         alone = "" if a is None else f"  ({_fmt(a['pes_sigma_tracks'])}, {a['seeks_completed']})"
+        lat = d["mean_latency_s"]
         lines.append(f"{i:5d}  {_fmt(d['pes_sigma_tracks']):>9}  "
                      f"{_fmt(d['pes_3sigma_tracks']):>7}  {_fmt(d['offtrack_fraction'], '.3f'):>8}"
                      f"  {d['seeks_completed']:>5d}/{d['seeks_commanded']:<5d}     "
                      f"{_fmt(d['settle_ms_mean'], '.3f'):>9}  "
+                     f"{_fmt(lat if lat is None else 1e3 * lat, '.2f'):>10}  "
                      f"{_fmt(d.get('cage_angacc_peak_rad_s2'), '.3g'):>12}{alone}")
     val = rec.get("validation")
     if val is not None:

@@ -748,7 +748,9 @@ class Engine:
     indices increasing) gets a new target at each sample k, before its measurements:
     the stepper's ``target`` changes and the controller's ``retarget`` re-enters seek
     mode. Its track error, checks and signals then follow the target in effect at each
-    sample (signal ``target_tracks``).
+    sample (signal ``target_tracks``). A stepper with ``due_targets(k)`` starts targets
+    itself (a rack's queued requests, ``extra["queue"]``): it returns the
+    ``[(world, target), ...]`` to start at sample k, handled the same way.
     """
 
     def __init__(self, preps: list[_Prepared], *, controller=None, pool=None,
@@ -864,14 +866,18 @@ class Engine:
         errors: list = [None] * nw
         alive = np.ones(nw, bool)
         limit = np.array([divergence_limit_tracks(p.world.scenario) for p in preps])
-        # new targets mid-run, by sample: [(world, target), ...]
+        # new targets mid-run, by sample: [(world, target), ...]; a stepper that starts
+        # them itself (a rack's queued requests, extra["queue"]) says which at each sample
         retargets: dict[int, list] = {}
+        queued = getattr(sp, "due_targets", None)
         for j, p in enumerate(preps):
             for kt, tt in p.extra.get("targets", ()):
                 retargets.setdefault(int(kt), []).append((j, float(tt)))
                 limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
-        self._tlog = np.empty((n, nw)) if retargets else None
-        if retargets and single:
+            for _, tt in p.extra.get("queue", ()):
+                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
+        self._tlog = np.empty((n, nw)) if retargets or queued else None
+        if (retargets or queued) and single:
             raise ScenarioError("targets", sorted(retargets),
                                 "a batched stepper (new targets mid-run are not inlined "
                                 "in the single-world loop)")
@@ -920,6 +926,8 @@ class Engine:
                     while k < stop:
                         if k in retargets:
                             self._retarget(retargets[k])
+                        if queued is not None and (due := queued(k)):
+                            self._retarget(due)
                         if self._tlog is not None:
                             self._tlog[k] = sp.target
                         qlog[k] = qpos

@@ -7,10 +7,13 @@
 single-drive mounted model (frame joints = the cage's pose; zeros when the cage or the
 HDA mounts are rigid), so the engine's checks and signals apply per drive unchanged.
 
-Workloads (:func:`workload_targets`) are per-drive target schedules: seeks arrive as a
-Poisson process at ``seek_rate_hz``, lengths uniform in 1..``max_tracks`` with a random
-direction, each drive from its own seeded stream; a new seek replaces one still under
-way (the servo re-enters seek mode).
+Workloads (:func:`workload_targets`) are per-drive request streams: seek requests
+arrive as a Poisson process at ``seek_rate_hz``, lengths uniform in 1..``max_tracks``
+with a random direction, each drive from its own seeded stream. Each drive serves them
+from a first-in first-out queue: a request that arrives while a seek is under way waits
+until that seek has completed (|PES| within the settle band for :data:`SETTLE_HOLD_S`),
+and starts at the next servo sample; so seeks completed measure throughput and the
+requests' latency (arrival to completion) the queueing.
 """
 
 from __future__ import annotations
@@ -40,13 +43,15 @@ from adcs_mj.simulation.engine import (
 from adcs_mj.simulation.scenarios import Scenario
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
-           "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S"]
+           "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S", "SETTLE_TRACKS"]
 
 WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
 #: Write-fault threshold: a track-following |PES| beyond it inhibits writing, tracks.
 WRITE_FAULT_TRACKS = 0.15
 #: A seek has settled when |PES| stays within the settle band this long, s.
 SETTLE_HOLD_S = 1e-3
+#: The settle band of a seek's completion, tracks.
+SETTLE_TRACKS = 0.1
 
 
 def drive_seed(seed: int, i: int, stream: int = 0) -> int:
@@ -66,7 +71,11 @@ def _poisson_times(rng, rate_hz: float, duration_s: float) -> np.ndarray:
 def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
                      max_tracks: int, duration_s: float, sample_rate_hz: float,
                      seed: int, victim: int = 0) -> list[tuple[tuple[int, float], ...]]:
-    """Per-drive target schedules ``((sample, target_tracks), ...)`` of a workload.
+    """Per-drive request streams ``((arrival_sample, target_tracks), ...)`` of a workload.
+
+    The targets accumulate the seeks (each request moves the heads by its length from
+    the previous request's track); :func:`run_rack` queues them, so a request's start
+    is its arrival or the previous seek's completion, whichever is later.
 
     Parameters
     ----------
@@ -104,15 +113,12 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
 
     def to_schedule(times, lengths, signs):
         k = np.ceil(times * sample_rate_hz - 1e-9).astype(int)
-        out, target, last = [], 0.0, -1
+        out, target = [], 0.0
         for kk, ln, sg in zip(k, lengths, signs, strict=True):
             if kk >= n_samples:
                 break
-            if kk == last:  # two arrivals in one period: the later one stands
-                out.pop()
-            target += float(sg * ln)
+            target += float(sg * ln)  # two arrivals in one period: both queue
             out.append((int(kk), target))
-            last = kk
         return tuple(out)
 
     scheds = []
@@ -145,9 +151,15 @@ class RackStepper:
     channel : AccelerometerChannel
         Over the N drives' configurations and seeds.
     rack_model : RackModel
+    settle_tracks, hold : float, int
+        A seek has completed when |PES| has stayed within ``settle_tracks`` for
+        ``hold`` samples; the next queued request (``extra["queue"]`` of each prep,
+        ``((arrival_sample, target), ...)``) starts at the following sample
+        (:meth:`due_targets`).
     """
 
-    def __init__(self, preps: list[_Prepared], channel, rack_model: RackModel):
+    def __init__(self, preps: list[_Prepared], channel, rack_model: RackModel, *,
+                 settle_tracks: float = SETTLE_TRACKS, hold: int = 20):
         rm, ref = rack_model, preps[0].plant
         m = rm.model
         self.m, self.d, self.rm = m, mujoco.MjData(m), rm
@@ -183,6 +195,13 @@ class RackStepper:
         channel.reset(sd[self.sa], sd[self.sb], sd[self.sa + 1], sd[self.sb + 1])
         self.fresh = True
         self.rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+        # the request queues: the head's arrival sample per drive (inf: none left)
+        self.queue = [tuple(p.extra.get("queue", ())) for p in preps]
+        self._qi = np.zeros(nw, int)
+        self._next_k = np.array([q[0][0] if q else np.inf for q in self.queue], float)
+        self.busy = np.zeros(nw, bool)
+        self.inband = np.zeros(nw, int)  # samples in a row within the settle band
+        self.band, self.hold = float(settle_tracks), int(hold)
         self._gather()
 
     def _resolve_joint(self, name: str, i: int) -> str:
@@ -228,8 +247,32 @@ class RackStepper:
     def measure(self):
         d = self.d
         pes = self.ktpd * d.qpos[self.ia] - self.target
+        self.inband = np.where(np.abs(pes) < self.band, self.inband + 1, 0)
         a, b = self.channel.measure()
         return pes, d.qvel[self.iv], a, b
+
+    def due_targets(self, k: int) -> list | None:
+        """The queued requests that start at sample k, ``[(drive, target), ...]``.
+
+        A busy drive whose |PES| stayed within the band for ``hold`` samples up to k-1
+        has completed its seek; an idle drive starts its queue's head once it has
+        arrived (arrival <= k).
+        """
+        done = self.busy & (self.inband >= self.hold)
+        if done.any():
+            self.busy[done] = False
+        go = ~self.busy & (self._next_k <= k)
+        if not go.any():
+            return None
+        out = []
+        for j in np.flatnonzero(go):
+            q, i = self.queue[j], self._qi[j]
+            out.append((int(j), float(q[i][1])))
+            self._qi[j] = i + 1
+            self._next_k[j] = q[i + 1][0] if i + 1 < len(q) else np.inf
+        self.busy[go] = True
+        self.inband[go] = 0
+        return out
 
     def impulse(self, j: int, imp) -> None:
         raise ScenarioError("impulses", imp, "none in a rack run")
@@ -258,7 +301,8 @@ class RackStepper:
 
 def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
              targets=None, gain="opt", filter=None, seed: int = 0,
-             signals: str = "all", progress=None) -> list:
+             signals: str = "all", progress=None,
+             settle_tracks: float = SETTLE_TRACKS) -> list:
     """Simulate a rack: every drive's servo and ADCS in one world.
 
     Parameters
@@ -269,8 +313,11 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     duration_s : float
         Simulated time, s.
     targets : sequence of schedules, optional
-        Per drive ``((sample, target_tracks), ...)`` (:func:`workload_targets`);
-        default: every drive track-follows on track 0.
+        Per drive the requests ``((arrival_sample, target_tracks), ...)``
+        (:func:`workload_targets`), served first in first out: a request starts at its
+        arrival or at the sample after the previous seek completed (|PES| within
+        ``settle_tracks`` for :data:`SETTLE_HOLD_S`), whichever is later. Default:
+        every drive track-follows on track 0.
     gain : "opt", float or sequence
         ADCS gain L for every drive, or one per drive (0: no ADCS).
     filter : str, float or None
@@ -278,11 +325,14 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     seed : int
         Drive i's sensor noise is seeded with :func:`drive_seed` ``(seed, i)``.
     signals : {"all", "metrics"}
+    settle_tracks : float
+        The settle band of a seek's completion, tracks.
 
     Returns
     -------
     list of SimulationResult
-        One per drive; its signals carry ``target_tracks`` when it had a schedule.
+        One per drive; its signals carry ``target_tracks``, the target in effect at
+        each sample (its changes are the requests' starts).
     """
     seed = _check_seed("--seed", seed)
     n = rack.drives
@@ -302,19 +352,24 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
             refs[c] = ref
         scn = Scenario(name="rack", duration_s=duration_s)
         ns = sample_count(c, scn)
-        for k, _ in targets[i]:
+        ks = [k for k, _ in targets[i]]
+        for k in ks:
             if not 0 <= k < ns:
                 raise ScenarioError("targets", k, f"a sample from 0 to {ns - 1}")
+        if ks != sorted(ks):
+            raise ScenarioError("targets", ks, "arrival samples in increasing order")
         world = World(c, scn, gains[i], filter, drive_seed(seed, i))
         preps.append(_Prepared(i, world, c, resolve_gain(c, gains[i]),
                                c.sensor.filter if filter is None else filter, ref, ns,
                                np.arange(ns) * c.servo.sample_period_s, None, {}, None,
-                               None, None, None, extra={"targets": targets[i]}))
+                               None, None, None, extra={"queue": targets[i]}))
     if len({p.n_samples for p in preps}) != 1:
         raise ScenarioError("servo.sample_rate_hz", [c.servo.sample_rate_hz for c in cfgs],
                             "one servo rate for every drive of a rack")
+    hold = max(1, int(round(SETTLE_HOLD_S * cfgs[0].servo.sample_rate_hz)))
     engine = Engine(preps, signals=signals, name_worlds=True, progress=progress,
-                    stepper=lambda pr, ch: RackStepper(pr, ch, rm))
+                    stepper=lambda pr, ch: RackStepper(pr, ch, rm, settle_tracks=settle_tracks,
+                                                       hold=hold))
     return [res for res, _ in engine.run()]
 
 
@@ -328,38 +383,63 @@ def _settle_index(pes: np.ndarray, k0: int, k1: int, band: float, hold: int) -> 
     return k0 + int(ok[0]) if ok.size else None
 
 
-def rack_metrics(res, schedule=(), *, settle_tracks: float = 0.1,
+def rack_metrics(res, schedule=(), *, settle_tracks: float = SETTLE_TRACKS,
                  write_fault_tracks: float = WRITE_FAULT_TRACKS) -> dict:
     """One drive's rack metrics from its run.
 
-    Track following is every sample from a seek's settling (|PES| within
-    ``settle_tracks`` for :data:`SETTLE_HOLD_S`) to the next seek; a drive without
-    seeks track-follows throughout.
+    The seeks' starts are the changes of the signal ``target_tracks`` (each request
+    moves the target by at least one track), paired in order with the requests of
+    ``schedule`` (first in, first out). A seek completes ``hold`` = :data:`SETTLE_HOLD_S`
+    after its settling (|PES| within ``settle_tracks`` for the hold), the instant the
+    drive's queue moves on. Track following is every sample from a seek's settling to
+    the next start; a drive without seeks track-follows throughout.
+
+    Parameters
+    ----------
+    res : SimulationResult
+        One drive of :func:`run_rack`.
+    schedule : sequence
+        That drive's requests ``((arrival_sample, target_tracks), ...)``.
+    settle_tracks, write_fault_tracks : float
+        Settle band and write-fault threshold, tracks.
 
     Returns
     -------
     dict
-        ``pes_sigma_tracks``, ``pes_3sigma_tracks``, ``offtrack_fraction`` (|PES| above
-        ``write_fault_tracks`` while track following), ``seeks_commanded``,
-        ``seeks_completed``, ``settle_ms_mean`` (None without a completed seek),
-        ``cage_angacc_peak_rad_s2``, ``cage_acc_peak_g`` (at the drive's frame) and
-        ``track_following_fraction``.
+        ``pes_sigma_tracks``, ``pes_3sigma_tracks``, ``pes_peak_tracks`` (while track
+        following; None if it never does), ``offtrack_fraction`` (|PES| above
+        ``write_fault_tracks`` while track following), ``track_following_fraction``,
+        ``seeks_commanded`` (requests arrived), ``seeks_started``, ``seeks_completed``,
+        ``queue_length_end`` (arrived, not started), ``settle_ms_mean`` (start to
+        settling, ms), ``mean_wait_s`` (arrival to start, started requests),
+        ``mean_latency_s`` (arrival to completion, completed requests; None without
+        one), ``cage_angacc_peak_rad_s2``, ``cage_acc_peak_g`` (at the drive's frame).
     """
     sig = res.signals
     pes = sig["pes_tracks"]
     n = len(pes)
     period = 1.0 / res.config.servo.sample_rate_hz
     hold = max(1, int(round(SETTLE_HOLD_S / period)))
+    arrivals = [int(k) for k, _ in schedule]
+    tgt = sig.get("target_tracks")
+    if tgt is None:  # no target log: every request started on arrival
+        ks = list(arrivals)
+    else:
+        t0 = float(res.scenario.target_tracks)
+        ks = [int(k) for k in np.flatnonzero(np.diff(tgt, prepend=t0) != 0)]
+    if len(ks) > len(arrivals):
+        raise ValueError(f"{len(ks)} seeks started but only {len(arrivals)} requests given")
     tf = np.zeros(n, bool)
-    ks = [int(k) for k, _ in schedule]
     if not ks or ks[0] > 0:
         tf[:ks[0] if ks else n] = True
-    settles = []
+    settles, latency, waits = [], [], []
     for a, k0 in enumerate(ks):
+        waits.append((k0 - arrivals[a]) * period)
         k1 = ks[a + 1] if a + 1 < len(ks) else n
         ks_ = _settle_index(pes, k0, k1, settle_tracks, hold)
         if ks_ is not None:
             settles.append((ks_ - k0) * period * 1e3)
+            latency.append((ks_ + hold - arrivals[a]) * period)
             tf[ks_:k1] = True
     mode = sig["mode"]
     tf &= mode == MODE_DETENT
@@ -372,9 +452,13 @@ def rack_metrics(res, schedule=(), *, settle_tracks: float = 0.1,
         "offtrack_fraction": float(np.mean(np.abs(p) > write_fault_tracks)) if p.size
         else None,
         "track_following_fraction": float(np.mean(tf)),
-        "seeks_commanded": len(ks),
+        "seeks_commanded": len(arrivals),
+        "seeks_started": len(ks),
         "seeks_completed": len(settles),
+        "queue_length_end": len(arrivals) - len(ks),
         "settle_ms_mean": float(np.mean(settles)) if settles else None,
+        "mean_wait_s": float(np.mean(waits)) if waits else None,
+        "mean_latency_s": float(np.mean(latency)) if latency else None,
     }
     if fa is not None:
         out["cage_angacc_peak_rad_s2"] = float(np.max(np.abs(fa[:, 2])))
