@@ -93,7 +93,7 @@ def test_grid_syntax(text, name, values):
     (parse_grid, "freq=1:2:1", r"START:STOP:N"),
     (parse_grid, "freq=40,40", r"distinct values"),
     (parse_grid, "servo.detent_lead_num=1,2", r"scalar field"),
-    (parse_grid, "gain=best", r"'opt', 'nominal' or a number"),
+    (parse_grid, "gain=best", r"'opt', 'nominal', 'adaptive' or a number"),
     (parse_vary, "K_t=gauss:0:1", r"--vary = 'K_t=gauss:0:1' .*normal:MEAN:SD"),
     (parse_vary, "K_t=normal:0", r"normal:MEAN:SD"),
     (parse_vary, "K_t=normal:0:-1", r"SD > 0"),

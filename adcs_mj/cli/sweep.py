@@ -19,8 +19,9 @@ __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status", "bu
 
 EPILOG_TEMPLATE = """\
 factors (NAME):
-  gain          ADCS gain L: a number, opt (each drive's own L_opt) or nominal
+  gain          ADCS gain L: a number, opt (each drive's own L_opt), nominal
                 (L_opt of the un-varied drive, what production programs into every unit)
+                or adaptive (starts at L_opt, calibrates L online; not for the rack)
   filter        sensor filter: none, lp200, lp400 or a corner in Hz
   scenario options, by scenario:
 {scenario_options}
@@ -45,6 +46,8 @@ improvement factor = error without ADCS / error with ADCS, same drive:
   seek       pes_rms_post_arrival_tracks (RMS track error over 20 ms starting 2 ms
              after the heads arrive)
   shock, impulse  pes_peak_tracks
+  rack       pes_sigma_tracks (the victim's PES sigma while track following; each row
+             is one rack run, every drive at the row's gain, against gain 0)
 
 built-in study:
   --study tolerances [--mc 1000]   accelerometer sensitivity +-5 %, I_act and K_t
@@ -62,11 +65,14 @@ examples:
   adcs-mj sweep --scenario vibration --set duration=0.1 --mc 200 --seed 1 \\
       --vary sensor.gain_error=normal:0:0.05/3 --vary K_t=tol:0.03 --out /tmp/mc
   adcs-mj sweep --study tolerances --mc 1000 --out /tmp/tol
+  adcs-mj sweep --scenario rack --grid rack.drives=2,4,8 --grid gain=0,opt \\
+      --set duration=0.2 --no-reference --out /tmp/rack
 """
 
 
 def scenario_options_text() -> str:
     """The epilog's list of scenario options, from the registry's schema."""
+    from adcs_mj.scale.spec import RACK, RACK_OPTIONS
     from adcs_mj.simulation import registry
 
     lines = []
@@ -76,6 +82,13 @@ def scenario_options_text() -> str:
             contact = registry.get(name).option("contact_ms").default
             lines.append(f"                (hammer contact, ms; default {contact:g}, "
                          "0 = the ideal impulse)")
+    names = list(RACK_OPTIONS)
+    lines.append(f"                {RACK}: {', '.join(names[:6])},")
+    lines.append(f"                      {', '.join(names[6:10])},")
+    lines.append(f"                      {', '.join(names[10:13])},")
+    lines.append(f"                      {', '.join(names[13:])}")
+    lines.append("                (aliases drives, cage; a --config file's [rack] table is "
+                 "the base rack)")
     return "\n".join(lines)
 
 
@@ -85,12 +98,25 @@ def epilog() -> str:
     return EPILOG_TEMPLATE.replace("{scenario_options}", scenario_options_text())
 
 
+def load_config(path) -> DriveConfig:
+    """The drive of ``--config`` (a rack file's ``[rack]`` table is read by :func:`build_spec`)."""
+    from pathlib import Path
+
+    from adcs_mj.config import load_config as load_drive
+    from adcs_mj.config import tomllib
+    from adcs_mj.physics.rack import load_rack
+
+    if path is not None and "rack" in tomllib.loads(Path(path).read_text(encoding="utf-8")):
+        return load_rack(path)[0]
+    return load_drive(path)
+
+
 def add_arguments(p) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    from adcs_mj.simulation import registry
+    from adcs_mj.scale.spec import SWEEP_SCENARIOS
 
     p.epilog = epilog()
-    p.add_argument("--scenario", default=None, choices=list(registry.sweep_names()),
+    p.add_argument("--scenario", default=None, choices=list(SWEEP_SCENARIOS),
                    help="what every drive is subjected to")
     p.add_argument("--study", default=None, choices=["tolerances"],
                    help="a built-in study instead of --scenario (see below)")
@@ -131,14 +157,19 @@ def add_arguments(p) -> None:
 
 def build_spec(args, cfg: DriveConfig):
     """The :class:`~adcs_mj.scale.spec.SweepSpec` of a ``--scenario`` command line."""
-    from adcs_mj.scale.spec import SweepSpec, parse_grid, parse_set, parse_vary
+    from adcs_mj.scale.spec import (
+        RACK,
+        SWEEP_SCENARIOS,
+        SweepSpec,
+        parse_grid,
+        parse_set,
+        parse_vary,
+    )
     from adcs_mj.scale.sweep import metric_columns
 
     scn = args.scenario
     if scn is None:
-        from adcs_mj.simulation import registry
-
-        raise ScenarioError("--scenario", None, f"one of {', '.join(registry.sweep_names())} "
+        raise ScenarioError("--scenario", None, f"one of {', '.join(SWEEP_SCENARIOS)} "
                             "(or --study tolerances)")
     if args.vary and args.mc is None:
         raise ScenarioError("--vary", args.vary[0], "a Monte Carlo: add --mc N")
@@ -146,13 +177,21 @@ def build_spec(args, cfg: DriveConfig):
     if metric is not None and metric not in metric_columns(scn):
         raise ScenarioError("--metric", metric, f"one of {list(metric_columns(scn))}")
     fixed = dict(parse_set(t, scn) for t in args.set)
+    rack = None
+    if scn == RACK and getattr(args, "config", None):
+        import dataclasses
+
+        from adcs_mj.jsonio import to_jsonable
+        from adcs_mj.physics.rack import load_rack
+
+        rack = to_jsonable(dataclasses.asdict(load_rack(args.config)[1]))
     return SweepSpec(
         scn, config_to_dict(cfg), fixed=fixed,
         grid=tuple(parse_grid(t, scn) for t in args.grid),
         vary=tuple(parse_vary(t, scn) for t in args.vary),
         mc=1 if args.mc is None else args.mc, seed=args.seed,
         reference=not args.no_reference,
-        reference_timestep_s=args.reference_timestep, metric=metric or "")
+        reference_timestep_s=args.reference_timestep, metric=metric or "", rack=rack)
 
 
 def outputs(args) -> list:
@@ -314,7 +353,8 @@ def summary(rec: dict) -> str:
                          f"({k}): error without ADCS within {v['max_rel_change']:.2g} "
                          f"relative of the {rec['settings']['timestep_s']:g} s runs")
         return "\n".join(lines)
-    lines = [f"sweep {rec['scenario']}: {rec['rows']} drives, {rec['ok']} ok, "
+    unit = "racks" if rec["scenario"] == "rack" else "drives"  # a rack row: N drives
+    lines = [f"sweep {rec['scenario']}: {rec['rows']} {unit}, {rec['ok']} ok, "
              f"{rec['diverged']} diverged, {rec['failed']} failed; {rec['chunks_run']} "
              f"chunks run, {rec['chunks_reused']} reused; {rec['wall_s']:.1f} s",
              f"  error with ADCS ({rec['metric']}): {_fmt(rec['error_with'])}"]

@@ -12,9 +12,16 @@ A factor is named like an option of ``adcs-mj simulate``:
 - a scenario option (:data:`SCENARIO_OPTIONS`: ``freq``, ``amp``, ``axis``,
   ``duration`` for vibration; ``tracks``, ``frame`` for seeks; ...);
 - ``gain`` -- the ADCS gain L: a number, ``opt`` (this drive's own ``L_opt``, i.e. a
-  perfectly calibrated drive) or ``nominal`` (``L_opt`` of the un-varied drive, what a
-  production line programs into every unit);
+  perfectly calibrated drive), ``nominal`` (``L_opt`` of the un-varied drive, what a
+  production line programs into every unit) or ``adaptive`` (starts at the nominal
+  ``L_opt`` and calibrates L online, ``docs/adaptive.md``; not for the rack);
 - ``filter`` -- the sensor filter: ``none``, ``lp200``, ``lp400`` or a corner in Hz.
+
+The ``rack`` scenario (``adcs-mj rack``: N drives on one cage, one MuJoCo world per row)
+takes :data:`RACK_OPTIONS`: ``workload``, ``victim``, ``seek_rate``, ``max_tracks``,
+``duration``, ``write_fault``, and the scalar ``[rack]`` fields as ``rack.drives``,
+``rack.cage``, ``rack.rotation_freq_hz``, ... (aliases ``drives``, ``cage``); a row's
+workload stream is seeded from its seed.
 
 Grid values (``--grid NAME=SPEC``)
 ----------------------------------
@@ -72,6 +79,10 @@ __all__ = [
     "SCENARIO_OPTIONS",
     "SWEEP_SCENARIOS",
     "DEFAULT_METRIC",
+    "RACK",
+    "RACK_OPTIONS",
+    "RACK_METRIC",
+    "rack_row_setup",
     "Distribution",
     "SweepSpec",
     "Row",
@@ -96,28 +107,87 @@ ALIASES = {
     "timestep": "simulation.timestep_s",
 }
 
+#: The rack of drives (:mod:`adcs_mj.simulation.rack`): a sweep scenario, not a
+#: registered single-drive one; a row is one rack run.
+RACK = "rack"
+#: The rack's sweep factors: name -> (type, default). ``None``: the base rack's value
+#: (the ``[rack]`` table of ``--config``, else :class:`~adcs_mj.physics.rack.RackConfig`'s).
+RACK_OPTIONS: dict[str, tuple[type, Any]] = {
+    "workload": (str, "idle-victim"),
+    "victim": (float, 0.0),
+    "seek_rate": (float, 100.0),
+    "max_tracks": (float, 1000.0),
+    "duration": (float, 0.5),
+    "write_fault": (float, 0.15),
+    "rack.drives": (float, None),
+    "rack.cage": (str, None),
+    "rack.hda_mounting": (str, None),
+    "rack.cage_mass_kg": (float, None),
+    "rack.cage_inertia_kg_m2": (float, None),
+    "rack.translation_freq_hz": (float, None),
+    "rack.rotation_freq_hz": (float, None),
+    "rack.translation_damping_ratio": (float, None),
+    "rack.rotation_damping_ratio": (float, None),
+}
+#: Short names of the rack's factors.
+RACK_ALIASES = {"drives": "rack.drives", "cage": "rack.cage"}
+#: The rack's error measure: the victim's PES sigma while track following.
+RACK_METRIC = "pes_sigma_tracks"
+
+
+class _WithRack(Mapping):
+    """A live registry view with the rack added last."""
+
+    def __init__(self, view, rack_value):
+        self._view, self._rack = view, rack_value
+
+    def __getitem__(self, name):
+        return self._rack if name == RACK else self._view[name]
+
+    def __iter__(self):
+        yield from self._view
+        yield RACK
+
+    def __len__(self) -> int:
+        return len(self._view) + 1
+
+
+class _NamesWithRack(Sequence):
+    def __getitem__(self, i):
+        return (*registry.sweep_names(), RACK)[i]
+
+    def __len__(self) -> int:
+        return len(registry.sweep_names()) + 1
+
+    def __repr__(self) -> str:
+        return repr((*registry.sweep_names(), RACK))
+
+
 #: Scenario options per sweepable scenario: name -> (type, default), generated from the
 #: registry's schema (:func:`adcs_mj.simulation.registry.sweep_options`; read live, so a
-#: newly registered scenario appears). ``None`` defaults mean the scenario factory's own
-#: choice (e.g. the run length).
-SCENARIO_OPTIONS: Mapping[str, dict[str, tuple[type, Any]]] = registry.SweepOptionsView()
+#: newly registered scenario appears), and the rack's. ``None`` defaults mean the
+#: scenario factory's own choice (e.g. the run length).
+SCENARIO_OPTIONS: Mapping[str, dict[str, tuple[type, Any]]] = _WithRack(
+    registry.SweepOptionsView(), RACK_OPTIONS)
 #: Scenarios a sweep can run: those with a sweep metric (not the open-loop wind-up,
-#: which has no ADCS to judge).
-SWEEP_SCENARIOS: Sequence[str] = registry.SweepNamesView()
+#: which has no ADCS to judge), and the rack.
+SWEEP_SCENARIOS: Sequence[str] = _NamesWithRack()
 
 #: The error measure of each scenario (the numerator and denominator of the
 #: improvement factor), from the registry. ``pes_rms_post_arrival_tracks`` is defined
 #: in :mod:`adcs_mj.scale.sweep`.
-DEFAULT_METRIC: Mapping[str, str] = registry.SweepMetricView()
+DEFAULT_METRIC: Mapping[str, str] = _WithRack(registry.SweepMetricView(), RACK_METRIC)
 
 _SPECIAL = ("gain", "filter")
-_WORD_GAINS = ("opt", "nominal")
+_WORD_GAINS = ("opt", "nominal", "adaptive")
 
 
 def canonical_name(name: str, scenario: str, option: str) -> str:
     """The factor's canonical name (aliases resolved), or ScenarioError naming ``option``."""
     name = name.strip()
     name = ALIASES.get(name, name)
+    if scenario == RACK:
+        name = RACK_ALIASES.get(name, name)
     if name in _SPECIAL or name in SCENARIO_OPTIONS[scenario] or name in config_fields():
         if config_fields().get(name) is tuple:
             raise ScenarioError(option, name, "a scalar field (list-valued fields such as "
@@ -137,6 +207,8 @@ def _allowed_names(scenario: str) -> str:
 def _kind(name: str, scenario: str) -> str:
     if name in _SPECIAL:
         return name
+    if scenario == RACK and name.startswith("rack."):
+        return "rack"
     if name in SCENARIO_OPTIONS[scenario]:
         return "scenario"
     return "config"
@@ -173,7 +245,7 @@ def _value(name: str, text: str, scenario: str, option: str):
     if name == "gain":
         if t in _WORD_GAINS:
             return t
-        return _number(t, option, "a gain: 'opt', 'nominal' or a number >= 0")
+        return _number(t, option, "a gain: 'opt', 'nominal', 'adaptive' or a number >= 0")
     if name == "filter":
         try:
             return _number(t, option, "")
@@ -390,6 +462,9 @@ class SweepSpec:
         Window of ``pes_rms_post_arrival_tracks`` after the arrival, ms.
     label : str
         Free text for records (the study's case name).
+    rack : dict or None
+        The rack scenario's base ``[rack]`` table (``None``: the default rack); recorded
+        (and fingerprinted) for the rack only.
     """
 
     scenario: str
@@ -405,6 +480,7 @@ class SweepSpec:
     post_arrival_skip_ms: float = 2.0
     post_arrival_window_ms: float = 20.0
     label: str = ""
+    rack: dict | None = None
 
     def __post_init__(self):
         if self.scenario not in SWEEP_SCENARIOS:
@@ -450,7 +526,7 @@ class SweepSpec:
             "reference_timestep_s": self.reference_timestep_s, "metric": self.metric,
             "post_arrival_skip_ms": self.post_arrival_skip_ms,
             "post_arrival_window_ms": self.post_arrival_window_ms, "label": self.label,
-        }
+        } | ({"rack": self.rack} if self.scenario == RACK else {})
 
     @classmethod
     def from_json(cls, d: dict) -> SweepSpec:
@@ -461,7 +537,7 @@ class SweepSpec:
                    int(d["mc"]), int(d["seed"]), bool(d["reference"]),
                    d["reference_timestep_s"], d["metric"],
                    float(d["post_arrival_skip_ms"]), float(d["post_arrival_window_ms"]),
-                   d.get("label", ""))
+                   d.get("label", ""), d.get("rack"))
 
     def fingerprint(self) -> str:
         """SHA-256 of the canonical JSON: equal specs, equal tables."""
@@ -485,6 +561,8 @@ def _nominal(spec: SweepSpec, cfg: DriveConfig, name: str):
     if kind == "gain":
         g = spec.fixed.get("gain", "opt")
         return cfg.l_opt if g in _WORD_GAINS else g
+    if kind == "rack":
+        return getattr(spec_rack(spec), name.partition(".")[2])
     return None
 
 
@@ -532,7 +610,7 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
         kind = _kind(name, spec.scenario)
         if kind == "config":
             cfg_over[name] = value
-        elif kind == "scenario":
+        elif kind in ("scenario", "rack"):
             opts[name] = value
         elif kind == "gain":
             gain = value
@@ -544,8 +622,90 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
 def build_scenario(name: str, opts: dict, cfg: DriveConfig) -> scenarios.Scenario:
     """The scenario of a row from its options (defaults of :data:`SCENARIO_OPTIONS`),
     checked against the row's drive (e.g. a hammer contact the servo rate resolves), so
-    a bad value fails before any run."""
+    a bad value fails before any run. The rack's is a bare ``Scenario("rack")`` of its
+    duration (its workload is :func:`rack_row_setup`'s)."""
+    if name == RACK:
+        dur = float(opts.get("duration", RACK_OPTIONS["duration"][1]))
+        if not (math.isfinite(dur) and dur > 0):
+            raise ScenarioError("duration", dur, "a simulated time > 0 s")
+        return scenarios.Scenario(name=RACK, duration_s=dur)
     return registry.get(name, "--scenario").make(registry.sweep_values(name, opts), cfg)
+
+
+def spec_rack(spec: SweepSpec):
+    """The base rack of a rack sweep (its ``rack`` table, else the default rack)."""
+    from adcs_mj.physics.rack import RackConfig, rack_from_dict
+
+    return RackConfig() if spec.rack is None else rack_from_dict(spec.rack)
+
+
+def _whole(name: str, value, low: int, high: int | None = None) -> int:
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and \
+        math.isfinite(value) and value == int(value) and value >= low and \
+        (high is None or value <= high)
+    if not ok:
+        raise ScenarioError(name, value, f"an integer from {low}"
+                            + (f" to {high}" if high is not None else " up"))
+    return int(value)
+
+
+def rack_row_setup(spec: SweepSpec, opts: dict, cfg: DriveConfig, seed: int):
+    """A rack row's rack, request streams and settings, checked.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        A rack sweep (its base rack).
+    opts : dict
+        The row's rack factors (:data:`RACK_OPTIONS` names).
+    cfg : DriveConfig
+        The row's drive (every drive of the rack).
+    seed : int
+        The row's seed: the workload's streams (and the sensors' noise).
+
+    Returns
+    -------
+    rack : RackConfig
+    schedules : list
+        :func:`~adcs_mj.simulation.rack.workload_targets`.
+    settings : dict
+        ``workload``, ``victim``, ``seek_rate_hz``, ``max_tracks``, ``duration_s``,
+        ``write_fault_tracks``.
+
+    Raises
+    ------
+    ScenarioError, ConfigError
+        Naming the factor and the value.
+    """
+    from dataclasses import replace
+
+    from adcs_mj.physics.rack import MAX_DRIVES
+    from adcs_mj.simulation.rack import workload_targets
+
+    val = {k: opts.get(k, d) for k, (_, d) in RACK_OPTIONS.items()}
+    rack = spec_rack(spec)
+    over = {k.partition(".")[2]: v for k, v in val.items()
+            if k.startswith("rack.") and v is not None}
+    if "drives" in over:
+        n = _whole("rack.drives", over.pop("drives"), 1, MAX_DRIVES)
+        if n != rack.drives:
+            rack = rack.with_drives(n)  # the default layout for that many
+    rack = replace(rack, **over) if over else rack
+    duration = build_scenario(RACK, opts, cfg).duration_s
+    wf = float(val["write_fault"])
+    if not (math.isfinite(wf) and wf > 0):
+        raise ScenarioError("write_fault", wf, "a threshold > 0 tracks")
+    settings = {"workload": str(val["workload"]),
+                "victim": _whole("victim", val["victim"], 0, rack.drives - 1),
+                "seek_rate_hz": float(val["seek_rate"]),
+                "max_tracks": _whole("max_tracks", val["max_tracks"], 1),
+                "duration_s": duration, "write_fault_tracks": wf}
+    sched = workload_targets(settings["workload"], rack.drives,
+                             seek_rate_hz=settings["seek_rate_hz"],
+                             max_tracks=settings["max_tracks"], duration_s=duration,
+                             sample_rate_hz=cfg.servo.sample_rate_hz, seed=seed,
+                             victim=settings["victim"])
+    return rack, sched, settings
 
 
 def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):
@@ -584,7 +744,13 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
             if spec.reference and spec.reference_timestep_s is not None:
                 with_overrides(cfg, {"simulation.timestep_s": spec.reference_timestep_s})
             build_scenario(spec.scenario, opts, cfg)
-            resolve_gain(cfg, resolve_row_gain(gain, cfg, base))
+            g = resolve_row_gain(gain, cfg, base)
+            if spec.scenario == RACK:
+                rack_row_setup(spec, opts, cfg, row.seed)
+                if g == "adaptive":
+                    raise ScenarioError("gain", g, "0, opt, nominal or a number for the rack "
+                                        "(its drives run the static ADCS gain)")
+            resolve_gain(cfg, g)
             resolve_filter_corners(cfg, filt)
         except ConfigError as exc:
             raise ConfigError(exc.field, exc.value, exc.allowed + where) from None

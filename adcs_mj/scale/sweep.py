@@ -17,7 +17,16 @@ Error measures (``metric``; the improvement factor is error without / error with
   ~400 Hz position loop, which ADCS does not address; what follows is the HDA's
   wind-up ringing (75 Hz, decaying over ~10 ms) that ADCS cancels. Both window
   lengths are settings of the spec and recorded with the results;
-- shock, impulse: ``pes_peak_tracks``.
+- shock, impulse: ``pes_peak_tracks`` (a shock's runs keep every signal, so the
+  snubbers' travel and contact impulses are columns too);
+- rack: ``pes_sigma_tracks``, the victim's PES sigma while track following; each row
+  is one rack run (:func:`adcs_mj.simulation.rack.run_rack`, every drive at the row's
+  gain) and its reference the same rack and requests at ``gain = 0``. Its columns
+  (:data:`RACK_COLUMNS`) are the victim's, the throughput over every drive and the
+  cage's peak acceleration.
+
+With ``gain = adaptive`` (``docs/adaptive.md``) ``gain_L`` is the gain the adaptation
+starts from and :data:`ADAPTIVE_COLUMNS` are added.
 
 Outputs in the sweep directory
 ------------------------------
@@ -76,6 +85,8 @@ __all__ = [
     "run_chunk",
     "post_arrival_rms",
     "metric_columns",
+    "RACK_COLUMNS",
+    "ADAPTIVE_COLUMNS",
     "read_table",
     "study_tolerances",
 ]
@@ -112,16 +123,47 @@ def post_arrival_rms(t_s: np.ndarray, pes_tracks: np.ndarray, arrival_ms: float 
     return float(np.sqrt(np.mean(pes_tracks[w] ** 2)))
 
 
-def metric_columns(scenario: str) -> tuple[str, ...]:
+#: A rack row's metrics: the victim's PES sigma, 3 sigma, peak and offtrack fraction
+#: while track following (``victim_*`` copies them under the victim's name), the
+#: throughput (seeks requested, completed, mean latency over every drive with a
+#: completed seek, s) and the cage's peak accelerations at any drive's frame.
+RACK_COLUMNS = ("pes_sigma_tracks", "pes_3sigma_tracks", "pes_peak_tracks",
+                "offtrack_fraction", "seeks_commanded", "seeks_completed",
+                "mean_latency_s", "cage_angacc_peak_rad_s2", "cage_acc_peak_g")
+#: The adaptive gain's metrics (``docs/adaptive.md``), columns when a row adapts.
+ADAPTIVE_COLUMNS = ("adcs_gain_initial", "adcs_gain_final", "adcs_gain_optimum",
+                    "adaptation_settle_s")
+
+
+def metric_columns(scenario: str, adaptive: bool = False) -> tuple[str, ...]:
     """The metrics a scenario's rows carry (with and, prefixed ``without_``, without):
-    the registry's numeric metric keys, and a seek's post-arrival RMS (the sweep's own)."""
+    the registry's numeric metric keys, a seek's post-arrival RMS (the sweep's own), the
+    rack's :data:`RACK_COLUMNS`; with ``adaptive`` the :data:`ADAPTIVE_COLUMNS`."""
+    from adcs_mj.scale.spec import RACK
     from adcs_mj.simulation import registry
 
+    if scenario == RACK:
+        return RACK_COLUMNS
     keys = tuple(k for k in registry.metric_keys(scenario)
                  if k not in _NON_NUMERIC_METRICS)
     if scenario == "seek":
         keys += ("pes_rms_post_arrival_tracks",)
+    if adaptive:
+        keys += ADAPTIVE_COLUMNS
     return keys
+
+
+def _adaptive(spec: SweepSpec) -> bool:
+    """Whether any row of the sweep runs the adaptive gain."""
+    values = [spec.fixed.get("gain")]
+    values += [v for n, vs in spec.grid if n == "gain" for v in vs]
+    values += [v for n, d in spec.vary if n == "gain" and d.kind == "choice" for v in d.params]
+    return "adaptive" in values
+
+
+def spec_columns(spec: SweepSpec) -> tuple[str, ...]:
+    """The metric columns of this sweep's rows."""
+    return metric_columns(spec.scenario, _adaptive(spec))
 
 
 #: Metric keys that are no numbers (a table column needs numbers) or are arrays.
@@ -131,7 +173,7 @@ _NON_NUMERIC_METRICS = ("input_axis", "pes_psd_freq_hz", "pes_psd_tracks2_per_hz
 def _metrics(spec: SweepSpec, res) -> dict[str, float]:
     """The row's metric values (NaN where absent: a diverged run, a seek that never
     settles within the run)."""
-    cols = metric_columns(spec.scenario)
+    cols = spec_columns(spec)
     if res is None:
         return dict.fromkeys(cols, math.nan)
     m = dict(res.metrics)
@@ -160,9 +202,13 @@ def run_chunk(spec_json: dict, rows_json: list[dict], threads: int = 1) -> dict:
         ``{"rows": [index, ...], "columns": {name: [value per row]}}`` (plain data).
     """
     from adcs_mj.scale.batch import BatchSimulator, World
+    from adcs_mj.scale.spec import RACK
+    from adcs_mj.simulation.engine import resolve_gain
 
     spec = SweepSpec.from_json(spec_json)
     rows = [Row.from_json(r) for r in rows_json]
+    if spec.scenario == RACK:
+        return _run_rack_chunk(spec, rows)
     base = spec.base_config()
     worlds, ref_worlds, ref_of, refs = [], [], [], {}
     for row in rows:
@@ -189,11 +235,14 @@ def run_chunk(spec_json: dict, rows_json: list[dict], threads: int = 1) -> dict:
                 ref_worlds.append(World(rcfg, scn, 0.0, "none", row.seed))
             ref_of.append(refs[key])
     ref_of = [len(worlds) + j for j in ref_of]
-    out = BatchSimulator(worlds + ref_worlds, threads=threads, signals="metrics",
+    # a shock's travel and contact impulses are computed from the HDA's motion and the
+    # stops' forces, which only the full signal set holds (short runs: affordable)
+    signals = "all" if spec.scenario == "shock" else "metrics"
+    out = BatchSimulator(worlds + ref_worlds, threads=threads, signals=signals,
                          on_diverge="record").run()
     cols: dict[str, list] = {"status": [], "cause": [], "gain_L": [], "error": [],
                              "error_without": [], "improvement": []}
-    names = metric_columns(spec.scenario)
+    names = spec_columns(spec)
     for c in names:
         cols[c] = []
     if spec.reference:
@@ -219,11 +268,89 @@ def run_chunk(spec_json: dict, rows_json: list[dict], threads: int = 1) -> dict:
             imp = math.inf if e_with == 0 else e_without / e_with
         cols["status"].append(status)
         cols["cause"].append(cause)
-        cols["gain_L"].append(float(worlds[j].gain))
+        # "adaptive": the gain the adaptation starts from
+        cols["gain_L"].append(float(resolve_gain(worlds[j].cfg, worlds[j].gain)))
         cols["error"].append(e_with)
         cols["error_without"].append(e_without)
         cols["improvement"].append(imp)
         for c in names:
+            cols[c].append(m[c])
+            if spec.reference:
+                cols[f"without_{c}"].append(mw[c])
+    return {"rows": [r.index for r in rows], "columns": cols}
+
+
+def _rack_columns(res: list | None, sched, settings: dict) -> dict[str, float]:
+    """One rack run's :data:`RACK_COLUMNS` (NaN for a diverged run)."""
+    from adcs_mj.simulation.rack import rack_metrics
+
+    if res is None:
+        return dict.fromkeys(RACK_COLUMNS, math.nan)
+    ms = [rack_metrics(r, s, write_fault_tracks=settings["write_fault_tracks"])
+          for r, s in zip(res, sched, strict=True)]
+    v = ms[settings["victim"]]
+    lat = [m["mean_latency_s"] for m in ms if m["mean_latency_s"] is not None]
+
+    def num(x):
+        return math.nan if x is None else float(x)
+
+    return {"pes_sigma_tracks": num(v["pes_sigma_tracks"]),
+            "pes_3sigma_tracks": num(v["pes_3sigma_tracks"]),
+            "pes_peak_tracks": num(v["pes_peak_tracks"]),
+            "offtrack_fraction": num(v["offtrack_fraction"]),
+            "seeks_commanded": float(sum(m["seeks_commanded"] for m in ms)),
+            "seeks_completed": float(sum(m["seeks_completed"] for m in ms)),
+            "mean_latency_s": float(np.mean(lat)) if lat else math.nan,
+            "cage_angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0) for m in ms),
+            "cage_acc_peak_g": max(m.get("cage_acc_peak_g", 0.0) for m in ms)}
+
+
+def _run_rack_chunk(spec: SweepSpec, rows: list[Row]) -> dict:
+    """A chunk of a rack sweep: each row one rack run (and its ``gain = 0`` reference)."""
+    from adcs_mj.errors import SimulationDiverged
+    from adcs_mj.scale.spec import rack_row_setup
+    from adcs_mj.simulation.engine import resolve_gain
+    from adcs_mj.simulation.rack import run_rack
+
+    base = spec.base_config()
+    cols: dict[str, list] = {"status": [], "cause": [], "gain_L": [], "error": [],
+                             "error_without": [], "improvement": []}
+    for c in RACK_COLUMNS:
+        cols[c] = []
+        if spec.reference:
+            cols[f"without_{c}"] = []
+
+    def one(cfg, rack, sched, settings, gain, filt, seed):
+        try:
+            return run_rack(cfg, rack, duration_s=settings["duration_s"], targets=sched,
+                            gain=gain, filter=filt, seed=seed), ""
+        except SimulationDiverged as exc:
+            return None, str(exc)
+
+    for row in rows:
+        cfg_over, opts, gain, filt = row_settings(spec, row)
+        cfg = with_overrides(base, cfg_over) if cfg_over else base
+        rack, sched, settings = rack_row_setup(spec, opts, cfg, row.seed)
+        g = float(resolve_gain(cfg, resolve_row_gain(gain, cfg, base)))
+        res, err = one(cfg, rack, sched, settings, g, filt, row.seed)
+        m = _rack_columns(res, sched, settings)
+        mw, ref_err = {}, ""
+        if spec.reference:  # a row at gain 0 is its own reference
+            ref, ref_err = (res, err) if g == 0.0 else one(cfg, rack, sched, settings, 0.0,
+                                                           filt, row.seed)
+            mw = _rack_columns(ref, sched, settings)
+        cols["status"].append("ok" if not err and not ref_err else "diverged")
+        cols["cause"].append(f"with ADCS: {err}" if err else
+                             (f"without ADCS: {ref_err}" if ref_err else ""))
+        cols["gain_L"].append(g)
+        e_with, e_without = m[spec.metric], mw.get(spec.metric, math.nan)
+        cols["error"].append(e_with)
+        cols["error_without"].append(e_without)
+        if math.isnan(e_with) or math.isnan(e_without):
+            cols["improvement"].append(math.nan)
+        else:
+            cols["improvement"].append(math.inf if e_with == 0 else e_without / e_with)
+        for c in RACK_COLUMNS:
             cols[c].append(m[c])
             if spec.reference:
                 cols[f"without_{c}"].append(mw[c])
@@ -505,9 +632,9 @@ def _assemble(spec: SweepSpec, rows: list[Row], done: dict, failed: list) -> dic
         for i in range(f["rows"][0], f["rows"][1] + 1):
             failed_rows[i] = f["error"]
     names = ["status", "cause", "gain_L", "error", "error_without", "improvement"]
-    names += list(metric_columns(spec.scenario))
+    names += list(spec_columns(spec))
     if spec.reference:
-        names += [f"without_{c}" for c in metric_columns(spec.scenario)]
+        names += [f"without_{c}" for c in spec_columns(spec)]
     table: dict[str, Any] = {
         "row": np.array([r.index for r in rows]),
         "grid_index": np.array([r.grid_index for r in rows]),
