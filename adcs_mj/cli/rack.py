@@ -17,7 +17,8 @@ from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack
 NAME = "rack"
 HELP = "a rack of drives in one MuJoCo world: neighbours' seeks as rotational vibration"
 
-__all__ = ["NAME", "HELP", "add_arguments", "load_config", "run", "summary", "exit_status"]
+__all__ = ["NAME", "HELP", "add_arguments", "load_config", "outputs", "run", "summary",
+           "exit_status"]
 
 
 def load_config(path) -> DriveConfig:
@@ -52,6 +53,25 @@ def add_arguments(p) -> None:
                    help="also check the rack's modes and FRF against the analytic model")
     p.add_argument("--out", default=None, metavar="FILE.npz",
                    help="save every drive's signals (drive i's keys prefixed d{i}_)")
+    p.add_argument("--render", default=None, metavar="FILE.mp4",
+                   help="also render the rack without ADCS | at --gain (L_opt if --gain 0) "
+                        "side by side (as 'render rack')")
+    p.add_argument("--render-size", default="640x360", metavar="WxH",
+                   help="--render: frame size, even pixels (default 640x360)")
+    p.add_argument("--render-fps", type=float, default=30.0, metavar="FPS",
+                   help="--render: frames per second (default 30; the run plays in 2.4-6 s)")
+
+
+def outputs(args) -> list:
+    """``--out`` (the signals) and ``--render`` (a video and its ``.json`` sidecar)."""
+    from adcs_mj.cli._outputs import file_output
+
+    if args.out is not None and not args.out.endswith(".npz"):
+        raise ScenarioError("--out", args.out, "a file name ending in .npz")
+    if args.render is not None and not args.render.lower().endswith(".mp4"):
+        raise ScenarioError("--render", args.render, "a file name ending in .mp4")
+    return ([file_output("--out", args.out)] if args.out is not None else []) + \
+        ([file_output("--render", args.render, ".json")] if args.render is not None else [])
 
 
 def _drive_record(m: dict, alone: dict | None) -> dict:
@@ -108,11 +128,52 @@ def run(args, cfg: DriveConfig) -> dict:
 
         out["validation"] = validate_rack(rack, cfg)
     if args.out:
+        from adcs_mj.simulation.results import atomic_write
+
         arrays = {f"d{i}_{k}": np.asarray(v) for i, r in enumerate(res)
                   for k, v in r.signals.items()}
-        np.savez_compressed(args.out, **arrays)
+
+        def write(tmp):  # atomically: an interrupted save leaves no partial file
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+
+        atomic_write(args.out, write)
         out["out"] = args.out
+    if args.render:
+        out["render"] = _render(args, cfg, rack, sched, res)
     return out
+
+
+def _render(args, cfg, rack, sched, res) -> dict:
+    """The video of ``--render``: without ADCS | the run's gain (L_opt if it is 0)."""
+    from types import SimpleNamespace
+
+    from adcs_mj.cli.render import run_rack_video
+    from adcs_mj.simulation.engine import resolve_gain
+    from adcs_mj.simulation.rack import run_rack
+
+    def again(gain):
+        return run_rack(cfg, rack, duration_s=args.duration, targets=sched, gain=gain,
+                        filter=args.filter, seed=args.seed)
+
+    try:
+        width, height = (int(v) for v in args.render_size.lower().split("x"))
+    except ValueError:
+        raise ScenarioError("--render-size", args.render_size,
+                            "WIDTHxHEIGHT in even pixels, e.g. 640x360") from None
+    off = resolve_gain(cfg, args.gain) == 0.0
+    runs = [res, again("opt")] if off else [again(0.0), res]
+    video_args = SimpleNamespace(
+        config=args.config, drives=rack.drives, cage=rack.cage, duration=args.duration,
+        workload=args.workload, victim=args.victim if args.workload != "random-seeks" else 0,
+        seek_rate=args.seek_rate, max_tracks=args.max_tracks,
+        gain="opt" if off else args.gain, filter=args.filter, seed=args.seed,
+        write_fault=args.write_fault, exaggerate=None, head_exaggerate=None,
+        cage_exaggerate=None, slowmo=None, width=width, height=height, fps=args.render_fps,
+        out=args.render, quiet=args.quiet)
+    rec = run_rack_video(video_args, cfg, runs=runs)
+    return {k: rec[k] for k in ("out", "frames", "fps", "width", "height", "slowmo",
+                                "cage_exaggerate", "exaggerate", "head_exaggerate")}
 
 
 def exit_status(rec: dict) -> int:

@@ -5,6 +5,9 @@
   side, at the same simulated time.
 - ``vibration``: sinusoidal frame vibration while the heads follow a track; with
   ``--compare`` likewise without and with ADCS.
+- ``rack``: a rack of ``--drives`` drives on one cage (``adcs-mj rack``), its
+  neighbours seeking while the victim track-follows, always without | with ADCS side by
+  side, the victim's heads marked and its PES in the strip.
 
 The motions are exaggerated and slowed down by the factors printed on every frame
 (see :mod:`adcs_mj.viz.video`).
@@ -20,12 +23,21 @@ from adcs_mj.errors import OptionError
 from adcs_mj.simulation.scenarios import check_for_drive as scenarios_check
 
 NAME = "render"
-HELP = "headless video of a seek's wind-up or a vibration, optionally without | with ADCS"
+HELP = ("headless video of a seek's wind-up, a vibration or a rack of drives, optionally "
+        "without | with ADCS")
 
-__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "run", "summary", "outputs"]
+__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "load_config", "run", "summary",
+           "outputs"]
+
+
+def load_config(path) -> DriveConfig:
+    """The drive of ``--config``; a rack file's ``[rack]`` table is read again for ``rack``."""
+    from adcs_mj.cli.sweep import load_config as load
+
+    return load(path)
 
 #: What ``render`` can show.
-WHAT = ("windup", "vibration")
+WHAT = ("windup", "vibration", "rack")
 
 
 def add_arguments(p) -> None:
@@ -61,7 +73,26 @@ def add_arguments(p) -> None:
                    help="auto (framing the drive) or a camera of scene.xml: top, "
                         "perspective, closeup")
     p.add_argument("--duration", type=float, default=None, metavar="S",
-                   help="simulated time, s (default: chosen per scenario)")
+                   help="simulated time, s (default: chosen per scenario; rack 0.1)")
+    from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES
+    from adcs_mj.simulation.rack import WORKLOADS, WRITE_FAULT_TRACKS
+
+    p.add_argument("--drives", type=int, default=None, metavar="N",
+                   help=f"rack: number of drives, 1-{MAX_DRIVES} (default: [rack].drives)")
+    p.add_argument("--workload", default="idle-victim", choices=WORKLOADS,
+                   help="rack: the requests (default idle-victim)")
+    p.add_argument("--victim", type=int, default=0, metavar="I",
+                   help="rack: the drive whose heads and PES are shown")
+    p.add_argument("--seek-rate", type=float, default=100.0, metavar="HZ",
+                   help="rack: seek requests per drive, Hz")
+    p.add_argument("--max-tracks", type=int, default=1000, metavar="T",
+                   help="rack: seek lengths uniform in 1..T tracks")
+    p.add_argument("--cage", default=None, choices=CAGE_MODES,
+                   help="rack: the cage on its mounts or welded (default: [rack].cage)")
+    p.add_argument("--write-fault", type=float, default=WRITE_FAULT_TRACKS, metavar="TRACKS",
+                   help="rack: the victim's heads turn red beyond it")
+    p.add_argument("--cage-exaggerate", type=float, default=None, metavar="C",
+                   help="rack: factor on the cage's motion (default automatic)")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed")
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ",
                    help="servo sample rate, Hz")
@@ -87,8 +118,60 @@ def outputs(args) -> list:
     return [file_output("--out", args.out, ".json")]
 
 
+def rack_of(args):
+    """The rack of ``--config`` (``[rack]``), with ``--drives`` and ``--cage`` applied."""
+    from dataclasses import replace
+
+    from adcs_mj.physics.rack import load_rack
+
+    rack = load_rack(args.config)[1]
+    if args.drives is not None and args.drives != rack.drives:
+        rack = rack.with_drives(args.drives)  # the default layout for that many
+    if args.cage is not None:
+        rack = replace(rack, cage=args.cage)
+    return rack
+
+
+def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
+    """``render rack`` (and ``rack --render``): the record of the rack's video."""
+    from adcs_mj.studies.videos import render_rack
+    from adcs_mj.viz.gl import select_backend
+
+    wall0 = time.perf_counter()
+    rack = rack_of(args)
+    duration = 0.1 if args.duration is None else args.duration
+    if not duration > 0:
+        raise OptionError("--duration", duration, "a simulated time > 0 s")
+    backend = select_backend()  # fail early, before simulating, if nothing can render
+    path, rec, runs = render_rack(
+        cfg, rack, args.out, workload=args.workload, victim=args.victim,
+        seek_rate_hz=args.seek_rate, max_tracks=args.max_tracks, duration_s=duration,
+        gain=args.gain, filter=args.filter, seed=args.seed,
+        write_fault_tracks=args.write_fault, exaggerate=args.exaggerate,
+        head_exaggerate=args.head_exaggerate, cage_exaggerate=args.cage_exaggerate,
+        slowmo=args.slowmo, width=args.width, height=args.height, fps=args.fps, runs=runs,
+        quiet=args.quiet)
+    from adcs_mj.simulation.rack import rack_metrics
+
+    panels = []
+    for run in runs:
+        v = run[args.victim]
+        m = rack_metrics(v, (), write_fault_tracks=args.write_fault) \
+            if args.workload != "random-seeks" else None
+        panels.append({"gain": v.gain, "victim_pes_peak_tracks": float(
+            max(abs(v.signals["pes_tracks"]))),
+            "victim_pes_sigma_tracks": None if m is None else m["pes_sigma_tracks"]})
+    return {"what": "rack", "out": str(path), "compare": True, "backend": backend,
+            **rec, "drives": rack.drives, "cage": rack.cage, "workload": args.workload,
+            "duration_s": duration, "seed": args.seed, "runs": panels,
+            "wall_time_s": time.perf_counter() - wall0}
+
+
 def run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.cli.simulate import check_budget
+
+    if args.what == "rack":
+        return run_rack_video(args, cfg)
     from adcs_mj.studies.videos import render_runs
     from adcs_mj.viz.gl import select_backend
 
@@ -122,6 +205,19 @@ def run(args, cfg: DriveConfig) -> dict:
 
 
 def summary(rec: dict) -> str:
+    if rec["what"] == "rack":
+        lines = [f"wrote {rec['out']}: {rec['frames']} frames {rec['width']}x{rec['height']} "
+                 f"at {rec['fps']:g} fps ({rec['video_s']:.1f} s of video for "
+                 f"{rec['span_ms']:.1f} ms simulated), back-end {rec['backend']}",
+                 f"  {rec['drives']} drives, cage {rec['cage']}, {rec['workload']}; "
+                 f"{rec['factors']}"]
+        for r in rec["runs"]:
+            sig = r["victim_pes_sigma_tracks"]
+            lines.append(f"  L = {r['gain']:.4g}: victim PES peak "
+                         f"{r['victim_pes_peak_tracks']:.4g} tracks"
+                         + ("" if sig is None else f", sigma {sig:.4g}"))
+        lines.append(f"  {rec['wall_time_s']:.1f} s wall time")
+        return "\n".join(lines)
     lines = [f"wrote {rec['out']}: {rec['frames']} frames {rec['width']}x{rec['height']} at "
              f"{rec['fps']:g} fps ({rec['video_s']:.1f} s of video for {rec['span_ms']:.1f} ms "
              f"simulated), back-end {rec['backend']}",

@@ -15,7 +15,7 @@ from adcs_mj.config import DriveConfig
 from adcs_mj.studies.pairs import run_pair, simulator_runner
 from adcs_mj.viz.video import DEFAULT_FPS, DEFAULT_HEIGHT, DEFAULT_WIDTH
 
-__all__ = ["RenderedRuns", "render_runs", "render_windup"]
+__all__ = ["RenderedRuns", "render_runs", "render_windup", "render_rack"]
 
 
 class RenderedRuns(NamedTuple):
@@ -134,3 +134,66 @@ def render_windup(cfg: DriveConfig, tracks: float, out_path, *, compare: bool = 
                        seed=seed, slowmo=slowmo, exaggerate=exaggerate,
                        head_exaggerate=head_exaggerate, width=width, height=height, fps=fps,
                        camera=camera, quiet=quiet).path
+
+
+def render_rack(cfg: DriveConfig, rack, out_path, *, workload: str = "idle-victim",
+                victim: int = 0, seek_rate_hz: float = 100.0, max_tracks: int = 1000,
+                duration_s: float = 0.1, gain="opt", filter=None, seed: int = 0,
+                write_fault_tracks: float = 0.15, exaggerate=None, head_exaggerate=None,
+                cage_exaggerate=None, slowmo=None, width: int = 640, height: int = 360,
+                fps: float = DEFAULT_FPS, runs=None, quiet: bool = False):
+    """Simulate a rack without ADCS (L = 0) and with L = ``gain``, and render the two
+    side by side (:func:`adcs_mj.viz.rack_video.render_rack_comparison`).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        Every drive of the rack.
+    rack : RackConfig
+    out_path : str or Path
+        ``.mp4`` (with a ``.json`` sidecar holding every run's record).
+    workload, victim, seek_rate_hz, max_tracks, duration_s, seed
+        The requests (:func:`adcs_mj.simulation.rack.workload_targets`; Hz, tracks, s).
+    gain : "opt" or float
+        ADCS gain of the second panel, V/V.
+    filter : str or None
+        Sensor filter (``None``: the configuration's).
+    write_fault_tracks : float
+        The victim's heads are drawn red beyond it, tracks.
+    runs : (list, list), optional
+        Already simulated runs (signals ``"all"``) of the same requests, without and
+        with ADCS: rendered as they are.
+    Other options as in :func:`adcs_mj.viz.rack_video.render_rack_comparison`.
+
+    Returns
+    -------
+    (Path, dict, runs)
+        The video, what it shows, and the two runs (per-drive results).
+    """
+    from adcs_mj.simulation.rack import run_rack, workload_targets
+    from adcs_mj.viz.rack_video import render_rack_comparison
+
+    if runs is None:
+        sched = workload_targets(workload, rack.drives, seek_rate_hz=seek_rate_hz,
+                                 max_tracks=max_tracks, duration_s=duration_s,
+                                 sample_rate_hz=cfg.servo.sample_rate_hz, seed=seed,
+                                 victim=victim)
+        runs = [run_rack(cfg, rack, duration_s=duration_s, targets=sched, gain=g,
+                         filter=filter, seed=seed) for g in (0.0, gain)]
+    g = runs[1][0].gain
+    lopt = cfg.l_opt
+    name = "L_opt" if abs(g - lopt) <= 1e-12 * lopt else f"{g / lopt:.3g} L_opt"
+    labels = ("without ADCS (L = 0)", f"with ADCS (L = {name})")
+    sidecar = {"rack": {"drives": rack.drives, "cage": rack.cage,
+                        "hda_mounting": rack.hda_mounting,
+                        "positions_m": [list(p) for p in rack.positions_m],
+                        "angles_deg": list(rack.angles_deg)},
+               "workload": workload, "seek_rate_hz": seek_rate_hz, "max_tracks": max_tracks,
+               "seed": seed,
+               "runs": [[r.record() for r in run] for run in runs]}
+    path, rec = render_rack_comparison(
+        runs, rack, out_path, labels=labels, victim=victim,
+        write_fault_tracks=write_fault_tracks, exaggerate=exaggerate,
+        head_exaggerate=head_exaggerate, cage_exaggerate=cage_exaggerate, slowmo=slowmo,
+        fps=fps, width=width, height=height, quiet=quiet, sidecar=sidecar)
+    return Path(path), rec, runs
