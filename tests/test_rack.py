@@ -208,3 +208,14 @@ def test_queue_accounting_under_load(idle_victim):
     # ADCS shortens the neighbours' seeks (no wind-up), so they finish more requests
     done = [sum(m["seeks_completed"] for m in runs["compliant", g][1:]) for g in (0.0, "opt")]
     assert done[1] > done[0]
+
+
+def test_queued_seek_longer_than_any_target_is_not_a_lost_track():
+    """500 tracks out, then 939 back to -439: the second seek starts 939 tracks from its
+    target, more than any target's distance from track 0 (the lost-track limit)."""
+    sched = ((0, 500.0), (1, -439.0))
+    res, = run_rack(CFG, RackConfig(drives=1, cage="rigid"), duration_s=0.05,
+                    targets=[sched])
+    m = rack_metrics(res, sched)
+    assert m["seeks_completed"] == 2 and abs(res.signals["pes_tracks"][-1]) < 0.1
+    assert np.max(np.abs(res.signals["pes_tracks"])) == pytest.approx(939.0, abs=1.0)

@@ -296,7 +296,7 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
 def test_bad_only_exits_2(only, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--only", only]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--only" in err[0] and "from 1 to 12" in err[0], err
+    assert len(err) == 1 and "--only" in err[0] and "from 1 to 13" in err[0], err
 
 
 def test_summary_is_readable(quick):
@@ -372,3 +372,34 @@ def test_s12_compensators_rows_against_the_sampled_loop(quick):
     assert rows["designed C(z), lp400"][2] >= 10.0 > rows["static L, lp400"][2]
     assert rows["decoupled, none"][6] > 3 * rows["static L, none"][6]
     assert rows["adaptive L (MuJoCo)"][7] > 5 * rows["static L, none"][7]
+
+
+def test_s13_rack_points_are_rack_runs(quick):
+    """Section 13: a lone victim is exactly on track; each point is the rack run it
+    names (the N = 2 point rerun directly); the requests are the workload's; ADCS
+    cuts the victim's sigma and lets the queued neighbours finish more seeks."""
+    from adcs_mj.physics.rack import RackConfig
+    from adcs_mj.simulation.rack import rack_metrics, run_rack, workload_targets
+
+    _, _, doc = quick
+    res = doc["sections"]["13"]["results"]
+    dur = res["duration_s"]
+    by_n = {p["drives"]: p for p in res["by_drives"]}
+    assert by_n[1]["without"]["victim_pes_sigma_tracks"] == 0.0
+    assert by_n[1]["with"]["seeks_requested"] == 0
+    sched = workload_targets("idle-victim", 2, seek_rate_hz=res["seek_rate_hz"],
+                             max_tracks=res["max_tracks"], duration_s=dur,
+                             sample_rate_hz=CFG.servo.sample_rate_hz, seed=res["seed"])
+    out = run_rack(CFG, RackConfig(drives=2), duration_s=dur, targets=sched, gain="opt",
+                   seed=res["seed"])
+    ms = [rack_metrics(r, s) for r, s in zip(out, sched, strict=True)]
+    assert by_n[2]["with"]["victim_pes_sigma_tracks"] == ms[0]["pes_sigma_tracks"]
+    assert by_n[2]["with"]["seeks_completed"] == ms[1]["seeks_completed"]
+    assert by_n[2]["with"]["seeks_requested"] == len(sched[1])
+    for p in res["by_drives"][1:] + res["by_cage"]:
+        w, a = p["without"], p["with"]
+        assert w["victim_pes_sigma_tracks"] > 10 * a["victim_pes_sigma_tracks"]
+        assert a["seeks_completed"] >= w["seeks_completed"]
+        assert w["seeks_requested"] == a["seeks_requested"]  # the same requests
+    t = _table(doc, 13, "Against the number of drives")
+    assert [r[0] for r in t["rows"]] == [f"N = {n}" for n in res["drives"]]

@@ -874,8 +874,11 @@ class Engine:
             for kt, tt in p.extra.get("targets", ()):
                 retargets.setdefault(int(kt), []).append((j, float(tt)))
                 limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
-            for _, tt in p.extra.get("queue", ()):
-                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
+            prev = self._target[j]
+            for _, tt in p.extra.get("queue", ()):  # a queued seek starts from the last track
+                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]),
+                               DIVERGENCE_PES_TRACKS + abs(tt - prev))
+                prev = tt
         self._tlog = np.empty((n, nw)) if retargets or queued else None
         if (retargets or queued) and single:
             raise ScenarioError("targets", sorted(retargets),

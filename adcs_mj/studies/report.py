@@ -64,6 +64,7 @@ ANALYSES = {
     10: ("flexible_modes", "HDA flexible modes: digital stability limit and 80 Hz improvement"),
     11: ("sensor_chain", "The real accelerometer pair: ADCS improvement term by term"),
     12: ("compensators", "ADCS compensators compared: static, decoupled, designed, adaptive"),
+    13: ("rack", "A rack of drives: an idle victim's PES and throughput against N and the cage"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -960,9 +961,59 @@ def _s12_compensators(ctx: _Context) -> dict:
     return _section(ctx, 12, text=text, figures=figs, tables=tables, results=res)
 
 
+def _s13_rack(ctx: _Context) -> dict:
+    from adcs_mj.studies.rack_study import rack_scaling
+
+    res = rack_scaling(ctx.cfg, quick=ctx.settings.quick, seed=ctx.settings.seed)
+
+    def row(label, p):
+        w, a = p["without"], p["with"]
+        return [label, w["victim_pes_sigma_tracks"], a["victim_pes_sigma_tracks"],
+                _ratio(w["victim_pes_sigma_tracks"], a["victim_pes_sigma_tracks"]),
+                w["seeks_completed"], a["seeks_completed"], w["seeks_requested"],
+                w["cage_angacc_peak_rad_s2"], a["cage_angacc_peak_rad_s2"]]
+
+    cols = ["", "victim PES sigma, L = 0 (tracks)", "victim PES sigma, L_opt (tracks)",
+            "reduction", "seeks completed, L = 0", "seeks completed, L_opt",
+            "seeks requested", "peak cage angular acc., L = 0 (rad/s^2)",
+            "peak cage angular acc., L_opt (rad/s^2)"]
+    note = (f"idle-victim: drive 0 track-follows, the others serve queued requests at "
+            f"{res['seek_rate_hz']:g} Hz, 1-{res['max_tracks']} tracks, "
+            f"{res['duration_s']:g} s, seed {res['seed']}; MuJoCo, one world per rack.")
+    tables = [
+        _table("Against the number of drives (default layout, cage 100 Hz translation, "
+               "50 Hz rotation)", cols,
+               [row(f"N = {p['drives']}", p) for p in res["by_drives"]], note),
+        _table("Against the cage's stiffness (N = 4; the cage's rotation mount frequency "
+               "with the drives held rigid)", cols,
+               [row(f"{p['rotation_freq_hz']:g} Hz", p) for p in res["by_cage"]], note)]
+    figs = [ctx.figure(13, "rack", plots.plot_rack_scaling(res),
+                       "Idle victim's PES sigma (top) and seeks completed by the rack "
+                       "(bottom) against N (left) and the cage's rotation mount frequency "
+                       "(right), without and with ADCS.")]
+    last = res["by_drives"][-1]
+    w, a = last["without"], last["with"]
+    stiff = res["by_cage"]
+    sw = [p["without"]["victim_pes_sigma_tracks"] for p in stiff]
+    sa = [p["with"]["victim_pes_sigma_tracks"] for p in stiff]
+    text = (f"Drives in one cage disturb each other through it: a neighbour's seek torque "
+            f"rocks the cage and the idle victim's HDA follows. Alone (N = 1) the victim is "
+            f"exactly on track; at N = {last['drives']} its PES sigma is "
+            f"{w['victim_pes_sigma_tracks']:.3g} tracks without ADCS and "
+            f"{a['victim_pes_sigma_tracks']:.3g} with it, and the neighbours complete "
+            f"{a['seeks_completed']} of their queued seeks instead of {w['seeks_completed']} "
+            "(ADCS also removes the wind-up that stretches each seek's settling). Over "
+            f"cage rotation mount frequencies of {stiff[0]['rotation_freq_hz']:g}-"
+            f"{stiff[-1]['rotation_freq_hz']:g} Hz the victim's sigma without ADCS lies "
+            f"between {min(sw):.3g} and {max(sw):.3g} tracks, with ADCS between "
+            f"{min(sa):.3g} and {max(sa):.3g}. See docs/rack.md.")
+    return _section(ctx, 13, text=text, figures=figs, tables=tables, results=res)
+
+
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
             6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
-            10: _s10_flexible_modes, 11: _s11_sensor_chain, 12: _s12_compensators}
+            10: _s10_flexible_modes, 11: _s11_sensor_chain, 12: _s12_compensators,
+            13: _s13_rack}
 
 
 # --------------------------------------------------------------------------------------

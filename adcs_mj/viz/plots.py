@@ -916,3 +916,50 @@ def plot_chain_improvements(result: Mapping, *, title: str | None = None, out=No
     if out is not None:
         save_figure(fig, out)
     return fig
+
+
+def plot_rack_scaling(result: Mapping, *, out=None):
+    """The rack study: victim PES sigma and seeks completed against N and cage stiffness.
+
+    Parameters
+    ----------
+    result : mapping
+        :func:`adcs_mj.studies.rack_study.rack_scaling`'s result.
+    out : path, optional
+        Save the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, axes = _figure(2, 2, size=(9.0, 6.0))
+    for col, (key, xs, xlabel) in enumerate((
+            ("by_drives", result["drives"], "drives in the rack, N"),
+            ("by_cage", result["cage_rotation_hz"],
+             "cage rotation mount frequency, Hz (N = 4)"))):
+        pts = result[key]
+        for name, style in (("without", "o-"), ("with", "s-")):
+            label = "without ADCS (L = 0)" if name == "without" else "with ADCS (L = L_opt)"
+            sig = [p[name]["victim_pes_sigma_tracks"] for p in pts]
+            # a victim alone (N = 1) is exactly on track: no point on a log axis
+            keep = [(x, s) for x, s in zip(xs, sig, strict=True) if s]
+            if keep:
+                axes[0, col].plot(*zip(*keep, strict=True), style, label=label)
+            axes[1, col].plot(xs, [p[name]["seeks_completed"] for p in pts], style,
+                              label=label)
+        axes[0, col].set_yscale("log")
+        axes[0, col].set_ylabel("idle victim's PES sigma, tracks")
+        axes[1, col].set_ylabel("seeks completed, all drives")
+        axes[1, col].set_xlabel(xlabel)
+        for r in (0, 1):
+            axes[r, col].set_xscale("log", base=2)
+            axes[r, col].set_xticks(xs, [f"{x:g}" for x in xs])
+            axes[r, col].minorticks_off()
+            axes[r, col].grid(True, alpha=0.3)
+        axes[0, col].legend(fontsize=8)
+    fig.suptitle(f"A rack of drives: idle victim and queued neighbours "
+                 f"({result['seek_rate_hz']:g} Hz of seeks up to {result['max_tracks']} "
+                 f"tracks, {result['duration_s']:g} s)")
+    if out is not None:
+        save_figure(fig, out)
+    return fig
