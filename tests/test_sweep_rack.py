@@ -198,3 +198,4 @@ def test_cli_rack_sweep_with_a_rack_file(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "rack.drives" in err and "from 1 to 16" in err
     assert not (tmp_path / "bad" / "sweep.json").exists()
+

@@ -245,7 +245,7 @@ def _check_budget(args, spec, rows) -> None:
     from adcs_mj.scale.spec import build_scenario, row_settings
 
     base = spec.base_config()
-    longest, rate, samples, seen = 0.0, base.servo.sample_rate_hz, 0.0, {}
+    longest, rate, samples, seen, most = 0.0, base.servo.sample_rate_hz, 0.0, {}, 1
     for row in rows:
         cfg_over, opts, _, _ = row_settings(spec, row)
         key = json.dumps([cfg_over, opts], sort_keys=True, default=str)
@@ -254,11 +254,20 @@ def _check_budget(args, spec, rows) -> None:
             seen[key] = (build_scenario(spec.scenario, opts, cfg).duration_s,
                          cfg.servo.sample_rate_hz)
         dur, fs = seen[key]
-        samples += dur * fs
+        n = 1
+        if spec.scenario == "rack":  # a rack row is N drives in one world, rows one by one
+            from adcs_mj.scale.spec import spec_rack
+
+            n = opts.get("rack.drives")
+            n = spec_rack(spec).drives if n is None else int(n)
+            most = max(most, n)
+        samples += dur * fs * n
         if dur * fs > longest * rate:
             longest, rate = dur, fs
     runs = len(rows) * (2 if spec.reference else 1)
     chunk = args.chunk_size or min(64, max(1, len(rows)))
+    if spec.scenario == "rack":
+        chunk = most  # in memory at once: one row's drives
     workers = args.workers or (os.cpu_count() or 1)
     check_runs(NAME, "--set duration" if "duration" in spec.fixed else "--scenario",
                spec.fixed.get("duration", spec.scenario), longest, rate,
