@@ -98,16 +98,24 @@ def run(args, cfg: DriveConfig) -> dict:
                              sample_rate_hz=cfg.servo.sample_rate_hz, seed=args.seed,
                              victim=args.victim)
 
+    from adcs_mj.progress import Progress
+
+    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
+    n_samples = int(round(args.duration * cfg.servo.sample_rate_hz))
+    progress = Progress("rack", total=n_runs * n_samples, quiet=args.quiet,
+                        min_interval_s=2.0)
+
     def metrics(r):
         res = run_rack(cfg, r, duration_s=args.duration, targets=sched, gain=args.gain,
-                       filter=args.filter, seed=args.seed)
+                       filter=args.filter, seed=args.seed, progress=progress)
         return res, [rack_metrics(x, s, write_fault_tracks=args.write_fault)
                      for x, s in zip(res, sched, strict=True)]
 
     res, drives = metrics(rack)
     alone = None
-    if not args.no_alone and rack.cage != "rigid":
+    if n_runs == 2:
         alone = metrics(replace(rack, cage="rigid"))[1]
+    progress.finish()
     recs = [_drive_record(m, None if alone is None else alone[i]) for i, m in enumerate(drives)]
     out = {
         "drives": recs,

@@ -44,8 +44,7 @@ def _point(cfg, rack, duration_s, seed, gain) -> dict:
             "cage_angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0) for m in ms)}
 
 
-def rack_scaling(cfg: DriveConfig, *, quick: bool = False, seed: int = 0,
-                 progress=None) -> dict:
+def rack_scaling(cfg: DriveConfig, *, quick: bool = False, seed: int = 0) -> dict:
     """Victim PES sigma and throughput against N and against the cage's stiffness.
 
     Parameters
@@ -56,8 +55,6 @@ def rack_scaling(cfg: DriveConfig, *, quick: bool = False, seed: int = 0,
         Fewer points and 0.05 s runs (instead of 0.2 s).
     seed : int
         The requests' and the sensors' seed.
-    progress : Progress, optional
-        Advanced once per rack run.
 
     Returns
     -------
@@ -74,8 +71,6 @@ def rack_scaling(cfg: DriveConfig, *, quick: bool = False, seed: int = 0,
         out = {}
         for name, g in (("without", 0.0), ("with", "opt")):
             out[name] = _point(cfg, rack, dur, seed, g)
-            if progress is not None:
-                progress.advance(0)
         return out
 
     ns = RACK_STUDY_DRIVES[bool(quick)]
