@@ -17,7 +17,8 @@ from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack
 NAME = "rack"
 HELP = "a rack of drives in one MuJoCo world: neighbours' seeks as rotational vibration"
 
-__all__ = ["NAME", "HELP", "add_arguments", "load_config", "run", "summary", "exit_status"]
+__all__ = ["NAME", "HELP", "add_arguments", "load_config", "outputs", "run", "summary",
+           "exit_status"]
 
 
 def load_config(path) -> DriveConfig:
@@ -52,6 +53,25 @@ def add_arguments(p) -> None:
                    help="also check the rack's modes and FRF against the analytic model")
     p.add_argument("--out", default=None, metavar="FILE.npz",
                    help="save every drive's signals (drive i's keys prefixed d{i}_)")
+    p.add_argument("--render", default=None, metavar="FILE.mp4",
+                   help="also render the rack without ADCS | at --gain (L_opt if --gain 0) "
+                        "side by side (as 'render rack')")
+    p.add_argument("--render-size", default="640x360", metavar="WxH",
+                   help="--render: frame size, even pixels (default 640x360)")
+    p.add_argument("--render-fps", type=float, default=30.0, metavar="FPS",
+                   help="--render: frames per second (default 30; the run plays in 2.4-6 s)")
+
+
+def outputs(args) -> list:
+    """``--out`` (the signals) and ``--render`` (a video and its ``.json`` sidecar)."""
+    from adcs_mj.cli._outputs import file_output
+
+    if args.out is not None and not args.out.endswith(".npz"):
+        raise ScenarioError("--out", args.out, "a file name ending in .npz")
+    if args.render is not None and not args.render.lower().endswith(".mp4"):
+        raise ScenarioError("--render", args.render, "a file name ending in .mp4")
+    return ([file_output("--out", args.out)] if args.out is not None else []) + \
+        ([file_output("--render", args.render, ".json")] if args.render is not None else [])
 
 
 def _drive_record(m: dict, alone: dict | None) -> dict:
@@ -78,16 +98,24 @@ def run(args, cfg: DriveConfig) -> dict:
                              sample_rate_hz=cfg.servo.sample_rate_hz, seed=args.seed,
                              victim=args.victim)
 
+    from adcs_mj.progress import Progress
+
+    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
+    n_samples = int(round(args.duration * cfg.servo.sample_rate_hz))
+    progress = Progress("rack", total=n_runs * n_samples, quiet=args.quiet,
+                        min_interval_s=2.0)
+
     def metrics(r):
         res = run_rack(cfg, r, duration_s=args.duration, targets=sched, gain=args.gain,
-                       filter=args.filter, seed=args.seed)
+                       filter=args.filter, seed=args.seed, progress=progress)
         return res, [rack_metrics(x, s, write_fault_tracks=args.write_fault)
                      for x, s in zip(res, sched, strict=True)]
 
     res, drives = metrics(rack)
     alone = None
-    if not args.no_alone and rack.cage != "rigid":
+    if n_runs == 2:
         alone = metrics(replace(rack, cage="rigid"))[1]
+    progress.finish()
     recs = [_drive_record(m, None if alone is None else alone[i]) for i, m in enumerate(drives)]
     out = {
         "drives": recs,
@@ -108,11 +136,52 @@ def run(args, cfg: DriveConfig) -> dict:
 
         out["validation"] = validate_rack(rack, cfg)
     if args.out:
+        from adcs_mj.simulation.results import atomic_write
+
         arrays = {f"d{i}_{k}": np.asarray(v) for i, r in enumerate(res)
                   for k, v in r.signals.items()}
-        np.savez_compressed(args.out, **arrays)
+
+        def write(tmp):  # atomically: an interrupted save leaves no partial file
+            with open(tmp, "wb") as fh:
+                np.savez_compressed(fh, **arrays)
+
+        atomic_write(args.out, write)
         out["out"] = args.out
+    if args.render:
+        out["render"] = _render(args, cfg, rack, sched, res)
     return out
+
+
+def _render(args, cfg, rack, sched, res) -> dict:
+    """The video of ``--render``: without ADCS | the run's gain (L_opt if it is 0)."""
+    from types import SimpleNamespace
+
+    from adcs_mj.cli.render import run_rack_video
+    from adcs_mj.simulation.engine import resolve_gain
+    from adcs_mj.simulation.rack import run_rack
+
+    def again(gain):
+        return run_rack(cfg, rack, duration_s=args.duration, targets=sched, gain=gain,
+                        filter=args.filter, seed=args.seed)
+
+    try:
+        width, height = (int(v) for v in args.render_size.lower().split("x"))
+    except ValueError:
+        raise ScenarioError("--render-size", args.render_size,
+                            "WIDTHxHEIGHT in even pixels, e.g. 640x360") from None
+    off = resolve_gain(cfg, args.gain) == 0.0
+    runs = [res, again("opt")] if off else [again(0.0), res]
+    video_args = SimpleNamespace(
+        config=args.config, drives=rack.drives, cage=rack.cage, duration=args.duration,
+        workload=args.workload, victim=args.victim if args.workload != "random-seeks" else 0,
+        seek_rate=args.seek_rate, max_tracks=args.max_tracks,
+        gain="opt" if off else args.gain, filter=args.filter, seed=args.seed,
+        write_fault=args.write_fault, exaggerate=None, head_exaggerate=None,
+        cage_exaggerate=None, slowmo=None, width=width, height=height, fps=args.render_fps,
+        out=args.render, quiet=args.quiet)
+    rec = run_rack_video(video_args, cfg, runs=runs)
+    return {k: rec[k] for k in ("out", "frames", "fps", "width", "height", "slowmo",
+                                "cage_exaggerate", "exaggerate", "head_exaggerate")}
 
 
 def exit_status(rec: dict) -> int:
@@ -129,15 +198,17 @@ def summary(rec: dict) -> str:
     lines = [f"rack: {r['drives']} drives, cage {r['cage']}, HDA mounts {r['hda_mounting']}, "
              f"{rec['workload']} at {rec['seek_rate_hz']:g} Hz, {rec['duration_s']:g} s, "
              f"gain {rec['gain']}, seed {rec['seed']}",
-             "drive  PES sigma  3 sigma  offtrack  seeks done/cmd  settle ms  cage rad/s^2"
-             "  (alone: sigma, seeks)"]
+             "drive  PES sigma  3 sigma  offtrack  seeks done/cmd  settle ms  latency ms"
+             "  cage rad/s^2  (alone: sigma, seeks)"]
     for i, d in enumerate(rec["drives"]):
         a = d.get("alone")
         alone = "" if a is None else f"  ({_fmt(a['pes_sigma_tracks'])}, {a['seeks_completed']})"
+        lat = d["mean_latency_s"]
         lines.append(f"{i:5d}  {_fmt(d['pes_sigma_tracks']):>9}  "
                      f"{_fmt(d['pes_3sigma_tracks']):>7}  {_fmt(d['offtrack_fraction'], '.3f'):>8}"
                      f"  {d['seeks_completed']:>5d}/{d['seeks_commanded']:<5d}     "
                      f"{_fmt(d['settle_ms_mean'], '.3f'):>9}  "
+                     f"{_fmt(lat if lat is None else 1e3 * lat, '.2f'):>10}  "
                      f"{_fmt(d.get('cage_angacc_peak_rad_s2'), '.3g'):>12}{alone}")
     val = rec.get("validation")
     if val is not None:
