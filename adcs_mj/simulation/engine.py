@@ -863,11 +863,16 @@ class Engine:
         retargets: dict[int, list] = {}
         queued = getattr(sp, "due_targets", None)
         for j, p in enumerate(preps):
+            # a seek starts from the track the last one went to (or from anywhere on the
+            # way there, if it is cut short): its lost-track limit counts from both
+            prev = self._target[j]
             for kt, tt in p.extra.get("targets", ()):
                 retargets.setdefault(int(kt), []).append((j, float(tt)))
-                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]))
+                limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]),
+                               DIVERGENCE_PES_TRACKS + abs(tt - prev))
+                prev = tt
             prev = self._target[j]
-            for _, tt in p.extra.get("queue", ()):  # a queued seek starts from the last track
+            for _, tt in p.extra.get("queue", ()):
                 limit[j] = max(limit[j], DIVERGENCE_PES_TRACKS + abs(tt - self._target[j]),
                                DIVERGENCE_PES_TRACKS + abs(tt - prev))
                 prev = tt
