@@ -306,6 +306,12 @@ class ActuatorConfig:
     pivot_x_m, pivot_y_m : float
         Bearing position relative to the mount centre, m (geometry of the MuJoCo
         model; the analytic model does not depend on it).
+    current_loop_bandwidth_hz : float
+        Bandwidth of the amplifier's current loop, Hz: the coil current follows the
+        commanded one through ``w_b / (s + w_b)``, ``w_b = 2 pi f``. ``inf`` (default)
+        is an ideal current source (the source's and every path's but ``"analog"``;
+        a finite bandwidth is modelled with ``adcs.path = "analog"`` only, see
+        ``docs/compensators.md``). In TOML ``inf``; in JSON ``null`` means ``inf``.
     """
 
     inertia_kg_m2: float = 9.8122e-5
@@ -314,6 +320,7 @@ class ActuatorConfig:
     mass_kg: float = 0.03
     pivot_x_m: float = 0.045
     pivot_y_m: float = -0.035
+    current_loop_bandwidth_hz: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -459,7 +466,10 @@ class AdcsConfig:
         reaction of the current held before it, a parasitic loop that limits L to
         ~8.3 L_opt at 20 kHz) or ``"decoupled"`` (the controller removes its own
         previous current's predicted share from each sample and solves the algebraic
-        loop within the sample, so the sampled loop behaves like the continuous one).
+        loop within the sample, so the sampled loop behaves like the continuous one)
+        or ``"analog"`` (the accelerometer signal, through ``sensor.filter`` realised
+        as an analog filter, summed into the current amplifier continuously while the
+        position loop stays digital; with ``actuator.current_loop_bandwidth_hz``).
     coupling_error : float
         Relative error of the coil-current-to-measured-HDA-acceleration coefficient the
         ``"decoupled"`` path assumes (0: the model's exact value). Dimensionless, > -1.
@@ -630,7 +640,7 @@ _CHOICES = {
     "hda.flexible.carries": ("arm", "sensors"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
-    "adcs.path": ("digital", "decoupled"),
+    "adcs.path": ("digital", "decoupled", "analog"),
     "snubber.mode": ("off", "on"),
 }
 
@@ -705,8 +715,22 @@ def _check_number(name: str, value: Any) -> float:
     return float(value)
 
 
+#: The one field that may be infinite (an ideal current source); JSON writes it as null.
+_MAY_BE_INF = "actuator.current_loop_bandwidth_hz"
+_BANDWIDTH_ALLOWED = "a bandwidth in Hz > 0, or inf (an ideal current source)"
+
+
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if name == _MAY_BE_INF:
+        if value is None:  # strict JSON's form of inf (adcs_mj.jsonio)
+            return math.inf
+        if isinstance(value, str) and value.strip().lower() in ("inf", "+inf", "infinity"):
+            return math.inf
+        if isinstance(value, bool) or not isinstance(value, (int, float)) \
+                or math.isnan(value) or not value > 0:
+            raise ConfigError(name, value, _BANDWIDTH_ALLOWED)
+        return float(value)
     if isinstance(default, bool):
         if not isinstance(value, bool):
             raise ConfigError(name, value, "true or false")
@@ -746,6 +770,10 @@ def _validate(cfg: DriveConfig) -> None:
                     raise ConfigError(name, list(v), "a non-empty list of finite numbers")
                 for i, x in enumerate(v):
                     _check_number(f"{name}[{i}]", x)
+                continue
+            if name == _MAY_BE_INF:
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or not v > 0:
+                    raise ConfigError(name, v, _BANDWIDTH_ALLOWED)
                 continue
             _check_number(name, v)
             if name in _POSITIVE | _FLEX_POSITIVE and not v > 0:
@@ -804,6 +832,7 @@ def _validate(cfg: DriveConfig) -> None:
     if cfg.adcs.coupling_error <= -1:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     _validate_compensator(cfg.adcs)
+    _validate_analog(cfg)
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:
@@ -863,6 +892,41 @@ def _validate_flexible(cfg: DriveConfig) -> None:
                           f"< {0.05 * step_hz:g} Hz (5 % of the physics step rate, so that "
                           "RK4 resolves the mode)")
     h.flexible_joints  # noqa: B018 - solve now: fail at load, not later
+
+
+def _validate_analog(cfg: DriveConfig) -> None:
+    """What the analog ADCS path can model, and the current loop only with it.
+
+    The analog path reads the accelerometer pair continuously (through the analog
+    sensor filter): a conversion delay, a converter, noise streams, a range clip, the
+    accelerometers' resonance and AC coupling, their mismatch and transverse
+    sensitivity, and a digital ``C(z)`` belong to a sampled channel. A finite current
+    loop is modelled in the analog path's hybrid loop only.
+    """
+    se, bw = cfg.sensor, cfg.actuator.current_loop_bandwidth_hz
+    if cfg.adcs.path != "analog":
+        if bw != math.inf:
+            raise ConfigError("actuator.current_loop_bandwidth_hz", bw,
+                              f"inf with adcs.path = {cfg.adcs.path!r} (a finite current "
+                              "loop is modelled with adcs.path = 'analog' only)")
+        return
+    why = "0 with adcs.path = 'analog' (it reads the accelerometers continuously, not "
+    for name, what in (("delay_s", "through a sampled channel)"),
+                       ("adc_bits", "through a converter)"),
+                       ("noise_rms_g", "with the sampled channel's noise streams)"),
+                       ("noise_density_g_rthz", "with the sampled channel's noise streams)"),
+                       ("range_g", "through a clipping range)"),
+                       ("resonance_hz", "through the sampled resonance model)"),
+                       ("discharge_time_s", "through the sampled AC coupling)"),
+                       ("gain_error_a", "with a mismatched pair)"),
+                       ("gain_error_b", "with a mismatched pair)"),
+                       ("transverse_sensitivity", "with a transverse sensitivity)")):
+        if getattr(se, name) != 0:
+            raise ConfigError(f"sensor.{name}", getattr(se, name), why + what)
+    if cfg.adcs.has_compensator:
+        raise ConfigError("adcs.compensator_num", list(cfg.adcs.compensator_num),
+                          "[1.0] / [1.0] (no C(z)) with adcs.path = 'analog': C(z) is a "
+                          "digital filter, the analog path has none")
 
 
 def _validate_compensator(adcs: AdcsConfig) -> None:

@@ -64,7 +64,7 @@ import numpy as np
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ConfigError, ScenarioError
 
-from .adcs import AdcsPath
+from .adcs import AdcsPath, resolve_filter_corners, resolve_gain
 from .discretize import tustin
 from .protocol import MODE_DETENT, MODE_SEEK
 
@@ -272,6 +272,12 @@ class DriveServo:
         self.cfg = cfg
         self.start = start
         self.seek_profile = SeekProfile(cfg, profile)
+        if cfg.adcs.path == "analog":
+            # the ADCS runs in the amplifier (adcs_mj.simulation.analog): none in the servo
+            g = np.asarray(resolve_gain(cfg, gain), dtype=float)
+            gain = 0.0 if g.ndim == 0 else np.zeros(g.shape)
+            corners = resolve_filter_corners(cfg, filter)
+            filter = ["none"] * len(corners) if isinstance(corners, list) else "none"
         self.adcs = AdcsPath(cfg, gain=gain, filter=filter)
         self.lead_coefficients = detent_lead_coefficients(cfg)
         s = cfg.servo

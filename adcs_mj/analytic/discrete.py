@@ -159,10 +159,24 @@ def _series(first, second):
     return A, np.vstack([B1, B2 @ D1]), np.hstack([D2 @ C1, C2]), D2 @ D1
 
 
+def _builder(cfg: DriveConfig, filter):
+    """The sampled loop's builder for ``cfg``'s ADCS path: the analog path's hybrid loop
+    (:class:`adcs_mj.analytic.hybrid.HybridBuilder`) or the digital paths' own."""
+    if cfg.adcs.path == "analog":
+        from adcs_mj.analytic.hybrid import HybridBuilder
+
+        return HybridBuilder(cfg, filter)
+    return _SampledBuilder(cfg, filter)
+
+
 class _SampledBuilder:
-    """The gain-independent pieces of the sampled loop."""
+    """The gain-independent pieces of the sampled loop (the digital ADCS paths)."""
 
     def __init__(self, cfg: DriveConfig, filter):
+        if cfg.adcs.path == "analog":  # its loop is adcs_mj.analytic.hybrid's
+            raise ScenarioError("adcs.path", "analog",
+                                "'digital' or 'decoupled' (this analysis breaks or designs "
+                                "the digital ADCS path; the analog path has none)")
         self.cfg = cfg
         self.filter = resolve_filter(cfg.sensor.filter if filter is None else filter,
                                      damping_ratio=cfg.sensor.filter_damping_ratio)
@@ -400,7 +414,7 @@ def sampled_closed_loop_matrices(cfg: DriveConfig, gain: float, filter="none", *
         Sample period, s.
     """
     cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
-    b = _SampledBuilder(cfg, filter)
+    b = _builder(cfg, filter)
     return (*b.matrices(_check_gain(gain), tuple(outputs)), b.T)
 
 
@@ -438,7 +452,7 @@ def sampled_closed_loop(cfg: DriveConfig, gain: float, filter="none", *,
     5e-05
     """
     cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
-    b = _SampledBuilder(cfg, filter)
+    b = _builder(cfg, filter)
     A, B, C, D = b.matrices(_check_gain(gain))
     return control.ss(A, B, C, D, b.T, inputs=list(LOOP_INPUTS), outputs=list(SAMPLED_OUTPUTS),
                       states=list(b.states), name=f"sampled_detent_adcs_{b.filter.label}")
@@ -454,7 +468,7 @@ def sampled_closed_loop_poles(cfg: DriveConfig, gain: float, filter="none", *,
         Sorted by modulus; the loop is stable when all ``|z| < 1``.
     """
     cfg = sampled_config(cfg, sample_rate_hz=sample_rate_hz, timestep_s=timestep_s)
-    z = _SampledBuilder(cfg, filter).poles(_check_gain(gain))
+    z = _builder(cfg, filter).poles(_check_gain(gain))
     return z[np.lexsort((z.imag, np.abs(z)))]
 
 
@@ -485,7 +499,7 @@ def sampled_voltage_path(cfg: DriveConfig, gain: float, filter="none", *,
     T : float
         Sample period, s.
     """
-    b = _SampledBuilder(cfg, filter)
+    b = _builder(cfg, filter)
     A, Bv, C, Dv = b.voltage_matrices(_check_gain(gain), tuple(outputs))
     if drop_frame:
         keep = np.ones(A.shape[0], dtype=bool)

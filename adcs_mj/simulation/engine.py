@@ -761,6 +761,11 @@ class Engine:
         self.on_diverge = on_diverge
         self.progress = progress
         seeds = [int(p.world.seed) for p in preps]
+        analog = preps[0].cfg.adcs.path == "analog"
+        if analog:  # the ADCS in the amplifier, per physics step (docs/compensators.md)
+            from adcs_mj.simulation.analog import ScalarAsVector, analog_stepper
+
+            stepper = analog_stepper(preps, stepper=stepper)
         scalar = len(preps) == 1 and stepper is None
         channel = AccelerometerChannel(preps[0].cfg if scalar else [p.cfg for p in preps],
                                        seeds[0] if scalar else seeds)
@@ -771,7 +776,7 @@ class Engine:
                                       else np.ascontiguousarray(np.column_stack(cur)))
             self.controller_name = "OpenLoopController"
         elif controller is not None:
-            self.ctl = controller
+            self.ctl = ScalarAsVector(controller) if analog else controller
             self.controller_name = type(controller).__name__
         else:
             self.ctl = _default_controller(preps, vector=not scalar)
