@@ -1060,7 +1060,9 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
     """The configuration as a nested dict of plain Python values (TOML/JSON ready).
 
     ``hda.flexible`` appears (as a nested dict) only when it differs from its default,
-    so that a drive without flexible modes gives the same dict as before they existed.
+    so that a drive without flexible modes gives the same dict as before they existed;
+    likewise ``actuator.current_loop_bandwidth_hz`` only when finite (``inf``, the ideal
+    current source, has no strict-JSON form and is the default).
     """
     out = {}
     for sec in _SECTIONS:
@@ -1068,6 +1070,8 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
         out[sec] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
     if cfg.hda.flexible == HDAFlexibleConfig():
         del out["hda"]["flexible"]
+    if cfg.actuator.current_loop_bandwidth_hz == math.inf:
+        del out["actuator"]["current_loop_bandwidth_hz"]
     return out
 
 

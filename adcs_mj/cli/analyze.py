@@ -68,6 +68,15 @@ def summary(result: dict) -> str:
         lines.append("  decoupled, unfiltered, vs its coupling-coefficient error: "
                      + ", ".join(f"{e:+.0%}: {_fmt(v)}"
                                  for e, v in paths["decoupled_coupling_error"]))
+    analog = result.get("analog_paths")
+    if analog:
+        lines += ["", "Analog ADCS path (continuous ADCS and current loop, digital servo; "
+                  "unfiltered) by current-loop bandwidth:"]
+        for label, row in analog.items():
+            name = "ideal" if row["current_loop_bandwidth_hz"] is None else f"{label} Hz"
+            impr = row["improvement_80hz"]
+            lines.append(f"  {name:9s} limit {_fmt(row['over_L_opt'])} L_opt, 80 Hz "
+                         f"improvement at L_opt {'exact' if impr is None else f'{impr:.4g}'}")
     rv = result.get("random_vibration")
     if rv:
         lines += ["", "Random vibration, PES sigma (sampled loop, unfiltered; +- the relative "

@@ -42,6 +42,10 @@ __all__ = ["analysis_report", "FREQS_HZ", "GAIN_ERRORS"]
 FREQS_HZ = tuple(float(f) for f in range(10, 201, 10))
 #: Relative errors of the decoupled path's coupling coefficient in its robustness table.
 COUPLING_ERRORS = (-0.9, -0.7, -0.5, -0.3, -0.1, 0.0, 0.1, 0.3, 0.5, 1.0, 2.0)
+#: Current-loop bandwidths of the analog path's table, Hz (inf: an ideal current source).
+ANALOG_BANDWIDTHS_HZ = (2000.0, 5000.0, 10000.0, math.inf)
+#: The frequency of the analog path's improvement column, Hz.
+ANALOG_FREQ_HZ = 80.0
 #: Relative gain errors of the gain-error table.
 GAIN_ERRORS = tuple(round(0.05 * k, 2) for k in range(1, 11))
 
@@ -101,6 +105,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
     c0 = np.abs(track_error_response(cfg, 0.0, "none", freqs))
     prog.advance(note="sampled loop")
     paths = adcs_path_limits(cfg)
+    analog = analog_path_figures(cfg)
     prog.advance(note="ADCS paths")
     random = random_vibration_predictions(cfg)
     hda_tf = {k: {"num": tf.num.tolist(), "den": tf.den.tolist()}
@@ -121,6 +126,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
             "factor = value at L = 0 / value at L"),
         "hda_tf": hda_tf,
         "adcs_paths": paths,
+        "analog_paths": analog,
         "random_vibration": random,
         "modes": [{"natural_freq_hz": m.natural_freq_hz, "damped_freq_hz": m.damped_freq_hz,
                    "damping_ratio": m.damping_ratio, "dominant_dof": m.dominant_dof,
@@ -179,6 +185,46 @@ def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
         [float(e), _finite_or_none(sampled_stability_limit(
             with_overrides(dec, {"adcs.coupling_error": float(e)}), "none") / lopt)]
         for e in coupling_errors]
+    return out
+
+
+def analog_path_figures(cfg: DriveConfig, bandwidths_hz=ANALOG_BANDWIDTHS_HZ) -> dict:
+    """The analog ADCS path per current-loop bandwidth: stability limit and 80 Hz improvement.
+
+    The hybrid loop of :mod:`adcs_mj.analytic.hybrid` (continuous ADCS path and current
+    loop, the digital servo at its rate), unfiltered.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (its ``adcs.path`` and bandwidth are replaced).
+    bandwidths_hz : sequence of float
+        ``actuator.current_loop_bandwidth_hz`` values, Hz (``inf``: ideal).
+
+    Returns
+    -------
+    dict
+        ``{label: {"current_loop_bandwidth_hz", "limit", "over_L_opt",
+        "improvement_80hz"}}`` with labels ``"2000"``, ..., ``"inf"``; the bandwidth
+        ``None`` for the ideal amplifier, the improvement ``None`` where the error at
+        ``L_opt`` vanishes (the ideal analog path cancels exactly).
+    """
+    from adcs_mj.analytic.analyses import VANISHING_ERROR_RATIO
+    from adcs_mj.config import with_overrides
+
+    lopt = cfg.l_opt
+    out: dict = {}
+    for bw in bandwidths_hz:
+        c = with_overrides(cfg, {"adcs.path": "analog", "adcs.coupling_error": 0.0,
+                                 "actuator.current_loop_bandwidth_hz": float(bw)})
+        lim = sampled_stability_limit(c, "none")
+        e0, e1 = (abs(sampled_track_error_response(c, g, "none", [ANALOG_FREQ_HZ])[0])
+                  for g in (0.0, lopt))
+        label = "inf" if math.isinf(bw) else f"{bw:g}"
+        out[label] = {"current_loop_bandwidth_hz": _finite_or_none(float(bw)),
+                      "limit": _finite_or_none(lim), "over_L_opt": _finite_or_none(lim / lopt),
+                      "improvement_80hz": (None if e1 <= VANISHING_ERROR_RATIO * e0
+                                           else float(e0 / e1))}
     return out
 
 

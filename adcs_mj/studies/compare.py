@@ -1,10 +1,12 @@
 """One comparison of the ADCS compensators: static gains, the decoupled path, a designed
-C(z) and the self-calibrating gain, side by side.
+C(z), the analog path (behind a 10 kHz current loop) and the self-calibrating gain, side
+by side.
 
 For each variant: the predicted improvement (track error at L = 0 over that with ADCS)
 at 20-300 Hz frame x vibration and under ``rv-enterprise`` random rotational vibration
-(sampled analytic loop), the digital stability margin (limit / nominal gain), the 80 Hz
-improvement with a 10 % sensor-gain error, and the 400-track seek's settle time (MuJoCo).
+(sampled analytic loop; the analog path's hybrid loop), the digital stability margin
+(limit / nominal gain), the 80 Hz improvement with a 10 % sensor-gain error, and the
+400-track seek's settle time (MuJoCo).
 The adaptive gain has no closed form: its row is MuJoCo's, at 80 Hz.
 """
 
@@ -18,6 +20,8 @@ __all__ = ["COMPARE_FREQS_HZ", "compare_compensators"]
 
 #: Frame-vibration frequencies of the comparison, Hz.
 COMPARE_FREQS_HZ = (20.0, 40.0, 80.0, 150.0, 300.0)
+#: The analog path's current-loop bandwidth in the comparison, Hz.
+ANALOG_BANDWIDTH_HZ = 10000.0
 #: The sensor-gain error of the sensitivity column.
 SENSITIVITY_ERROR = 0.10
 
@@ -31,6 +35,10 @@ def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
     out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
                                                     "sensor.filter": "none"})
     out["designed C(z), lp400"] = design_compensator(base, filter="lp400").cfg
+    # the accelerometer signal in the amplifier, continuously, behind a real current loop
+    out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = with_overrides(
+        base, {"adcs.path": "analog", "sensor.filter": "none",
+               "actuator.current_loop_bandwidth_hz": ANALOG_BANDWIDTH_HZ})
     return out
 
 

@@ -63,7 +63,8 @@ ANALYSES = {
     9: ("drive_seeks", "Seeks on the rigidly bolted drive, seek mix and hammer impulse"),
     10: ("flexible_modes", "HDA flexible modes: digital stability limit and 80 Hz improvement"),
     11: ("sensor_chain", "The real accelerometer pair: ADCS improvement term by term"),
-    12: ("compensators", "ADCS compensators compared: static, decoupled, designed, adaptive"),
+    12: ("compensators", "ADCS compensators compared: static, decoupled, designed, analog, "
+                         "adaptive"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -944,7 +945,8 @@ def _s12_compensators(ctx: _Context) -> dict:
                      "stability limit over the nominal gain; sensitivity: the 80 Hz factor "
                      f"with a {res['sensitivity_error']:.0%} sensor-gain error; settle: "
                      "MuJoCo (not in the quick setting). The adaptive gain is MuJoCo's, "
-                     "starting from that sensor error. The analog path is not modelled yet.")]
+                     "starting from that sensor error. The analog path: its hybrid loop "
+                     "(continuous ADCS and 10 kHz current loop, digital servo).")]
     figs = [ctx.figure(12, "compensators", plots.plot_chain_improvements(
         {"cases": res["cases"], "rows": res["improvement_rows"]},
         title="ADCS compensators: predicted improvement against frequency"),
@@ -955,7 +957,9 @@ def _s12_compensators(ctx: _Context) -> dict:
             f"{r['designed C(z), lp400'][7]:.3g}x with a 10 % sensor error (static "
             f"unfiltered: {r['static L, none'][7]:.3g}x). The decoupled path raises the "
             f"unfiltered stability margin from {r['static L, none'][6]:.3g} to "
-            f"{r['decoupled, none'][6]:.3g}; the self-calibrating gain recovers "
+            f"{r['decoupled, none'][6]:.3g}; the analog path behind a 10 kHz current loop "
+            f"gives {r['analog, 10 kHz amplifier, none'][2]:.3g}x at 80 Hz with a margin of "
+            f"{r['analog, 10 kHz amplifier, none'][6]:.3g}; the self-calibrating gain recovers "
             f"{r['adaptive L (MuJoCo)'][2]:.3g}x from the same sensor error.")
     return _section(ctx, 12, text=text, figures=figs, tables=tables, results=res)
 
