@@ -346,6 +346,9 @@ class AdaptiveDriveServo(DriveServo):
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, profile: str = "ptos",
                  start: str = "seek", settings: AdaptationSettings | None = None):
+        if cfg.adcs.path == "analog":
+            raise ScenarioError("gain", "adaptive", "'opt' or a number with adcs.path = "
+                                "'analog' (the self-calibrating gain adapts a digital path)")
         self.secondary = None
         self.settings = AdaptationSettings() if settings is None else settings
         super().__init__(cfg, gain=gain, filter=filter, profile=profile, start=start)

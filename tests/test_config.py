@@ -163,8 +163,13 @@ def test_direct_construction_is_validated_too():
 def test_shipped_toml_equals_the_defaults_and_round_trips():
     assert default_config() == DriveConfig()
     assert config_from_dict(config_to_dict(DriveConfig())) == DriveConfig()
-    assert set(config_fields()) == {f"{s}.{k}" for s, t in config_to_dict(DriveConfig()).items()
-                                     for k in t}
+    # the ideal current loop (inf, the default) is left out of the dict: no strict-JSON form
+    assert set(config_fields()) - {"actuator.current_loop_bandwidth_hz"} == {
+        f"{s}.{k}" for s, t in config_to_dict(DriveConfig()).items() for k in t}
+    finite = with_overrides(DriveConfig(), {"adcs.path": "analog",
+                                            "actuator.current_loop_bandwidth_hz": 1e4})
+    assert set(config_fields()) == {f"{s}.{k}" for s, t in config_to_dict(finite).items()
+                                    for k in t}
 
 
 @pytest.mark.parametrize("content,match", [

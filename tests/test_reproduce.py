@@ -372,3 +372,15 @@ def test_s12_compensators_rows_against_the_sampled_loop(quick):
     assert rows["designed C(z), lp400"][2] >= 10.0 > rows["static L, lp400"][2]
     assert rows["decoupled, none"][6] > 3 * rows["static L, none"][6]
     assert rows["adaptive L (MuJoCo)"][7] > 5 * rows["static L, none"][7]
+    # the analog path behind its 10 kHz current loop: the loop's lag is the residual,
+    # |Xe / Xe0| ~ 1 / |1 + w_b / (j w)|, and its margin is its hybrid loop's limit
+    from adcs_mj.analytic import sampled_stability_limit
+
+    analog = rows["analog, 10 kHz amplifier, none"]
+    for k, f in enumerate((20.0, 40.0, 80.0)):  # above, the position loop's share grows
+        assert_allclose(analog[k], np.hypot(1.0, 1e4 / f), rtol=0.01)
+    assert analog[0] > analog[1] > analog[2] > analog[3] > analog[4] > 1.0
+    ana = with_overrides(CFG, {"adcs.path": "analog",
+                               "actuator.current_loop_bandwidth_hz": 1e4})
+    assert_allclose(analog[6], sampled_stability_limit(ana, "none") / CFG.l_opt, rtol=1e-9)
+    assert analog[6] > 3 * rows["static L, none"][6]

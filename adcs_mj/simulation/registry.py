@@ -442,7 +442,7 @@ RUN_OPTIONS = (
     (Option("timestep", float, None, metavar="S",
             help="physics timestep, s (default 1e-5)"), False),
     (Option("seed", int, 0, metavar="N", help="random seed (of the sensor noise)"), True),
-    (Option("adcs_path", str, None, choices=("digital", "decoupled"),
+    (Option("adcs_path", str, None, choices=("digital", "decoupled", "analog"),
             help="how the ADCS signal reaches the coil (default: the configuration's "
                  "adcs.path; see docs/compensators.md)"), True),
 )
