@@ -82,6 +82,16 @@ CASES = [
      r"--set duration = 1000000\.0 .*fits in memory: .*needs ~.*available"),
     ("sweep --scenario vibration --grid freq=1e9 --out sw", 2, r"--freq = 1000000000\.0 .*Nyquist"),
     ("sweep --scenario vibration --grid nosuch=1,2 --out sw", 2, r"nosuch"),
+    # -- the analog ADCS path and its current loop ----------------------------------------
+    ("sweep --scenario vibration --grid adcs.path=analog "
+     "--set actuator.current_loop_bandwidth_hz=0 --out sw", 2,
+     r"actuator\.current_loop_bandwidth_hz = 0\.0 .*> 0, or inf"),
+    ("sweep --scenario vibration --grid adcs.path=digital,analog "
+     "--set actuator.current_loop_bandwidth_hz=1e4 --out sw", 2,
+     r"actuator\.current_loop_bandwidth_hz = 10000\.0 .*'analog' only"),
+    ("simulate vibration --adcs-path analogue", 2, r"--adcs-path: invalid choice: 'analogue'"),
+    ("simulate vibration --adcs-path analog --gain adaptive", 2,
+     r"--gain = 'adaptive' .*adcs\.path = 'analog'"),
     ("sweep --out sw", 2, r"--scenario = None"),
     # -- work bounded (section 2) --------------------------------------------------------
     ("simulate vibration --duration 1e9", 2,
