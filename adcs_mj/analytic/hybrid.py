@@ -36,7 +36,48 @@ from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices, resolve_filter
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
 
-__all__ = ["HybridBuilder", "analog_inner_loop"]
+__all__ = ["HybridBuilder", "analog_inner_loop", "analog_config", "digital_config",
+           "ANALOG_OFF_FIELDS"]
+
+#: Sensor fields of the sampled accelerometer channel, which the analog path does not
+#: have (``adcs_mj.config`` refuses them with it); :func:`analog_config` sets them to 0.
+ANALOG_OFF_FIELDS = ("delay_s", "adc_bits", "noise_rms_g", "noise_density_g_rthz", "range_g",
+                     "resonance_hz", "discharge_time_s", "gain_error_a", "gain_error_b",
+                     "transverse_sensitivity")
+
+
+def analog_config(cfg: DriveConfig, bandwidth_hz: float | None = None) -> DriveConfig:
+    """``cfg`` with the analog ADCS path (an analysis's variant of a drive).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    bandwidth_hz : float, optional
+        ``actuator.current_loop_bandwidth_hz`` (default: ``cfg``'s).
+
+    Returns
+    -------
+    DriveConfig
+        ``adcs.path = "analog"``, the sampled channel's terms (:data:`ANALOG_OFF_FIELDS`)
+        and ``C(z)`` off, the sensor's gain error and filter kept.
+    """
+    from adcs_mj.config import with_overrides
+
+    over = {f"sensor.{name}": 0.0 for name in ANALOG_OFF_FIELDS}
+    over.update({"adcs.path": "analog", "adcs.coupling_error": 0.0,
+                 "adcs.compensator_num": [1.0], "adcs.compensator_den": [1.0]})
+    if bandwidth_hz is not None:
+        over["actuator.current_loop_bandwidth_hz"] = float(bandwidth_hz)
+    return with_overrides(cfg, over)
+
+
+def digital_config(cfg: DriveConfig, path: str = "digital", **overrides) -> DriveConfig:
+    """``cfg`` with a digital ADCS path (``"digital"`` or ``"decoupled"``): the ideal
+    current source those paths assume, whatever ``cfg``'s current loop."""
+    from adcs_mj.config import with_overrides
+
+    return with_overrides(cfg, {"adcs.path": path,
+                                "actuator.current_loop_bandwidth_hz": math.inf, **overrides})
 
 
 def analog_inner_loop(cfg: DriveConfig, gain: float, filter=None):

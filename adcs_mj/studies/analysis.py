@@ -164,12 +164,13 @@ def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
         "continuous": {...}, "decoupled_coupling_error": [[e, limit / L_opt], ...]}``
         (filter ``"none"`` for the table: the filters break the parasitic loop anyway).
     """
+    from adcs_mj.analytic.hybrid import digital_config
     from adcs_mj.config import with_overrides
 
     lopt = cfg.l_opt
     out: dict = {}
     for path in ("digital", "decoupled"):
-        c = with_overrides(cfg, {"adcs.path": path, "adcs.coupling_error": 0.0})
+        c = digital_config(cfg, path, **{"adcs.coupling_error": 0.0})
         out[path] = {}
         for name in FILTER_NAMES:
             lim = sampled_stability_limit(c, name)
@@ -180,7 +181,7 @@ def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
         lim = stability_limit(cfg, name)
         out["continuous"][name] = {"limit": _finite_or_none(lim),
                                    "over_L_opt": _finite_or_none(lim / lopt)}
-    dec = with_overrides(cfg, {"adcs.path": "decoupled"})
+    dec = digital_config(cfg, "decoupled")
     out["decoupled_coupling_error"] = [
         [float(e), _finite_or_none(sampled_stability_limit(
             with_overrides(dec, {"adcs.coupling_error": float(e)}), "none") / lopt)]
@@ -192,7 +193,9 @@ def analog_path_figures(cfg: DriveConfig, bandwidths_hz=ANALOG_BANDWIDTHS_HZ) ->
     """The analog ADCS path per current-loop bandwidth: stability limit and 80 Hz improvement.
 
     The hybrid loop of :mod:`adcs_mj.analytic.hybrid` (continuous ADCS path and current
-    loop, the digital servo at its rate), unfiltered.
+    loop, the digital servo at its rate), unfiltered, on the drive as
+    :func:`~adcs_mj.analytic.hybrid.analog_config` gives it (the sampled channel's
+    terms off).
 
     Parameters
     ----------
@@ -210,13 +213,12 @@ def analog_path_figures(cfg: DriveConfig, bandwidths_hz=ANALOG_BANDWIDTHS_HZ) ->
         ``L_opt`` vanishes (the ideal analog path cancels exactly).
     """
     from adcs_mj.analytic.analyses import VANISHING_ERROR_RATIO
-    from adcs_mj.config import with_overrides
+    from adcs_mj.analytic.hybrid import analog_config
 
     lopt = cfg.l_opt
     out: dict = {}
     for bw in bandwidths_hz:
-        c = with_overrides(cfg, {"adcs.path": "analog", "adcs.coupling_error": 0.0,
-                                 "actuator.current_loop_bandwidth_hz": float(bw)})
+        c = analog_config(cfg, bw)
         lim = sampled_stability_limit(c, "none")
         e0, e1 = (abs(sampled_track_error_response(c, g, "none", [ANALOG_FREQ_HZ])[0])
                   for g in (0.0, lopt))

@@ -28,17 +28,17 @@ SENSITIVITY_ERROR = 0.10
 
 def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
     from adcs_mj.analytic.design import design_compensator
+    from adcs_mj.analytic.hybrid import analog_config, digital_config
 
-    base = with_overrides(cfg, {"adcs.path": "digital"})
+    base = digital_config(cfg)
     out = {f"static L, {f}": with_overrides(base, {"sensor.filter": f})
            for f in ("none", "lp200", "lp400")}
     out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
                                                     "sensor.filter": "none"})
     out["designed C(z), lp400"] = design_compensator(base, filter="lp400").cfg
     # the accelerometer signal in the amplifier, continuously, behind a real current loop
-    out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = with_overrides(
-        base, {"adcs.path": "analog", "sensor.filter": "none",
-               "actuator.current_loop_bandwidth_hz": ANALOG_BANDWIDTH_HZ})
+    out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = analog_config(
+        with_overrides(base, {"sensor.filter": "none"}), ANALOG_BANDWIDTH_HZ)
     return out
 
 
@@ -89,8 +89,10 @@ def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0
         rows[name] = [*map(float, impr), float(rv), float(margin), sens, settle]
         impr_rows[name] = [float(x) for x in impr]
     # the self-calibrating gain, from the sensitivity column's error (MuJoCo, 80 Hz)
-    err = with_overrides(cfg, {"sensor.gain_error": SENSITIVITY_ERROR, "sensor.filter": "none",
-                               "adcs.path": "digital"})
+    from adcs_mj.analytic.hybrid import digital_config
+
+    err = digital_config(cfg, **{"sensor.gain_error": SENSITIVITY_ERROR,
+                                 "sensor.filter": "none"})
     duration = 0.4 if quick else 0.6
     scn = scenarios.vibration("x", 80.0, 0.5, duration_s=duration)
     amps = []
