@@ -243,3 +243,17 @@ def test_a_sweep_grid_reaches_the_analog_path(tmp_path, capsys):
     assert list(cols["adcs.path"]) == ["digital", "analog"]
     direct = Simulator(analog(), scenarios.vibration("x", 80.0, 0.5, duration_s=0.01)).run()
     assert cols["pes_peak_tracks"][1] == direct.metrics["pes_peak_tracks"]
+
+
+def test_the_path_tables_hold_for_drives_the_other_paths_refuse():
+    """analyze on an analog drive with a current loop, and on a drive with a sampled
+    channel (delay, noise): each path's row is its own path's loop on that drive."""
+    from adcs_mj.studies.analysis import adcs_path_limits, analog_path_figures
+
+    plain = analog_path_figures(CFG)
+    chained = with_overrides(CFG, {"sensor.delay_s": 5e-5, "sensor.noise_rms_g": 0.002})
+    assert analog_path_figures(chained) == plain  # the analog path has no sampled channel
+    limits = adcs_path_limits(analog(10000.0))
+    assert_allclose(limits["decoupled"]["none"]["limit"],
+                    sampled_stability_limit(with_overrides(CFG, {"adcs.path": "decoupled"}),
+                                            "none"), rtol=1e-12)
