@@ -130,6 +130,9 @@ def test_mujoco_matches_the_hybrid_loop(bw, factor, filt):
     ana = simulate_sampled_loop(cfg, gain, filt, {"xs_dd": res["frame_accel_cmd"][:, 0]})
     scale = np.abs(ana.xe_tracks).max()
     assert np.abs(ana.xe_tracks - res["pes_tracks"]).max() < 0.01 * scale
+    # the coil current (the amplifier's, not the servo's command) over the step after t_k
+    i_scale = np.abs(ana.current_a).max()
+    assert np.abs(ana.current_a - res["coil_current_a"]).max() < 0.01 * i_scale
 
 
 @pytest.fixture(scope="module")

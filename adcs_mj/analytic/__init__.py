@@ -60,6 +60,7 @@ from adcs_mj.analytic.hda import (
     mass_matrix,
     stiffness_matrix,
 )
+from adcs_mj.analytic.hybrid import analog_config, analog_inner_loop, digital_config
 from adcs_mj.analytic.loop import (
     LOOP_INPUTS,
     LOOP_OUTPUTS,
@@ -94,6 +95,8 @@ __all__ = [
     "sampled_closed_loop_matrices", "sampled_closed_loop_poles",
     "sampled_track_error_response", "simulate_sampled_loop", "sampled_stability_limit",
     "sampled_vs_continuous", "sampled_voltage_path",
+    # hybrid (the analog ADCS path)
+    "analog_config", "analog_inner_loop", "digital_config",
     # response
     "freqresp", "check_freqs",
 ]

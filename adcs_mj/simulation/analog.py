@@ -89,6 +89,8 @@ def analog_step_coefficients(cfg, gain: float, filter, coupling: float, h: float
         ``nz`` rows of ``nz + 3`` coefficients.
     K : list of float
         ``nz + 3`` coefficients.
+    C0 : list of float
+        The coil current at the step's start, ``i(t_n) = C0 [z, a_n, sigma, s]``.
     """
     f = resolve_filter(cfg.sensor.filter if filter is None else filter,
                        damping_ratio=cfg.sensor.filter_damping_ratio)
@@ -141,7 +143,8 @@ def analog_step_coefficients(cfg, gain: float, filter, coupling: float, h: float
     K[nz] += Da
     K[nz + 1] += Da * h / 2.0
     K[nz + 2] += Ds
-    return [[float(x) for x in row] for row in P], [float(x) for x in K]
+    C0 = [float(x) for x in Ci] + [float(Da), 0.0, float(Ds)]
+    return [[float(x) for x in row] for row in P], [float(x) for x in K], C0
 
 
 def _reading(sens, sa: int, sb: int, scale: float) -> float:
@@ -198,7 +201,8 @@ class _AnalogDrive:
         self.c = (1.0 + cfg.sensor.gain_error) * measured_coupling(plant, p.state0, p.ctrl0)
         # an open-loop current is the coil's: no ADCS in the amplifier then
         gain = 0.0 if p.world.scenario.open_loop is not None else float(p.gain)
-        self.P, self.K = analog_step_coefficients(cfg, gain, p.filter, self.c, self.h)
+        self.P, self.K, self.C0 = analog_step_coefficients(cfg, gain, p.filter, self.c,
+                                                           self.h)
         self.nz = len(self.P)
         self.z = [0.0] * self.nz
         self.lim = cfg.servo.current_limit_a
@@ -207,6 +211,7 @@ class _AnalogDrive:
         self.a_prev = None                         # a at the previous step's start
         self.s = 0.0                               # the servo's command
         self.changed = False                       # inputs or velocity changed at t_k
+        self.i_first = self.i                      # the coil current at t_k
 
     def period(self) -> None:
         """Advance one servo period (``d`` holds a full forward at ``t_k``, old inputs)."""
@@ -229,6 +234,11 @@ class _AnalogDrive:
                 sigma = (a_new - a) / h
                 a = a_new
             w = z + [a, sigma, s]
+            if not step:  # the coil current at the sample instant, for the record
+                i0 = 0.0
+                for kc, wv in zip(self.C0, w, strict=True):
+                    i0 += kc * wv
+                self.i_first = min(max(i0, -lim), lim)
             i = 0.0
             for kc, wv in zip(K, w, strict=True):
                 i += kc * wv
@@ -288,6 +298,13 @@ class AnalogWorlds:
         self.drive = [p.drive for p in preps]
         self.hammer = [p.hammer for p in preps]
         self._warned = np.zeros(nw, bool)
+        self._coil: list = []
+
+    def world_signals(self, j: int) -> dict:
+        """World j's own signals: ``coil_current_a``, the coil current (A) at each sample
+        instant with the sample's command applied (the analog states' current at
+        ``t_k``; the signal ``current_a`` is the servo's command ``s_k``)."""
+        return {"coil_current_a": np.array([row[j] for row in self._coil])}
 
     def _copy_out(self) -> None:
         for j, w in enumerate(self.worlds):
@@ -343,6 +360,7 @@ class AnalogWorlds:
                 w.period()
                 if w.d.warning.number.any():
                     self._warned[j] = True
+        self._coil.append([w.i_first for w in self.worlds])
         self._copy_out()
         # a world MuJoCo warned about shows as a clock behind (the engine's reset check)
         if self.n_worlds > 1 and self._warned.any():

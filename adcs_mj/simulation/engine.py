@@ -1152,6 +1152,9 @@ class Engine:
         if snub is not None:  # the stops' forces (N, N, N m), for the shock metrics
             out["snubber_force"] = s[:, snub].copy()
         out["qpos"] = q.copy()
+        own = getattr(self.stepper, "world_signals", None)
+        if own is not None:  # a stepper's own signals (the analog path's coil current)
+            out.update(own(j))
         for name, log in tele:
             out[f"ctl_{name}"] = log[:, j].copy()
         out["frame_accel_cmd"] = (frame_acceleration(scn, p.t_s) if p.drive is not None
