@@ -260,3 +260,16 @@ def test_the_path_tables_hold_for_drives_the_other_paths_refuse():
     assert_allclose(limits["decoupled"]["none"]["limit"],
                     sampled_stability_limit(with_overrides(CFG, {"adcs.path": "decoupled"}),
                                             "none"), rtol=1e-12)
+
+
+@pytest.mark.parametrize("carries", ["arm", "sensors"])
+def test_mujoco_matches_the_hybrid_loop_with_the_flexible_hda(carries):
+    from adcs_mj.config import load_config
+
+    cfg = with_overrides(load_config("models/flexible_hda.toml"),
+                         {"adcs.path": "analog", "actuator.current_loop_bandwidth_hz": 1e4,
+                          "hda.flexible.carries": carries})
+    res = Simulator(cfg, scenarios.vibration("x", 80.0, 1.0, duration_s=0.04),
+                    filter="none").run().signals
+    ana = simulate_sampled_loop(cfg, cfg.l_opt, "none", {"xs_dd": res["frame_accel_cmd"][:, 0]})
+    assert np.abs(ana.xe_tracks - res["pes_tracks"]).max() < 0.01 * np.abs(ana.xe_tracks).max()
