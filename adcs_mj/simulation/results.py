@@ -158,8 +158,10 @@ class SimulationResult:
         ``accel_a_m_s2``, ``accel_b_m_s2`` (the accelerometers as the servo saw them),
         ``hda_theta_dd_sensed_rad_s2``, ``frame_accel_sensed`` (n x 3: m/s^2, m/s^2,
         rad/s^2, the frame's actual acceleration), ``frame_accel_cmd`` (n x 3), ``qpos``
-        (n x nq, MuJoCo's full position, for replay) and ``ctl_<name>`` for every
-        attribute the controller lists in its ``telemetry``.
+        (n x nq, MuJoCo's full position, for replay), ``ctl_<name>`` for every
+        attribute the controller lists in its ``telemetry``, and with
+        ``adcs.path = "analog"`` ``coil_current_a`` (the amplifier's coil current, A;
+        ``current_a`` is then the servo's command).
     metrics : dict
         See :func:`compute_metrics` (scalars: what the JSON record carries).
     arrays : dict of ndarray
