@@ -16,7 +16,7 @@ Every simulation of the package runs here: the single-drive
    logs) are those *at* ``t_{k+1}``.
 
 One world advances on its own ``MjData`` (:class:`_OneWorld`); several on a
-:class:`mujoco.batch.Batch` of persistent ``MjData`` (:class:`_Worlds`). The two steppers
+:class:`mujoco.batch.Batch`, one state row per world (:class:`_Worlds`). The two steppers
 compute the same floating-point operations, so world i of a batch equals its single
 run bit for bit (tested). Both run the physics-only model
 (:func:`adcs_mj.physics.model.physics_model`).
@@ -732,7 +732,8 @@ class Engine:
         ``stepper(preps, channel)`` returns the stepper to use instead of one world on
         its ``MjData`` or many on a batch (a rack: N drives in one ``MjData``,
         :mod:`adcs_mj.simulation.rack`). It follows the batched stepper's interface
-        (``(N,)`` measurements, ``n_worlds = N`` even for one drive), and so do the
+        (``(N,)`` measurements, ``n_worlds = N`` even for one drive, ``time``: each
+        world's clock, s), and so do the
         channel and the default servo it is given.
 
     Notes
@@ -755,6 +756,11 @@ class Engine:
         self.on_diverge = on_diverge
         self.progress = progress
         seeds = [int(p.world.seed) for p in preps]
+        analog = preps[0].cfg.adcs.path == "analog"
+        if analog:  # the ADCS in the amplifier, per physics step (docs/compensators.md)
+            from adcs_mj.simulation.analog import ScalarAsVector, analog_stepper
+
+            stepper = analog_stepper(preps, stepper=stepper)
         scalar = len(preps) == 1 and stepper is None
         channel = AccelerometerChannel(preps[0].cfg if scalar else [p.cfg for p in preps],
                                        seeds[0] if scalar else seeds)
@@ -765,7 +771,7 @@ class Engine:
                                       else np.ascontiguousarray(np.column_stack(cur)))
             self.controller_name = "OpenLoopController"
         elif controller is not None:
-            self.ctl = controller
+            self.ctl = ScalarAsVector(controller) if analog else controller
             self.controller_name = type(controller).__name__
         else:
             self.ctl = _default_controller(preps, vector=not scalar)
@@ -1155,6 +1161,9 @@ class Engine:
         if snub is not None:  # the stops' forces (N, N, N m), for the shock metrics
             out["snubber_force"] = s[:, snub].copy()
         out["qpos"] = q.copy()
+        own = getattr(self.stepper, "world_signals", None)
+        if own is not None:  # a stepper's own signals (the analog path's coil current)
+            out.update(own(j))
         for name, log in tele:
             out[f"ctl_{name}"] = log[:, j].copy()
         out["frame_accel_cmd"] = (frame_acceleration(scn, p.t_s) if p.drive is not None

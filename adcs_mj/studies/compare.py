@@ -1,10 +1,12 @@
 """One comparison of the ADCS compensators: static gains, the decoupled path, a designed
-C(z) and the self-calibrating gain, side by side.
+C(z), the analog path (behind a 10 kHz current loop) and the self-calibrating gain, side
+by side.
 
 For each variant: the predicted improvement (track error at L = 0 over that with ADCS)
 at 20-300 Hz frame x vibration and under ``rv-enterprise`` random rotational vibration
-(sampled analytic loop), the digital stability margin (limit / nominal gain), the 80 Hz
-improvement with a 10 % sensor-gain error, and the 400-track seek's settle time (MuJoCo).
+(sampled analytic loop; the analog path's hybrid loop), the digital stability margin
+(limit / nominal gain), the 80 Hz improvement with a 10 % sensor-gain error, and the
+400-track seek's settle time (MuJoCo).
 The adaptive gain has no closed form: its row is MuJoCo's, at 80 Hz.
 """
 
@@ -18,19 +20,25 @@ __all__ = ["COMPARE_FREQS_HZ", "compare_compensators"]
 
 #: Frame-vibration frequencies of the comparison, Hz.
 COMPARE_FREQS_HZ = (20.0, 40.0, 80.0, 150.0, 300.0)
+#: The analog path's current-loop bandwidth in the comparison, Hz.
+ANALOG_BANDWIDTH_HZ = 10000.0
 #: The sensor-gain error of the sensitivity column.
 SENSITIVITY_ERROR = 0.10
 
 
 def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
     from adcs_mj.analytic.design import design_compensator
+    from adcs_mj.analytic.hybrid import analog_config, digital_config
 
-    base = with_overrides(cfg, {"adcs.path": "digital"})
+    base = digital_config(cfg)
     out = {f"static L, {f}": with_overrides(base, {"sensor.filter": f})
            for f in ("none", "lp200", "lp400")}
     out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
                                                     "sensor.filter": "none"})
     out["designed C(z), lp400"] = design_compensator(base, filter="lp400").cfg
+    # the accelerometer signal in the amplifier, continuously, behind a real current loop
+    out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = analog_config(
+        with_overrides(base, {"sensor.filter": "none"}), ANALOG_BANDWIDTH_HZ)
     return out
 
 
@@ -81,8 +89,10 @@ def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0
         rows[name] = [*map(float, impr), float(rv), float(margin), sens, settle]
         impr_rows[name] = [float(x) for x in impr]
     # the self-calibrating gain, from the sensitivity column's error (MuJoCo, 80 Hz)
-    err = with_overrides(cfg, {"sensor.gain_error": SENSITIVITY_ERROR, "sensor.filter": "none",
-                               "adcs.path": "digital"})
+    from adcs_mj.analytic.hybrid import digital_config
+
+    err = digital_config(cfg, **{"sensor.gain_error": SENSITIVITY_ERROR,
+                                 "sensor.filter": "none"})
     duration = 0.4 if quick else 0.6
     scn = scenarios.vibration("x", 80.0, 0.5, duration_s=duration)
     amps = []
