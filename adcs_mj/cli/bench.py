@@ -17,7 +17,7 @@ def add_arguments(p) -> None:
     p.add_argument("--worlds", type=int, default=256, metavar="N",
                    help="drives in the batched run (default 256)")
     p.add_argument("--threads", type=int, default=None, metavar="N",
-                   help="rollout threads of the batched run (default: every core)")
+                   help="threads of the batched run (default: every core)")
     p.add_argument("--repeats", type=int, default=5, metavar="N",
                    help="repeats of the raw and controlled runs, median reported (default 5)")
     p.add_argument("--batched-repeats", type=int, default=3, metavar="N",

@@ -2,7 +2,7 @@
 
 Modules, by concept (see ``docs/sweeps.md``):
 
-- :mod:`adcs_mj.scale.batch` -- N drives per ``mujoco.rollout`` call, the servo and
+- :mod:`adcs_mj.scale.batch` -- N drives on a ``mujoco.batch.Batch``, the servo and
   ADCS vectorised in numpy, world by world bit-identical to the Simulator;
 - :mod:`adcs_mj.scale.spec` -- what a sweep varies: factors, grids, distributions, the
   seeded plan of rows;

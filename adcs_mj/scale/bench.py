@@ -27,7 +27,7 @@ frame drive all active), each as wall-clock microseconds per physics step:
     what a sine does.
 ``batched_world_step_us``
     ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
-    no two worlds are alike) on ``threads`` rollout threads, wall time per world per
+    no two worlds are alike) on ``threads`` threads, wall time per world per
     physics step, on the same physics-only model: its gain over ``raw_step_us`` is the
     threads'. ``raw_render_model_step_us`` is the raw loop on the full model with its
     visual geoms (what rendering compiles), for reference.
@@ -121,7 +121,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     worlds : int
         Drives in the batched run.
     threads : int, optional
-        Rollout threads of the batched run; default ``os.cpu_count()``.
+        Threads of the batched run; default ``os.cpu_count()``.
     repeats : int
         Repeats of the raw and controlled runs (median reported).
     batched_repeats : int

@@ -8,11 +8,11 @@ plain data only, so a chunk computes the same numbers wherever it runs.
 
 - :class:`ProcessExecutor` (default): ``os.cpu_count()`` worker processes
   (``spawn``), each running its chunk's batch on the calling thread. On this
-  project's 2-core machine this is faster than one process with a 2-thread rollout
-  pool (``bench/bench_executors.py`` measures both): the servo's numpy work runs in
+  project's 2-core machine this is faster than one process with a 2-thread batch
+  (``bench/bench_executors.py`` measures both): the servo's numpy work runs in
   parallel too, and the threads do not contend for one interpreter.
 - :class:`InProcessExecutor`: chunks one after another in this process, each batch on
-  a rollout pool of ``workers`` threads (no start-up cost; handy for small sweeps).
+  ``workers`` threads (no start-up cost; handy for small sweeps).
 - :class:`DaskExecutor`: ``address="local"`` starts a ``distributed.LocalCluster``;
   ``"tcp://HOST:PORT"`` joins a running scheduler (its workers need adcs-mj
   installed). Dask is optional (``pip install 'adcs-mj[dask]'``) and imported only here.
@@ -75,7 +75,7 @@ def _exit_with_parent(parent_pid: int, interval_s: float = 1.0) -> None:
 
 
 class ProcessExecutor:
-    """Local worker processes (one chunk at a time each, rollout on one thread).
+    """Local worker processes (one chunk at a time each, its batch on one thread).
 
     Parameters
     ----------
@@ -84,7 +84,7 @@ class ProcessExecutor:
     """
 
     name = "processes"
-    #: Rollout threads a chunk should use inside one worker.
+    #: Batch threads a chunk should use inside one worker.
     chunk_threads = 1
 
     def __init__(self, workers: int | None = None):
@@ -128,7 +128,7 @@ class ProcessExecutor:
 
 
 class InProcessExecutor(ProcessExecutor):
-    """Chunks one after another in this process, each on a rollout pool of ``workers``
+    """Chunks one after another in this process, each batch on ``workers``
     threads (a background thread runs them, so finished chunks are saved as they come)."""
 
     name = "threads"
