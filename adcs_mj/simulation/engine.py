@@ -594,7 +594,8 @@ class _Worlds:
         # private copies (the batch reads their flags live): one per distinct model
         copies: dict[int, mujoco.MjModel] = {}
         for p in group:
-            copies.setdefault(id(p.plant.model), p.plant.model.__copy__())
+            if id(p.plant.model) not in copies:
+                copies[id(p.plant.model)] = p.plant.model.__copy__()
         self.models = list(copies.values())
         m0 = self.models[0]
         batch = mujoco.batch.Batch(m0, nsim=nw, nthread=n_threads)
