@@ -106,8 +106,13 @@ def load_config(path) -> DriveConfig:
     from adcs_mj.config import tomllib
     from adcs_mj.physics.rack import load_rack
 
-    if path is not None and "rack" in tomllib.loads(Path(path).read_text(encoding="utf-8")):
-        return load_rack(path)[0]
+    if path is not None:
+        try:
+            has_rack = "rack" in tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            has_rack = False  # load_drive names --config and the fault in one line
+        if has_rack:
+            return load_rack(path)[0]
     return load_drive(path)
 
 

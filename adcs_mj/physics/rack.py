@@ -91,6 +91,24 @@ def _default_positions(n: int) -> tuple[tuple[float, float, float], ...]:
     return tuple(out)
 
 
+def _seq(v) -> tuple:
+    """A list or tuple as a tuple; anything else (a string, a number) is a TypeError."""
+    if not isinstance(v, (list, tuple)):
+        raise TypeError(v)
+    return tuple(v)
+
+
+def _real(v) -> float:
+    """A number (not a bool, not a string) as a float, else a TypeError."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise TypeError(v)
+    return float(v)
+
+
+def _shown(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
 @dataclass(frozen=True)
 class RackConfig:
     """The enclosure: how many drives, where, and the cage on its mounts.
@@ -139,25 +157,33 @@ class RackConfig:
         if self.hda_mounting not in HDA_MOUNTINGS:
             raise ConfigError("rack.hda_mounting", self.hda_mounting,
                               f"one of {list(HDA_MOUNTINGS)}")
-        pos = tuple(tuple(float(v) for v in p) for p in self.positions_m) \
-            or _default_positions(n)
-        if len(pos) != n or any(len(p) != 3 or not all(map(math.isfinite, p)) for p in pos):
-            raise ConfigError("rack.positions_m", list(self.positions_m),
+        try:  # a TOML string, a number or a word where numbers belong is refused below
+            pos = tuple(tuple(_real(v) for v in p) for p in _seq(self.positions_m)) \
+                or _default_positions(n)
+        except (TypeError, ValueError):
+            pos = None
+        if pos is None or len(pos) != n or \
+                any(len(p) != 3 or not all(map(math.isfinite, p)) for p in pos):
+            raise ConfigError("rack.positions_m", _shown(self.positions_m),
                               f"{n} finite points [x, y, z] in metres (one per drive)")
-        ang = tuple(float(a) for a in self.angles_deg) or (0.0,) * n
-        if len(ang) != n or not all(map(math.isfinite, ang)):
-            raise ConfigError("rack.angles_deg", list(self.angles_deg),
+        try:
+            ang = tuple(_real(a) for a in _seq(self.angles_deg)) or (0.0,) * n
+        except (TypeError, ValueError):
+            ang = None
+        if ang is None or len(ang) != n or not all(map(math.isfinite, ang)):
+            raise ConfigError("rack.angles_deg", _shown(self.angles_deg),
                               f"{n} finite angles in degrees (one per drive)")
         object.__setattr__(self, "positions_m", pos)
         object.__setattr__(self, "angles_deg", ang)
         for name in ("cage_mass_kg", "cage_inertia_kg_m2", "translation_freq_hz",
                      "rotation_freq_hz"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)
+                                           and v > 0):
                 raise ConfigError(f"rack.{name}", v, "a finite number > 0")
         for name in ("translation_damping_ratio", "rotation_damping_ratio"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and 0 <= v < 1):
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and 0 <= v < 1):
                 raise ConfigError(f"rack.{name}", v, "a number in [0, 1)")
 
     def with_drives(self, n: int) -> RackConfig:
@@ -173,6 +199,8 @@ def rack_from_dict(table: dict[str, Any]) -> RackConfig:
     ConfigError
         Naming the field, its value and what is allowed.
     """
+    if not isinstance(table, dict):
+        raise ConfigError("rack", table, "a table [rack] of the fields of a rack")
     known = {f.name for f in fields(RackConfig)}
     for key in table:
         if key not in known:
@@ -190,10 +218,21 @@ def load_rack(path: str | Path | None = None) -> tuple[DriveConfig, RackConfig]:
     Returns
     -------
     (DriveConfig, RackConfig)
+
+    Raises
+    ------
+    ConfigError
+        A missing or unreadable file, invalid TOML, or a bad field (named).
     """
     if path is None:
         return load_config(), RackConfig()
-    data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    p = Path(path)
+    try:  # the file's faults in load_config's words (it reads the drive of the same file)
+        data = tomllib.loads(p.read_bytes().decode("utf-8"))
+    except OSError as exc:
+        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
     rack = rack_from_dict(data.pop("rack", {}))
     return config_from_dict(data, base=load_config()), rack
 
