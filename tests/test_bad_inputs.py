@@ -153,6 +153,64 @@ CASES = [
      r"servo\.detent_lead_den"),
     ("bench --config neg.toml", 2, r"hda\.mass_kg = -1\.0"),
     ("nosuchcommand", 2, r"invalid choice: 'nosuchcommand'"),
+    # -- the rack of drives (issue 11) ---------------------------------------------------
+    ("rack --drives 0", 2, r"rack\.drives = 0 .*integer from 1 to 16"),
+    ("rack --drives 17", 2, r"rack\.drives = 17 .*integer from 1 to 16"),
+    ("rack --drives 2.5", 2, r"argument --drives: invalid int value: '2\.5'"),
+    ("rack --seek-rate -5", 2, r"--seek-rate = -5\.0 .*rate > 0 Hz"),
+    ("rack --seek-rate nan", 2, r"--seek-rate = nan"),
+    ("rack --victim 4", 2, r"--victim = 4 .*drive index from 0 to 3"),
+    ("rack --drives 2 --victim -1", 2, r"--victim = -1 .*drive index from 0 to 1"),
+    ("rack --workload nosuch", 2, r"argument --workload: invalid choice: 'nosuch'"),
+    ("rack --max-tracks 0", 2, r"--max-tracks = 0 .*integer >= 1"),
+    ("rack --duration 0", 2, r"--duration = 0\.0 .*> 0 s"),
+    ("rack --duration -1", 2, r"--duration = -1\.0 .*> 0 s"),
+    ("rack --duration inf", 2, r"--duration = inf .*finite simulated time > 0 s"),
+    ("rack --duration 1e9", 2, r"--duration = 1000000000\.0 .*fits in memory: .*available"),
+    ("rack --seed -1", 2, r"--seed = -1 .*integer >= 0"),
+    ("rack --write-fault 0", 2, r"--write-fault = 0\.0 .*threshold > 0 tracks"),
+    ("rack --write-fault nan", 2, r"--write-fault = nan"),
+    ("rack --gain abc", 2, r"--gain = 'abc'"),
+    ("rack --out run.txt", 2, r"--out = 'run\.txt' .*\.npz"),
+    ("rack --out /proc/run.npz", 2, r"--out = '/proc/run\.npz' .*cannot create"),
+    ("rack --render v.avi", 2, r"--render = 'v\.avi' .*\.mp4"),
+    ("rack --render /proc/v.mp4", 2, r"--render = '/proc/v\.mp4' .*cannot create"),
+    ("rack --render adir.mp4", 2, r"--render = 'adir\.mp4' .*is a folder"),
+    ("rack --render side.mp4", 2, r"--render = 'side\.mp4' .*side\.json is a folder"),
+    ("rack --render v.mp4 --render-size 641x360", 2,
+     r"--render-size = '641x360' .*even pixels, width >= 64 and height >= 150"),
+    ("rack --render v.mp4 --render-size abc", 2, r"--render-size = 'abc'"),
+    ("rack --render v.mp4 --render-fps 0", 2, r"--render-fps = 0\.0 .*between 1 and 240"),
+    ("rack --config missing.toml", 2, r"--config = 'missing\.toml' .*readable"),
+    ("rack --config afile.txt", 2, r"--config = 'afile\.txt' .*valid TOML"),
+    ("rack --config rackfield.toml", 2, r"rack\.wheels = 3 .*a field of \[rack\]"),
+    ("rack --config rackpos.toml", 2, r"rack\.positions_m = 'abc' .*finite points"),
+    ("rack --config rackang.toml", 2, r"rack\.angles_deg = \['x', 'y'\] .*finite angles"),
+    ("rack --config racktable.toml", 2, r"rack = 5 .*a table \[rack\]"),
+    ("rack --config rackbool.toml", 2, r"rack\.cage_mass_kg = True .*finite number > 0"),
+    ("render rack --out v.mp4 --drives 17", 2, r"rack\.drives = 17"),
+    ("render rack --out v.mp4 --duration inf", 2, r"--duration = inf .*finite"),
+    ("render rack --out v.mp4 --duration 1e9", 2, r"--duration = 1000000000\.0 .*memory"),
+    ("render rack --out v.mp4 --victim 7", 2, r"--victim = 7 .*0 to 3"),
+    ("render rack --out v.mp4 --workload random-seeks --victim 9", 2, r"--victim = 9 .*0 to 3"),
+    ("render rack --out v.mp4 --seed -1", 2, r"--seed = -1 .*>= 0"),
+    ("render rack --out v.mp4 --write-fault 0", 2, r"--write-fault = 0\.0 .*> 0 tracks"),
+    ("render rack --out v.avi", 2, r"--out = 'v\.avi' .*\.mp4"),
+    ("render rack --out v.mp4 --config rackpos.toml", 2, r"rack\.positions_m = 'abc'"),
+    ("render windup --out v.mp4 --config missing.toml", 2, r"--config = 'missing\.toml'"),
+    ("render windup --out v.mp4 --config afile.txt", 2, r"--config = 'afile\.txt' .*TOML"),
+    ("sweep --scenario rack --grid rack.drives=0 --out sw", 2, r"rack\.drives = 0\.0 .*1 to 16"),
+    ("sweep --scenario rack --grid rack.wheels=1 --out sw", 2, r"--grid = 'rack\.wheels'"),
+    ("sweep --scenario rack --grid workload=nosuch --out sw", 2, r"--workload = 'nosuch'"),
+    ("sweep --scenario rack --grid victim=5 --out sw", 2, r"victim = 5\.0 .*0 to 3"),
+    ("sweep --scenario rack --grid seek_rate=-1 --out sw", 2, r"--seek-rate = -1\.0"),
+    ("sweep --scenario rack --grid duration=0 --out sw", 2, r"--duration = 0\.0 .*> 0 s"),
+    ("sweep --scenario rack --grid duration=1e9 --out sw", 2,
+     r"--duration = 1000000000\.0 .*fits in memory"),
+    ("sweep --scenario rack --grid gain=adaptive --out sw", 2, r"gain = 'adaptive'"),
+    ("sweep --scenario rack --config missing.toml --out sw", 2, r"--config = 'missing\.toml'"),
+    ("sweep --scenario rack --config rackpos.toml --out sw", 2, r"rack\.positions_m"),
+    ("validate --rack-drives 17", 2, r"--rack-drives = 17 .*2 to 16"),
 ]
 
 
@@ -164,6 +222,11 @@ def workdir(tmp_path, monkeypatch):
         (tmp_path / d).mkdir(parents=True)
     (tmp_path / "unstable.toml").write_text("[servo]\ndetent_lead_den = [1.0, -4628.9]\n")
     (tmp_path / "neg.toml").write_text("[hda]\nmass_kg = -1\n")
+    for name, text in (("rackfield", "[rack]\nwheels = 3\n"),
+                       ("rackpos", "[rack]\npositions_m = \"abc\"\n"),
+                       ("rackang", "[rack]\ndrives = 2\nangles_deg = [\"x\", \"y\"]\n"),
+                       ("racktable", "rack = 5\n"), ("rackbool", "[rack]\ncage_mass_kg = true\n")):
+        (tmp_path / f"{name}.toml").write_text(text)
     monkeypatch.chdir(tmp_path)
     return tmp_path
 
@@ -195,7 +258,7 @@ def test_the_table_is_large_enough():
     assert len({c[0] for c in CASES}) == len(CASES)
     commands = {shlex.split(c[0])[0] for c in CASES}
     assert commands >= {"analyze", "simulate", "validate", "seek-stats", "render",
-                        "reproduce", "demo", "bench", "sweep"}
+                        "reproduce", "demo", "bench", "sweep", "rack"}
 
 
 @pytest.mark.parametrize("line,status,pattern", CASES, ids=[c[0] for c in CASES])
@@ -312,3 +375,35 @@ def test_warning_is_shown_under_quiet_never_on_stdout(workdir, capsys):
     assert ".py:" not in err  # not Python's file:line format
     if code == 0:
         json.loads(out)
+
+
+def test_rack_budget_counts_every_drive(workdir, capsys, monkeypatch):
+    # 1 GiB: one drive's 5 s fit (~41 s would), sixteen drives held twice do not
+    from adcs_mj.cli import _budget
+
+    monkeypatch.setattr(_budget, "available_memory_bytes", lambda: 1 << 30)
+    before = _tree(workdir)
+    for line in ("rack --drives 16 --duration 5", "render rack --drives 16 --duration 5 "
+                 "--out v.mp4", "sweep --scenario rack --grid drives=16 --set duration=5 "
+                 "--out sw"):
+        code, out, err = _run(shlex.split(line) + ["--quiet"], capsys)
+        assert code == 2, (line, err)
+        assert re.search(r"--duration = 5\.0 .*fits in memory", _error_line(err)), err
+        assert out == ""
+    assert _tree(workdir) == before
+
+
+def test_rack_interrupt_is_one_line_and_leaves_nothing(workdir, capsys, monkeypatch):
+    from adcs_mj.simulation import rack
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rack, "run_rack", interrupted)
+    before = _tree(workdir)
+    for cmd in (["rack", "--out", "new/sub/run.npz", "--render", "new/v.mp4"],
+                ["render", "rack", "--out", "new/sub/v.mp4"]):
+        code, out, err = _run(cmd + ["--duration", "0.01"], capsys)
+        assert code == 130, err
+        assert err == f"adcs-mj {cmd[0]}: interrupted\n" and out == ""
+        assert _tree(workdir) == before

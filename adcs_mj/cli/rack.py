@@ -84,15 +84,24 @@ def _drive_record(m: dict, alone: dict | None) -> dict:
 def run(args, cfg: DriveConfig) -> dict:
     import numpy as np
 
-    from adcs_mj.simulation.rack import rack_metrics, run_rack, workload_targets
+    from adcs_mj.simulation.rack import (
+        check_rack_memory,
+        rack_metrics,
+        run_rack,
+        workload_targets,
+    )
 
     _, rack = load_rack(args.config)
     if args.drives is not None and args.drives != rack.drives:
         rack = rack.with_drives(args.drives)  # the default layout for that many
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
-    if not args.duration > 0:
-        raise ScenarioError("--duration", args.duration, "a simulated time > 0 s")
+    _check_options(args)
+    render_size = _render_size(args) if args.render else None
+    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
+    # held at once: the run and its alone (or its video's other) run, N drives each
+    check_rack_memory(rack.drives, args.duration, cfg.servo.sample_rate_hz,
+                      held=2 if n_runs == 2 or args.render else 1)
     sched = workload_targets(args.workload, rack.drives, seek_rate_hz=args.seek_rate,
                              max_tracks=args.max_tracks, duration_s=args.duration,
                              sample_rate_hz=cfg.servo.sample_rate_hz, seed=args.seed,
@@ -100,7 +109,6 @@ def run(args, cfg: DriveConfig) -> dict:
 
     from adcs_mj.progress import Progress
 
-    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
     n_samples = int(round(args.duration * cfg.servo.sample_rate_hz))
     progress = Progress("rack", total=n_runs * n_samples, quiet=args.quiet,
                         min_interval_s=2.0)
@@ -148,11 +156,39 @@ def run(args, cfg: DriveConfig) -> dict:
         atomic_write(args.out, write)
         out["out"] = args.out
     if args.render:
-        out["render"] = _render(args, cfg, rack, sched, res)
+        out["render"] = _render(args, cfg, rack, sched, res, render_size)
     return out
 
 
-def _render(args, cfg, rack, sched, res) -> dict:
+def _check_options(args) -> None:
+    """The run's numbers that no library call checks before the simulation."""
+    import math
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ScenarioError("--duration", args.duration, "a finite simulated time > 0 s")
+    if not (math.isfinite(args.write_fault) and args.write_fault > 0):
+        raise ScenarioError("--write-fault", args.write_fault, "a finite threshold > 0 tracks")
+
+
+def _render_size(args) -> tuple[int, int]:
+    """``--render-size`` and ``--render-fps``, checked before any simulation."""
+    from adcs_mj.viz.video import _check_size, _check_timing
+
+    try:  # an OptionError of the size is a ValueError too
+        width, height = (int(v) for v in args.render_size.lower().split("x"))
+        _check_size(width, height)
+    except ValueError:
+        raise ScenarioError("--render-size", args.render_size,
+                            "WIDTHxHEIGHT in even pixels, width >= 64 and height >= 150, "
+                            "e.g. 640x360") from None
+    try:
+        _check_timing(args.render_fps, None)
+    except ValueError as exc:
+        raise ScenarioError("--render-fps", args.render_fps, exc.allowed) from None
+    return width, height
+
+
+def _render(args, cfg, rack, sched, res, size) -> dict:
     """The video of ``--render``: without ADCS | the run's gain (L_opt if it is 0)."""
     from types import SimpleNamespace
 
@@ -164,11 +200,7 @@ def _render(args, cfg, rack, sched, res) -> dict:
         return run_rack(cfg, rack, duration_s=args.duration, targets=sched, gain=gain,
                         filter=args.filter, seed=args.seed)
 
-    try:
-        width, height = (int(v) for v in args.render_size.lower().split("x"))
-    except ValueError:
-        raise ScenarioError("--render-size", args.render_size,
-                            "WIDTHxHEIGHT in even pixels, e.g. 640x360") from None
+    width, height = size
     off = resolve_gain(cfg, args.gain) == 0.0
     runs = [res, again("opt")] if off else [again(0.0), res]
     video_args = SimpleNamespace(

@@ -15,6 +15,7 @@ The motions are exaggerated and slowed down by the factors printed on every fram
 
 from __future__ import annotations
 
+import math
 import time
 
 from adcs_mj.cli.simulate import config_for_run
@@ -140,8 +141,18 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
     wall0 = time.perf_counter()
     rack = rack_of(args)
     duration = 0.1 if args.duration is None else args.duration
-    if not duration > 0:
-        raise OptionError("--duration", duration, "a simulated time > 0 s")
+    if not (math.isfinite(duration) and duration > 0):
+        raise OptionError("--duration", duration, "a finite simulated time > 0 s")
+    if not (math.isfinite(args.write_fault) and args.write_fault > 0):
+        raise OptionError("--write-fault", args.write_fault, "a finite threshold > 0 tracks")
+    if args.seed < 0:
+        raise OptionError("--seed", args.seed, "an integer >= 0")
+    if not 0 <= args.victim < rack.drives:  # shown even when it seeks (random-seeks)
+        raise OptionError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
+    from adcs_mj.simulation.rack import check_rack_memory
+
+    # both panels' runs are held at once, N drives each
+    check_rack_memory(rack.drives, duration, cfg.servo.sample_rate_hz, held=2)
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, rec, runs = render_rack(
         cfg, rack, args.out, workload=args.workload, victim=args.victim,

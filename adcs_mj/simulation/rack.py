@@ -43,6 +43,7 @@ from adcs_mj.simulation.engine import (
 from adcs_mj.simulation.scenarios import Scenario
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
+           "check_rack_memory",
            "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S", "SETTLE_TRACKS"]
 
 WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
@@ -98,10 +99,14 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
     Raises
     ------
     ScenarioError
-        Naming ``--workload``, ``--seek-rate``, ``--max-tracks`` or ``--victim``.
+        Naming ``--workload``, ``--seed``, ``--duration`` (not a finite time > 0, or a
+        run of ``n_drives`` that cannot fit in memory: :func:`check_rack_memory`),
+        ``--seek-rate``, ``--max-tracks`` or ``--victim``.
     """
     if workload not in WORKLOADS:
         raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
+    seed = _check_seed("--seed", seed)
+    check_rack_memory(n_drives, duration_s, sample_rate_hz)  # before drawing the streams
     if not (math.isfinite(seek_rate_hz) and seek_rate_hz > 0):
         raise ScenarioError("--seek-rate", seek_rate_hz, "a finite rate > 0 Hz")
     if isinstance(max_tracks, bool) or int(max_tracks) != max_tracks or max_tracks < 1:
@@ -138,6 +143,53 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         scheds.append(to_schedule(t, rng.integers(1, int(max_tracks) + 1, len(t)),
                                   rng.choice([-1.0, 1.0], len(t))))
     return scheds
+
+
+def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *,
+                      held: int = 1) -> int:
+    """Refuse a rack run that cannot fit in memory (N drives' signals held at once).
+
+    Parameters
+    ----------
+    n_drives : int
+        Drives of the rack (each keeps every signal at every sample).
+    duration_s, sample_rate_hz : float
+        Simulated time (s, finite and > 0) and servo rate (Hz).
+    held : int
+        Such runs held in memory at the same time (e.g. 2 for without | with ADCS).
+
+    Returns
+    -------
+    int
+        The run's servo samples.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--duration``: not a finite time > 0, or more than
+        :data:`~adcs_mj.cli._budget.MEMORY_SHARE` of the available memory.
+    """
+    from adcs_mj.cli._budget import (
+        BYTES_PER_SAMPLE,
+        MEMORY_SHARE,
+        available_memory_bytes,
+        human_bytes,
+    )
+
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) or \
+            not (math.isfinite(duration_s) and duration_s > 0):
+        raise ScenarioError("--duration", duration_s, "a finite simulated time > 0 s")
+    n = int(round(duration_s * sample_rate_hz))
+    worlds = max(1, int(n_drives)) * max(1, int(held))
+    need, avail = n * BYTES_PER_SAMPLE * worlds, available_memory_bytes()
+    if need > MEMORY_SHARE * avail:
+        fits = MEMORY_SHARE * avail / (BYTES_PER_SAMPLE * worlds * sample_rate_hz)
+        raise ScenarioError("--duration", duration_s,
+                            f"a rack run that fits in memory: {worlds} drive runs of "
+                            f"{n:.3g} samples need {human_bytes(need)}, "
+                            f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
+                            "simulated time)")
+    return n
 
 
 class RackStepper:
@@ -336,6 +388,9 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     """
     seed = _check_seed("--seed", seed)
     n = rack.drives
+    c0 = cfg if isinstance(cfg, DriveConfig) else next(iter(cfg), None)
+    if c0 is not None:  # every drive at once: N times what one drive's check counts
+        check_rack_memory(n, duration_s, c0.servo.sample_rate_hz)
     cfgs = [cfg] * n if isinstance(cfg, DriveConfig) else list(cfg)
     gains = list(gain) if isinstance(gain, (list, tuple, np.ndarray)) else [gain] * n
     targets = [()] * n if targets is None else [tuple(t) for t in targets]
