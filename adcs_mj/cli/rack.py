@@ -86,6 +86,7 @@ def run(args, cfg: DriveConfig) -> dict:
 
     from adcs_mj.simulation.rack import (
         check_rack_memory,
+        rack_gain,
         rack_metrics,
         run_rack,
         workload_targets,
@@ -97,6 +98,7 @@ def run(args, cfg: DriveConfig) -> dict:
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
     _check_options(args)
+    rack_gain(cfg, args.gain)  # before any run ('adaptive' is refused)
     render_size = _render_size(args) if args.render else None
     n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
     # held at once: the run and its alone (or its video's other) run, N drives each
@@ -193,15 +195,14 @@ def _render(args, cfg, rack, sched, res, size) -> dict:
     from types import SimpleNamespace
 
     from adcs_mj.cli.render import run_rack_video
-    from adcs_mj.simulation.engine import resolve_gain
-    from adcs_mj.simulation.rack import run_rack
+    from adcs_mj.simulation.rack import rack_gain, run_rack
 
     def again(gain):
         return run_rack(cfg, rack, duration_s=args.duration, targets=sched, gain=gain,
                         filter=args.filter, seed=args.seed)
 
     width, height = size
-    off = resolve_gain(cfg, args.gain) == 0.0
+    off = rack_gain(cfg, args.gain) == 0.0
     runs = [res, again("opt")] if off else [again(0.0), res]
     video_args = SimpleNamespace(
         config=args.config, drives=rack.drives, cage=rack.cage, duration=args.duration,

@@ -149,7 +149,9 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
         raise OptionError("--seed", args.seed, "an integer >= 0")
     if not 0 <= args.victim < rack.drives:  # shown even when it seeks (random-seeks)
         raise OptionError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
-    from adcs_mj.simulation.rack import check_rack_memory
+    from adcs_mj.simulation.rack import check_rack_memory, rack_gain
+
+    rack_gain(cfg, args.gain)  # before the panel without ADCS runs
 
     # both panels' runs are held at once, N drives each
     check_rack_memory(rack.drives, duration, cfg.servo.sample_rate_hz, held=2)

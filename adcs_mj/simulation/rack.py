@@ -36,6 +36,7 @@ from adcs_mj.simulation.engine import (
     World,
     _check_seed,
     _Prepared,
+    is_adaptive,
     resolve_gain,
     sample_count,
     step_period,
@@ -43,7 +44,7 @@ from adcs_mj.simulation.engine import (
 from adcs_mj.simulation.scenarios import Scenario
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
-           "check_rack_memory",
+           "check_rack_memory", "rack_gain",
            "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S", "SETTLE_TRACKS"]
 
 WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
@@ -190,6 +191,25 @@ def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *
                             f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
                             "simulated time)")
     return n
+
+
+def rack_gain(cfg: DriveConfig, gain) -> float:
+    """A rack drive's ADCS gain L as a number (``"opt"``: ``L_opt``; 0: no ADCS).
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--gain``: not ``"opt"`` or a finite number >= 0. ``"adaptive"`` too: a
+        rack's drives run the static gain (the engine would run ``L_opt`` unadapted and
+        the record would say ``adaptive``).
+    """
+    if is_adaptive(gain):
+        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
+                            "drives run the static ADCS gain; 'adaptive' is for one drive)")
+    try:
+        return resolve_gain(cfg, gain)
+    except ScenarioError:
+        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
 
 
 class RackStepper:
@@ -396,6 +416,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     targets = [()] * n if targets is None else [tuple(t) for t in targets]
     if len(gains) != n or len(targets) != n or len(cfgs) != n:
         raise ScenarioError("drives", n, "one configuration, gain and schedule per drive")
+    lgains = [rack_gain(c, g) for c, g in zip(cfgs, gains, strict=True)]  # before building
     rm = build_rack_model(rack, cfgs)
     refs: dict = {}
     preps = []
@@ -414,7 +435,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
         if ks != sorted(ks):
             raise ScenarioError("targets", ks, "arrival samples in increasing order")
         world = World(c, scn, gains[i], filter, drive_seed(seed, i))
-        preps.append(_Prepared(i, world, c, resolve_gain(c, gains[i]),
+        preps.append(_Prepared(i, world, c, lgains[i],
                                c.sensor.filter if filter is None else filter, ref, ns,
                                np.arange(ns) * c.servo.sample_period_s, None, {}, None,
                                None, None, None, extra={"queue": targets[i]}))
