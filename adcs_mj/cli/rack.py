@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
-from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack
+from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack, rack_to_dict
 
 NAME = "rack"
 HELP = "a rack of drives in one MuJoCo world: neighbours' seeks as rotational vibration"
@@ -98,7 +98,7 @@ def run(args, cfg: DriveConfig) -> dict:
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
     _check_options(args)
-    rack_gain(cfg, args.gain)  # before any run ('adaptive' is refused)
+    gain_l = rack_gain(cfg, args.gain)
     render_size = _render_size(args) if args.render else None
     n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
     # held at once: the run and its alone (or its video's other) run, N drives each
@@ -129,12 +129,11 @@ def run(args, cfg: DriveConfig) -> dict:
     recs = [_drive_record(m, None if alone is None else alone[i]) for i, m in enumerate(drives)]
     out = {
         "drives": recs,
-        "rack": {"drives": rack.drives, "cage": rack.cage, "hda_mounting": rack.hda_mounting,
-                 "positions_m": [list(p) for p in rack.positions_m],
-                 "angles_deg": list(rack.angles_deg)},
+        "rack": rack_to_dict(rack),
         "workload": args.workload, "seek_rate_hz": args.seek_rate,
         "max_tracks": args.max_tracks, "duration_s": args.duration, "seed": args.seed,
-        "gain": args.gain,
+        "gain": args.gain, "gain_L": gain_l, "filter": args.filter or cfg.sensor.filter,
+        "write_fault_tracks": args.write_fault,
         "cage": {"angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0)
                                            for m in drives),
                  "acc_peak_g": max(m.get("cage_acc_peak_g", 0.0) for m in drives)},
@@ -145,15 +144,25 @@ def run(args, cfg: DriveConfig) -> dict:
         from adcs_mj.validation.rack import validate_rack
 
         out["validation"] = validate_rack(rack, cfg)
+    from adcs_mj.config import config_to_dict
+    from adcs_mj.provenance import package_versions
+
+    # what made these numbers, as every command records it (simulate's record, sweep.json)
+    out["config"] = config_to_dict(cfg)
+    out["versions"] = package_versions()
     if args.out:
+        import json
+
+        from adcs_mj.jsonio import to_jsonable
         from adcs_mj.simulation.results import atomic_write
 
         arrays = {f"d{i}_{k}": np.asarray(v) for i, r in enumerate(res)
                   for k, v in r.signals.items()}
+        meta = json.dumps(to_jsonable(dict(out, out=args.out)))
 
         def write(tmp):  # atomically: an interrupted save leaves no partial file
             with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
+                np.savez_compressed(fh, metadata=np.array(meta), **arrays)
 
         atomic_write(args.out, write)
         out["out"] = args.out

@@ -60,6 +60,7 @@ __all__ = [
     "DRIVE_DOF_NAMES",
     "load_rack",
     "rack_from_dict",
+    "rack_to_dict",
     "cage_mounts",
     "build_rack_spec",
     "build_rack_model",
@@ -189,6 +190,14 @@ class RackConfig:
     def with_drives(self, n: int) -> RackConfig:
         """The same cage with ``n`` drives in the default layout (positions reset)."""
         return replace(self, drives=n, positions_m=(), angles_deg=())
+
+
+def rack_to_dict(rack: RackConfig) -> dict[str, Any]:
+    """Every field of the rack, JSON-able: :func:`rack_from_dict` gives the rack back."""
+    out = {f.name: getattr(rack, f.name) for f in fields(RackConfig)}
+    out["positions_m"] = [list(p) for p in rack.positions_m]
+    out["angles_deg"] = list(rack.angles_deg)
+    return out
 
 
 def rack_from_dict(table: dict[str, Any]) -> RackConfig:

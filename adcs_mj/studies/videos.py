@@ -170,6 +170,7 @@ def render_rack(cfg: DriveConfig, rack, out_path, *, workload: str = "idle-victi
     (Path, dict, runs)
         The video, what it shows, and the two runs (per-drive results).
     """
+    from adcs_mj.physics.rack import rack_to_dict
     from adcs_mj.simulation.rack import run_rack, workload_targets
     from adcs_mj.viz.rack_video import render_rack_comparison
 
@@ -184,10 +185,7 @@ def render_rack(cfg: DriveConfig, rack, out_path, *, workload: str = "idle-victi
     lopt = cfg.l_opt
     name = "L_opt" if abs(g - lopt) <= 1e-12 * lopt else f"{g / lopt:.3g} L_opt"
     labels = ("without ADCS (L = 0)", f"with ADCS (L = {name})")
-    sidecar = {"rack": {"drives": rack.drives, "cage": rack.cage,
-                        "hda_mounting": rack.hda_mounting,
-                        "positions_m": [list(p) for p in rack.positions_m],
-                        "angles_deg": list(rack.angles_deg)},
+    sidecar = {"rack": rack_to_dict(rack),
                "workload": workload, "seek_rate_hz": seek_rate_hz, "max_tracks": max_tracks,
                "seed": seed,
                "runs": [[r.record() for r in run] for run in runs]}

@@ -24,6 +24,7 @@ from adcs_mj.physics.rack import (
     build_rack_model,
     rack_matrices,
     rack_modes_analytic,
+    rack_to_dict,
 )
 
 __all__ = ["rack_linearization", "rack_modes_check", "rack_frf_check", "RACK_TOLERANCES",
@@ -228,10 +229,7 @@ def validate_rack(rack: RackConfig, cfg, *, analytic_cfg=None,
     for r in rows:
         r["pass"] = bool(r["freq_error"] < tol["mode_rel"] and r["zeta_error"] < tol["mode_rel"])
     modes_ok = all(r["pass"] for r in rows)
-    out = {"rack": {"drives": rack.drives, "cage": rack.cage,
-                    "hda_mounting": rack.hda_mounting,
-                    "positions_m": [list(p) for p in rack.positions_m],
-                    "angles_deg": list(rack.angles_deg)},
+    out = {"rack": rack_to_dict(rack),
            "modes": rows, "modes_pass": modes_ok, "tolerances": dict(tol),
            "hda_flexible_ignored": flex}
     if rack.cage == "compliant" and rack.drives >= 2:
