@@ -199,3 +199,21 @@ def test_cli_rack_sweep_with_a_rack_file(tmp_path, capsys):
     assert "rack.drives" in err and "from 1 to 16" in err
     assert not (tmp_path / "bad" / "sweep.json").exists()
 
+
+
+def test_rigid_cage_row_has_no_improvement_factor(tmp_path):
+    # the idle victim of a rigid cage has PES 0 with and without ADCS: 0/0 was inf, and
+    # such rows passed every yield threshold (the summary's quantiles inf - inf)
+    fixed = dict(parse_set(t, "rack") for t in ("duration=0.01", "seek_rate=300",
+                                                 "drives=2"))
+    spec = SweepSpec("rack", config_to_dict(CFG), fixed=fixed,
+                     grid=(parse_grid("cage=rigid", "rack"),), seed=1)
+    ex = InProcessExecutor()
+    try:
+        s = Sweep(spec, tmp_path / "s", executor=ex, plots=False, quiet=True).run()
+    finally:
+        ex.close()
+    t = read_table(tmp_path / "s" / "table.npz")[0]
+    assert t["error"][0] == 0.0 and t["error_without"][0] == 0.0
+    assert np.isnan(t["improvement"][0])
+    assert s["yield"]["2x"] == 0.0 and s["improvement"] == {}

@@ -346,7 +346,9 @@ def _run_rack_chunk(spec: SweepSpec, rows: list[Row]) -> dict:
         e_with, e_without = m[spec.metric], mw.get(spec.metric, math.nan)
         cols["error"].append(e_with)
         cols["error_without"].append(e_without)
-        if math.isnan(e_with) or math.isnan(e_without):
+        if math.isnan(e_with) or math.isnan(e_without) or e_without == 0:
+            # 0 without ADCS (a rigid cage's victim): nothing to improve, no factor (it
+            # was inf, and a rigid row passed every yield threshold)
             cols["improvement"].append(math.nan)
         else:
             cols["improvement"].append(math.inf if e_with == 0 else e_without / e_with)
