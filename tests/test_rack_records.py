@@ -72,3 +72,12 @@ def test_the_record_holds_the_whole_rack(tmp_path, capsys, monkeypatch):
     rec = _rack(RUN + ["--config", "r.toml"], capsys)
     assert rack_from_dict(rec["rack"]) == load_rack("r.toml")[1]
     assert rec["rack"]["cage_mass_kg"] == 7.5 and rec["rack"]["rotation_freq_hz"] == 80.0
+
+
+def test_reproduce_help_offers_every_section(capsys):
+    # it said 1-10 while --only 13 (the rack) is accepted
+    from adcs_mj.studies.report import ANALYSES
+
+    with pytest.raises(SystemExit):
+        main(["reproduce", "--help"])
+    assert f"(1-{max(ANALYSES)})" in " ".join(capsys.readouterr().out.split())
