@@ -680,7 +680,7 @@ def rack_row_setup(spec: SweepSpec, opts: dict, cfg: DriveConfig, seed: int):
     from dataclasses import replace
 
     from adcs_mj.physics.rack import MAX_DRIVES
-    from adcs_mj.simulation.rack import workload_targets
+    from adcs_mj.simulation.rack import check_rack_targets, workload_targets
 
     val = {k: opts.get(k, d) for k, (_, d) in RACK_OPTIONS.items()}
     rack = spec_rack(spec)
@@ -705,6 +705,7 @@ def rack_row_setup(spec: SweepSpec, opts: dict, cfg: DriveConfig, seed: int):
                              max_tracks=settings["max_tracks"], duration_s=duration,
                              sample_rate_hz=cfg.servo.sample_rate_hz, seed=seed,
                              victim=settings["victim"])
+    check_rack_targets(cfg, sched)  # here, not in a worker
     return rack, sched, settings
 
 

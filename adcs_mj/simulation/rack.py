@@ -44,7 +44,7 @@ from adcs_mj.simulation.engine import (
 from adcs_mj.simulation.scenarios import Scenario
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
-           "check_rack_memory", "rack_gain",
+           "check_rack_memory", "check_rack_targets", "rack_gain",
            "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S", "SETTLE_TRACKS"]
 
 WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
@@ -191,6 +191,34 @@ def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *
                             f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
                             "simulated time)")
     return n
+
+
+def check_rack_targets(cfg, targets) -> None:
+    """Refuse requests whose tracks leave the arm's stroke (as a single seek is refused).
+
+    ``cfg`` is every drive's configuration, or one per drive; ``targets`` the drives'
+    request streams.
+
+    The targets accumulate the seeks (:func:`workload_targets`), so long seeks or a long
+    run walk them off the disk.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``targets``, the first target beyond the stroke and what helps.
+    """
+    from adcs_mj.simulation.scenarios import ARM_STROKE_RAD
+
+    targets = list(targets)
+    cfgs = [cfg] * len(targets) if isinstance(cfg, DriveConfig) else list(cfg)
+    for i, (c, sched) in enumerate(zip(cfgs, targets, strict=True)):
+        stroke = ARM_STROKE_RAD * c.servo.tracks_per_rad
+        for _, tt in sched:
+            if abs(tt) > stroke:
+                raise ScenarioError("targets", float(tt), f"requests within the arm's "
+                                    f"stroke, |track| <= {stroke:.0f} (drive {i}'s walk of "
+                                    "seeks leaves it: a smaller --max-tracks or a shorter "
+                                    "--duration)")
 
 
 def rack_gain(cfg: DriveConfig, gain) -> float:
@@ -417,6 +445,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     if len(gains) != n or len(targets) != n or len(cfgs) != n:
         raise ScenarioError("drives", n, "one configuration, gain and schedule per drive")
     lgains = [rack_gain(c, g) for c, g in zip(cfgs, gains, strict=True)]  # before building
+    check_rack_targets(cfgs, targets)
     rm = build_rack_model(rack, cfgs)
     refs: dict = {}
     preps = []
