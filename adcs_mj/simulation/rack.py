@@ -87,7 +87,7 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         worst case for the victim).
     n_drives : int
     seek_rate_hz : float
-        Poisson arrival rate of seeks per drive, Hz (> 0).
+        Poisson arrival rate of seeks per drive, Hz (> 0, at most ``sample_rate_hz``).
     max_tracks : int
         Seek lengths are uniform in 1..max_tracks, tracks.
     duration_s, sample_rate_hz : float
@@ -108,8 +108,11 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
     seed = _check_seed("--seed", seed)
     check_rack_memory(n_drives, duration_s, sample_rate_hz)  # before drawing the streams
-    if not (math.isfinite(seek_rate_hz) and seek_rate_hz > 0):
-        raise ScenarioError("--seek-rate", seek_rate_hz, "a finite rate > 0 Hz")
+    if not (math.isfinite(seek_rate_hz) and 0 < seek_rate_hz <= sample_rate_hz):
+        # beyond one request per servo sample the queue only grows (and 1e12 Hz asked
+        # numpy for 75 GiB of arrival times)
+        raise ScenarioError("--seek-rate", seek_rate_hz, f"a finite rate > 0 Hz, at most the "
+                            f"servo rate ({sample_rate_hz:g} Hz)")
     if isinstance(max_tracks, bool) or int(max_tracks) != max_tracks or max_tracks < 1:
         raise ScenarioError("--max-tracks", max_tracks, "an integer >= 1")
     if workload != "random-seeks" and not 0 <= victim < n_drives:
