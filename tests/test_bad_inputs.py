@@ -415,3 +415,21 @@ def test_rack_interrupt_is_one_line_and_leaves_nothing(workdir, capsys, monkeypa
         assert code == 130, err
         assert err == f"adcs-mj {cmd[0]}: interrupted\n" and out == ""
         assert _tree(workdir) == before
+
+
+@pytest.mark.parametrize("opts", ["--width 63", "--height 100", "--fps 0", "--slowmo 0",
+                                  "--exaggerate 0.5", "--head-exaggerate -1",
+                                  "--cage-exaggerate nan"])
+def test_render_rack_video_options_refused_before_simulating(opts, workdir, capsys,
+                                                             monkeypatch):
+    # they were checked by the video, after both panels' rack runs
+    from adcs_mj.simulation import rack
+
+    def no_run(*a, **k):
+        raise AssertionError("simulated before checking the video's options")
+
+    monkeypatch.setattr(rack, "run_rack", no_run)
+    code, out, err = _run(["render", "rack", "--out", "v.mp4", "--quiet"] + opts.split(),
+                          capsys)
+    assert code == 2, err
+    assert _error_line(err).startswith(f"adcs-mj render: error: {opts.split()[0]} = ")

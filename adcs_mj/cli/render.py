@@ -150,8 +150,16 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
     if not 0 <= args.victim < rack.drives:  # shown even when it seeks (random-seeks)
         raise OptionError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
     from adcs_mj.simulation.rack import check_rack_memory, rack_gain
+    from adcs_mj.viz.video import _check_size, _check_timing, _is_number
 
     rack_gain(cfg, args.gain)  # before the panel without ADCS runs
+    # the video's own checks, before the two simulations rather than after them
+    _check_size(args.width, args.height)
+    _check_timing(args.fps, args.slowmo)
+    for name in ("exaggerate", "head_exaggerate", "cage_exaggerate"):
+        v = getattr(args, name)
+        if v is not None and not (_is_number(v) and v >= 1):
+            raise OptionError(name, v, "a factor >= 1 (1 = true scale)")
 
     # both panels' runs are held at once, N drives each
     check_rack_memory(rack.drives, duration, cfg.servo.sample_rate_hz, held=2)
