@@ -164,6 +164,7 @@ CASES = [
      r"--seek-rate = 1000000000000\.0 .*servo rate \(20000 Hz\)"),
     ("rack --victim 4", 2, r"--victim = 4 .*drive index from 0 to 3"),
     ("rack --drives 2 --victim -1", 2, r"--victim = -1 .*drive index from 0 to 1"),
+    ("rack --workload random-seeks --victim 9", 2, r"--victim = 9 .*drive index from 0 to 3"),
     ("rack --workload nosuch", 2, r"argument --workload: invalid choice: 'nosuch'"),
     ("rack --max-tracks 0", 2, r"--max-tracks = 0 .*integer >= 1"),
     ("rack --max-tracks 100000 --duration 0.01", 2,

@@ -98,6 +98,8 @@ def run(args, cfg: DriveConfig) -> dict:
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
     _check_options(args)
+    if not 0 <= args.victim < rack.drives:  # also with random-seeks (it has no victim)
+        raise ScenarioError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
     gain_l = rack_gain(cfg, args.gain)
     render_size = _render_size(args) if args.render else None
     n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
