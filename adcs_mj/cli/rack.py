@@ -12,7 +12,7 @@ from dataclasses import replace
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
-from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack
+from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES, load_rack, rack_to_dict
 
 NAME = "rack"
 HELP = "a rack of drives in one MuJoCo world: neighbours' seeks as rotational vibration"
@@ -84,15 +84,28 @@ def _drive_record(m: dict, alone: dict | None) -> dict:
 def run(args, cfg: DriveConfig) -> dict:
     import numpy as np
 
-    from adcs_mj.simulation.rack import rack_metrics, run_rack, workload_targets
+    from adcs_mj.simulation.rack import (
+        check_rack_memory,
+        rack_gain,
+        rack_metrics,
+        run_rack,
+        workload_targets,
+    )
 
     _, rack = load_rack(args.config)
     if args.drives is not None and args.drives != rack.drives:
         rack = rack.with_drives(args.drives)  # the default layout for that many
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
-    if not args.duration > 0:
-        raise ScenarioError("--duration", args.duration, "a simulated time > 0 s")
+    _check_options(args)
+    if not 0 <= args.victim < rack.drives:  # also with random-seeks (it has no victim)
+        raise ScenarioError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
+    gain_l = rack_gain(cfg, args.gain)
+    render_size = _render_size(args) if args.render else None
+    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
+    # held at once: the run and its alone (or its video's other) run, N drives each
+    check_rack_memory(rack.drives, args.duration, cfg.servo.sample_rate_hz,
+                      held=2 if n_runs == 2 or args.render else 1)
     sched = workload_targets(args.workload, rack.drives, seek_rate_hz=args.seek_rate,
                              max_tracks=args.max_tracks, duration_s=args.duration,
                              sample_rate_hz=cfg.servo.sample_rate_hz, seed=args.seed,
@@ -100,7 +113,6 @@ def run(args, cfg: DriveConfig) -> dict:
 
     from adcs_mj.progress import Progress
 
-    n_runs = 1 if args.no_alone or rack.cage == "rigid" else 2
     n_samples = int(round(args.duration * cfg.servo.sample_rate_hz))
     progress = Progress("rack", total=n_runs * n_samples, quiet=args.quiet,
                         min_interval_s=2.0)
@@ -119,12 +131,11 @@ def run(args, cfg: DriveConfig) -> dict:
     recs = [_drive_record(m, None if alone is None else alone[i]) for i, m in enumerate(drives)]
     out = {
         "drives": recs,
-        "rack": {"drives": rack.drives, "cage": rack.cage, "hda_mounting": rack.hda_mounting,
-                 "positions_m": [list(p) for p in rack.positions_m],
-                 "angles_deg": list(rack.angles_deg)},
+        "rack": rack_to_dict(rack),
         "workload": args.workload, "seek_rate_hz": args.seek_rate,
         "max_tracks": args.max_tracks, "duration_s": args.duration, "seed": args.seed,
-        "gain": args.gain,
+        "gain": args.gain, "gain_L": gain_l, "filter": args.filter or cfg.sensor.filter,
+        "write_fault_tracks": args.write_fault,
         "cage": {"angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0)
                                            for m in drives),
                  "acc_peak_g": max(m.get("cage_acc_peak_g", 0.0) for m in drives)},
@@ -135,41 +146,74 @@ def run(args, cfg: DriveConfig) -> dict:
         from adcs_mj.validation.rack import validate_rack
 
         out["validation"] = validate_rack(rack, cfg)
+    from adcs_mj.config import config_to_dict
+    from adcs_mj.provenance import package_versions
+
+    # what made these numbers, as every command records it (simulate's record, sweep.json)
+    out["config"] = config_to_dict(cfg)
+    out["versions"] = package_versions()
     if args.out:
+        import json
+
+        from adcs_mj.jsonio import to_jsonable
         from adcs_mj.simulation.results import atomic_write
 
         arrays = {f"d{i}_{k}": np.asarray(v) for i, r in enumerate(res)
                   for k, v in r.signals.items()}
+        meta = json.dumps(to_jsonable(dict(out, out=args.out)))
 
         def write(tmp):  # atomically: an interrupted save leaves no partial file
             with open(tmp, "wb") as fh:
-                np.savez_compressed(fh, **arrays)
+                np.savez_compressed(fh, metadata=np.array(meta), **arrays)
 
         atomic_write(args.out, write)
         out["out"] = args.out
     if args.render:
-        out["render"] = _render(args, cfg, rack, sched, res)
+        out["render"] = _render(args, cfg, rack, sched, res, render_size)
     return out
 
 
-def _render(args, cfg, rack, sched, res) -> dict:
+def _check_options(args) -> None:
+    """The run's numbers that no library call checks before the simulation."""
+    import math
+
+    if not (math.isfinite(args.duration) and args.duration > 0):
+        raise ScenarioError("--duration", args.duration, "a finite simulated time > 0 s")
+    if not (math.isfinite(args.write_fault) and args.write_fault > 0):
+        raise ScenarioError("--write-fault", args.write_fault, "a finite threshold > 0 tracks")
+
+
+def _render_size(args) -> tuple[int, int]:
+    """``--render-size`` and ``--render-fps``, checked before any simulation."""
+    from adcs_mj.viz.video import _check_size, _check_timing
+
+    try:  # an OptionError of the size is a ValueError too
+        width, height = (int(v) for v in args.render_size.lower().split("x"))
+        _check_size(width, height)
+    except ValueError:
+        raise ScenarioError("--render-size", args.render_size,
+                            "WIDTHxHEIGHT in even pixels, width >= 64 and height >= 150, "
+                            "e.g. 640x360") from None
+    try:
+        _check_timing(args.render_fps, None)
+    except ValueError as exc:
+        raise ScenarioError("--render-fps", args.render_fps, exc.allowed) from None
+    return width, height
+
+
+def _render(args, cfg, rack, sched, res, size) -> dict:
     """The video of ``--render``: without ADCS | the run's gain (L_opt if it is 0)."""
     from types import SimpleNamespace
 
     from adcs_mj.cli.render import run_rack_video
-    from adcs_mj.simulation.engine import resolve_gain
-    from adcs_mj.simulation.rack import run_rack
+    from adcs_mj.simulation.rack import rack_gain, run_rack
 
     def again(gain):
         return run_rack(cfg, rack, duration_s=args.duration, targets=sched, gain=gain,
                         filter=args.filter, seed=args.seed)
 
-    try:
-        width, height = (int(v) for v in args.render_size.lower().split("x"))
-    except ValueError:
-        raise ScenarioError("--render-size", args.render_size,
-                            "WIDTHxHEIGHT in even pixels, e.g. 640x360") from None
-    off = resolve_gain(cfg, args.gain) == 0.0
+    width, height = size
+    off = rack_gain(cfg, args.gain) == 0.0
     runs = [res, again("opt")] if off else [again(0.0), res]
     video_args = SimpleNamespace(
         config=args.config, drives=rack.drives, cage=rack.cage, duration=args.duration,

@@ -36,6 +36,7 @@ from adcs_mj.simulation.engine import (
     World,
     _check_seed,
     _Prepared,
+    is_adaptive,
     resolve_gain,
     sample_count,
     step_period,
@@ -43,6 +44,7 @@ from adcs_mj.simulation.engine import (
 from adcs_mj.simulation.scenarios import Scenario
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
+           "check_rack_memory", "check_rack_targets", "rack_gain",
            "rack_metrics", "WRITE_FAULT_TRACKS", "SETTLE_HOLD_S", "SETTLE_TRACKS"]
 
 WORKLOADS = ("random-seeks", "idle-victim", "sync-seeks")
@@ -85,7 +87,7 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         worst case for the victim).
     n_drives : int
     seek_rate_hz : float
-        Poisson arrival rate of seeks per drive, Hz (> 0).
+        Poisson arrival rate of seeks per drive, Hz (> 0, at most ``sample_rate_hz``).
     max_tracks : int
         Seek lengths are uniform in 1..max_tracks, tracks.
     duration_s, sample_rate_hz : float
@@ -98,12 +100,19 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
     Raises
     ------
     ScenarioError
-        Naming ``--workload``, ``--seek-rate``, ``--max-tracks`` or ``--victim``.
+        Naming ``--workload``, ``--seed``, ``--duration`` (not a finite time > 0, or a
+        run of ``n_drives`` that cannot fit in memory: :func:`check_rack_memory`),
+        ``--seek-rate``, ``--max-tracks`` or ``--victim``.
     """
     if workload not in WORKLOADS:
         raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
-    if not (math.isfinite(seek_rate_hz) and seek_rate_hz > 0):
-        raise ScenarioError("--seek-rate", seek_rate_hz, "a finite rate > 0 Hz")
+    seed = _check_seed("--seed", seed)
+    check_rack_memory(n_drives, duration_s, sample_rate_hz)  # before drawing the streams
+    if not (math.isfinite(seek_rate_hz) and 0 < seek_rate_hz <= sample_rate_hz):
+        # beyond one request per servo sample the queue only grows (and 1e12 Hz asked
+        # numpy for 75 GiB of arrival times)
+        raise ScenarioError("--seek-rate", seek_rate_hz, f"a finite rate > 0 Hz, at most the "
+                            f"servo rate ({sample_rate_hz:g} Hz)")
     if isinstance(max_tracks, bool) or int(max_tracks) != max_tracks or max_tracks < 1:
         raise ScenarioError("--max-tracks", max_tracks, "an integer >= 1")
     if workload != "random-seeks" and not 0 <= victim < n_drives:
@@ -138,6 +147,100 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         scheds.append(to_schedule(t, rng.integers(1, int(max_tracks) + 1, len(t)),
                                   rng.choice([-1.0, 1.0], len(t))))
     return scheds
+
+
+def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *,
+                      held: int = 1) -> int:
+    """Refuse a rack run that cannot fit in memory (N drives' signals held at once).
+
+    Parameters
+    ----------
+    n_drives : int
+        Drives of the rack (each keeps every signal at every sample).
+    duration_s, sample_rate_hz : float
+        Simulated time (s, finite and > 0) and servo rate (Hz).
+    held : int
+        Such runs held in memory at the same time (e.g. 2 for without | with ADCS).
+
+    Returns
+    -------
+    int
+        The run's servo samples.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--duration``: not a finite time > 0, or more than
+        :data:`~adcs_mj.cli._budget.MEMORY_SHARE` of the available memory.
+    """
+    from adcs_mj.cli._budget import (
+        BYTES_PER_SAMPLE,
+        MEMORY_SHARE,
+        available_memory_bytes,
+        human_bytes,
+    )
+
+    if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) or \
+            not (math.isfinite(duration_s) and duration_s > 0):
+        raise ScenarioError("--duration", duration_s, "a finite simulated time > 0 s")
+    n = int(round(duration_s * sample_rate_hz))
+    worlds = max(1, int(n_drives)) * max(1, int(held))
+    need, avail = n * BYTES_PER_SAMPLE * worlds, available_memory_bytes()
+    if need > MEMORY_SHARE * avail:
+        fits = MEMORY_SHARE * avail / (BYTES_PER_SAMPLE * worlds * sample_rate_hz)
+        raise ScenarioError("--duration", duration_s,
+                            f"a rack run that fits in memory: {worlds} drive runs of "
+                            f"{n:.3g} samples need {human_bytes(need)}, "
+                            f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
+                            "simulated time)")
+    return n
+
+
+def check_rack_targets(cfg, targets) -> None:
+    """Refuse requests whose tracks leave the arm's stroke (as a single seek is refused).
+
+    ``cfg`` is every drive's configuration, or one per drive; ``targets`` the drives'
+    request streams.
+
+    The targets accumulate the seeks (:func:`workload_targets`), so long seeks or a long
+    run walk them off the disk.
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``targets``, the first target beyond the stroke and what helps.
+    """
+    from adcs_mj.simulation.scenarios import ARM_STROKE_RAD
+
+    targets = list(targets)
+    cfgs = [cfg] * len(targets) if isinstance(cfg, DriveConfig) else list(cfg)
+    for i, (c, sched) in enumerate(zip(cfgs, targets, strict=True)):
+        stroke = ARM_STROKE_RAD * c.servo.tracks_per_rad
+        for _, tt in sched:
+            if abs(tt) > stroke:
+                raise ScenarioError("targets", float(tt), f"requests within the arm's "
+                                    f"stroke, |track| <= {stroke:.0f} (drive {i}'s walk of "
+                                    "seeks leaves it: a smaller --max-tracks or a shorter "
+                                    "--duration)")
+
+
+def rack_gain(cfg: DriveConfig, gain) -> float:
+    """A rack drive's ADCS gain L as a number (``"opt"``: ``L_opt``; 0: no ADCS).
+
+    Raises
+    ------
+    ScenarioError
+        Naming ``--gain``: not ``"opt"`` or a finite number >= 0. ``"adaptive"`` too: a
+        rack's drives run the static gain (the engine would run ``L_opt`` unadapted and
+        the record would say ``adaptive``).
+    """
+    if is_adaptive(gain):
+        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
+                            "drives run the static ADCS gain; 'adaptive' is for one drive)")
+    try:
+        return resolve_gain(cfg, gain)
+    except ScenarioError:
+        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
 
 
 class RackStepper:
@@ -336,11 +439,16 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     """
     seed = _check_seed("--seed", seed)
     n = rack.drives
+    c0 = cfg if isinstance(cfg, DriveConfig) else next(iter(cfg), None)
+    if c0 is not None:  # every drive at once: N times what one drive's check counts
+        check_rack_memory(n, duration_s, c0.servo.sample_rate_hz)
     cfgs = [cfg] * n if isinstance(cfg, DriveConfig) else list(cfg)
     gains = list(gain) if isinstance(gain, (list, tuple, np.ndarray)) else [gain] * n
     targets = [()] * n if targets is None else [tuple(t) for t in targets]
     if len(gains) != n or len(targets) != n or len(cfgs) != n:
         raise ScenarioError("drives", n, "one configuration, gain and schedule per drive")
+    lgains = [rack_gain(c, g) for c, g in zip(cfgs, gains, strict=True)]  # before building
+    check_rack_targets(cfgs, targets)
     rm = build_rack_model(rack, cfgs)
     refs: dict = {}
     preps = []
@@ -359,7 +467,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
         if ks != sorted(ks):
             raise ScenarioError("targets", ks, "arrival samples in increasing order")
         world = World(c, scn, gains[i], filter, drive_seed(seed, i))
-        preps.append(_Prepared(i, world, c, resolve_gain(c, gains[i]),
+        preps.append(_Prepared(i, world, c, lgains[i],
                                c.sensor.filter if filter is None else filter, ref, ns,
                                np.arange(ns) * c.servo.sample_period_s, None, {}, None,
                                None, None, None, extra={"queue": targets[i]}))
