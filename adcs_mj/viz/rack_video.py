@@ -21,7 +21,6 @@ from pathlib import Path
 import numpy as np
 
 from adcs_mj.errors import OptionError
-from adcs_mj.progress import Progress
 from adcs_mj.simulation.results import atomic_write
 from adcs_mj.viz.video import (
     _BAND,
@@ -32,8 +31,6 @@ from adcs_mj.viz.video import (
     DEFAULT_FPS,
     _check_size,
     _check_timing,
-    _default_permissions,
-    _Encoder,
     _fit,
     _fmt_factor,
     _fonts,
@@ -41,6 +38,7 @@ from adcs_mj.viz.video import (
     _Strip,
     auto_exaggeration,
     auto_slowmo,
+    encode_frames,
     frame_times,
     nice_floor,
     visual_pes,
@@ -421,20 +419,8 @@ class RackVideo:
         out_path = Path(out_path)
         if out_path.suffix.lower() != ".mp4":
             raise OptionError("out_path", str(out_path), "a file name ending in .mp4")
-        progress = Progress("render", total=len(self.t_frames), quiet=quiet,
-                            min_interval_s=3.0)
-        progress.log(f"{len(self.t_frames)} frames of {self.width}x{self.height} at "
-                     f"{self.fps:g} fps ({self.factors}) -> {out_path}")
-
-        def write(tmp):
-            with _Encoder(tmp, self.width, self.height, self.fps) as encoder:
-                for t in self.t_frames:
-                    encoder.add(self.frame(float(t)))
-                    progress.advance()
-            _default_permissions(tmp)
-
-        atomic_write(out_path, write)
-        progress.finish()
+        encode_frames(out_path, self.frame, self.t_frames, self.width, self.height, self.fps,
+                      self.factors, quiet)
         rec = {"video": out_path.name, **self.record(), **(sidecar or {})}
 
         def write_json(tmp):

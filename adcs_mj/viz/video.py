@@ -933,21 +933,44 @@ class _Composer:
 
     def write(self, out_path: Path, quiet: bool) -> Path:
         """Encode every frame to ``out_path`` (H.264 MP4, atomically)."""
-        progress = Progress("render", total=len(self.t_frames), quiet=quiet,
-                            min_interval_s=3.0)
-        progress.log(f"{len(self.t_frames)} frames of {self.width}x{self.height} at "
-                     f"{self.fps:g} fps ({self.factors}) -> {out_path}")
+        return encode_frames(out_path, self.frame, self.t_frames, self.width, self.height,
+                             self.fps, self.factors, quiet)
 
-        def write(tmp):
-            with _Encoder(tmp, self.width, self.height, self.fps) as encoder:
-                for t in self.t_frames:
-                    encoder.add(self.frame(float(t)))
-                    progress.advance()
-            _default_permissions(tmp)
 
-        atomic_write(out_path, write)
-        progress.finish()
-        return out_path
+def encode_frames(out_path: Path, frame, t_frames, width: int, height: int, fps: float,
+                  factors: str, quiet: bool) -> Path:
+    """Encode ``frame(t)`` for every ``t`` in ``t_frames`` (s) to ``out_path`` (H.264 MP4,
+    written atomically), with progress on stderr unless ``quiet``.
+
+    Parameters
+    ----------
+    out_path : Path
+    frame : callable
+        ``frame(t_s) -> (height, width, 3) uint8`` image.
+    t_frames : array_like
+        Simulated time of each frame, s.
+    width, height : int
+        Pixels.
+    fps : float
+        Frames per second of the video.
+    factors : str
+        The motion magnifications, for the progress line.
+    quiet : bool
+    """
+    progress = Progress("render", total=len(t_frames), quiet=quiet, min_interval_s=3.0)
+    progress.log(f"{len(t_frames)} frames of {width}x{height} at {fps:g} fps ({factors}) "
+                 f"-> {out_path}")
+
+    def write(tmp):
+        with _Encoder(tmp, width, height, fps) as encoder:
+            for t in t_frames:
+                encoder.add(frame(float(t)))
+                progress.advance()
+        _default_permissions(tmp)
+
+    atomic_write(out_path, write)
+    progress.finish()
+    return out_path
 
 
 def _mp4_path(out_path) -> Path:
