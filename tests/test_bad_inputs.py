@@ -10,6 +10,7 @@ little (a divergence, the interrupt, a full disk) are separate tests.
 from __future__ import annotations
 
 import errno
+import math
 import os
 import re
 import shlex
@@ -444,3 +445,28 @@ def test_render_rack_video_options_refused_before_simulating(opts, workdir, caps
                           capsys)
     assert code == 2, err
     assert _error_line(err).startswith(f"adcs-mj render: error: {opts.split()[0]} = ")
+
+
+def test_rack_sweep_estimate_counts_a_rack_drive_sample(workdir, capsys, monkeypatch):
+    # the announced wall time of a rack sweep: N drives x samples x runs at the rack's
+    # cost per drive-sample, not the batched engine's (a third of it)
+    from adcs_mj.cli import _budget
+
+    # a tiny wall-time cap: the sweep stops at its budget check, after the estimate
+    monkeypatch.setattr(_budget, "MAX_WALL_S", 1e-3)
+    seen = {}
+    estimate = _budget.estimate
+
+    def spy(*a, **k):
+        seen.update(k)
+        return estimate(*a, **k)
+
+    monkeypatch.setattr(_budget, "estimate", spy)
+    code, _, err = _run(shlex.split("sweep --scenario rack --grid drives=8 --set duration=0.5 "
+                                    "--no-reference --workers 1 --out sw"), capsys)
+    assert code == 2 and "of wall time" in _error_line(err)
+    assert seen["cost_us"] == _budget.US_PER_RACK_DRIVE_SAMPLE
+    samples = math.floor(0.5 * 20000.0 + 1e-9) + 1
+    assert seen["runs"] == 8  # one row, eight drives
+    est = estimate(0.5, 20000.0, **seen)
+    assert est["wall_s"] == pytest.approx(samples * 8 * 60e-6)

@@ -15,7 +15,8 @@ import sys
 
 from adcs_mj.errors import OptionError
 
-__all__ = ["BYTES_PER_SAMPLE", "US_PER_SAMPLE", "LONG_RUN_S", "available_memory_bytes",
+__all__ = ["BYTES_PER_SAMPLE", "US_PER_SAMPLE", "US_PER_RACK_DRIVE_SAMPLE", "LONG_RUN_S",
+           "available_memory_bytes",
            "estimate", "check_runs", "human_bytes"]
 
 #: Memory per servo sample of one run, bytes: 22 signals (~256 B) measured on the shipped
@@ -27,6 +28,9 @@ BYTES_PER_SAMPLE = 1024
 US_PER_SAMPLE = 150.0
 #: Per world and sample in the batched engine (sweeps), microseconds.
 US_PER_WORLD_SAMPLE = 20.0
+#: Per drive and sample of a rack (N drives in one world, stepped one after another),
+#: microseconds: measured ~60 with its run against the rigid cage (``adcs-mj rack``).
+US_PER_RACK_DRIVE_SAMPLE = 60.0
 #: Work expected to take longer than this prints its estimate on stderr, s.
 LONG_RUN_S = 20.0
 #: Work estimated to take longer than this is refused, s (a week: a typo, not a plan).
@@ -71,7 +75,8 @@ def _human_time(s: float) -> str:
 
 
 def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
-             at_once: int = 1, batched: bool = False, workers: int = 1) -> dict:
+             at_once: int = 1, batched: bool = False, workers: int = 1,
+             cost_us: float | None = None) -> dict:
     """Samples, peak memory and wall time of ``runs`` runs of ``duration_s``.
 
     Parameters
@@ -88,6 +93,9 @@ def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
         On the batched engine (sweeps), else the single-world simulator.
     workers : int
         Processes sharing the runs (and each holding ``at_once`` in memory).
+    cost_us : float, optional
+        Wall time per run and sample, us, where the engine's usual figure does not hold
+        (a rack: :data:`US_PER_RACK_DRIVE_SAMPLE` per drive).
 
     Returns
     -------
@@ -95,7 +103,8 @@ def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
         ``samples`` (per run), ``memory_bytes`` (peak), ``wall_s`` (about).
     """
     samples = math.floor(duration_s * sample_rate_hz + 1e-9) + 1
-    cost_us = US_PER_WORLD_SAMPLE if batched else US_PER_SAMPLE
+    if cost_us is None:
+        cost_us = US_PER_WORLD_SAMPLE if batched else US_PER_SAMPLE
     return {"samples": samples,
             "memory_bytes": samples * BYTES_PER_SAMPLE * at_once * max(1, workers),
             "wall_s": samples * runs * cost_us * 1e-6 / max(1, workers)}

@@ -245,7 +245,7 @@ def _check_plain_options(args) -> None:
 
 def _check_budget(args, spec, rows) -> None:
     """Refuse a sweep whose chunks cannot fit in memory; announce a long one."""
-    from adcs_mj.cli._budget import check_runs
+    from adcs_mj.cli._budget import US_PER_RACK_DRIVE_SAMPLE, check_runs
     from adcs_mj.config import with_overrides
     from adcs_mj.scale.spec import build_scenario, row_settings
 
@@ -274,11 +274,13 @@ def _check_budget(args, spec, rows) -> None:
     if spec.scenario == "rack":
         chunk = most  # in memory at once: one row's drives
     workers = args.workers or (os.cpu_count() or 1)
+    # a rack's samples above count each drive: its own cost per drive-sample
+    cost = US_PER_RACK_DRIVE_SAMPLE if spec.scenario == "rack" else None
     check_runs(NAME, "--set duration" if "duration" in spec.fixed else "--scenario",
                spec.fixed.get("duration", spec.scenario), longest, rate,
                runs=max(1, round(runs * samples / max(1.0, len(rows) * longest * rate))),
                at_once=chunk, batched=True, workers=min(workers, max(1, len(rows))),
-               quiet=args.quiet)
+               cost_us=cost, quiet=args.quiet)
 
 
 def _run(args, cfg: DriveConfig) -> dict:
