@@ -92,6 +92,38 @@ CASES = [
     ("simulate vibration --adcs-path analogue", 2, r"--adcs-path: invalid choice: 'analogue'"),
     ("simulate vibration --adcs-path analog --gain adaptive", 2,
      r"--gain = 'adaptive' .*adcs\.path = 'analog'"),
+    # refused up front, not in a worker (it was a BrokenProcessPool, a sweep.json left)
+    ("sweep --scenario vibration --grid adcs.path=analog --set gain=adaptive --out sw", 2,
+     r"gain = 'adaptive' .*adcs\.path = 'analog' .*row 0: \{'adcs\.path': 'analog'\}"),
+    ("sweep --scenario vibration --grid adcs.path=digital,analog --grid gain=opt,adaptive "
+     "--out sw", 2, r"gain = 'adaptive' .*row 3: "),
+    ("sweep --scenario rack --grid adcs.path=analog --out sw", 2,
+     r"adcs\.path = 'analog' .*a rack runs the digital ADCS paths only"),
+    ("simulate vibration --config bwneg.toml", 2,
+     r"actuator\.current_loop_bandwidth_hz = -5\.0 .*> 0, or inf"),
+    ("simulate vibration --config bwnan.toml", 2, r"current_loop_bandwidth_hz = nan .*> 0"),
+    ("simulate vibration --config bwtext.toml", 2,
+     r"current_loop_bandwidth_hz = 'fast' .*a bandwidth in Hz > 0, or inf"),
+    ("simulate vibration --config bwbool.toml", 2, r"current_loop_bandwidth_hz = True"),
+    ("simulate vibration --config bwnopath.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0 .*inf with adcs\.path = 'digital'"),
+    ("simulate vibration --adcs-path decoupled --config bw.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0 .*adcs\.path = 'decoupled'"),
+    ("simulate vibration --adcs-path analog --config delay.toml", 2,
+     r"sensor\.delay_s = 1e-05 .*0 with adcs\.path = 'analog'"),
+    ("simulate vibration --adcs-path analog --config noise.toml", 2,
+     r"sensor\.noise_rms_g = 0\.01 .*0 with adcs\.path = 'analog'"),
+    ("simulate vibration --adcs-path analog --config adc.toml", 2,
+     r"sensor\.adc_bits = 12\.0 .*through a converter"),
+    ("simulate vibration --adcs-path analog --config cz.toml", 2,
+     r"adcs\.compensator_num = \[1\.0, -0\.5\] .*no C\(z\)"),
+    ("sweep --scenario vibration --grid adcs.path=analog --config cz.toml --out sw", 2,
+     r"adcs\.compensator_num = .*row 0: "),
+    ("rack --config bw.toml", 2, r"adcs\.path = 'analog' .*a rack runs the digital"),
+    ("render rack --out v.mp4 --config bw.toml", 2, r"adcs\.path = 'analog' .*rack"),
+    ("render vibration --out v.mp4 --config bwnopath.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0"),
+    ("render vibration --out v.mp4 --config andelay.toml", 2, r"sensor\.delay_s = 1e-05"),
     ("sweep --out sw", 2, r"--scenario = None"),
     # -- work bounded (section 2) --------------------------------------------------------
     ("simulate vibration --duration 1e9", 2,
@@ -244,7 +276,20 @@ def workdir(tmp_path, monkeypatch):
     for name, text in (("rackfield", "[rack]\nwheels = 3\n"),
                        ("rackpos", "[rack]\npositions_m = \"abc\"\n"),
                        ("rackang", "[rack]\ndrives = 2\nangles_deg = [\"x\", \"y\"]\n"),
-                       ("racktable", "rack = 5\n"), ("rackbool", "[rack]\ncage_mass_kg = true\n")):
+                       ("racktable", "rack = 5\n"), ("rackbool", "[rack]\ncage_mass_kg = true\n"),
+                       ("bw", "[actuator]\ncurrent_loop_bandwidth_hz = 1e4\n"
+                              "[adcs]\npath = 'analog'\n"),
+                       ("bwnopath", "[actuator]\ncurrent_loop_bandwidth_hz = 1e4\n"),
+                       ("bwneg", "[actuator]\ncurrent_loop_bandwidth_hz = -5.0\n"),
+                       ("bwnan", "[actuator]\ncurrent_loop_bandwidth_hz = nan\n"),
+                       ("bwtext", "[actuator]\ncurrent_loop_bandwidth_hz = 'fast'\n"),
+                       ("bwbool", "[actuator]\ncurrent_loop_bandwidth_hz = true\n"),
+                       ("delay", "[sensor]\ndelay_s = 1e-5\n"),
+                       ("andelay", "[sensor]\ndelay_s = 1e-5\n[adcs]\npath = 'analog'\n"),
+                       ("noise", "[sensor]\nnoise_rms_g = 0.01\n"),
+                       ("adc", "[sensor]\nadc_bits = 12\nadc_range_g = 10\n"),
+                       ("cz", "[adcs]\ncompensator_num = [1.0, -0.5]\n"
+                              "compensator_den = [1.0, 0.2]\n")):
         (tmp_path / f"{name}.toml").write_text(text)
     monkeypatch.chdir(tmp_path)
     return tmp_path

@@ -727,6 +727,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ConfigError, ScenarioError
     """
     from adcs_mj.controllers.adcs import resolve_filter_corners
+    from adcs_mj.simulation.analog import check_analog_run
     from adcs_mj.simulation.simulator import resolve_gain
 
     base = spec.base_config()
@@ -751,6 +752,8 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
                 if g == "adaptive":
                     raise ScenarioError("gain", g, "0, opt, nominal or a number for the rack "
                                         "(its drives run the static ADCS gain)")
+            if cfg.adcs.path == "analog":
+                check_analog_run(rack=spec.scenario == RACK, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
             resolve_filter_corners(cfg, filt)
         except ConfigError as exc:

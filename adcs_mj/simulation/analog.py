@@ -47,7 +47,7 @@ from adcs_mj.analytic.loop import resolve_filter
 from adcs_mj.errors import ScenarioError
 
 __all__ = ["AnalogWorlds", "ScalarAsVector", "analog_step_coefficients", "analog_stepper",
-           "measured_coupling"]
+           "check_analog_run", "measured_coupling"]
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
 _STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
@@ -386,13 +386,26 @@ def analog_stepper(preps, *, stepper=None):
     ScenarioError
         For what the analog path cannot run: another stepper (a rack), an adaptive gain.
     """
-    if stepper is not None:
+    check_analog_run(rack=stepper is not None,
+                     adaptive=any(p.extra.get("adaptive") for p in preps))
+    return AnalogWorlds
+
+
+def check_analog_run(*, rack: bool = False, adaptive: bool = False) -> None:
+    """Refuse what a run with ``adcs.path = "analog"`` cannot model: a rack (another
+    stepper), the adaptive gain. The engine calls it; so does a sweep's check of its
+    rows, so that such a row is refused before any work, not in a worker.
+
+    Raises
+    ------
+    ScenarioError
+    """
+    if rack:
         raise ScenarioError("adcs.path", "analog", "'digital' or 'decoupled' with this "
                             "stepper (a rack runs the digital ADCS paths only)")
-    if any(p.extra.get("adaptive") for p in preps):
+    if adaptive:
         raise ScenarioError("gain", "adaptive", "'opt' or a number with adcs.path = "
                             "'analog' (the self-calibrating gain adapts a digital path)")
-    return AnalogWorlds
 
 
 class ScalarAsVector:
