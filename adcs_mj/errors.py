@@ -30,6 +30,9 @@ class ConfigError(ValueError):
         self.allowed = allowed
         super().__init__(f"{field} = {value!r} is not allowed: expected {allowed}")
 
+    def __reduce__(self):  # picklable: a sweep's worker process sends it back
+        return (type(self), (self.field, self.value, self.allowed))
+
 
 class ScenarioError(ValueError):
     """A scenario option (what is simulated: seek length, vibration, tap, gain, filter,
@@ -51,6 +54,9 @@ class ScenarioError(ValueError):
         self.allowed = allowed
         super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
 
+    def __reduce__(self):  # picklable: a sweep's worker process sends it back
+        return (type(self), (self.option, self.value, self.allowed))
+
 
 class OptionError(ValueError):
     """An option of a tool around the simulations -- a video's size or timing, a
@@ -65,6 +71,9 @@ class OptionError(ValueError):
         self.value = value
         self.allowed = allowed
         super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
+
+    def __reduce__(self):  # picklable: a sweep's worker process sends it back
+        return (type(self), (self.option, self.value, self.allowed))
 
 
 class SimulationDiverged(RuntimeError):
@@ -83,6 +92,9 @@ class SimulationDiverged(RuntimeError):
         self.time_s = float(time_s)
         self.cause = cause
         super().__init__(f"simulation diverged at t = {self.time_s:.6g} s: {cause}")
+
+    def __reduce__(self):
+        return (type(self), (self.time_s, self.cause))
 
 
 class RenderBackendError(RuntimeError):

@@ -435,3 +435,17 @@ def test_tolerance_study_small(tmp_path):
     lines = (tmp_path / "study.csv").read_text().splitlines()
     assert len(lines) == 2 + 3 and lines[1].endswith("pass_both")
     assert json.loads((tmp_path / "study.json").read_text())["threshold"] == 5.0
+
+
+def test_errors_cross_a_process_boundary():
+    # a worker's error is pickled back to the sweep; unpicklable, it became a bare
+    # BrokenProcessPool (the message lost, the pool restarted for each retry)
+    import pickle
+
+    from adcs_mj.errors import ConfigError, OptionError, ScenarioError, SimulationDiverged
+
+    for exc in (ConfigError("hda.mass_kg", -1.0, "> 0"), ScenarioError("gain", "x", "a"),
+                OptionError("--width", 3, "even"), SimulationDiverged(0.5, "gain")):
+        back = pickle.loads(pickle.dumps(exc))
+        assert type(back) is type(exc) and str(back) == str(exc)
+        assert vars(back) == vars(exc)
