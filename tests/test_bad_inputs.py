@@ -97,6 +97,12 @@ CASES = [
      r"gain = 'adaptive' .*adcs\.path = 'analog' .*row 0: \{'adcs\.path': 'analog'\}"),
     ("sweep --scenario vibration --grid adcs.path=digital,analog --grid gain=opt,adaptive "
      "--out sw", 2, r"gain = 'adaptive' .*row 3: "),
+    ("sweep --scenario vibration --grid adcs.path=analog "
+     "--grid actuator.current_loop_bandwidth_hz=2000,inf --out sw", 2,
+     r"--grid = .*a finite bandwidth in Hz .*inf, the ideal current source, is the default"),
+    ("sweep --scenario vibration --grid adcs.path=analog "
+     "--set actuator.current_loop_bandwidth_hz=nan --out sw", 2,
+     r"--set = 'actuator\.current_loop_bandwidth_hz=nan' .*a finite bandwidth in Hz"),
     ("sweep --scenario rack --grid adcs.path=analog --out sw", 2,
      r"adcs\.path = 'analog' .*a rack runs the digital ADCS paths only"),
     ("simulate vibration --config bwneg.toml", 2,

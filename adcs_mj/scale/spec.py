@@ -253,6 +253,10 @@ def _value(name: str, text: str, scenario: str, option: str):
             return t
     if _is_word(name, scenario):
         return t
+    if name == "actuator.current_loop_bandwidth_hz":
+        # inf (the ideal current source) is the field's default, not a sweep value
+        return _number(t, option, f"a finite bandwidth in Hz for {name} (inf, the ideal "
+                       "current source, is the default: leave the factor out for it)")
     return _number(t, option, f"a number for {name} (fractions such as 0.05/3 allowed)")
 
 
