@@ -125,6 +125,7 @@ CASES = [
      r"adcs\.compensator_num = \[1\.0, -0\.5\] .*no C\(z\)"),
     ("sweep --scenario vibration --grid adcs.path=analog --config cz.toml --out sw", 2,
      r"adcs\.compensator_num = .*row 0: "),
+    ("bench --config bw.toml --duration 0.01", 2, r"adcs\.path = 'analog' .*bench's"),
     ("rack --config bw.toml", 2, r"adcs\.path = 'analog' .*a rack runs the digital"),
     ("render rack --out v.mp4 --config bw.toml", 2, r"adcs\.path = 'analog' .*rack"),
     ("render vibration --out v.mp4 --config bwnopath.toml", 2,
@@ -495,3 +496,16 @@ def test_render_rack_video_options_refused_before_simulating(opts, workdir, caps
                           capsys)
     assert code == 2, err
     assert _error_line(err).startswith(f"adcs-mj render: error: {opts.split()[0]} = ")
+
+
+def test_bench_refuses_the_analog_path_before_timing(workdir, capsys, monkeypatch):
+    # its rack benchmark refused it, after every single-drive timing had run
+    from adcs_mj.scale import bench
+
+    def no_run(*a, **k):
+        raise AssertionError("timed runs before refusing the analog path")
+
+    monkeypatch.setattr(bench, "Simulator", no_run)
+    code, out, err = _run(["bench", "--config", "bw.toml", "--quiet"], capsys)
+    assert code == 2, err
+    assert "adcs.path = 'analog'" in _error_line(err) and out == ""

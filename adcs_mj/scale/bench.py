@@ -62,6 +62,7 @@ from adcs_mj.config import DriveConfig, default_config
 from adcs_mj.errors import OptionError
 from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
+from adcs_mj.simulation.analog import check_analog_run
 from adcs_mj.simulation.engine import sample_count
 from adcs_mj.simulation.simulator import Simulator
 
@@ -145,6 +146,8 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
 
     wall0 = time.perf_counter()
     cfg = cfg or default_config()
+    if cfg.adcs.path == "analog":  # before any timing: its rack would refuse it last
+        check_analog_run(rack=True)
     repeats = _positive_int("repeats", repeats)
     batched_repeats = _positive_int("batched_repeats", batched_repeats)
     worlds = _positive_int("worlds", worlds)

@@ -402,7 +402,8 @@ def check_analog_run(*, rack: bool = False, adaptive: bool = False) -> None:
     """
     if rack:
         raise ScenarioError("adcs.path", "analog", "'digital' or 'decoupled' with this "
-                            "stepper (a rack runs the digital ADCS paths only)")
+                            "stepper (a rack, also bench's, runs the digital ADCS paths "
+                            "only)")
     if adaptive:
         raise ScenarioError("gain", "adaptive", "'opt' or a number with adcs.path = "
                             "'analog' (the self-calibrating gain adapts a digital path)")
