@@ -93,6 +93,45 @@ CASES = [
     ("simulate vibration --adcs-path analogue", 2, r"--adcs-path: invalid choice: 'analogue'"),
     ("simulate vibration --adcs-path analog --gain adaptive", 2,
      r"--gain = 'adaptive' .*adcs\.path = 'analog'"),
+    # refused up front, not in a worker (it was a BrokenProcessPool, a sweep.json left)
+    ("sweep --scenario vibration --grid adcs.path=analog --set gain=adaptive --out sw", 2,
+     r"gain = 'adaptive' .*adcs\.path = 'analog' .*row 0: \{'adcs\.path': 'analog'\}"),
+    ("sweep --scenario vibration --grid adcs.path=digital,analog --grid gain=opt,adaptive "
+     "--out sw", 2, r"gain = 'adaptive' .*row 3: "),
+    ("sweep --scenario vibration --grid adcs.path=analog "
+     "--grid actuator.current_loop_bandwidth_hz=2000,inf --out sw", 2,
+     r"--grid = .*a finite bandwidth in Hz .*inf, the ideal current source, is the default"),
+    ("sweep --scenario vibration --grid adcs.path=analog "
+     "--set actuator.current_loop_bandwidth_hz=nan --out sw", 2,
+     r"--set = 'actuator\.current_loop_bandwidth_hz=nan' .*a finite bandwidth in Hz"),
+    ("sweep --scenario rack --grid adcs.path=analog --out sw", 2,
+     r"adcs\.path = 'analog' .*runs the digital ADCS paths only"),
+    ("simulate vibration --config bwneg.toml", 2,
+     r"actuator\.current_loop_bandwidth_hz = -5\.0 .*> 0, or inf"),
+    ("simulate vibration --config bwnan.toml", 2, r"current_loop_bandwidth_hz = nan .*> 0"),
+    ("simulate vibration --config bwtext.toml", 2,
+     r"current_loop_bandwidth_hz = 'fast' .*a bandwidth in Hz > 0, or inf"),
+    ("simulate vibration --config bwbool.toml", 2, r"current_loop_bandwidth_hz = True"),
+    ("simulate vibration --config bwnopath.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0 .*inf with adcs\.path = 'digital'"),
+    ("simulate vibration --adcs-path decoupled --config bw.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0 .*adcs\.path = 'decoupled'"),
+    ("simulate vibration --adcs-path analog --config delay.toml", 2,
+     r"sensor\.delay_s = 1e-05 .*0 with adcs\.path = 'analog'"),
+    ("simulate vibration --adcs-path analog --config noise.toml", 2,
+     r"sensor\.noise_rms_g = 0\.01 .*0 with adcs\.path = 'analog'"),
+    ("simulate vibration --adcs-path analog --config adc.toml", 2,
+     r"sensor\.adc_bits = 12\.0 .*through a converter"),
+    ("simulate vibration --adcs-path analog --config cz.toml", 2,
+     r"adcs\.compensator_num = \[1\.0, -0\.5\] .*no C\(z\)"),
+    ("sweep --scenario vibration --grid adcs.path=analog --config cz.toml --out sw", 2,
+     r"adcs\.compensator_num = .*row 0: "),
+    ("bench --config bw.toml --duration 0.01", 2, r"adcs\.path = 'analog' .*bench's"),
+    ("rack --config bw.toml", 2, r"adcs\.path = 'analog' .*runs the digital ADCS"),
+    ("render rack --out v.mp4 --config bw.toml", 2, r"adcs\.path = 'analog' .*rack"),
+    ("render vibration --out v.mp4 --config bwnopath.toml", 2,
+     r"current_loop_bandwidth_hz = 10000\.0"),
+    ("render vibration --out v.mp4 --config andelay.toml", 2, r"sensor\.delay_s = 1e-05"),
     ("sweep --out sw", 2, r"--scenario = None"),
     # -- work bounded (section 2) --------------------------------------------------------
     ("simulate vibration --duration 1e9", 2,
@@ -245,7 +284,20 @@ def workdir(tmp_path, monkeypatch):
     for name, text in (("rackfield", "[rack]\nwheels = 3\n"),
                        ("rackpos", "[rack]\npositions_m = \"abc\"\n"),
                        ("rackang", "[rack]\ndrives = 2\nangles_deg = [\"x\", \"y\"]\n"),
-                       ("racktable", "rack = 5\n"), ("rackbool", "[rack]\ncage_mass_kg = true\n")):
+                       ("racktable", "rack = 5\n"), ("rackbool", "[rack]\ncage_mass_kg = true\n"),
+                       ("bw", "[actuator]\ncurrent_loop_bandwidth_hz = 1e4\n"
+                              "[adcs]\npath = 'analog'\n"),
+                       ("bwnopath", "[actuator]\ncurrent_loop_bandwidth_hz = 1e4\n"),
+                       ("bwneg", "[actuator]\ncurrent_loop_bandwidth_hz = -5.0\n"),
+                       ("bwnan", "[actuator]\ncurrent_loop_bandwidth_hz = nan\n"),
+                       ("bwtext", "[actuator]\ncurrent_loop_bandwidth_hz = 'fast'\n"),
+                       ("bwbool", "[actuator]\ncurrent_loop_bandwidth_hz = true\n"),
+                       ("delay", "[sensor]\ndelay_s = 1e-5\n"),
+                       ("andelay", "[sensor]\ndelay_s = 1e-5\n[adcs]\npath = 'analog'\n"),
+                       ("noise", "[sensor]\nnoise_rms_g = 0.01\n"),
+                       ("adc", "[sensor]\nadc_bits = 12\nadc_range_g = 10\n"),
+                       ("cz", "[adcs]\ncompensator_num = [1.0, -0.5]\n"
+                              "compensator_den = [1.0, 0.2]\n")):
         (tmp_path / f"{name}.toml").write_text(text)
     monkeypatch.chdir(tmp_path)
     return tmp_path
@@ -470,3 +522,16 @@ def test_rack_sweep_estimate_counts_a_rack_drive_sample(workdir, capsys, monkeyp
     assert seen["runs"] == 8  # one row, eight drives
     est = estimate(0.5, 20000.0, **seen)
     assert est["wall_s"] == pytest.approx(samples * 8 * 60e-6)
+
+
+def test_bench_refuses_the_analog_path_before_timing(workdir, capsys, monkeypatch):
+    # its rack benchmark refused it, after every single-drive timing had run
+    from adcs_mj.scale import bench
+
+    def no_run(*a, **k):
+        raise AssertionError("timed runs before refusing the analog path")
+
+    monkeypatch.setattr(bench, "Simulator", no_run)
+    code, out, err = _run(["bench", "--config", "bw.toml", "--quiet"], capsys)
+    assert code == 2, err
+    assert "adcs.path = 'analog'" in _error_line(err) and out == ""

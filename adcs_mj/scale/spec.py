@@ -253,6 +253,10 @@ def _value(name: str, text: str, scenario: str, option: str):
             return t
     if _is_word(name, scenario):
         return t
+    if name == "actuator.current_loop_bandwidth_hz":
+        # inf (the ideal current source) is the field's default, not a sweep value
+        return _number(t, option, f"a finite bandwidth in Hz for {name} (inf, the ideal "
+                       "current source, is the default: leave the factor out for it)")
     return _number(t, option, f"a number for {name} (fractions such as 0.05/3 allowed)")
 
 
@@ -727,6 +731,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ConfigError, ScenarioError
     """
     from adcs_mj.controllers.adcs import resolve_filter_corners
+    from adcs_mj.simulation.analog import check_analog_run
     from adcs_mj.simulation.simulator import resolve_gain
 
     base = spec.base_config()
@@ -751,6 +756,8 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
                 if g == "adaptive":
                     raise ScenarioError("gain", g, "0, opt, nominal or a number for the rack "
                                         "(its drives run the static ADCS gain)")
+            if cfg.adcs.path == "analog":
+                check_analog_run(rack=spec.scenario == RACK, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
             resolve_filter_corners(cfg, filt)
         except ConfigError as exc:
