@@ -26,7 +26,6 @@ from adcs_mj.viz.video import (
     _BAND,
     _BG,
     _FG,
-    _GRID,
     _RUN_COLOURS,
     DEFAULT_FPS,
     _check_size,
@@ -38,6 +37,7 @@ from adcs_mj.viz.video import (
     _Strip,
     auto_exaggeration,
     auto_slowmo,
+    draw_strip_axes,
     encode_frames,
     frame_times,
     nice_floor,
@@ -244,16 +244,7 @@ class _VictimStrip(_Strip):
         if write_fault < self.ylim:
             ytop, ybot = self._y(np.array([write_fault, -write_fault]))
             d.rectangle([self.x0, ytop, self.x1, ybot], fill=_BAND)
-        for v in (-self.ylim, -self.ylim / 2, 0.0, self.ylim / 2, self.ylim):
-            y = float(self._y(np.array([v]))[0])
-            d.line([(self.x0, y), (self.x1, y)], fill=_GRID if v else (95, 100, 110), width=1)
-            d.text((self.x0 - 4, y), f"{v:g}", font=font, fill=_FG, anchor="rm")
-        step = _nice_ceil(self.span_ms / 8)
-        for v in np.arange(0.0, self.span_ms + 1e-9, step):
-            x = float(self._x(np.array([v]))[0])
-            d.line([(x, self.y1), (x, self.y1 + 3)], fill=_FG)
-            d.text((x, self.y1 + 4), f"{v:g}", font=font, fill=_FG, anchor="mt")
-        d.rectangle([self.x0, self.y0, self.x1, self.y1], outline=(110, 115, 125))
+        draw_strip_axes(d, self, font)
         band = (f"; green band: write fault \u00b1{write_fault:g}" if write_fault < self.ylim
                 else "")
         title = _fit(font, self.x1 - self.x0, [

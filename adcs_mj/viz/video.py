@@ -412,16 +412,7 @@ class _Strip:
         d = ImageDraw.Draw(img)
         ytop, ybot = self._y(np.array([self.settle, -self.settle]))
         d.rectangle([self.x0, ytop, self.x1, ybot], fill=_BAND)
-        for v in (-self.ylim, -self.ylim / 2, 0.0, self.ylim / 2, self.ylim):
-            y = float(self._y(np.array([v]))[0])
-            d.line([(self.x0, y), (self.x1, y)], fill=_GRID if v else (95, 100, 110), width=1)
-            d.text((self.x0 - 4, y), f"{v:g}", font=font, fill=_FG, anchor="rm")
-        step = _nice_ceil(self.span_ms / 8)
-        for v in np.arange(0.0, self.span_ms + 1e-9, step):
-            x = float(self._x(np.array([v]))[0])
-            d.line([(x, self.y1), (x, self.y1 + 3)], fill=_FG)
-            d.text((x, self.y1 + 4), f"{v:g}", font=font, fill=_FG, anchor="mt")
-        d.rectangle([self.x0, self.y0, self.x1, self.y1], outline=(110, 115, 125))
+        draw_strip_axes(d, self, font)
         lim, band = f"\u00b1{self.ylim:g}", f"\u00b1{self.settle:g}"
         title = _fit(font, self.x1 - self.x0, [
             f"track position error (PES) in tracks vs time in ms; clipped at {lim}, "
@@ -972,6 +963,24 @@ def encode_frames(out_path: Path, frame, t_frames, width: int, height: int, fps:
     progress.finish()
     return out_path
 
+
+
+def draw_strip_axes(d, strip, font) -> None:
+    """A PES strip's track grid with its labels, its time ticks (ms) and its frame.
+
+    ``strip`` has the plot box ``x0, x1, y0, y1`` (px), the track range ``ylim``, the
+    time span ``span_ms`` and the maps ``_x(t_ms)``, ``_y(tracks)`` to pixels.
+    """
+    for v in (-strip.ylim, -strip.ylim / 2, 0.0, strip.ylim / 2, strip.ylim):
+        y = float(strip._y(np.array([v]))[0])
+        d.line([(strip.x0, y), (strip.x1, y)], fill=_GRID if v else (95, 100, 110), width=1)
+        d.text((strip.x0 - 4, y), f"{v:g}", font=font, fill=_FG, anchor="rm")
+    step = _nice_ceil(strip.span_ms / 8)
+    for v in np.arange(0.0, strip.span_ms + 1e-9, step):
+        x = float(strip._x(np.array([v]))[0])
+        d.line([(x, strip.y1), (x, strip.y1 + 3)], fill=_FG)
+        d.text((x, strip.y1 + 4), f"{v:g}", font=font, fill=_FG, anchor="mt")
+    d.rectangle([strip.x0, strip.y0, strip.x1, strip.y1], outline=(110, 115, 125))
 
 def _mp4_path(out_path) -> Path:
     out_path = Path(out_path)
