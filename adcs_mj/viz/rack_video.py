@@ -26,7 +26,7 @@ from adcs_mj.viz.video import (
     _BAND,
     _BG,
     _FG,
-    _RUN_COLOURS,
+    _OUTLINE,
     DEFAULT_FPS,
     _check_size,
     _check_timing,
@@ -37,6 +37,8 @@ from adcs_mj.viz.video import (
     _Strip,
     auto_exaggeration,
     auto_slowmo,
+    draw_footer,
+    draw_panel_labels,
     draw_strip_axes,
     encode_frames,
     frame_times,
@@ -376,20 +378,13 @@ class RackVideo:
             img.paste(Image.fromarray(view), (self.xs[i], 0))
         img.paste(self.strip.draw(t_s), (0, self.view_h + self.info_h))
         d = ImageDraw.Draw(img)
-        outline = {"stroke_width": 2, "stroke_fill": (0, 0, 0)}
+        draw_panel_labels(d, self.xs, self.labels, self.view_h, self.big_bold)
         for i in range(len(self.runs)):
-            x = self.xs[i] + 6
-            if i:
-                d.line([(self.xs[i], 0), (self.xs[i], self.view_h)], fill=_BG, width=2)
-            d.text((x, 4), self.labels[i], font=self.big_bold,
-                   fill=_RUN_COLOURS[i % len(_RUN_COLOURS)], **outline)
-            d.text((x, 8 + self.big_bold.size),
+            d.text((self.xs[i] + 6, 8 + self.big_bold.size),
                    f"victim (drive {self.victim}) PES {pes[i]:+.4f} tracks", font=self.font,
-                   fill=_FG, **outline)
-        yb = self.view_h + self.info_h // 2
-        d.text((8, yb), f"t = {t_s * 1e3:6.2f} ms", font=self.bold, fill=_FG, anchor="lm")
-        d.text((self.width - 8, yb), self.factors_short, font=self.font, fill=_FG,
-               anchor="rm")
+                   fill=_FG, **_OUTLINE)
+        draw_footer(d, t_s, self.width, self.view_h + self.info_h // 2, self.bold, self.font,
+                    self.factors_short)
         return np.asarray(img)
 
     def record(self) -> dict:

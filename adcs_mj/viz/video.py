@@ -99,6 +99,8 @@ _BG = (22, 24, 28)
 _FG = (225, 228, 232)
 _GRID = (60, 64, 72)
 _BAND = (40, 90, 55)
+#: Text drawn over the 3D views: outlined so that it reads on any background.
+_OUTLINE = {"stroke_width": 2, "stroke_fill": (0, 0, 0)}
 
 
 def nice_floor(x: float) -> float:
@@ -894,20 +896,17 @@ class _Composer:
             timings["scene_s"] = timings.get("scene_s", 0.0) + scene_s
         img.paste(self.strip.draw(t_s), (0, self.view_h + self.info_h))
         d = ImageDraw.Draw(img)
-        outline = {"stroke_width": 2, "stroke_fill": (0, 0, 0)}
+        draw_panel_labels(d, self.xs, self.labels[:len(self.results)], self.view_h,
+                          self.big_bold)
         for i in range(len(self.results)):
             x = self.xs[i] + 6
-            if i:
-                d.line([(self.xs[i], 0), (self.xs[i], self.view_h)], fill=_BG, width=2)
-            d.text((x, 4), self.labels[i], font=self.big_bold,
-                   fill=_RUN_COLOURS[i % len(_RUN_COLOURS)], **outline)
             st = self.settle_ms[i]
             if st is not None and t_s * 1e3 >= st:
                 note = f"settled at {st:.1f} ms"
             else:
                 note = f"PES {pes[i]:+.3f} tracks" if abs(pes[i]) < 10 else \
                     f"PES {pes[i]:+.0f} tracks"
-            d.text((x, 8 + self.big.size), note, font=self.font, fill=_FG, **outline)
+            d.text((x, 8 + self.big.size), note, font=self.font, fill=_FG, **_OUTLINE)
             sc = self.scenes[self.xs[i + 1] - self.xs[i]]
             ix, iy = sc.inset_origin
             if sc.inset and self.small.getlength("thin lines: \u00b11 track") <= sc.inset - 6:
@@ -916,10 +915,8 @@ class _Composer:
                 d.text((self.xs[i] + ix + 3, iy + sc.inset - 1),
                        "thin lines: \u00b11 track", font=self.small, fill=(20, 20, 20),
                        anchor="ld")
-        yb = self.view_h + self.info_h // 2
-        d.text((8, yb), f"t = {t_s * 1e3:6.2f} ms", font=self.bold, fill=_FG, anchor="lm")
-        d.text((self.width - 8, yb), self.factors_short, font=self.font, fill=_FG,
-               anchor="rm")
+        draw_footer(d, t_s, self.width, self.view_h + self.info_h // 2, self.bold, self.font,
+                    self.factors_short)
         return np.asarray(img)
 
     def write(self, out_path: Path, quiet: bool) -> Path:
@@ -981,6 +978,22 @@ def draw_strip_axes(d, strip, font) -> None:
         d.line([(x, strip.y1), (x, strip.y1 + 3)], fill=_FG)
         d.text((x, strip.y1 + 4), f"{v:g}", font=font, fill=_FG, anchor="mt")
     d.rectangle([strip.x0, strip.y0, strip.x1, strip.y1], outline=(110, 115, 125))
+
+
+def draw_panel_labels(d, xs, labels, view_h: int, font) -> None:
+    """Each side-by-side panel's run label (top left, in its run's colour), and a divider
+    before every panel but the first; ``xs`` are the panels' left edges, px."""
+    for i, label in enumerate(labels):
+        if i:
+            d.line([(xs[i], 0), (xs[i], view_h)], fill=_BG, width=2)
+        d.text((xs[i] + 6, 4), label, font=font, fill=_RUN_COLOURS[i % len(_RUN_COLOURS)],
+               **_OUTLINE)
+
+
+def draw_footer(d, t_s: float, width: int, y: float, bold, font, factors: str) -> None:
+    """The info bar's line: the simulated time (left, ms) and the motion factors (right)."""
+    d.text((8, y), f"t = {t_s * 1e3:6.2f} ms", font=bold, fill=_FG, anchor="lm")
+    d.text((width - 8, y), factors, font=font, fill=_FG, anchor="rm")
 
 def _mp4_path(out_path) -> Path:
     out_path = Path(out_path)
