@@ -26,25 +26,35 @@ def load_config(path) -> DriveConfig:
     return load_rack(path)[0]
 
 
-def add_arguments(p) -> None:
-    from adcs_mj.simulation.rack import WORKLOADS, WRITE_FAULT_TRACKS
+def add_workload_arguments(p, *, prefix: str = "",
+                           victim_help: str = "the track-following drive (idle-victim, "
+                                              "sync-seeks)") -> None:
+    """The rack's layout and workload options, shared by ``rack`` and ``render rack``
+    (whose help says ``prefix`` before each)."""
+    from adcs_mj.simulation.rack import WORKLOADS
 
     p.add_argument("--drives", type=int, default=None, metavar="N",
-                   help=f"number of drives, 1-{MAX_DRIVES} (default: [rack].drives)")
-    p.add_argument("--workload", default="idle-victim", choices=WORKLOADS)
-    p.add_argument("--victim", type=int, default=0, metavar="I",
-                   help="the track-following drive (idle-victim, sync-seeks)")
+                   help=f"{prefix}number of drives, 1-{MAX_DRIVES} (default: [rack].drives)")
+    p.add_argument("--workload", default="idle-victim", choices=WORKLOADS,
+                   help=f"{prefix}the seek requests (default idle-victim)")
+    p.add_argument("--victim", type=int, default=0, metavar="I", help=prefix + victim_help)
     p.add_argument("--seek-rate", type=float, default=100.0, metavar="HZ",
-                   help="Poisson arrival rate of seeks per drive, Hz")
+                   help=f"{prefix}Poisson arrival rate of seeks per drive, Hz")
     p.add_argument("--max-tracks", type=int, default=1000, metavar="T",
-                   help="seek lengths uniform in 1..T tracks")
+                   help=f"{prefix}seek lengths uniform in 1..T tracks")
+    p.add_argument("--cage", default=None, choices=CAGE_MODES,
+                   help=f"{prefix}the cage on its mounts or welded (default: [rack].cage)")
+
+
+def add_arguments(p) -> None:
+    from adcs_mj.simulation.rack import WRITE_FAULT_TRACKS
+
+    add_workload_arguments(p)
     p.add_argument("--duration", type=float, default=0.5, metavar="S", help="simulated time, s")
     p.add_argument("--seed", type=int, default=0, metavar="N")
     p.add_argument("--gain", default="opt", metavar="{opt,FLOAT}",
                    help="ADCS gain of every drive (0: no ADCS)")
     p.add_argument("--filter", default=None, choices=["none", "lp200", "lp400"])
-    p.add_argument("--cage", default=None, choices=CAGE_MODES,
-                   help="cage on its mounts or welded (default: [rack].cage)")
     p.add_argument("--write-fault", type=float, default=WRITE_FAULT_TRACKS, metavar="TRACKS",
                    help="write-fault threshold of offtrack_fraction, tracks")
     p.add_argument("--no-alone", action="store_true",

@@ -75,21 +75,11 @@ def add_arguments(p) -> None:
                         "perspective, closeup")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time, s (default: chosen per scenario; rack 0.1)")
-    from adcs_mj.physics.rack import CAGE_MODES, MAX_DRIVES
-    from adcs_mj.simulation.rack import WORKLOADS, WRITE_FAULT_TRACKS
+    from adcs_mj.cli.rack import add_workload_arguments
+    from adcs_mj.simulation.rack import WRITE_FAULT_TRACKS
 
-    p.add_argument("--drives", type=int, default=None, metavar="N",
-                   help=f"rack: number of drives, 1-{MAX_DRIVES} (default: [rack].drives)")
-    p.add_argument("--workload", default="idle-victim", choices=WORKLOADS,
-                   help="rack: the requests (default idle-victim)")
-    p.add_argument("--victim", type=int, default=0, metavar="I",
-                   help="rack: the drive whose heads and PES are shown")
-    p.add_argument("--seek-rate", type=float, default=100.0, metavar="HZ",
-                   help="rack: seek requests per drive, Hz")
-    p.add_argument("--max-tracks", type=int, default=1000, metavar="T",
-                   help="rack: seek lengths uniform in 1..T tracks")
-    p.add_argument("--cage", default=None, choices=CAGE_MODES,
-                   help="rack: the cage on its mounts or welded (default: [rack].cage)")
+    add_workload_arguments(p, prefix="rack: ",
+                           victim_help="the drive whose heads and PES are shown")
     p.add_argument("--write-fault", type=float, default=WRITE_FAULT_TRACKS, metavar="TRACKS",
                    help="rack: the victim's heads turn red beyond it")
     p.add_argument("--cage-exaggerate", type=float, default=None, metavar="C",
