@@ -588,7 +588,7 @@ class _Worlds:
                  channel: AccelerometerChannel):
         first = group[0]
         plant0 = first.plant
-        self.group, self.plant = group, plant0
+        self.group = group
         nw = len(group)
         self.n_worlds = nw
         # private copies (the batch reads their flags live): one per distinct model
@@ -615,10 +615,9 @@ class _Worlds:
         self._scratch = mujoco.MjData(m0)
         self._rows = [(f, batch.bind(f)) for f in _STATE_FIELDS
                       if np.size(getattr(self._scratch, f))]
-        self.ctrl0 = np.stack([p.ctrl0 for p in group])
         for j, p in enumerate(group):
             self._set_state(j, p.state0)
-        self.ctrl[:] = self.ctrl0
+        self.ctrl[:] = np.stack([p.ctrl0 for p in group])
         # bound before the first call: a derived field is filled by the calls after it
         self.sens = batch.bind("sensordata")
         self.batch.forward()
