@@ -1084,7 +1084,8 @@ def _shipped_toml() -> Path:
     return Path(str(resources.files("adcs_mj.models").joinpath("thesis_drive.toml")))
 
 
-def load_config(path: str | Path | None = None) -> DriveConfig:
+def load_config(path: str | Path | None = None,
+                overrides: Mapping[str, Any] | None = None) -> DriveConfig:
     """Load and validate a drive configuration from TOML.
 
     Parameters
@@ -1092,6 +1093,11 @@ def load_config(path: str | Path | None = None) -> DriveConfig:
     path : str or Path, optional
         A TOML file with any subset of the sections of ``models/thesis_drive.toml``.
         Fields it omits keep the thesis drive's values. ``None`` loads the shipped file.
+    overrides : mapping, optional
+        Fields set on top of the file by dotted name (``{"adcs.path": "analog"}``), as
+        if the file had them: the checks that tie fields together see the result (a
+        file with a finite current loop and an ``adcs.path = "analog"`` given here is
+        valid), not the file alone.
 
     Returns
     -------
@@ -1111,4 +1117,13 @@ def load_config(path: str | Path | None = None) -> DriveConfig:
         data = tomllib.loads(text.decode("utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    for name, value in (overrides or {}).items():
+        *sections, key = name.split(".")
+        node = data
+        for sec in sections:
+            if not isinstance(node.get(sec, {}), dict):
+                break  # the file's own bad value: config_from_dict names it
+            node = node.setdefault(sec, {})
+        else:
+            node[key] = value
     return config_from_dict(data)

@@ -232,6 +232,32 @@ def test_analyze_reports_the_analog_table():
             assert_allclose(row["improvement_80hz"], math.hypot(1.0, bw / 80.0), rtol=0.02)
 
 
+def test_a_file_with_a_current_loop_takes_the_path_from_the_command_line(tmp_path, capsys):
+    """``--adcs-path analog`` is checked with the file it completes: the file's finite
+    bandwidth alone would be refused, with the flag it is the analog drive."""
+    from adcs_mj.cli import main
+
+    (tmp_path / "bw.toml").write_text("[actuator]\ncurrent_loop_bandwidth_hz = 10000.0\n")
+    (tmp_path / "both.toml").write_text("[actuator]\ncurrent_loop_bandwidth_hz = 10000.0\n"
+                                        "[adcs]\npath = \"analog\"\n")
+    run = ["simulate", "vibration", "--axis", "x", "--freq", "80", "--amp", "1",
+           "--gain", "opt", "--duration", "0.01", "--json", "--quiet", "--config"]
+    assert main(run + [str(tmp_path / "bw.toml"), "--adcs-path", "analog"]) == 0
+    flag = json.loads(capsys.readouterr().out)
+    assert main(run + [str(tmp_path / "both.toml")]) == 0
+    file = json.loads(capsys.readouterr().out)
+    assert flag["config"]["adcs"]["path"] == "analog"
+    assert flag["config"]["actuator"]["current_loop_bandwidth_hz"] == 10000.0
+    assert flag["pes_amplitude_tracks"] == file["pes_amplitude_tracks"]
+    assert flag["config"] == file["config"]
+    direct = Simulator(analog(10000.0), scenarios.vibration("x", 80.0, 1.0, duration_s=0.01),
+                       gain="opt").run()
+    assert flag["pes_amplitude_tracks"] == direct.metrics["pes_amplitude_tracks"]
+    # the flag still refuses what the file cannot do with it
+    assert main(run + [str(tmp_path / "bw.toml"), "--adcs-path", "decoupled"]) == 2
+    assert "adcs.path = 'decoupled'" in capsys.readouterr().err
+
+
 def test_a_sweep_grid_reaches_the_analog_path(tmp_path, capsys):
     from adcs_mj.cli import main
     from adcs_mj.scale.sweep import read_table

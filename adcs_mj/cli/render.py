@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 
-from adcs_mj.cli.simulate import config_for_run
+from adcs_mj.cli.simulate import config_for_run, config_overrides  # noqa: F401 (the CLI's hook)
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import OptionError
 from adcs_mj.simulation.scenarios import check_for_drive as scenarios_check
@@ -31,11 +31,11 @@ __all__ = ["NAME", "HELP", "WHAT", "add_arguments", "load_config", "run", "summa
            "outputs"]
 
 
-def load_config(path) -> DriveConfig:
+def load_config(path, overrides=None) -> DriveConfig:
     """The drive of ``--config``; a rack file's ``[rack]`` table is read again for ``rack``."""
     from adcs_mj.cli.sweep import load_config as load
 
-    return load(path)
+    return load(path, overrides)
 
 #: What ``render`` can show.
 WHAT = ("windup", "vibration", "rack")

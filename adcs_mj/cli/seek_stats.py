@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from adcs_mj.cli.simulate import config_for_run
+from adcs_mj.cli.simulate import config_for_run, config_overrides  # noqa: F401 (the CLI's hook)
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
 

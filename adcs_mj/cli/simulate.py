@@ -18,8 +18,8 @@ NAME = "simulate"
 HELP = "run one MuJoCo simulation (servo + ADCS) of a disturbance scenario"
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "add_sim_options",
-           "config_for_run", "parse_point", "parse_vibration", "build_scenario", "outputs",
-           "check_budget"]
+           "config_for_run", "config_overrides", "parse_point", "parse_vibration",
+           "build_scenario", "outputs", "check_budget"]
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -57,6 +57,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         sp.add_argument("--render", default=argparse.SUPPRESS, metavar="FILE.mp4")
         registry.add_run_options(sp)
         registry.add_cli_options(sp, sdef)
+
+
+def config_overrides(args) -> dict:
+    """The configuration fields a flag sets that other fields' checks depend on.
+
+    The CLI loads ``--config`` with them (:func:`adcs_mj.config.load_config`), so that
+    a file valid only together with them (a finite current loop with
+    ``--adcs-path analog``) is accepted; :func:`config_for_run` applies them again.
+    """
+    path = getattr(args, "adcs_path", None)
+    return {} if path is None else {"adcs.path": path}
 
 
 def config_for_run(cfg: DriveConfig, args) -> DriveConfig:

@@ -98,8 +98,9 @@ def epilog() -> str:
     return EPILOG_TEMPLATE.replace("{scenario_options}", scenario_options_text())
 
 
-def load_config(path) -> DriveConfig:
-    """The drive of ``--config`` (a rack file's ``[rack]`` table is read by :func:`build_spec`)."""
+def load_config(path, overrides=None) -> DriveConfig:
+    """The drive of ``--config`` (a rack file's ``[rack]`` table is read by :func:`build_spec`),
+    with ``overrides`` as :func:`adcs_mj.config.load_config` takes them (a drive file)."""
     from pathlib import Path
 
     from adcs_mj.config import load_config as load_drive
@@ -113,7 +114,7 @@ def load_config(path) -> DriveConfig:
             has_rack = False  # load_drive names --config and the fault in one line
         if has_rack:
             return load_rack(path)[0]
-    return load_drive(path)
+    return load_drive(path, overrides)
 
 
 def add_arguments(p) -> None:
