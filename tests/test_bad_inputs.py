@@ -81,6 +81,8 @@ CASES = [
      r"--tracks = 1000000000000\.0 .*stroke"),
     ("sweep --scenario vibration --set duration=1e6 --out sw", 2,
      r"--set duration = 1000000\.0 .*fits in memory: .*needs ~.*available"),
+    ("sweep --scenario vibration --grid duration=0.01,1e6 --out sw", 2,
+     r"--grid duration = 1000000\.0 .*fits in memory: .*a shorter duration, a smaller"),
     ("sweep --scenario vibration --grid freq=1e9 --out sw", 2, r"--freq = 1000000000\.0 .*Nyquist"),
     ("sweep --scenario vibration --grid nosuch=1,2 --out sw", 2, r"nosuch"),
     # -- the analog ADCS path and its current loop ----------------------------------------

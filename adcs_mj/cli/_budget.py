@@ -124,12 +124,16 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
         As for :func:`estimate`.
     quiet : bool
         No estimate on stderr.
+    length_option : str, optional (keyword)
+        What the refusal's hint calls the length (default ``--duration``).
 
     Raises
     ------
     OptionError
         When the estimated peak memory exceeds :data:`MEMORY_SHARE` of what is available.
     """
+    # what sets the length, in the hint (a sweep's rows take it from their duration)
+    length = kwargs.pop("length_option", "--duration")
     est = estimate(duration_s, sample_rate_hz, **kwargs)
     avail = available_memory_bytes()
     if est["memory_bytes"] > MEMORY_SHARE * avail:
@@ -140,7 +144,7 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
             f"a run that fits in memory: {duration_s:.4g} s at {sample_rate_hz:g} Hz is "
             f"{est['samples']:.3g} samples and needs ~{human_bytes(est['memory_bytes'])}, "
             f"{human_bytes(avail)} are available (at most ~{fits_s:.3g} s of simulated time "
-            "fits; every sample is kept in memory, so what helps is a shorter --duration"
+            f"fits; every sample is kept in memory, so what helps is a shorter {length}"
             + (", a smaller --chunk-size" if kwargs.get("batched") else "")
             + " or a lower --sample-rate)")
     if est["wall_s"] > MAX_WALL_S:

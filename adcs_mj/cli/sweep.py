@@ -277,8 +277,17 @@ def _check_budget(args, spec, rows) -> None:
     workers = args.workers or (os.cpu_count() or 1)
     # a rack's samples above count each drive: its own cost per drive-sample
     cost = US_PER_RACK_DRIVE_SAMPLE if spec.scenario == "rack" else None
-    check_runs(NAME, "--set duration" if "duration" in spec.fixed else "--scenario",
-               spec.fixed.get("duration", spec.scenario), longest, rate,
+    # the option that sets the longest row's length, as the user gave it
+    grid = dict(spec.grid)
+    if "duration" in grid:
+        option, value = "--grid duration", max(float(v) for v in grid["duration"])
+    elif "duration" in dict(spec.vary):
+        option, value = "--vary duration", longest
+    elif "duration" in spec.fixed:
+        option, value = "--set duration", spec.fixed["duration"]
+    else:
+        option, value = "--scenario", spec.scenario
+    check_runs(NAME, option, value, longest, rate, length_option="duration",
                runs=max(1, round(runs * samples / max(1.0, len(rows) * longest * rate))),
                at_once=chunk, batched=True, workers=min(workers, max(1, len(rows))),
                cost_us=cost, quiet=args.quiet)
