@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -161,6 +163,30 @@ def test_cli_validate_rack_drives_is_checked(capsys):
 
     assert main(["validate", "--quick", "--rack-drives", "1"]) == 2
     assert "--rack-drives" in capsys.readouterr().err
+
+
+def test_cli_validate_checks_the_rack_of_its_config_file(tmp_path, capsys):
+    """``validate --config`` with a ``[rack]`` table checks that rack (as ``rack
+    --validate`` does), ``--rack-drives`` re-lays it out, and a bad table is named."""
+    from adcs_mj.cli import main
+    from adcs_mj.physics.rack import load_rack, rack_to_dict
+    from adcs_mj.validation.rack import validate_rack
+
+    f = tmp_path / "r.toml"
+    f.write_text("[rack]\ndrives = 2\ncage_mass_kg = 7.5\n")
+    assert main(["validate", "--quick", "--json", "--quiet", "--config", str(f)]) == 0
+    rec = json.loads(capsys.readouterr().out)["rack"]
+    cfg, rack = load_rack(f)
+    assert rec["rack"] == rack_to_dict(rack) and rec["rack"]["cage_mass_kg"] == 7.5
+    direct = validate_rack(rack, cfg)
+    assert [m["mujoco_hz"] for m in rec["modes"]] == [m["mujoco_hz"] for m in direct["modes"]]
+    assert main(["validate", "--quick", "--json", "--quiet", "--config", str(f),
+                 "--rack-drives", "4"]) == 0
+    rec4 = json.loads(capsys.readouterr().out)["rack"]["rack"]
+    assert rec4["drives"] == 4 and rec4["cage_mass_kg"] == 7.5
+    f.write_text("[rack]\ndrives = 2\ncage_mass_kg = -1.0\n")
+    assert main(["validate", "--quick", "--quiet", "--config", str(f)]) == 2
+    assert "rack.cage_mass_kg = -1.0" in capsys.readouterr().err
 
 
 def test_requests_queue_behind_a_seek_under_way():

@@ -5,13 +5,16 @@ stepped-sine frequency responses from frame acceleration to the HDA's accelerati
 10-500 Hz; closed-loop track error under frame vibration at ``L = 0`` and ``L_opt``
 against the sampled analytic loop; hammer-test identification of the mount modes; a
 rack of drives on a compliant cage (its modes and the FRF from one drive's coil to
-another's PES) against the analytic N-drive model.
+another's PES) against the analytic N-drive model -- the rack of ``--config`` when the
+file has a ``[rack]`` table (as ``adcs-mj rack --config`` reads it), else three drives
+offset and turned.
 Exit status 1 if any check fails.
 """
 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.validation import validate
@@ -19,7 +22,26 @@ from adcs_mj.validation import validate
 NAME = "validate"
 HELP = "MuJoCo against the analytic model: modes, FRFs, closed-loop error, hammer tests"
 
-__all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "exit_status"]
+__all__ = ["NAME", "HELP", "add_arguments", "load_config", "run", "summary", "exit_status"]
+
+
+def load_config(path) -> DriveConfig:
+    """The drive of ``--config``; a rack file's ``[rack]`` table is read again by :func:`run`."""
+    from adcs_mj.physics.rack import load_rack
+
+    return load_rack(path)[0]
+
+
+def _file_rack(path):
+    """The ``[rack]`` of ``--config``, or ``None`` (no file, or a drive file without one)."""
+    if path is None:
+        return None
+    from adcs_mj.config import tomllib
+    from adcs_mj.physics.rack import load_rack
+
+    # load_config has read the file already: it is valid TOML
+    has_rack = "rack" in tomllib.loads(Path(path).read_bytes().decode("utf-8"))
+    return load_rack(path)[1] if has_rack else None
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -38,12 +60,14 @@ def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     from adcs_mj.physics.rack import MAX_DRIVES, RackConfig
     from adcs_mj.validation.rack import VALIDATION_RACK
 
-    rack = VALIDATION_RACK
+    file_rack = _file_rack(args.config)
+    rack = VALIDATION_RACK if file_rack is None else file_rack
     if args.rack_drives is not None:
         n = args.rack_drives
         if not 2 <= n <= MAX_DRIVES:  # one drive has no neighbour to couple to
             raise ScenarioError("--rack-drives", n, f"an integer from 2 to {MAX_DRIVES}")
-        rack = RackConfig(drives=n)
+        # the file's cage and mounting, the default layout for that many (as rack --drives)
+        rack = RackConfig(drives=n) if file_rack is None else file_rack.with_drives(n)
     return validate(cfg, quick=args.quick, quiet=args.quiet, rack=rack)
 
 
