@@ -386,6 +386,23 @@ def test_s12_compensators_rows_against_the_sampled_loop(quick):
     assert analog[6] > 3 * rows["static L, none"][6]
 
 
+def test_s12_a_drive_with_its_own_cz_gets_its_row_and_clean_static_rows():
+    """A configuration carrying a C(z): the static, decoupled and analog rows are those of
+    the drive without it (they diverged with it once), and it has its own row, which is
+    the designed row when it is that design."""
+    from adcs_mj.analytic.design import design_compensator
+    from adcs_mj.studies.compare import compare_compensators
+
+    plain = compare_compensators(CFG, quick=True)["rows"]
+    designed = design_compensator(CFG, filter="lp400").cfg
+    assert designed.adcs.has_compensator
+    own = compare_compensators(designed, quick=True)["rows"]
+    assert own["configured C(z), lp400"] == own["designed C(z), lp400"]
+    # the static rows' entries depend on the drive only; the adaptive row's MuJoCo run too
+    assert {k: v for k, v in own.items() if k != "configured C(z), lp400"} == plain
+    assert "configured C(z), lp400" not in plain
+
+
 def test_s13_rack_points_are_rack_runs(quick):
     """Section 13: a lone victim is exactly on track; each point is the rack run it
     names (the N = 2 point rerun directly); the requests are the workload's; ADCS

@@ -6,8 +6,10 @@ For each variant: the predicted improvement (track error at L = 0 over that with
 at 20-300 Hz frame x vibration and under ``rv-enterprise`` random rotational vibration
 (sampled analytic loop; the analog path's hybrid loop), the digital stability margin
 (limit / nominal gain), the 80 Hz improvement with a 10 % sensor-gain error, and the
-400-track seek's settle time (MuJoCo).
-The adaptive gain has no closed form: its row is MuJoCo's, at 80 Hz.
+400-track seek's settle time (MuJoCo; ``None`` for a loop unstable at ``L_opt``).
+The adaptive gain has no closed form: its row is MuJoCo's, at 80 Hz. A drive whose
+configuration carries a ``C(z)`` gets its own row, "configured C(z)"; the other rows
+are their compensators without it.
 """
 
 from __future__ import annotations
@@ -24,13 +26,16 @@ COMPARE_FREQS_HZ = (20.0, 40.0, 80.0, 150.0, 300.0)
 ANALOG_BANDWIDTH_HZ = 10000.0
 #: The sensor-gain error of the sensitivity column.
 SENSITIVITY_ERROR = 0.10
+#: No C(z): the static gain (the rows other than a designed or configured C(z)).
+_NO_CZ = {"adcs.compensator_num": [1.0], "adcs.compensator_den": [1.0]}
 
 
 def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
     from adcs_mj.analytic.design import design_compensator
     from adcs_mj.analytic.hybrid import analog_config, digital_config
 
-    base = digital_config(cfg)
+    # every row is its compensator on the drive: a C(z) of cfg's is not under the others
+    base = digital_config(cfg, **_NO_CZ)
     out = {f"static L, {f}": with_overrides(base, {"sensor.filter": f})
            for f in ("none", "lp200", "lp400")}
     out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
@@ -39,6 +44,8 @@ def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
     # the accelerometer signal in the amplifier, continuously, behind a real current loop
     out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = analog_config(
         with_overrides(base, {"sensor.filter": "none"}), ANALOG_BANDWIDTH_HZ)
+    if cfg.adcs.has_compensator:  # the drive's own C(z), on its own path and filter
+        out[f"configured C(z), {cfg.sensor.filter}"] = digital_config(cfg, path=cfg.adcs.path)
     return out
 
 
@@ -83,7 +90,7 @@ def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0
         sens = float(predicted_improvement(
             with_overrides(c, {"sensor.gain_error": SENSITIVITY_ERROR}), [80.0])[0])
         settle = None
-        if not quick:
+        if not quick and margin > 1.0:  # a loop unstable at L_opt has no settle to time
             settle = Simulator(c, scenarios.seek(400), gain="opt", seed=seed).run() \
                 .metrics["settle_ms"]
         rows[name] = [*map(float, impr), float(rv), float(margin), sens, settle]
@@ -92,7 +99,7 @@ def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0
     from adcs_mj.analytic.hybrid import digital_config
 
     err = digital_config(cfg, **{"sensor.gain_error": SENSITIVITY_ERROR,
-                                 "sensor.filter": "none"})
+                                 "sensor.filter": "none", **_NO_CZ})
     duration = 0.4 if quick else 0.6
     scn = scenarios.vibration("x", 80.0, 0.5, duration_s=duration)
     amps = []
