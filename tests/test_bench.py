@@ -34,6 +34,16 @@ def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
     assert min(c / r for c, r in zip(rec["controlled_samples_us"], rec["raw_samples_us"],
                                      strict=True)) <= rec["controlled_ratio_paired"]
     assert rec["batched_ratio_paired"] > 0
+    bat, par, beside = (rec[k] for k in ("batched_samples_us", "raw_parallel_samples_us",
+                                         "raw_beside_batched_samples_us"))
+    assert len(par) == len(beside) == batched_repeats and min(par) > 0
+    assert rec["raw_parallel_world_step_us"] == statistics.median(par)
+    assert rec["raw_parallel_ratio"] == statistics.median(
+        c / r for c, r in zip(par, beside, strict=True))
+    assert rec["batched_vs_raw_parallel"] == statistics.median(
+        b / c for b, c in zip(bat, par, strict=True))
+    assert rec["batched_ratio_paired"] == statistics.median(
+        b / r for b, r in zip(bat, beside, strict=True))
     assert rec["rack_drives"] == 8 and rec["rack_drive_step_us"] > 0
     assert rec["rack_ratio"] == rec["rack_drive_step_us"] / rec["controlled_step_us"]
     assert rec["random_ratio"] == rec["random_step_us"] / rec["raw_step_us"]

@@ -48,6 +48,10 @@ def summary(rec: dict) -> str:
         f"ratio {rec['controlled_ratio']:.3f}",
         f"  batched, {rec['worlds']} worlds, {rec['threads']} threads "
         f"{rec['batched_world_step_us']:8.3f} us per world   ratio {rec['batched_ratio']:.3f}",
+        f"  bare loops on {rec['threads']} threads at once "
+        f"{rec['raw_parallel_world_step_us']:8.3f} us per loop    ratio "
+        f"{rec['raw_parallel_ratio']:.3f} (what the cores give; batched / this "
+        f"{rec['batched_vs_raw_parallel']:.3f})",
         f"  on {rec['machine']['cpu_count']} cores, mujoco {rec['versions']['mujoco']}; "
         f"bench took {rec['bench_wall_s']:.1f} s",
     ])

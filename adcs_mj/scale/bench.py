@@ -31,6 +31,18 @@ frame drive all active), each as wall-clock microseconds per physics step:
     physics step, on the same physics-only model: its gain over ``raw_step_us`` is the
     threads'. ``raw_render_model_step_us`` is the raw loop on the full model with its
     visual geoms (what rendering compiles), for reference.
+``raw_parallel_world_step_us``
+    What the machine's cores give the bare physics, for the batched figure: ``threads``
+    times the bare loop's samples (as ``raw_step_us``), shared out in chunks to
+    ``threads`` Python threads running at once, each on its own ``MjData`` (MuJoCo
+    releases the GIL inside each call), wall time per physics step per thread, taken
+    beside each batched repeat. On cores that do not slow each other down it is
+    ``raw_step_us / threads``; shared caches, or a host that runs two virtual CPUs on
+    one physical core, raise it. ``raw_parallel_ratio`` is its paired ratio to
+    ``raw_step_us`` (the best ``batched_ratio`` these cores allow an engine that does
+    the raw loop's work), and ``batched_vs_raw_parallel`` the batched engine's paired
+    ratio to it (about 1: the engine adds about nothing to the bare physics; a little
+    below 1 is possible, since its steps between readings skip the sensor stage).
 
 Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``
 (of the medians), and ``*_ratio_paired``, the median of each repeat's ratio to the raw
@@ -53,6 +65,7 @@ from __future__ import annotations
 
 import os
 import statistics
+import threading
 import time
 
 import mujoco
@@ -73,7 +86,8 @@ __all__ = ["run_bench", "BENCH_KEYS", "bench_scenario", "render_frame_bench", "R
 
 #: Keys every report has (besides the per-repeat lists ``*_samples_us``).
 BENCH_KEYS = ("raw_step_us", "controlled_step_us", "controlled_ratio",
-              "batched_world_step_us", "batched_ratio", "worlds", "threads",
+              "batched_world_step_us", "batched_ratio", "raw_parallel_world_step_us",
+              "raw_parallel_ratio", "batched_vs_raw_parallel", "worlds", "threads",
               "duration_s", "timestep_s", "steps_per_sample", "sample_rate_hz", "repeats",
               "batched_repeats", "scenario", "machine", "versions", "bench_wall_s")
 
@@ -99,6 +113,49 @@ def _raw_once(sim: Simulator, ctrl: np.ndarray, model: mujoco.MjModel | None = N
     t0 = time.perf_counter()
     for _ in range(sim.n_samples):
         step(m, d, nstep)
+    return time.perf_counter() - t0
+
+
+def _raw_parallel_once(sim: Simulator, ctrl: np.ndarray, threads: int,
+                       chunk: int = 50) -> float:
+    """Seconds of wall time for ``threads`` x the bare loop's samples (:func:`_raw_once`),
+    shared out in chunks of ``chunk`` samples to ``threads`` threads running at once.
+
+    Each thread steps its own ``MjData`` (a chunk in one ``mj_step`` call) and takes
+    the next chunk as it finishes one, as the batch's threads take worlds: a core that
+    runs slower does less of the work instead of holding the others up.
+    """
+    m = sim.plant.model
+    datas = []
+    for _ in range(threads):
+        d = mujoco.MjData(m)
+        mujoco.mj_setState(m, d, sim._prep.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS.value)
+        d.ctrl[:] = ctrl
+        datas.append(d)
+    nstep, step = sim.cfg.steps_per_sample, mujoco.mj_step
+    chunks = iter(range(0, threads * sim.n_samples, chunk))
+    total = threads * sim.n_samples
+    lock = threading.Lock()
+    ready = threading.Barrier(threads + 1)
+
+    def loop(d: mujoco.MjData) -> None:
+        ready.wait()
+        while True:
+            with lock:
+                first = next(chunks, None)
+            if first is None:
+                return
+            # one call a chunk: MuJoCo releases the GIL inside it, and the threads
+            # would otherwise queue for the GIL between short calls
+            step(m, d, nstep * min(chunk, total - first))
+
+    workers = [threading.Thread(target=loop, args=(d,), daemon=True) for d in datas]
+    for w in workers:
+        w.start()
+    ready.wait()
+    t0 = time.perf_counter()
+    for w in workers:
+        w.join()
     return time.perf_counter() - t0
 
 
@@ -137,7 +194,8 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     -------
     dict
         :data:`BENCH_KEYS` plus ``raw_samples_us``, ``controlled_samples_us``,
-        ``batched_samples_us`` (every repeat) and ``physics_steps``; and
+        ``batched_samples_us``, ``raw_parallel_samples_us`` and
+        ``raw_beside_batched_samples_us`` (every repeat) and ``physics_steps``; and
         :data:`RENDER_KEYS` with the other keys of :func:`render_frame_bench`.
     """
     from adcs_mj.physics.model import build_model
@@ -203,8 +261,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         run_rack(cfg, rack, duration_s=scn.duration_s, signals="metrics")
         rack_us.append((time.perf_counter() - t0) / (steps * RACK_DRIVES) * 1e6)
     raw_b = []  # a raw run beside each batched one, for the paired ratio
+    par = []  # and the bare loops on every thread at once: what the cores give
     for _ in range(batched_repeats):
         raw_b.append(_raw_once(sim, held) / steps * 1e6)
+        par.append(_raw_parallel_once(sim, held, threads) / (threads * steps) * 1e6)
         t0 = time.perf_counter()
         out = batch.run()
         bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
@@ -227,6 +287,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
                                                                             strict=True)),
         "batched_ratio_paired": statistics.median(b / r for b, r in zip(bat, raw_b,
                                                                          strict=True)),
+        "raw_parallel_world_step_us": statistics.median(par),
+        "raw_parallel_ratio": statistics.median(c / r for c, r in zip(par, raw_b,
+                                                                          strict=True)),
+        "batched_vs_raw_parallel": statistics.median(b / c for b, c in zip(bat, par, strict=True)),
         "rack_drive_step_us": statistics.median(rack_us),
         "rack_drives": RACK_DRIVES,
         # against one controlled drive's step: the rack's cost should grow linearly in N
@@ -250,6 +314,8 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "raw_render_model_samples_us": rawp,
         "controlled_samples_us": ctl,
         "batched_samples_us": bat,
+        "raw_parallel_samples_us": par,
+        "raw_beside_batched_samples_us": raw_b,
         "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},
         **render_frame_bench(cfg, frames=render_frames, quiet=quiet),
         "machine": machine_info(),
