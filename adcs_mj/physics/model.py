@@ -597,7 +597,9 @@ def apply_shock_mounts(spec: mujoco.MjSpec, cfg: DriveConfig) -> None:
 def snubber_sensor_adr(model: mujoco.MjModel) -> list[int] | None:
     """Addresses in ``sensordata`` of the stops' forces (x, y, theta), or None without
     snubbers."""
-    try:
-        return [int(model.sensor_adr[model.sensor(n).id]) for n in SNUBBER_SENSORS]
-    except KeyError:
+    # mj_name2id answers -1 for a missing name (model.sensor(name) raises, which costs
+    # a third of a short run's set-up)
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, n) for n in SNUBBER_SENSORS]
+    if min(ids) < 0:
         return None
+    return [int(model.sensor_adr[i]) for i in ids]
