@@ -1125,5 +1125,12 @@ def load_config(path: str | Path | None = None,
                 break  # the file's own bad value: config_from_dict names it
             node = node.setdefault(sec, {})
         else:
+            if key in node:  # the file's own value is checked too, on the shipped drive
+                only: dict = {}
+                leaf = only
+                for sec in sections[:-1]:
+                    leaf = leaf.setdefault(sec, {})
+                leaf[sections[-1]] = {key: node[key]}
+                config_from_dict(only)
             node[key] = value
     return config_from_dict(data)

@@ -256,6 +256,16 @@ def test_a_file_with_a_current_loop_takes_the_path_from_the_command_line(tmp_pat
     # the flag still refuses what the file cannot do with it
     assert main(run + [str(tmp_path / "bw.toml"), "--adcs-path", "decoupled"]) == 2
     assert "adcs.path = 'decoupled'" in capsys.readouterr().err
+    # likewise a timestep that divides only the period of the --sample-rate given
+    (tmp_path / "ts.toml").write_text("[simulation]\ntimestep_s = 4e-5\n")
+    (tmp_path / "ts_rate.toml").write_text("[simulation]\ntimestep_s = 4e-5\n"
+                                           "[servo]\nsample_rate_hz = 12500.0\n")
+    assert main(run + [str(tmp_path / "ts.toml"), "--sample-rate", "12500"]) == 0
+    flag = json.loads(capsys.readouterr().out)
+    assert main(run + [str(tmp_path / "ts_rate.toml")]) == 0
+    file = json.loads(capsys.readouterr().out)
+    assert flag["config"] == file["config"] and flag["sample_rate_hz"] == 12500.0
+    assert flag["pes_amplitude_tracks"] == file["pes_amplitude_tracks"]
 
 
 def test_a_sweep_grid_reaches_the_analog_path(tmp_path, capsys):

@@ -82,7 +82,8 @@ CASES = [
     ("sweep --scenario vibration --set duration=1e6 --out sw", 2,
      r"--set duration = 1000000\.0 .*fits in memory: .*needs ~.*available"),
     ("sweep --scenario vibration --grid duration=0.01,1e6 --out sw", 2,
-     r"--grid duration = 1000000\.0 .*fits in memory: .*a shorter duration, a smaller"),
+     r"--grid duration = 1000000\.0 .*fits in memory: .*a shorter duration, a smaller "
+     r"--chunk-size or a lower servo\.sample_rate_hz\)"),
     ("sweep --scenario vibration --grid freq=1e9 --out sw", 2, r"--freq = 1000000000\.0 .*Nyquist"),
     ("sweep --scenario vibration --grid nosuch=1,2 --out sw", 2, r"nosuch"),
     # -- the analog ADCS path and its current loop ----------------------------------------
@@ -116,6 +117,14 @@ CASES = [
     ("simulate vibration --config bwbool.toml", 2, r"current_loop_bandwidth_hz = True"),
     ("simulate vibration --config bwnopath.toml", 2,
      r"current_loop_bandwidth_hz = 10000\.0 .*inf with adcs\.path = 'digital'"),
+    # a flag's field is checked with the file, and the file's own value still is
+    ("simulate vibration --adcs-path analog --config path5.toml", 2,
+     r"^adcs-mj simulate: error: adcs\.path = 5 is not allowed: expected one of"),
+    ("simulate vibration --config ts4.toml", 2,
+     r"simulation\.timestep_s = 4e-05 .*whole fraction of the servo sample period"),
+    ("simulate vibration --config ts4.toml --sample-rate 12345", 2,
+     r"--sample-rate = 12345\.0 .*whole number of physics steps of 4e-05 s"),
+    ("validate --quick --config rack1.toml", 2, r"rack\.drives = 1 .*no neighbour"),
     ("simulate vibration --adcs-path decoupled --config bw.toml", 2,
      r"current_loop_bandwidth_hz = 10000\.0 .*adcs\.path = 'decoupled'"),
     ("simulate vibration --adcs-path analog --config delay.toml", 2,
@@ -298,6 +307,9 @@ def workdir(tmp_path, monkeypatch):
                        ("andelay", "[sensor]\ndelay_s = 1e-5\n[adcs]\npath = 'analog'\n"),
                        ("noise", "[sensor]\nnoise_rms_g = 0.01\n"),
                        ("adc", "[sensor]\nadc_bits = 12\nadc_range_g = 10\n"),
+                       ("path5", "[adcs]\npath = 5\n"),
+                       ("ts4", "[simulation]\ntimestep_s = 4e-5\n"),
+                       ("rack1", "[rack]\ndrives = 1\n"),
                        ("cz", "[adcs]\ncompensator_num = [1.0, -0.5]\n"
                               "compensator_den = [1.0, 0.2]\n")):
         (tmp_path / f"{name}.toml").write_text(text)

@@ -161,10 +161,10 @@ def _run(parser, mod, args) -> int:
     try:
         from adcs_mj.config import load_config
 
-        loader = getattr(mod, "load_config", load_config)  # a rack file has [rack]
-        # fields set by flags, checked together with the file's (config_overrides)
-        over = mod.config_overrides(args) if hasattr(mod, "config_overrides") else None
-        cfg = loader(args.config, overrides=over) if over else loader(args.config)
+        if hasattr(mod, "load_run_config"):  # the file checked with the flags' fields
+            cfg = mod.load_run_config(args)
+        else:
+            cfg = getattr(mod, "load_config", load_config)(args.config)  # a rack has [rack]
         _check_servo(cfg, args)
         targets = mod.outputs(args) if hasattr(mod, "outputs") else []
         _outputs.check(targets)  # before any work: a bad path costs nothing

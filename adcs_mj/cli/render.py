@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import time
 
-from adcs_mj.cli.simulate import config_for_run, config_overrides  # noqa: F401 (the CLI's hook)
+from adcs_mj.cli.simulate import config_for_run
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import OptionError
 from adcs_mj.simulation.scenarios import check_for_drive as scenarios_check
@@ -27,8 +27,8 @@ NAME = "render"
 HELP = ("headless video of a seek's wind-up, a vibration or a rack of drives, optionally "
         "without | with ADCS")
 
-__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "load_config", "run", "summary",
-           "outputs"]
+__all__ = ["NAME", "HELP", "WHAT", "add_arguments", "load_config", "load_run_config", "run",
+           "summary", "outputs"]
 
 
 def load_config(path, overrides=None) -> DriveConfig:
@@ -36,6 +36,13 @@ def load_config(path, overrides=None) -> DriveConfig:
     from adcs_mj.cli.sweep import load_config as load
 
     return load(path, overrides)
+
+
+def load_run_config(args) -> DriveConfig:
+    """``--config`` checked together with ``--sample-rate``/``--timestep`` (the CLI's hook)."""
+    from adcs_mj.cli.simulate import load_run_config as load_with_flags
+
+    return load_with_flags(args, load=load_config)
 
 #: What ``render`` can show.
 WHAT = ("windup", "vibration", "rack")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from adcs_mj.cli.simulate import config_for_run, config_overrides  # noqa: F401 (the CLI's hook)
+# load_run_config: the CLI loads --config with it, checked with --sample-rate/--timestep
+from adcs_mj.cli.simulate import config_for_run, load_run_config  # noqa: F401
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
 

@@ -18,8 +18,8 @@ NAME = "simulate"
 HELP = "run one MuJoCo simulation (servo + ADCS) of a disturbance scenario"
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "add_sim_options",
-           "config_for_run", "config_overrides", "parse_point", "parse_vibration",
-           "build_scenario", "outputs", "check_budget"]
+           "config_for_run", "config_overrides", "load_run_config", "parse_point",
+           "parse_vibration", "build_scenario", "outputs", "check_budget"]
 
 
 def parse_point(text: str) -> tuple[float, float]:
@@ -59,39 +59,67 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         registry.add_cli_options(sp, sdef)
 
 
-def config_overrides(args) -> dict:
-    """The configuration fields a flag sets that other fields' checks depend on.
+#: The configuration fields the run flags set, and the flag of each.
+RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
+                   "simulation.timestep_s": "--timestep",
+                   "adcs.path": "--adcs-path"}
 
-    The CLI loads ``--config`` with them (:func:`adcs_mj.config.load_config`), so that
-    a file valid only together with them (a finite current loop with
-    ``--adcs-path analog``) is accepted; :func:`config_for_run` applies them again.
+
+def config_overrides(args) -> dict:
+    """The configuration fields the run flags set (``--sample-rate``, ``--timestep``,
+    ``--adcs-path``), by dotted name."""
+    over = {}
+    for name, attr in (("servo.sample_rate_hz", "sample_rate"),
+                       ("simulation.timestep_s", "timestep"), ("adcs.path", "adcs_path")):
+        if getattr(args, attr, None) is not None:
+            over[name] = getattr(args, attr)
+    return over
+
+
+def load_run_config(args, load=None) -> DriveConfig:
+    """``--config`` with the run flags, checked together.
+
+    A file valid only with a flag (a finite current loop with ``--adcs-path analog``, a
+    timestep that divides the period of ``--sample-rate`` only) is accepted; the file's
+    own values are still checked (:func:`adcs_mj.config.load_config`).
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    load : callable, optional
+        ``load(path, overrides=...)``; default :func:`adcs_mj.config.load_config`.
     """
-    path = getattr(args, "adcs_path", None)
-    return {} if path is None else {"adcs.path": path}
+    from adcs_mj.config import load_config
+
+    over = config_overrides(args)
+    load = load or load_config
+    return _in_flag_terms(args, over, lambda: load(args.config, overrides=over))
 
 
 def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
-    """Apply ``--sample-rate``/``--timestep`` to the configuration, naming the option on error."""
-    over = {}
-    if getattr(args, "sample_rate", None) is not None:
-        over["servo.sample_rate_hz"] = args.sample_rate
-    if getattr(args, "timestep", None) is not None:
-        over["simulation.timestep_s"] = args.timestep
-    if getattr(args, "adcs_path", None) is not None:
-        over["adcs.path"] = args.adcs_path
+    """Apply ``--sample-rate``/``--timestep``/``--adcs-path`` to the configuration,
+    naming the option on error."""
+    over = config_overrides(args)
+    return _in_flag_terms(args, over, lambda: with_overrides(cfg, over) if over else cfg)
+
+
+def _in_flag_terms(args, over: dict, build) -> DriveConfig:
+    """``build()``, its error naming the flag that set the field (a field no flag set is
+    the file's own fault, named as the file has it)."""
     try:
-        return with_overrides(cfg, over) if over else cfg
+        return build()
     except ConfigError as exc:
-        option = {"servo.sample_rate_hz": "--sample-rate",
-                  "simulation.timestep_s": "--timestep",
-                  "adcs.path": "--adcs-path"}.get(exc.field, exc.field)
-        if option == "--timestep" and "simulation.timestep_s" not in over:
+        option = RUN_FLAG_FIELDS.get(exc.field)
+        if option == "--timestep" and "simulation.timestep_s" not in over \
+                and "servo.sample_rate_hz" in over:
             # the configured timestep no longer fits the sample rate the user gave
             steps = 1.0 / (args.sample_rate * exc.value)
             raise ScenarioError("--sample-rate", args.sample_rate,
                                 f"a rate whose sample period is a whole number of physics "
                                 f"steps of {exc.value:g} s (it is {steps:.6g} steps), or "
                                 "a --timestep dividing it") from None
+        if option is None or exc.field not in over or exc.value != over[exc.field]:
+            raise  # not the flag's value: the file's own
         raise ScenarioError(option, exc.value, exc.allowed) from None
 
 

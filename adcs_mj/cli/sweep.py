@@ -104,7 +104,7 @@ def load_config(path, overrides=None) -> DriveConfig:
     from pathlib import Path
 
     from adcs_mj.config import load_config as load_drive
-    from adcs_mj.config import tomllib
+    from adcs_mj.config import tomllib, with_overrides
     from adcs_mj.physics.rack import load_rack
 
     if path is not None:
@@ -113,7 +113,8 @@ def load_config(path, overrides=None) -> DriveConfig:
         except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
             has_rack = False  # load_drive names --config and the fault in one line
         if has_rack:
-            return load_rack(path)[0]
+            cfg = load_rack(path)[0]
+            return with_overrides(cfg, overrides) if overrides else cfg
     return load_drive(path, overrides)
 
 
