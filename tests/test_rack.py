@@ -187,6 +187,11 @@ def test_cli_validate_checks_the_rack_of_its_config_file(tmp_path, capsys):
     f.write_text("[rack]\ndrives = 2\ncage_mass_kg = -1.0\n")
     assert main(["validate", "--quick", "--quiet", "--config", str(f)]) == 2
     assert "rack.cage_mass_kg = -1.0" in capsys.readouterr().err
+    # nothing couples to check: said, not passed with an empty FRF
+    for table, field in (("drives = 1", "rack.drives = 1"), ('cage = "rigid"', "rack.cage")):
+        f.write_text(f"[rack]\n{table}\n")
+        assert main(["validate", "--quick", "--quiet", "--config", str(f)]) == 2
+        assert field in capsys.readouterr().err
 
 
 def test_requests_queue_behind_a_seek_under_way():

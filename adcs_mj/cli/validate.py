@@ -50,13 +50,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="FRF from frame x only at 6 frequencies, closed loop at 80 Hz on x "
                         "and theta only (every check is still made)")
     p.add_argument("--rack-drives", type=int, default=None, metavar="N",
-                   help="drives of the rack check, 2-16 in the default layout (default: 3 "
-                        "drives offset and turned 0, 30, -90 deg)")
+                   help="drives of the rack check, 2-16 in the default layout (default: the "
+                        "[rack] of --config, else 3 drives offset and turned 0, 30, -90 deg)")
 
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     """Run :func:`adcs_mj.validation.validate`."""
-    from adcs_mj.errors import ScenarioError
+    from adcs_mj.errors import ConfigError, ScenarioError
     from adcs_mj.physics.rack import MAX_DRIVES, RackConfig
     from adcs_mj.validation.rack import VALIDATION_RACK
 
@@ -68,6 +68,14 @@ def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
             raise ScenarioError("--rack-drives", n, f"an integer from 2 to {MAX_DRIVES}")
         # the file's cage and mounting, the default layout for that many (as rack --drives)
         rack = RackConfig(drives=n) if file_rack is None else file_rack.with_drives(n)
+    elif file_rack is not None and file_rack.drives < 2:
+        raise ConfigError("rack.drives", file_rack.drives,
+                          f"2 to {MAX_DRIVES} for validate's rack check (one drive has no "
+                          "neighbour to couple to; --rack-drives N checks N)")
+    if rack.cage == "rigid":
+        raise ConfigError("rack.cage", rack.cage,
+                          "'compliant' for validate's rack check (a rigid cage couples no "
+                          "drive to another: there is nothing to check)")
     return validate(cfg, quick=args.quick, quiet=args.quiet, rack=rack)
 
 
