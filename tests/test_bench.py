@@ -38,6 +38,7 @@ def _check(rec: dict, *, worlds: int, repeats: int, batched_repeats: int):
                                          "raw_beside_batched_samples_us"))
     assert len(par) == len(beside) == batched_repeats and min(par) > 0
     assert rec["raw_parallel_world_step_us"] == statistics.median(par)
+    assert rec["raw_parallel_threads"] == min(rec["threads"], worlds)
     assert rec["raw_parallel_ratio"] == statistics.median(
         c / r for c, r in zip(par, beside, strict=True))
     assert rec["batched_vs_raw_parallel"] == statistics.median(
@@ -63,12 +64,13 @@ def test_run_bench_reports_consistent_figures():
     rec = run_bench(**TINY)
     _check(rec, worlds=3, repeats=3, batched_repeats=2)
     assert rec["threads"] == 2
+    assert rec["raw_parallel_threads"] == 2
     assert len(rec["raw_held_ctrl"]) == 4 and any(rec["raw_held_ctrl"])  # motors driven
 
 
 def test_cli_bench_json_is_strict(capsys):
-    code = main(["bench", "--json", "--quiet", "--duration", "0.004", "--worlds", "2",
-                 "--repeats", "1", "--batched-repeats", "1"])
+    code = main(["bench", "--json", "--quiet", "--duration", "0.004", "--worlds", "1",
+                 "--threads", "2", "--repeats", "1", "--batched-repeats", "1"])
     out = capsys.readouterr()
     assert code == 0 and out.err == ""
 
@@ -76,7 +78,8 @@ def test_cli_bench_json_is_strict(capsys):
         raise ValueError(name)
 
     rec = json.loads(out.out, parse_constant=no_constant)
-    _check(rec, worlds=2, repeats=1, batched_repeats=1)
+    _check(rec, worlds=1, repeats=1, batched_repeats=1)
+    assert rec["raw_parallel_threads"] == 1  # one world keeps one thread busy
 
 
 def test_bench_script_prints_the_same_report():

@@ -34,14 +34,15 @@ frame drive all active), each as wall-clock microseconds per physics step:
 ``raw_parallel_world_step_us``
     What the machine's cores give the bare physics, for the batched figure: ``threads``
     times the bare loop's samples (as ``raw_step_us``), shared out in chunks to
-    ``threads`` Python threads running at once, each on its own ``MjData`` (MuJoCo
-    releases the GIL inside each call), wall time per physics step per thread, taken
-    beside each batched repeat. On cores that do not slow each other down it is
-    ``raw_step_us / threads``; shared caches, or a host that runs two virtual CPUs on
-    one physical core, raise it. ``raw_parallel_ratio`` is its paired ratio to
-    ``raw_step_us`` (the best ``batched_ratio`` these cores allow an engine that does
-    the raw loop's work), and ``batched_vs_raw_parallel`` the batched engine's paired
-    ratio to it (about 1: the engine adds about nothing to the bare physics; a little
+    ``threads`` Python threads running at once (``min(threads, worlds)``: what the batch
+    can keep busy), each on its own ``MjData`` (MuJoCo releases the GIL inside each
+    call), wall time per physics step per thread, taken beside each batched repeat. On
+    cores that do not slow each other down it is ``raw_step_us / threads``; shared
+    caches, or a host that runs two virtual CPUs on one physical core, raise it.
+    ``raw_parallel_ratio`` is its ratio to the raw run taken beside it (the median over
+    the batched repeats: the best ``batched_ratio`` these cores allow an engine that
+    does the raw loop's work), and ``batched_vs_raw_parallel`` the batched engine's
+    paired ratio to it (about 1: the engine adds about nothing to the bare physics; a little
     below 1 is possible, since its steps between readings skip the sensor stage).
 
 Ratios: ``controlled_ratio = controlled / raw``, ``batched_ratio = batched / raw``
@@ -149,14 +150,25 @@ def _raw_parallel_once(sim: Simulator, ctrl: np.ndarray, threads: int,
             # would otherwise queue for the GIL between short calls
             step(m, d, nstep * min(chunk, total - first))
 
-    workers = [threading.Thread(target=loop, args=(d,), daemon=True) for d in datas]
+    failed: list[BaseException] = []
+
+    def guarded(d: mujoco.MjData) -> None:
+        try:
+            loop(d)
+        except BaseException as exc:  # a timing of failed work would be wrong: say so
+            failed.append(exc)
+
+    workers = [threading.Thread(target=guarded, args=(d,), daemon=True) for d in datas]
     for w in workers:
         w.start()
     ready.wait()
     t0 = time.perf_counter()
     for w in workers:
         w.join()
-    return time.perf_counter() - t0
+    wall = time.perf_counter() - t0
+    if failed:
+        raise failed[0]
+    return wall
 
 
 def _controlled_once(sim: Simulator) -> float:
@@ -217,7 +229,8 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     # the units cost very differently: a raw pass is three bare runs (~0.95 of a
     # controlled run each), a batched repeat ~0.6 x worlds / threads controlled runs; the
     # ETA counted them as equals and was 15x off once the batched repeats began
-    w_raw, w_bat = 3 * 0.95, 0.6 * worlds / threads
+    # (+ the raw run and the bare loops on every thread beside each batched repeat)
+    w_raw, w_bat = 3 * 0.95, 0.6 * worlds / threads + 0.95 * 2
     progress = Progress("bench", total=repeats * (w_raw + 1.0) + batched_repeats * w_bat,
                         quiet=quiet, min_interval_s=0.0)
     sim = Simulator(cfg, scn, gain="opt")
@@ -262,9 +275,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         rack_us.append((time.perf_counter() - t0) / (steps * RACK_DRIVES) * 1e6)
     raw_b = []  # a raw run beside each batched one, for the paired ratio
     par = []  # and the bare loops on every thread at once: what the cores give
+    busy = min(threads, worlds)  # the threads the batch can keep busy (a world each at most)
     for _ in range(batched_repeats):
         raw_b.append(_raw_once(sim, held) / steps * 1e6)
-        par.append(_raw_parallel_once(sim, held, threads) / (threads * steps) * 1e6)
+        par.append(_raw_parallel_once(sim, held, busy) / (busy * steps) * 1e6)
         t0 = time.perf_counter()
         out = batch.run()
         bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
@@ -288,6 +302,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "batched_ratio_paired": statistics.median(b / r for b, r in zip(bat, raw_b,
                                                                          strict=True)),
         "raw_parallel_world_step_us": statistics.median(par),
+        "raw_parallel_threads": busy,
         "raw_parallel_ratio": statistics.median(c / r for c, r in zip(par, raw_b,
                                                                           strict=True)),
         "batched_vs_raw_parallel": statistics.median(b / c for b, c in zip(bat, par, strict=True)),
