@@ -124,8 +124,9 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
         As for :func:`estimate`.
     quiet : bool
         No estimate on stderr.
-    length_option : str, optional (keyword)
-        What the refusal's hint calls the length (default ``--duration``).
+    length_option, rate_option : str, optional (keyword)
+        What the refusal's hint calls the length and the sample rate (default
+        ``--duration``, ``--sample-rate``).
 
     Raises
     ------
@@ -134,6 +135,7 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
     """
     # what sets the length, in the hint (a sweep's rows take it from their duration)
     length = kwargs.pop("length_option", "--duration")
+    rate = kwargs.pop("rate_option", "--sample-rate")
     est = estimate(duration_s, sample_rate_hz, **kwargs)
     avail = available_memory_bytes()
     if est["memory_bytes"] > MEMORY_SHARE * avail:
@@ -146,7 +148,7 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
             f"{human_bytes(avail)} are available (at most ~{fits_s:.3g} s of simulated time "
             f"fits; every sample is kept in memory, so what helps is a shorter {length}"
             + (", a smaller --chunk-size" if kwargs.get("batched") else "")
-            + " or a lower --sample-rate)")
+            + f" or a lower {rate})")
     if est["wall_s"] > MAX_WALL_S:
         raise OptionError(
             option, value,

@@ -289,6 +289,7 @@ def _check_budget(args, spec, rows) -> None:
     else:
         option, value = "--scenario", spec.scenario
     check_runs(NAME, option, value, longest, rate, length_option="duration",
+               rate_option="servo.sample_rate_hz",
                runs=max(1, round(runs * samples / max(1.0, len(rows) * longest * rate))),
                at_once=chunk, batched=True, workers=min(workers, max(1, len(rows))),
                cost_us=cost, quiet=args.quiet)

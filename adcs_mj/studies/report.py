@@ -945,7 +945,9 @@ def _s12_compensators(ctx: _Context) -> dict:
                      "rv-enterprise: ratio of predicted PES sigmas; margin: the digital "
                      "stability limit over the nominal gain; sensitivity: the 80 Hz factor "
                      f"with a {res['sensitivity_error']:.0%} sensor-gain error; settle: "
-                     "MuJoCo (not in the quick setting). The adaptive gain is MuJoCo's, "
+                     "MuJoCo (not in the quick setting, nor for a loop unstable at L_opt, "
+                     "margin below 1, whose factors are then those of a loop that "
+                     "diverges). The adaptive gain is MuJoCo's, "
                      "starting from that sensor error. The analog path: its hybrid loop "
                      "(continuous ADCS and 10 kHz current loop, digital servo).")]
     figs = [ctx.figure(12, "compensators", plots.plot_chain_improvements(
