@@ -262,6 +262,7 @@ class DriveServo:
         "cfg", "adcs", "seek_profile", "lead_coefficients", "start", "target_tracks",
         "n_worlds", "mode", "adcs_v", "velocity_ref_rad_s",
         "_adcs", "_batched", "_detent", "_dec", "_inv", "_s", "_b0", "_b1", "_a1", "_nkpd", "_amp",
+        "_sample_update",
         "_lim", "_nlim", "_kps", "_thr", "_x0", "_klin", "_k2a", "_vlag", "_vc",
     )
 
@@ -409,6 +410,22 @@ class DriveServo:
             self._s = np.zeros(n)
             self.adcs_v = np.zeros(n)
             self.velocity_ref_rad_s = np.zeros(n)
+        # one drive on the plain digital path: the per-sample variant with the ADCS and
+        # the detent lead inlined (the same lines, so the same numbers), chosen once here
+        # rather than dispatched in every call (a subclass's own update is left alone)
+        self._sample_update = self.update
+        if n is None and not self._dec and type(self).update is DriveServo.update:
+            if self._adcs == ad._plain:
+                self._sample_update = self._update_plain
+            elif self._adcs == ad._filtered:
+                self._sample_update = self._update_filtered
+
+    def per_sample_update(self):
+        """The bound method that computes this run's :meth:`update` (after :meth:`reset`):
+        ``update`` itself, or for one drive on the plain digital path a variant with the
+        ADCS and the detent lead inlined, the same numbers bit for bit. The engine calls
+        it every sample; ``update`` remains the reference."""
+        return self._sample_update
 
     def update(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
         """Coil current for the coming servo period, A (see the module docstring).
@@ -436,6 +453,47 @@ class DriveServo:
         adcs = self._adcs(accel_a_m_s2, accel_b_m_s2)
         self.adcs_v = adcs
         i = self._amp * (self._servo_voltage(pes_tracks, arm_velocity_rad_s) + adcs)
+        if i > self._lim:
+            return self._lim
+        if i < self._nlim:
+            return self._nlim
+        return i
+
+    def _update_plain(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
+        """:meth:`update` for one drive, digital path, no filter or C(z) (see
+        :meth:`per_sample_update`): ``adcs._plain`` and the detent lead of
+        :meth:`_servo_voltage` inlined."""
+        ad = self.adcs
+        adcs = ad._gq * ((accel_a_m_s2 - accel_b_m_s2) / ad._sep)
+        self.adcs_v = adcs
+        if self._detent:
+            y = self._s + self._b0 * pes_tracks
+            self._s = pes_tracks * self._b1 - y * self._a1
+            i = self._amp * (self._nkpd * y + adcs)
+        else:
+            i = self._amp * (self._servo_voltage(pes_tracks, arm_velocity_rad_s) + adcs)
+        if i > self._lim:
+            return self._lim
+        if i < self._nlim:
+            return self._nlim
+        return i
+
+    def _update_filtered(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
+        """:meth:`update` for one drive, digital path behind the sensor filter, no C(z)
+        (see :meth:`per_sample_update`): ``adcs._filtered`` and the detent lead inlined."""
+        ad = self.adcs
+        x = ad._gq * ((accel_a_m_s2 - accel_b_m_s2) / ad._sep)
+        # direct form II transposed, in scipy.signal.lfilter's order of operations
+        adcs = ad._s1 + ad._b0 * x
+        ad._s1 = (ad._s2 + x * ad._b1) - adcs * ad._a1
+        ad._s2 = x * ad._b2 - adcs * ad._a2
+        self.adcs_v = adcs
+        if self._detent:
+            y = self._s + self._b0 * pes_tracks
+            self._s = pes_tracks * self._b1 - y * self._a1
+            i = self._amp * (self._nkpd * y + adcs)
+        else:
+            i = self._amp * (self._servo_voltage(pes_tracks, arm_velocity_rad_s) + adcs)
         if i > self._lim:
             return self._lim
         if i < self._nlim:

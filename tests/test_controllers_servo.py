@@ -322,3 +322,45 @@ def test_higher_order_lead_is_refused_with_the_field_name():
     with pytest.raises(ConfigError, match=r"servo\.detent_lead_den = \[1\.0, 5\.0, 6\.0\] is not "
                                           r"allowed: expected at most 2 coefficients"):
         DriveServo(cfg)
+
+
+# -- the per-sample variant ------------------------------------------------------------------
+
+@pytest.mark.parametrize("filt", ["none", "lp400"])
+def test_per_sample_update_is_update_bit_for_bit(filt):
+    """The inlined variant the engine calls gives update's currents and states exactly,
+    through a seek, the switch to detent and the detent lead, with ADCS on."""
+    rng = np.random.default_rng(7)
+    ref, fast = (DriveServo(CFG, gain=3.0 * CFG.l_opt, filter=filt) for _ in range(2))
+    for s in (ref, fast):
+        s.reset(target_tracks=0.0)
+    step = fast.per_sample_update()
+    assert step != fast.update  # the inlined variant is the one in use
+    pes = 40.0
+    for _ in range(3000):
+        a, b = rng.normal(0.0, 0.5, 2)
+        vel = rng.normal(0.0, 0.2)
+        i_ref, i_fast = ref.update(pes, vel, a, b), step(pes, vel, a, b)
+        assert i_ref == i_fast
+        assert (ref.mode, ref.adcs_v, ref.velocity_ref_rad_s) == \
+            (fast.mode, fast.adcs_v, fast.velocity_ref_rad_s)
+        pes *= 0.995  # a seek coming in: the servo switches to detent on the way
+    assert ref.mode == fast.mode == 1.0  # detent reached (the lead's branch was compared)
+
+
+def test_per_sample_update_is_update_where_nothing_is_inlined():
+    """A batch, the decoupled path, a C(z), and a subclass with its own update run
+    update itself."""
+    from adcs_mj.controllers.adaptive import AdaptiveDriveServo
+
+    batch = DriveServo.for_worlds([CFG, CFG], gain=[0.0, CFG.l_opt])
+    batch.reset(target_tracks=np.zeros(2), n_worlds=2)
+    dec = DriveServo(with_overrides(CFG, {"adcs.path": "decoupled"}))
+    dec.reset(target_tracks=0.0)
+    cz = DriveServo(with_overrides(CFG, {"adcs.compensator_num": [1.0, -0.5],
+                                         "adcs.compensator_den": [1.0, 0.2]}))
+    cz.reset(target_tracks=0.0)
+    ada = AdaptiveDriveServo(CFG)
+    ada.reset(target_tracks=0.0)
+    for s in (batch, dec, cz, ada):
+        assert s.per_sample_update() == s.update, type(s).__name__

@@ -33,6 +33,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import operator
 import re
 import threading
 import warnings
@@ -837,6 +838,11 @@ class Engine:
             av, bv = memoryview(alog.reshape(-1)), memoryview(blog.reshape(-1))
             iv, mv = memoryview(cur_log.reshape(-1)), memoryview(mode_log.reshape(-1))
             tv = [(name, memoryview(log.reshape(-1))) for name, log in tele]
+            # two telemetry values (the drive servo's) in one attrgetter call, unrolled
+            tele2 = len(tv) == 2
+            if tele2:
+                (_, tv0), (_, tv1) = tv
+                tget = operator.attrgetter(*(name for name, _ in tv))
             qmv, vmv, smv, cmv = sp.qmv, sp.vmv, sp.smv, sp.cmv
             ktpd, target, ia, iav = sp.ktpd, sp.target, sp.ia, sp.iv
             sa, sb, ivcm = sp.sa, sp.sb, sp.ivcm
@@ -853,7 +859,8 @@ class Engine:
                 hmv, h0, h1 = sp.hmv, sp.h0, sp.h1
         sens = None if single else sp.sens
         measure, command, advance = sp.measure, sp.command, sp.advance
-        update = ctl.update
+        # a controller may name the bound method its update comes to for this run
+        update = ctl.per_sample_update() if hasattr(ctl, "per_sample_update") else ctl.update
         self._saturated = np.zeros(nw, bool)
         self._peaks: list[np.ndarray] = []
         # per-world constants of the checks
@@ -917,8 +924,11 @@ class Engine:
                             cmv[h0:h1] = hmv[k * 3:k * 3 + 3]
                         iv[k] = i
                         mv[k] = ctl.mode
-                        for name, log in tv:
-                            log[k] = getattr(ctl, name)
+                        if tele2:
+                            tv0[k], tv1[k] = tget(ctl)
+                        else:
+                            for name, log in tv:
+                                log[k] = getattr(ctl, name)
                         if inline and sp.fresh:  # the common period, inlined (see advance)
                             fwd_skip(ms, d, _STAGE_VEL, 1)
                             rk4(ms, d, 4)
