@@ -50,7 +50,7 @@ __all__ = ["AnalogWorlds", "ScalarAsVector", "analog_step_coefficients", "analog
            "check_analog_run", "measured_coupling"]
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
-_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)  # an int: pybind converts an enum per call
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
@@ -428,6 +428,10 @@ class ScalarAsVector:
         i = self._ctl.update(float(pes_tracks[0]), float(arm_velocity_rad_s[0]),
                              float(accel_a_m_s2[0]), float(accel_b_m_s2[0]))
         return np.array([float(i)])
+
+    def per_sample_update(self):
+        # its own update (the wrapped controller's fast variant would take floats)
+        return self.update
 
     def retarget(self, worlds=None) -> None:
         self._ctl.retarget()

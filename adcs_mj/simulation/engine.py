@@ -121,7 +121,7 @@ SIGNAL_SETS = ("all", "metrics")
 METRIC_SIGNALS = ("time_s", "pes_tracks", "current_a", "mode", "hda_theta_rad")
 
 _FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
-_STAGE_VEL = mujoco.mjtStage.mjSTAGE_VEL
+_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)  # an int: pybind converts an enum per call
 _NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 #: The ``MjData`` fields of a full-physics state (``mjSTATE_FULLPHYSICS``), as a batch
 #: binds them.
@@ -850,6 +850,7 @@ class Engine:
             # a period with the readings at its end and nothing to hand the channel
             inline = raw and sp.read_after == sp.nstep and sp.rk4
             m, ms, d, nstep = sp.m, sp.ms, sp.d, sp.nstep
+            rest = nstep - 1  # the period's steps after the first
             fwd_skip, rk4, step, fwd = (mujoco.mj_forwardSkip, mujoco.mj_RungeKutta,
                                         mujoco.mj_step, mujoco.mj_forward)
             drive, hammer = sp.drive, sp.hammer
@@ -932,8 +933,8 @@ class Engine:
                         if inline and sp.fresh:  # the common period, inlined (see advance)
                             fwd_skip(ms, d, _STAGE_VEL, 1)
                             rk4(ms, d, 4)
-                            if nstep > 1:
-                                step(ms, d, nstep - 1)
+                            if rest:
+                                step(ms, d, rest)
                             fwd(m, d)
                         else:
                             advance()
