@@ -42,6 +42,10 @@ steps of ~3.4 us each, so it must cost about a microsecond: keep it to float
 arithmetic on attributes precomputed in ``__init__``/``reset`` (``__slots__`` help), no
 numpy calls on scalars, no allocation. Pass Python floats, not numpy scalars: numpy
 scalar arithmetic is several times slower than float arithmetic.
+A controller may also offer ``per_sample_update()``, returning (after ``reset``) the
+bound callable the simulator calls every sample in place of ``update``: the same
+numbers, with the dispatch done once (``DriveServo`` inlines its ADCS and detent lead
+for one drive on the plain digital path). Without it, ``update`` is called.
 
 Telemetry
 ---------
