@@ -415,10 +415,8 @@ class DriveServo:
         # rather than dispatched in every call (a subclass's own update is left alone)
         self._sample_update = self.update
         if n is None and not self._dec and type(self).update is DriveServo.update:
-            if self._adcs == ad._plain:
-                self._sample_update = self._update_plain
-            elif self._adcs == ad._filtered:
-                self._sample_update = self._update_filtered
+            if self._adcs in (ad._plain, ad._filtered):
+                self._sample_update = self._update_one
 
     def per_sample_update(self):
         """The bound method that computes this run's :meth:`update` (after :meth:`reset`):
@@ -459,34 +457,18 @@ class DriveServo:
             return self._nlim
         return i
 
-    def _update_plain(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
-        """:meth:`update` for one drive, digital path, no filter or C(z) (see
-        :meth:`per_sample_update`): ``adcs._plain`` and the detent lead of
-        :meth:`_servo_voltage` inlined."""
+    def _update_one(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
+        """:meth:`update` for one drive on the digital path without C(z) (see
+        :meth:`per_sample_update`): ``adcs._plain`` or ``adcs._filtered`` and the detent
+        lead of :meth:`_servo_voltage` inlined."""
         ad = self.adcs
         adcs = ad._gq * ((accel_a_m_s2 - accel_b_m_s2) / ad._sep)
-        self.adcs_v = adcs
-        if self._detent:
-            y = self._s + self._b0 * pes_tracks
-            self._s = pes_tracks * self._b1 - y * self._a1
-            i = self._amp * (self._nkpd * y + adcs)
-        else:
-            i = self._amp * (self._servo_voltage(pes_tracks, arm_velocity_rad_s) + adcs)
-        if i > self._lim:
-            return self._lim
-        if i < self._nlim:
-            return self._nlim
-        return i
-
-    def _update_filtered(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
-        """:meth:`update` for one drive, digital path behind the sensor filter, no C(z)
-        (see :meth:`per_sample_update`): ``adcs._filtered`` and the detent lead inlined."""
-        ad = self.adcs
-        x = ad._gq * ((accel_a_m_s2 - accel_b_m_s2) / ad._sep)
-        # direct form II transposed, in scipy.signal.lfilter's order of operations
-        adcs = ad._s1 + ad._b0 * x
-        ad._s1 = (ad._s2 + x * ad._b1) - adcs * ad._a1
-        ad._s2 = x * ad._b2 - adcs * ad._a2
+        if ad.filter_b is not None:
+            # direct form II transposed, in scipy.signal.lfilter's order of operations
+            x = adcs
+            adcs = ad._s1 + ad._b0 * x
+            ad._s1 = (ad._s2 + x * ad._b1) - adcs * ad._a1
+            ad._s2 = x * ad._b2 - adcs * ad._a2
         self.adcs_v = adcs
         if self._detent:
             y = self._s + self._b0 * pes_tracks
