@@ -412,11 +412,15 @@ class DriveServo:
             self.velocity_ref_rad_s = np.zeros(n)
         # one drive on the plain digital path: the per-sample variant with the ADCS and
         # the detent lead inlined (the same lines, so the same numbers), chosen once here
-        # rather than dispatched in every call (a subclass's own update is left alone)
+        # rather than dispatched in every call; a subclass that overrides what it
+        # inlines keeps its own methods
         self._sample_update = self.update
-        if n is None and not self._dec and type(self).update is DriveServo.update:
-            if self._adcs in (ad._plain, ad._filtered):
-                self._sample_update = self._update_one
+        own = (type(self).update is DriveServo.update
+               and type(self)._servo_voltage is DriveServo._servo_voltage
+               and type(ad)._plain is AdcsPath._plain
+               and type(ad)._filtered is AdcsPath._filtered)
+        if n is None and not self._dec and own and self._adcs in (ad._plain, ad._filtered):
+            self._sample_update = self._update_one
 
     def per_sample_update(self):
         """The bound method that computes this run's :meth:`update` (after :meth:`reset`):

@@ -362,5 +362,18 @@ def test_per_sample_update_is_update_where_nothing_is_inlined():
     cz.reset(target_tracks=0.0)
     ada = AdaptiveDriveServo(CFG)
     ada.reset(target_tracks=0.0)
-    for s in (batch, dec, cz, ada):
+    class OwnLead(DriveServo):  # overrides a method the variant would inline
+        __slots__ = ()
+
+        def _servo_voltage(self, pes, vel):
+            return 2.0 * super()._servo_voltage(pes, vel)
+
+    own = OwnLead(CFG)
+    own.reset(target_tracks=0.0)
+    for s in (batch, dec, cz, ada, own):
         assert s.per_sample_update() == s.update, type(s).__name__
+    plain = DriveServo(CFG)
+    plain.reset(target_tracks=0.0)
+    assert own.per_sample_update()(0.0, 0.0, 0.0, 0.0) == 0.0 == plain.update(0.0, 0.0, 0.0,
+                                                                              0.0)
+    assert own.update(1.0, 0.0, 0.0, 0.0) == 2.0 * plain.update(1.0, 0.0, 0.0, 0.0)
