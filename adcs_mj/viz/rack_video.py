@@ -35,6 +35,7 @@ from adcs_mj.viz.video import (
     _fonts,
     _nice_ceil,
     _Strip,
+    add_sphere,
     auto_exaggeration,
     auto_slowmo,
     draw_footer,
@@ -42,7 +43,9 @@ from adcs_mj.viz.video import (
     draw_strip_axes,
     encode_frames,
     frame_times,
+    head_colour,
     nice_floor,
+    pose_scene,
     visual_pes,
 )
 
@@ -198,24 +201,14 @@ class _RackScene:
 
     def render(self, qpos: np.ndarray, on_track: bool, out: np.ndarray) -> np.ndarray:
         mj, m, d = self.mj, self.model, self.data
-        d.qpos[:] = qpos
-        mj.mj_kinematics(m, d)
-        mj.mj_camlight(m, d)
         r = self.renderer
-        r.update_scene(d, camera=self.camera)
-        scn = r.scene
+        pose_scene(mj, m, d, r, self.camera, qpos)
         pos, mat = d.xpos[self.hda_body], d.xmat[self.hda_body].reshape(3, 3)
         track = mat @ self.track_local + pos
         head = d.site_xpos[self.head_site].copy()
         lift = np.array([0.0, 0.0, 0.012])
-        colour = (0.2, 1.0, 0.3, 1.0) if on_track else (1.0, 0.25, 0.2, 1.0)
-        for p, radius, rgba in ((track + lift, 0.007, (1.0, 1.0, 1.0, 0.6)),
-                                (head + 1.5 * lift, 0.006, colour)):
-            if scn.ngeom < scn.maxgeom:
-                mj.mjv_initGeom(scn.geoms[scn.ngeom], mj.mjtGeom.mjGEOM_SPHERE,
-                                np.array([radius, 0, 0]), p, np.eye(3).ravel(),
-                                np.asarray(rgba, dtype=np.float32))
-                scn.ngeom += 1
+        add_sphere(mj, r.scene, track + lift, 0.007, (1.0, 1.0, 1.0, 0.6))
+        add_sphere(mj, r.scene, head + 1.5 * lift, 0.006, head_colour(on_track))
         r.render(out=out)
         return out
 

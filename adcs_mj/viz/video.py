@@ -452,6 +452,30 @@ class _Strip:
 _MARK_WIDTH = 0.8
 
 
+def head_colour(on_track: bool) -> tuple:
+    """RGBA of the head's mark: green on track, red off it (beyond the write fault)."""
+    return (0.2, 1.0, 0.3, 1.0) if on_track else (1.0, 0.25, 0.2, 1.0)
+
+
+def add_sphere(mj, scn, pos, radius: float, rgba) -> None:
+    """A marker sphere (radius, m) added to an ``mjvScene``, if it has room."""
+    if scn.ngeom >= scn.maxgeom:
+        return
+    mj.mjv_initGeom(scn.geoms[scn.ngeom], mj.mjtGeom.mjGEOM_SPHERE,
+                    np.array([radius, 0, 0]), np.asarray(pos, dtype=float),
+                    np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+    scn.ngeom += 1
+
+
+def pose_scene(mj, m, d, renderer, camera, qpos) -> None:
+    """Put ``d`` at ``qpos`` (positions only: kinematics, camera and lights) and update
+    ``renderer``'s scene from it through ``camera``."""
+    d.qpos[:] = qpos
+    mj.mj_kinematics(m, d)
+    mj.mj_camlight(m, d)
+    renderer.update_scene(d, camera=camera)
+
+
 class _Scene3D:
     """One model, two renderers (the drive, and an inset at the heads), extra marks.
 
@@ -621,13 +645,7 @@ class _Scene3D:
         scn.ngeom += 1
 
     def _sphere(self, scn, pos, radius, rgba) -> None:
-        mj = self.mj
-        if scn.ngeom >= scn.maxgeom:
-            return
-        mj.mjv_initGeom(scn.geoms[scn.ngeom], mj.mjtGeom.mjGEOM_SPHERE,
-                        np.array([radius, 0, 0]), np.asarray(pos, dtype=float),
-                        np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
-        scn.ngeom += 1
+        add_sphere(self.mj, scn, pos, radius, rgba)
 
     def _polyline(self, scn, pts, radius, rgba) -> None:
         for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
@@ -637,7 +655,7 @@ class _Scene3D:
         d = self.data
         pos, mat = d.xpos[self.hda_body], d.xmat[self.hda_body].reshape(3, 3)
         hp = d.site_xpos[self.head_site].copy()
-        colour = (0.2, 1.0, 0.3, 1.0) if on_track else (1.0, 0.25, 0.2, 1.0)
+        colour = head_colour(on_track)
         if inset:
             track, *ones = self.inset_arcs
             for one in ones:
@@ -654,11 +672,8 @@ class _Scene3D:
     def render(self, qpos: np.ndarray, on_track: bool, out: np.ndarray) -> np.ndarray:
         """Render the drive at ``qpos`` into ``out`` (height, width, 3), inset included."""
         mj, m, d = self.mj, self.model, self.data
-        d.qpos[:] = qpos
-        mj.mj_kinematics(m, d)
-        mj.mj_camlight(m, d)
         r = self.renderer
-        r.update_scene(d, camera=self.camera)
+        pose_scene(mj, m, d, r, self.camera, qpos)
         r.scene.flags[mj.mjtRndFlag.mjRND_REFLECTION] = 0
         self._marks(r.scene, on_track, False)
         r.render(out=out)
