@@ -1126,11 +1126,6 @@ def load_config(path: str | Path | None = None,
             node = node.setdefault(sec, {})
         else:
             if key in node:  # the file's own value is checked too, on the shipped drive
-                only: dict = {}
-                leaf = only
-                for sec in sections[:-1]:
-                    leaf = leaf.setdefault(sec, {})
-                leaf[sections[-1]] = {key: node[key]}
-                config_from_dict(only)
+                with_overrides(default_config(), {name: node[key]})
             node[key] = value
     return config_from_dict(data)

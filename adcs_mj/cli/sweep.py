@@ -101,21 +101,14 @@ def epilog() -> str:
 def load_config(path, overrides=None) -> DriveConfig:
     """The drive of ``--config`` (a rack file's ``[rack]`` table is read by :func:`build_spec`),
     with ``overrides`` as :func:`adcs_mj.config.load_config` takes them (a drive file)."""
-    from pathlib import Path
-
     from adcs_mj.config import load_config as load_drive
-    from adcs_mj.config import tomllib, with_overrides
-    from adcs_mj.physics.rack import load_rack
+    from adcs_mj.config import with_overrides
+    from adcs_mj.physics.rack import has_rack_table, load_rack
 
-    if path is not None:
-        try:
-            has_rack = "rack" in tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-            has_rack = False  # load_drive names --config and the fault in one line
-        if has_rack:
-            cfg = load_rack(path)[0]
-            return with_overrides(cfg, overrides) if overrides else cfg
-    return load_drive(path, overrides)
+    if has_rack_table(path):
+        cfg = load_rack(path)[0]
+        return with_overrides(cfg, overrides) if overrides else cfg
+    return load_drive(path, overrides)  # it names --config and a file's fault in one line
 
 
 def add_arguments(p) -> None:

@@ -14,7 +14,6 @@ Exit status 1 if any check fails.
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.validation import validate
@@ -34,14 +33,9 @@ def load_config(path) -> DriveConfig:
 
 def _file_rack(path):
     """The ``[rack]`` of ``--config``, or ``None`` (no file, or a drive file without one)."""
-    if path is None:
-        return None
-    from adcs_mj.config import tomllib
-    from adcs_mj.physics.rack import load_rack
+    from adcs_mj.physics.rack import has_rack_table, load_rack
 
-    # load_config has read the file already: it is valid TOML
-    has_rack = "rack" in tomllib.loads(Path(path).read_bytes().decode("utf-8"))
-    return load_rack(path)[1] if has_rack else None
+    return load_rack(path)[1] if has_rack_table(path) else None
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

@@ -218,6 +218,17 @@ def rack_from_dict(table: dict[str, Any]) -> RackConfig:
     return RackConfig(**table)
 
 
+def has_rack_table(path: str | Path | None) -> bool:
+    """Whether the TOML file ``path`` has a ``[rack]`` table (``False`` for ``None`` and
+    for a file that cannot be read or parsed: the drive's loader names that fault)."""
+    if path is None:
+        return False
+    try:
+        return "rack" in tomllib.loads(Path(path).read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return False
+
+
 def load_rack(path: str | Path | None = None) -> tuple[DriveConfig, RackConfig]:
     """The drive and the rack from one TOML file (``None``: the shipped drive, default rack).
 

@@ -104,12 +104,18 @@ def _positive_int(option: str, value, least: int = 1) -> int:
     return int(value)
 
 
-def _raw_once(sim: Simulator, ctrl: np.ndarray, model: mujoco.MjModel | None = None) -> float:
-    """Seconds for the bare ``mj_step(m, d, N)`` loop over the run's samples."""
-    m = sim.plant.model if model is None else model
+def _bare_data(sim: Simulator, m: mujoco.MjModel, ctrl: np.ndarray) -> mujoco.MjData:
+    """A fresh ``MjData`` of ``m`` at the run's initial state, its controls held at ``ctrl``."""
     d = mujoco.MjData(m)
     mujoco.mj_setState(m, d, sim._prep.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS.value)
     d.ctrl[:] = ctrl
+    return d
+
+
+def _raw_once(sim: Simulator, ctrl: np.ndarray, model: mujoco.MjModel | None = None) -> float:
+    """Seconds for the bare ``mj_step(m, d, N)`` loop over the run's samples."""
+    m = sim.plant.model if model is None else model
+    d = _bare_data(sim, m, ctrl)
     nstep, step = sim.cfg.steps_per_sample, mujoco.mj_step
     t0 = time.perf_counter()
     for _ in range(sim.n_samples):
@@ -127,12 +133,7 @@ def _raw_parallel_once(sim: Simulator, ctrl: np.ndarray, threads: int,
     runs slower does less of the work instead of holding the others up.
     """
     m = sim.plant.model
-    datas = []
-    for _ in range(threads):
-        d = mujoco.MjData(m)
-        mujoco.mj_setState(m, d, sim._prep.state0, mujoco.mjtState.mjSTATE_FULLPHYSICS.value)
-        d.ctrl[:] = ctrl
-        datas.append(d)
+    datas = [_bare_data(sim, m, ctrl) for _ in range(threads)]
     nstep, step = sim.cfg.steps_per_sample, mujoco.mj_step
     chunks = iter(range(0, threads * sim.n_samples, chunk))
     total = threads * sim.n_samples
