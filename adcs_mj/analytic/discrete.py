@@ -33,9 +33,9 @@ from scipy.signal import tf2ss
 
 from adcs_mj.analytic.analyses import first_unstable_gain
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
+from adcs_mj.analytic.hybrid import HybridBuilder
 from adcs_mj.analytic.loop import (
     LOOP_INPUTS,
-    LOOP_OUTPUTS,
     PLANT_OUTPUTS,
     _check_gain,
     coil_coupling,
@@ -44,8 +44,8 @@ from adcs_mj.analytic.loop import (
     track_error_response,
 )
 from adcs_mj.analytic.response import check_freqs, freqresp
+from adcs_mj.analytic.sampling import SAMPLED_OUTPUTS, _discrete_ss
 from adcs_mj.config import DriveConfig, with_overrides
-from adcs_mj.controllers.discretize import tustin
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
@@ -61,11 +61,6 @@ __all__ = [
     "sampled_vs_continuous",
     "sampled_voltage_path",
 ]
-
-#: Outputs of the sampled loop at the sample instants: those of the continuous loop
-#: plus the measurement the controller used, ``theta_hda_dd(t_k - delay)`` (rad/s^2).
-SAMPLED_OUTPUTS = LOOP_OUTPUTS + ("theta_hda_dd_meas",)
-
 
 def sampled_config(cfg: DriveConfig, *, sample_rate_hz: float | None = None,
                    timestep_s: float | None = None) -> DriveConfig:
@@ -104,15 +99,6 @@ def _zoh(A: np.ndarray, B: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray
     n, m = B.shape
     E = expm(np.block([[A, B], [np.zeros((m, n + m))]]) * h)
     return E[:n, :n], E[:n, n:]
-
-
-def _discrete_ss(num, den, T: float):
-    b, a = tustin(num, den, T)
-    if len(a) == 1:
-        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[b[0] / a[0]]])
-    A, B, C, D = tf2ss(b, a)
-    n = A.shape[0]
-    return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
 
 
 def _compensator_ss(cfg: DriveConfig):
@@ -163,8 +149,6 @@ def _builder(cfg: DriveConfig, filter):
     """The sampled loop's builder for ``cfg``'s ADCS path: the analog path's hybrid loop
     (:class:`adcs_mj.analytic.hybrid.HybridBuilder`) or the digital paths' own."""
     if cfg.adcs.path == "analog":
-        from adcs_mj.analytic.hybrid import HybridBuilder
-
         return HybridBuilder(cfg, filter)
     return _SampledBuilder(cfg, filter)
 

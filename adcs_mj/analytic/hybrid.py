@@ -33,6 +33,7 @@ import numpy as np
 
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices, resolve_filter
+from adcs_mj.analytic.sampling import SAMPLED_OUTPUTS, _discrete_ss
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
 
@@ -180,8 +181,6 @@ class HybridBuilder:
     """
 
     def __init__(self, cfg: DriveConfig, filter):
-        from adcs_mj.analytic.discrete import _discrete_ss
-
         self.cfg = cfg
         self.filter = resolve_filter(cfg.sensor.filter if filter is None else filter,
                                      damping_ratio=cfg.sensor.filter_damping_ratio)
@@ -222,8 +221,6 @@ class HybridBuilder:
                 continue
             key = "theta_hda_dd" if name == "theta_hda_dd_meas" else name
             if key not in PLANT_OUTPUTS:
-                from adcs_mj.analytic.discrete import SAMPLED_OUTPUTS
-
                 raise ScenarioError("output", name, f"one of {list(SAMPLED_OUTPUTS)}")
             i = PLANT_OUTPUTS.index(key)
             c = np.concatenate([p.C[i], np.zeros(nx - n + nl)]) + p.Du[i, 0] * Ii[0]
@@ -237,8 +234,6 @@ class HybridBuilder:
 
     def matrices(self, gain: float, outputs=None):
         """``A, B, C, D`` of the sampled hybrid loop at gain L (inputs ``d_k``)."""
-        from adcs_mj.analytic.discrete import SAMPLED_OUTPUTS
-
         return self._assemble(gain, SAMPLED_OUTPUTS if outputs is None else outputs)
 
     def poles(self, gain: float) -> np.ndarray:
