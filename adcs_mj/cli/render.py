@@ -82,7 +82,7 @@ def add_arguments(p) -> None:
                         "perspective, closeup")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time, s (default: chosen per scenario; rack 0.1)")
-    from adcs_mj.cli.rack import add_workload_arguments
+    from adcs_mj.cli._rack_options import add_workload_arguments
     from adcs_mj.simulation.rack import WRITE_FAULT_TRACKS
 
     add_workload_arguments(p, prefix="rack: ",
