@@ -26,7 +26,7 @@ from adcs_mj import _glenv  # noqa: F401, I001
 from adcs_mj.config import DriveConfig, default_config, load_config
 from adcs_mj.errors import ConfigError, OptionError, ScenarioError, SimulationDiverged
 
-__version__ = "0.1.0"
+from adcs_mj._version import __version__
 
 __all__ = [
     "DriveConfig",

@@ -18,7 +18,7 @@ import control
 import numpy as np
 import scipy
 
-import adcs_mj
+from adcs_mj._version import __version__
 from adcs_mj.analytic import (
     DEFAULT_BAND_HZ,
     closed_loop_poles,
@@ -140,7 +140,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
             "max_rel_diff_L0_vs_continuous": float(np.max(np.abs(e0 - c0) / c0)),
         },
         "config": config_to_dict(cfg),
-        "versions": {"adcs_mj": adcs_mj.__version__, "numpy": np.__version__,
+        "versions": {"adcs_mj": __version__, "numpy": np.__version__,
                      "scipy": scipy.__version__, "control": control.__version__,
                      "python": sys.version.split()[0]},
     }

@@ -1084,7 +1084,7 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
     dict
         The report (as in ``results.json``) plus ``"paths"``: the files written.
     """
-    import adcs_mj
+    from adcs_mj._version import __version__
     from adcs_mj.provenance import machine_info, package_versions
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -1132,7 +1132,7 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
         "config_path": config_path,
         "config_sha256": chash,
         "config": config_to_dict(cfg),
-        "versions": {"adcs_mj": adcs_mj.__version__, **package_versions()},
+        "versions": {"adcs_mj": __version__, **package_versions()},
         "machine": machine_info(),
         "wall_time_s": time.perf_counter() - t_all,
         "sections": {k: sections[k] for k in sorted(sections, key=int)},
