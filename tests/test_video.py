@@ -20,7 +20,7 @@ from adcs_mj.config import default_config
 from adcs_mj.errors import OptionError
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import simulate
-from adcs_mj.viz import video
+from adcs_mj.viz import plan, scene3d, video
 from adcs_mj.viz.video import (
     Exaggeration,
     auto_exaggeration,
@@ -99,7 +99,7 @@ def test_visual_qpos_applies_the_factors_exactly(seeks):
 
     res = seeks[0]
     m = build_model(res.config, frame=res.scenario.frame)
-    joints = video._Joints(m)
+    joints = scene3d._Joints(m)
     ex = Exaggeration(hda=200.0, head=50.0, band_tracks=3.0)
     t = np.array([0.0, 0.0041234, 0.0123, 0.030])
     q = visual_qpos(res, t, ex, joints)
@@ -123,7 +123,7 @@ def test_auto_exaggeration_keeps_the_hda_inside_its_frame(seeks):
     assert 0.04 - 1e-12 <= shown <= video.TARGET_ROTATION_RAD + 1e-12, shown
     assert nice_floor(ex.hda) == ex.hda and nice_floor(ex.head) == ex.head
     ref = max(r.metrics["pes_peak_after_arrival_tracks"] for r in seeks)
-    head_m = ex.head * ref * video._HEAD_RADIUS_M / default_config().servo.tracks_per_rad
+    head_m = ex.head * ref * plan._HEAD_RADIUS_M / default_config().servo.tracks_per_rad
     assert 0.4 * video.TARGET_HEAD_OFFSET_M <= head_m <= video.TARGET_HEAD_OFFSET_M + 1e-12
     assert ex.band_tracks == pytest.approx(2 * ref)
     fixed = auto_exaggeration(seeks, exaggerate=1000, head_exaggerate=1)

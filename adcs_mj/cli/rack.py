@@ -176,7 +176,7 @@ def _check_options(args) -> None:
 
 def _render_size(args) -> tuple[int, int]:
     """``--render-size`` and ``--render-fps``, checked before any simulation."""
-    from adcs_mj.viz.video import _check_size, _check_timing
+    from adcs_mj.viz.plan import _check_size, _check_timing
 
     try:  # an OptionError of the size is a ValueError too
         width, height = (int(v) for v in args.render_size.lower().split("x"))

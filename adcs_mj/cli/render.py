@@ -147,7 +147,7 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
     if not 0 <= args.victim < rack.drives:  # shown even when it seeks (random-seeks)
         raise OptionError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
     from adcs_mj.simulation.rack import check_rack_memory, rack_gain
-    from adcs_mj.viz.video import _check_size, _check_timing, _is_number
+    from adcs_mj.viz.plan import _check_size, _check_timing, _is_number
 
     rack_gain(cfg, args.gain)  # before the panel without ADCS runs
     # the video's own checks, before the two simulations rather than after them

@@ -390,6 +390,7 @@ def render_frame_bench(cfg: DriveConfig | None = None, *, frames: int = 6,
     from adcs_mj.errors import RenderBackendError
     from adcs_mj.progress import Progress
     from adcs_mj.viz import video
+    from adcs_mj.viz.encoder import VideoEncoder
     from adcs_mj.viz.gl import select_backend
 
     width = video.DEFAULT_WIDTH if width is None else width
@@ -433,7 +434,7 @@ def render_frame_bench(cfg: DriveConfig | None = None, *, frames: int = 6,
     with tempfile.TemporaryDirectory(prefix="adcs-mj-bench-") as tmp:
         for n in (1, frames):
             c0 = _children_cpu_s()
-            with video._Encoder(Path(tmp) / f"{n}.mp4", width, height,
+            with VideoEncoder(Path(tmp) / f"{n}.mp4", width, height,
                                 video.DEFAULT_FPS) as enc:
                 for img in images[:n]:
                     enc.add(img)

@@ -8,7 +8,7 @@ single-drive video does, :func:`adcs_mj.viz.video.visual_pes`). The neighbours' 
 swing through their seeks at true scale. A white mark is the victim's track under its
 heads, the sphere its heads (green within the write-fault threshold, red beyond); the
 strip below plots the victim's PES of both runs. Rendering is MuJoCo's, headless
-(:mod:`adcs_mj.viz.gl`); encoding is the H.264 of :class:`adcs_mj.viz.video._Encoder`.
+(:mod:`adcs_mj.viz.gl`); encoding is the H.264 of :class:`adcs_mj.viz.encoder.VideoEncoder`.
 """
 
 from __future__ import annotations
@@ -22,40 +22,39 @@ import numpy as np
 
 from adcs_mj.errors import OptionError
 from adcs_mj.simulation.results import atomic_write
-from adcs_mj.viz.video import (
+from adcs_mj.viz.encoder import encode_frames
+from adcs_mj.viz.overlay import (
     _BAND,
     _BG,
     _FG,
     _OUTLINE,
-    DEFAULT_FPS,
-    _check_size,
-    _check_timing,
     _fit,
     _fmt_factor,
     _fonts,
-    _nice_ceil,
     _Strip,
-    add_sphere,
-    auto_exaggeration,
-    auto_slowmo,
     draw_footer,
     draw_panel_labels,
     draw_strip_axes,
-    encode_frames,
+)
+from adcs_mj.viz.plan import (
+    _HEAD_RADIUS_M,
+    DEFAULT_FPS,
+    _check_size,
+    _check_timing,
+    _nice_ceil,
+    auto_exaggeration,
+    auto_slowmo,
     frame_times,
-    head_colour,
     nice_floor,
-    pose_scene,
     visual_pes,
 )
+from adcs_mj.viz.scene3d import add_sphere, head_colour, pose_scene
 
 __all__ = ["RackExaggeration", "rack_exaggeration", "RackVideo", "render_rack_comparison"]
 
 #: The victim's peak PES is shown as this offset of its heads from their track, m
 #: (larger than one drive's video: a rack is seen from further away).
 RACK_TARGET_HEAD_OFFSET_M = 0.02
-#: The heads' distance from the actuator bearing in the shipped model, m.
-_HEAD_RADIUS_M = 0.065
 
 #: The cage's rest pose is shown with its motion magnified to at most this rotation
 #: (rad) and this displacement (m): small beside the HDAs' own, so both read.
