@@ -19,8 +19,8 @@ from adcs_mj.config import default_config
 from adcs_mj.errors import OptionError
 from adcs_mj.physics.rack import RackConfig
 from adcs_mj.studies.videos import render_rack
-from adcs_mj.viz.rack_video import RackVideo
 from adcs_mj.viz.overlay import _RUN_COLOURS
+from adcs_mj.viz.rack_video import RackVideo
 from adcs_mj.viz.video import frame_times, read_video
 
 CFG = default_config()
