@@ -13,5 +13,4 @@ What to simulate for a figure or a video is decided in :mod:`adcs_mj.studies`.
 Submodules are imported on use.
 """
 
-__all__ = ["encoder", "gl", "overlay", "plan", "plots", "rack_video", "report", "scene3d",
-           "video"]
+__all__ = ["gl", "plots", "report", "video"]
