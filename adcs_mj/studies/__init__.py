@@ -16,8 +16,8 @@ Modules, by concept:
 - :mod:`adcs_mj.studies.demo` -- the demo's numbers, plots and video (``adcs-mj demo``);
 - :mod:`adcs_mj.studies.references` -- analytic counterparts of MuJoCo runs (wind-up,
   hammer tap) that the report compares against;
-- :mod:`adcs_mj.studies.report` -- the reproduction report's nine analyses
-  (``adcs-mj reproduce``).
+- :mod:`adcs_mj.studies.report` -- the reproduction report (``adcs-mj reproduce``): a
+  registry of sections, one module each with its prose in a Markdown template.
 
 Submodules are imported on use (most import MuJoCo).
 """

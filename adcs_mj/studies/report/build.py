@@ -5,6 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 import time
+from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.errors import OptionError
 from adcs_mj.jsonio import strict_json
 from adcs_mj.progress import Progress
-from adcs_mj.studies.report.core import Context, ReportSettings, record
+from adcs_mj.studies.report.core import Context, ReportSettings, Section, record
 from adcs_mj.studies.report.registry import SECTIONS
 from adcs_mj.viz.report import write_report
 
@@ -23,13 +24,15 @@ __all__ = ["ANALYSES", "parse_only", "build_report"]
 ANALYSES = {n: (s.key, s.title) for n, s in SECTIONS.items()}
 
 
-def parse_only(text: str | None) -> list[int]:
+def parse_only(text: str | None, sections: Mapping[int, Section] | None = None) -> list[int]:
     """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them when empty).
 
     Parameters
     ----------
     text : str or None
         Comma-separated analysis numbers (:data:`ANALYSES`).
+    sections : mapping, optional
+        Number -> :class:`Section` to choose from (default: the registry's).
 
     Returns
     -------
@@ -40,15 +43,16 @@ def parse_only(text: str | None) -> list[int]:
     OptionError
         Naming ``only`` and the allowed numbers.
     """
+    known = SECTIONS if sections is None else sections
     if text is None or str(text).strip() == "":
-        return sorted(ANALYSES)
+        return sorted(known)
     try:
         nums = sorted({int(v) for v in str(text).split(",") if v.strip()})
     except ValueError:
         nums = []
-    if not nums or any(n not in ANALYSES for n in nums):
+    if not nums or any(n not in known for n in nums):
         raise OptionError("only", text, f"comma-separated analysis numbers from 1 to "
-                          f"{max(ANALYSES)}, e.g. 5 or 2,8")
+                          f"{max(known)}, e.g. 5 or 2,8")
     return nums
 
 
@@ -57,7 +61,8 @@ def _config_hash(cfg: DriveConfig) -> str:
 
 
 def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: bool = False,
-                 seed: int = 0, quiet: bool = False, config_path: str | None = None) -> dict:
+                 seed: int = 0, quiet: bool = False, config_path: str | None = None,
+                 sections: Mapping[int, Section] | None = None) -> dict:
     """Run the analyses and write the report into ``out_dir``.
 
     Parameters
@@ -76,6 +81,11 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
         No progress on stderr.
     config_path : str, optional
         The ``--config`` file, recorded and repeated in the per-section commands.
+    sections : mapping, optional
+        Number -> :class:`Section` to run (default: the registry's,
+        :data:`~adcs_mj.studies.report.registry.SECTIONS`; another one, e.g. from
+        :func:`~adcs_mj.studies.report.registry.load_sections`, for a report of
+        one's own sections).
 
     Returns
     -------
@@ -87,7 +97,9 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
 
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise OptionError("seed", seed, "an integer >= 0")
-    numbers = sorted(ANALYSES) if only is None else parse_only(",".join(str(n) for n in only))
+    registry = SECTIONS if sections is None else dict(sections)
+    numbers = (sorted(registry) if only is None else
+               parse_only(",".join(str(n) for n in only), registry))
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     settings = ReportSettings(quick=bool(quick), seed=int(seed))
@@ -102,7 +114,7 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
     sections: dict[str, dict] = {}
     previous = out_dir / "results.json"
     prog = Progress("reproduce", total=len(numbers), quiet=quiet, min_interval_s=0.0)
-    if previous.exists() and len(numbers) < len(ANALYSES):
+    if previous.exists() and len(numbers) < len(registry):
         try:
             old = json.loads(previous.read_text(encoding="utf-8"))
             if old.get("config_sha256") == chash and old.get("settings") == {
@@ -116,15 +128,16 @@ def build_report(cfg: DriveConfig, out_dir: str | Path, *, only=None, quick: boo
     ctx = Context(cfg, out_dir, settings, quiet, base, prog)
     t_all = time.perf_counter()
     for n in numbers:
-        prog.log(f"section {n}/{max(ANALYSES)}: {ANALYSES[n][1]} ...")
+        section = registry[n]
+        prog.log(f"section {n}/{max(registry)}: {section.title} ...")
         t0 = time.perf_counter()
-        sc = ctx.for_section(SECTIONS[n])
-        sec = record(SECTIONS[n], SECTIONS[n].run(sc), sc.command())
+        view = ctx.for_section(section)
+        sec = record(section, section.run(view), view.command())
         sec["wall_time_s"] = time.perf_counter() - t0
         sections[str(n)] = sec
         prog.advance(note=f"section {n} in {sec['wall_time_s']:.1f} s")
     report = {
-        "command": base + ("" if numbers == sorted(ANALYSES) else
+        "command": base + ("" if numbers == sorted(registry) else
                            f" --only {','.join(str(n) for n in numbers)}"),
         "settings": {"quick": settings.quick, "seed": settings.seed},
         "l_opt": cfg.l_opt,

@@ -54,9 +54,6 @@ VIB_AMP_G = 0.5
 #: Hammer tap of analysis 9: a torque impulse on the HDA, N m s (the CLI's default).
 HAMMER_IMPULSE_N_M_S = 1e-4
 
-#: The package the section templates are shipped in (``*.md`` package data).
-TEMPLATE_PACKAGE = "adcs_mj.studies.report"
-
 
 @dataclass(frozen=True)
 class ReportSettings:
@@ -146,7 +143,8 @@ class Section:
         ``run(ctx: Context) -> dict`` with ``text``, ``figures``, ``tables`` and
         ``results``.
     template : str
-        File name of the section's Markdown template in this package (``sNN_key.md``).
+        File name of the section's Markdown template (``sNN_key.md``), shipped in the
+        package of the module that defines ``run``.
     """
 
     number: int
@@ -154,6 +152,16 @@ class Section:
     title: str
     run: Callable[[Context], dict]
     template: str
+
+    @property
+    def package(self) -> str:
+        """The package whose data holds the template (that of ``run``'s module)."""
+        return self.run.__module__.rpartition(".")[0]
+
+    @property
+    def prose(self) -> Prose:
+        """The section's template, read once."""
+        return load_prose(self.template, self.package)
 
 
 _BLOCK = re.compile(r"^## ([a-z0-9_.]+)\s*$")
@@ -214,7 +222,7 @@ class Prose:
     def __contains__(self, name: str) -> bool:
         return name in self.blocks
 
-    def __call__(self, name: str, **values) -> str:
+    def __call__(self, name: str, /, **values) -> str:
         """Block ``name`` with its fields filled from ``values``.
 
         Raises
@@ -246,7 +254,7 @@ def _join(lines: list[str]) -> str:
 
 
 @cache
-def load_prose(template: str, package: str = TEMPLATE_PACKAGE) -> Prose:
+def load_prose(template: str, package: str = "adcs_mj.studies.report") -> Prose:
     """Read a section's template from the installed package (``importlib.resources``).
 
     Parameters
@@ -292,15 +300,15 @@ class Context:
     @property
     def prose(self) -> Prose:
         """The current section's template."""
-        return load_prose(self.section.template)
+        return self.section.prose
 
-    def figure(self, name: str, fig, **values) -> dict:
+    def figure(self, name: str, fig, /, **values) -> dict:
         """Save ``fig`` as ``sNN_<name>.png``; its caption is block ``caption.<name>``."""
         fname = f"s{self.section.number:02d}_{name}.png"
         plots.save_figure(fig, self.out_dir / fname)
         return {"file": fname, "caption": self.prose(f"caption.{name}", **values)}
 
-    def table(self, name: str, columns, rows, *, note_block: str | None = None,
+    def table(self, name: str, columns, rows, /, *, note_block: str | None = None,
               **values) -> dict:
         """A table titled by block ``table.<name>.title`` and noted by ``note_block``
         (default ``table.<name>.note``, or no note when the template has no such block)."""
