@@ -20,11 +20,13 @@ __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "outputs"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     """``--out DIR``, ``--only N[,M]``, ``--quick``, ``--seed N``."""
+    from adcs_mj.studies.report import ANALYSES  # the registry's sections, for the help
+
     p.add_argument("--out", default="renders/report", metavar="DIR",
                    help="output directory (default renders/report)")
     p.add_argument("--only", default=None, metavar="N[,M]",
-                   help="regenerate only these analyses (their numbers: docs/analyses.md), "
-                        "keeping the others")
+                   help=f"regenerate only these analyses (1-{max(ANALYSES)}), keeping the "
+                        "others")
     p.add_argument("--quick", action="store_true",
                    help="reduced setting: coarser grids, fewer and shorter MuJoCo runs")
     p.add_argument("--seed", type=int, default=0, metavar="N",
