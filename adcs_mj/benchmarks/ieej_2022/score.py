@@ -1,0 +1,208 @@
+"""Scoring a case as the benchmark's authors do, with the linear engine.
+
+Per case: the plants from the drive's modal tables with the case's factors (the PZT
+normalised to ``static_gain`` and then scaled by the case's gain), the disturbances
+(computed once per process), one run of the loop with three excitations side by side
+(RV, fan, run-out: their sum is the benchmark's run, the RV one alone is
+``rv_only``), and the score over the scored window: 3 sigma of the true head position
+in % of the track pitch, max |y_pzt| against the stroke limit, and the loop's
+stability (the spectral radius of its servo-period map).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from adcs_mj.errors import OptionError
+
+from .disturbances import fan_vibration, rotational_vibration, run_out
+from .drive import BenchmarkDrive, Case
+from .engine import ClosedLoop, Excitation, LinearRun, simulate_linear
+from .plants import FastPlant, scaled_modes, static_gain
+
+__all__ = ["ADCS_MODES", "PUBLISHED", "case_plants", "Disturbances", "disturbances",
+           "score_window", "CaseResult", "run_case", "case_loop"]
+
+#: ``--adcs`` choices.
+ADCS_MODES = ("off", "ideal", "accelerometer")
+
+#: The published table (manual, Fig. 8): case -> (3 sigma % of track, max |y_pzt| nm).
+PUBLISHED = {1: (13.51, 14.33), 2: (13.17, 13.70), 3: (14.08, 14.30), 4: (13.17, 14.57),
+             5: (12.80, 13.76), 6: (13.66, 14.42), 7: (13.88, 14.14), 8: (13.58, 13.62),
+             9: (14.54, 14.12)}
+
+
+def case_plants(drive: BenchmarkDrive, case: Case) -> dict[str, tuple]:
+    """The case's modal tables: ``{"vcm": modes, "pzt": modes}``.
+
+    The PZT table is scaled by ``static_gain / |P(0)|`` after the case's frequency and
+    damping factors (so its static gain is ``static_gain``), then by the case's gain.
+    """
+    vcm = scaled_modes(drive.actuator_modes, case.actuator_freq_factor,
+                       case.actuator_damping_factor)
+    pzt = scaled_modes(drive.microactuator_modes, case.microactuator_freq_factor,
+                       case.microactuator_damping_factor)
+    norm = drive.microactuator_static_gain / abs(static_gain(pzt))
+    pzt = scaled_modes(pzt, gain=norm * case.microactuator_gain)
+    return {"vcm": vcm, "pzt": pzt}
+
+
+def case_loop(drive: BenchmarkDrive, case: Case, servo) -> ClosedLoop:
+    """The closed loop of ``servo`` around the case's plants."""
+    tables = case_plants(drive, case)
+    hold = drive.plant_substeps // drive.multirate_factor
+    plants = {ch.name: FastPlant.from_modes(tables[ch.name], drive.fast_period_s,
+                                            drive.plant_substeps, hold)
+              for ch in servo.channels}
+    return ClosedLoop(servo, plants)
+
+
+@dataclass(frozen=True)
+class Disturbances:
+    """The benchmark's disturbance sequences.
+
+    Attributes
+    ----------
+    n_fast : int
+        Fast samples of the run (round(duration / Tsc) + 1, the benchmark's count).
+    rv : ndarray
+        d_f at the VCM input, every fast step.
+    fan_m : ndarray
+        d_p at the head, m, every fast step.
+    rro_m : ndarray
+        d_RRO at every servo sample, m.
+    """
+
+    n_fast: int
+    rv: np.ndarray
+    fan_m: np.ndarray
+    rro_m: np.ndarray
+
+
+_CACHE: dict = {}
+
+
+def disturbances(drive: BenchmarkDrive) -> Disturbances:
+    """The drive's disturbances (computed once per process and drive file)."""
+    key = (drive.source, id(drive))
+    if key not in _CACHE:
+        _CACHE.clear()  # one drive at a time: a worker scores one file
+        dt = drive.fast_period_s
+        n = round(drive.duration_s / dt) + 1
+        k = -(-n // drive.plant_substeps)
+        _CACHE[key] = Disturbances(
+            n, rotational_vibration(drive.rotational_vibration, n, dt),
+            fan_vibration(drive.fan_modes, drive.fan_seeds, n, dt),
+            run_out(drive.run_out_m, k))
+    return _CACHE[key]
+
+
+def score_window(drive: BenchmarkDrive, n_fast: int) -> slice:
+    """The scored samples: from the first fast sample with t >= score_start_s.
+
+    The benchmark's time axis is t[n] = Tsc (n - 1); the window holds
+    ``score_revolutions`` revolutions of fast samples, cut at the end of the run.
+    """
+    t = drive.fast_period_s * (np.arange(n_fast) - 1)
+    start = int(np.argmax(t >= drive.score_start_s))
+    length = drive.score_revolutions * drive.sectors_per_revolution * drive.plant_substeps
+    return slice(start, min(n_fast, start + length))
+
+
+@dataclass
+class CaseResult:
+    """One scored case (``summary`` is the JSON object of the ``cases`` list)."""
+
+    summary: dict
+    runs: dict
+    window: slice
+
+
+def _feedforward(drive: BenchmarkDrive, dist: Disturbances, adcs: str,
+                 sensor=None) -> dict:
+    """The ADCS input held at the VCM per servo sample (see :mod:`.adcs`)."""
+    if adcs == "off":
+        return {}
+    from .adcs import feedforward
+
+    return {"vcm": feedforward(drive, dist, adcs, sensor)}
+
+
+def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off",
+             sensor=None) -> CaseResult:
+    """Score one case with the linear engine.
+
+    Parameters
+    ----------
+    drive : BenchmarkDrive
+    case_number : int
+    servo : StateSpaceServo
+    adcs : {"off", "ideal", "accelerometer"}
+    sensor : DriveConfig, optional
+        The accelerometer sheet for ``adcs="accelerometer"`` (default: see :mod:`.adcs`).
+
+    Returns
+    -------
+    CaseResult
+        ``summary`` keys: ``case``, ``three_sigma_percent_track``,
+        ``rv_only_three_sigma_percent_track``, ``fan_only_three_sigma_percent_track``,
+        ``rro_only_three_sigma_percent_track``, ``pzt_stroke_max_nm``,
+        ``pzt_stroke_ok``, ``stable``, ``spectral_radius``.
+    """
+    if adcs not in ADCS_MODES:
+        raise OptionError("adcs", adcs, f"one of {list(ADCS_MODES)}")
+    case = drive.case(case_number)
+    loop = case_loop(drive, case, servo)
+    radius = loop.spectral_radius()
+    dist = disturbances(drive)
+    excitations = {
+        "rv": Excitation(plant_input={"vcm": dist.rv},
+                         feedforward=_feedforward(drive, dist, adcs, sensor)),
+        "fan": Excitation(head_m=dist.fan_m),
+        "rro": Excitation(rro_m=dist.rro_m),
+    }
+    runs = simulate_linear(loop, dist.n_fast, excitations)
+    total: LinearRun = runs["rv"] + runs["fan"] + runs["rro"]
+    runs["total"] = total
+    w = score_window(drive, dist.n_fast)
+
+    def three_sigma(run):
+        return float(3.0 * np.std(run.y_m[w]) / drive.track_pitch_m * 100.0)
+
+    stroke_nm = float(np.max(np.abs(total.y_actuator_m["pzt"][w])) * 1e9) \
+        if "pzt" in total.y_actuator_m else 0.0
+    summary = {
+        "case": case.case,
+        "three_sigma_percent_track": three_sigma(total),
+        "rv_only_three_sigma_percent_track": three_sigma(runs["rv"]),
+        "fan_only_three_sigma_percent_track": three_sigma(runs["fan"]),
+        "rro_only_three_sigma_percent_track": three_sigma(runs["rro"]),
+        "pzt_stroke_max_nm": stroke_nm,
+        "pzt_stroke_ok": bool(stroke_nm < drive.stroke_limit_m * 1e9),
+        "stable": bool(radius < 1.0),
+        "spectral_radius": radius,
+    }
+    return CaseResult(summary, runs, w)
+
+
+def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
+    """The case's scored time series as an ``.npz`` (fast period ``dt_s``)."""
+    w = result.window
+    runs = result.runs
+    arrays = {
+        "dt_s": np.float64(drive.fast_period_s),
+        "y_m": runs["total"].y_m[w],
+        "y_pzt_m": runs["total"].y_actuator_m["pzt"][w],
+        "y_vcm_m": runs["total"].y_actuator_m["vcm"][w],
+        "y_rv_m": runs["rv"].y_m[w],
+        "y_fan_m": runs["fan"].y_m[w],
+        "y_rro_m": runs["rro"].y_m[w],
+        "u_vcm": runs["total"].u_held["vcm"][w],
+        "u_pzt": runs["total"].u_held["pzt"][w],
+    }
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez_compressed(tmp, **arrays)
+    tmp.replace(path)
