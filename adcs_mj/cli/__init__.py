@@ -44,6 +44,7 @@ SUBCOMMANDS = [
     "bench", "sweep",
     "rack",
     "design",
+    "score",
 ]
 
 
@@ -131,6 +132,8 @@ def _check_servo(cfg, args) -> None:
     would otherwise simulate first and diagnose a divergence after.
     """
     if args.command == "analyze" or getattr(args, "scenario", None) == "windup":
+        return
+    if args.command == "score":  # a benchmark drive: its own servo, checked by its loader
         return
     import numpy as np
 

@@ -54,7 +54,10 @@ def filter_held(A: np.ndarray, B: np.ndarray, C: np.ndarray, u: np.ndarray,
     uc = np.asarray(u, dtype=complex)
     y = np.zeros(len(uc), dtype=complex)
     for li, bi, ci in zip(lam, b, c, strict=True):  # z_i[n+1] = l_i z_i[n] + b_i u[n]
-        y += ci * signal.lfilter([0.0, bi], [1.0, -li], uc)
+        if li.imag < 0.0:  # a real matrix's eigenpairs come in conjugates: counted twice
+            continue
+        weight = 2.0 if li.imag > 0.0 else 1.0
+        y += weight * ci * signal.lfilter([0.0, bi], [1.0, -li], uc)
     return y.real
 
 

@@ -24,7 +24,7 @@ from .engine import ClosedLoop, Excitation, LinearRun, simulate_linear
 from .plants import FastPlant, scaled_modes, static_gain
 
 __all__ = ["ADCS_MODES", "PUBLISHED", "case_plants", "Disturbances", "disturbances",
-           "score_window", "CaseResult", "run_case", "case_loop"]
+           "score_window", "CaseResult", "run_case", "case_loop", "save_case"]
 
 #: ``--adcs`` choices.
 ADCS_MODES = ("off", "ideal", "accelerometer")
@@ -189,20 +189,35 @@ def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off
 
 
 def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
-    """The case's scored time series as an ``.npz`` (fast period ``dt_s``)."""
+    """The case's scored time series as an ``.npz`` (written atomically).
+
+    At the fast period ``dt_s``: ``y_m`` (the true head position, what the score is
+    computed from) and ``y_pzt_m`` (the stroke). At the servo samples of the window
+    (every ``plant_substeps``-th fast sample, period ``servo_dt_s``): ``y_vcm_m``,
+    ``y_rv_m``, ``y_fan_m``, ``y_rro_m`` (the head position with one disturbance alone;
+    at full rate they sum to ``y_m``), ``u_vcm``, ``u_pzt`` (actuator inputs) and
+    ``error_m`` (the sampled error the servo saw).
+    """
     w = result.window
     runs = result.runs
+    tot = runs["total"]
+    m = drive.plant_substeps
+    k0 = -(-w.start // m)  # the first servo sample in the window
+    servo = slice(k0 * m, w.stop, m)
+    n_servo = len(range(k0 * m, w.stop, m))
     arrays = {
         "dt_s": np.float64(drive.fast_period_s),
-        "y_m": runs["total"].y_m[w],
-        "y_pzt_m": runs["total"].y_actuator_m["pzt"][w],
-        "y_vcm_m": runs["total"].y_actuator_m["vcm"][w],
-        "y_rv_m": runs["rv"].y_m[w],
-        "y_fan_m": runs["fan"].y_m[w],
-        "y_rro_m": runs["rro"].y_m[w],
-        "u_vcm": runs["total"].u_held["vcm"][w],
-        "u_pzt": runs["total"].u_held["pzt"][w],
+        "servo_dt_s": np.float64(drive.servo_period_s),
+        "y_m": tot.y_m[w],
+        "y_pzt_m": tot.y_actuator_m["pzt"][w],
+        "y_vcm_m": tot.y_actuator_m["vcm"][servo],
+        "y_rv_m": runs["rv"].y_m[servo],
+        "y_fan_m": runs["fan"].y_m[servo],
+        "y_rro_m": runs["rro"].y_m[servo],
+        "u_vcm": tot.u_held["vcm"][servo],
+        "u_pzt": tot.u_held["pzt"][servo],
+        "error_m": tot.error_m[k0:k0 + n_servo],
     }
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(tmp, **arrays)
-    tmp.replace(path)
+    from adcs_mj.simulation.results import atomic_write
+
+    atomic_write(path, lambda tmp: np.savez_compressed(tmp, **arrays))
