@@ -86,10 +86,12 @@ _CACHE: dict = {}
 
 
 def disturbances(drive: BenchmarkDrive) -> Disturbances:
-    """The drive's disturbances (computed once per process and drive file)."""
-    key = (drive.source, id(drive))
+    """The drive's disturbances (computed once per process for the same parameters)."""
+    rv = drive.rotational_vibration
+    key = (drive.fast_period_s, drive.duration_s, drive.plant_substeps, rv,
+           drive.fan_modes, drive.fan_seeds, drive.run_out_m.tobytes())
     if key not in _CACHE:
-        _CACHE.clear()  # one drive at a time: a worker scores one file
+        _CACHE.clear()  # one drive's at a time: a worker scores one file
         dt = drive.fast_period_s
         n = round(drive.duration_s / dt) + 1
         k = -(-n // drive.plant_substeps)

@@ -1,0 +1,177 @@
+"""The IEEJ 2022 benchmark: the linear engine against the published table, an independent
+per-fast-step simulation, closed forms, and the generator the benchmark seeds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import signal
+
+from adcs_mj.benchmarks.ieej_2022.disturbances import filter_held, uniform_noise
+from adcs_mj.benchmarks.ieej_2022.drive import load_benchmark_drive
+from adcs_mj.benchmarks.ieej_2022.engine import Excitation, simulate_linear
+from adcs_mj.benchmarks.ieej_2022.plants import Mode, modal_state_space, zoh
+from adcs_mj.benchmarks.ieej_2022.score import (
+    PUBLISHED,
+    case_loop,
+    case_plants,
+    run_case,
+    score_window,
+)
+
+
+@pytest.fixture(scope="module")
+def drive():
+    return load_benchmark_drive()
+
+
+@pytest.fixture(scope="module")
+def servo(drive):
+    return drive.servo()
+
+
+# The benchmark's own Python port (macs-lab/PyHDDBenchmark) gives these for its cases.
+PORT = {2: 13.1727, 9: 14.5424}
+
+
+@pytest.mark.parametrize("case", [2, 9])
+def test_cases_reproduce_the_published_table(drive, servo, case):
+    s = run_case(drive, case, servo).summary
+    published_3s, published_stroke = PUBLISHED[case]
+    assert abs(s["three_sigma_percent_track"] - published_3s) < 0.03
+    assert abs(s["pzt_stroke_max_nm"] - published_stroke) < 0.05
+    # and the port's unrounded figure (its per-sample loop differs from ours in rounding)
+    assert abs(s["three_sigma_percent_track"] - PORT[case]) < 0.002
+    assert s["stable"] and s["pzt_stroke_ok"]
+    # the three disturbances' runs add up (the loop is linear): RV alone is part of it
+    assert s["rv_only_three_sigma_percent_track"] < s["three_sigma_percent_track"]
+
+
+def test_matlab_generator_first_values():
+    # MATLAB: rng(1, 'twister'); rand(1, 3) -> 0.417022004702574 0.720324493442158
+    # 1.143748173448866e-04 (the benchmark's RV noise, before the -0.5 shift)
+    assert np.allclose(uniform_noise(1, 3) + 0.5,
+                       [0.417022004702574, 0.720324493442158, 1.143748173448866e-04],
+                       rtol=0, atol=1e-15)
+
+
+def test_zoh_of_a_mode_matches_scipy():
+    A, B, C = modal_state_space((Mode(5300.0, 0.02, -3.7976e7),))
+    Ad, Bd = zoh(A, B, 1e-6)
+    ref = signal.cont2discrete((A, B, C, np.zeros((1, 1))), 1e-6, method="zoh")
+    assert np.allclose(Ad, ref[0], rtol=1e-12, atol=1e-14)
+    assert np.allclose(Bd, ref[1], rtol=1e-10, atol=0)
+
+
+def test_filter_held_matches_a_state_space_recursion():
+    rng = np.random.default_rng(3)
+    u = rng.uniform(-0.5, 0.5, 3000)
+    num = 3e-10 * np.polymul([1, 2 * np.pi * 50], [1, 2 * 20 * 2 * np.pi * 2000,
+                                                   (2 * np.pi * 2000) ** 2])
+    den = np.polymul([1, 2 * np.pi * 3], [1, 2 * 0.1 * 2 * np.pi * 250, (2 * np.pi * 250) ** 2])
+    A, B, C, _ = signal.tf2ss(num, den)
+    dt = 1 / 1008000
+    Ad, Bd = zoh(A, B, dt)
+    x = np.zeros(3)
+    ref = np.empty(len(u))
+    for n, un in enumerate(u):  # y[n] = C x[n], the state before the update
+        ref[n] = C[0] @ x
+        x = Ad @ x + Bd[:, 0] * un
+    assert np.allclose(filter_held(A, B, C, u, dt), ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
+
+
+def _per_fast_step(drive, servo, tables, n, df, dp, rro):
+    """The benchmark's algorithm, one fast step at a time (independent of the lifting)."""
+    dt = drive.fast_period_s
+    M, hold = drive.plant_substeps, drive.plant_substeps // drive.multirate_factor
+    plants = {}
+    for name, modes in tables.items():
+        A, B, C = modal_state_space(modes)
+        Ad, Bd = zoh(A, B, dt)
+        plants[name] = (Ad, Bd[:, 0], C[0], np.zeros(A.shape[0]))
+    states = {}
+    uc = {"vcm": 0.0, "pzt": 0.0}
+    ud = {}
+    y = np.empty(n)
+    for k in range(n):
+        yk = sum(c @ x for (_, _, c, x) in plants.values()) + dp[k]
+        y[k] = yk
+        if k % M == 0:
+            e = rro[k // M] - yk
+            for ch in servo.channels:
+                fb = ch.feedback
+                xc = states.setdefault(ch.name, np.zeros(fb.order))
+                ud[ch.name] = float(fb.C[0] @ xc + fb.D[0, 0] * e)
+                states[ch.name] = fb.A @ xc + fb.B[:, 0] * e
+        if k % hold == 0:
+            for ch in servo.channels:
+                fm = ch.multirate
+                xf = states.setdefault("F" + ch.name, np.zeros(fm.order))
+                uc[ch.name] = float(fm.C[0] @ xf + fm.D[0, 0] * ud[ch.name])
+                states["F" + ch.name] = fm.A @ xf + fm.B[:, 0] * ud[ch.name]
+        for name, (Ad, Bd, c, x) in plants.items():
+            u = uc[name] + (df[k] if name == "vcm" else 0.0)
+            plants[name] = (Ad, Bd, c, Ad @ x + Bd * u)
+    return y
+
+
+def test_lifted_engine_equals_the_fast_step_loop(drive, servo):
+    case = drive.case(3)
+    n = 4000  # 200 servo samples
+    rng = np.random.default_rng(7)
+    df = 1e-3 * rng.uniform(-0.5, 0.5, n)
+    dp = 1e-9 * rng.uniform(-0.5, 0.5, n)
+    rro = drive.run_out_m[: n // drive.plant_substeps]
+    run = simulate_linear(case_loop(drive, case, servo), n,
+                          {"all": Excitation(rro_m=rro, plant_input={"vcm": df}, head_m=dp)})
+    ref = _per_fast_step(drive, servo, case_plants(drive, case), n, df, dp, rro)
+    assert np.max(np.abs(run["all"].y_m - ref)) < 1e-9 * np.max(np.abs(ref))
+
+
+def test_ideal_feedforward_cancels_a_piecewise_constant_rv(drive, servo):
+    # an RV held constant over each servo period is cancelled exactly by -d_f at the samples
+    loop = case_loop(drive, drive.case(2), servo)
+    n = 20 * 3000
+    d = np.repeat(np.random.default_rng(1).uniform(-1e-4, 1e-4, n // 20), 20)
+    runs = simulate_linear(loop, n, {
+        "off": Excitation(plant_input={"vcm": d}),
+        "ideal": Excitation(plant_input={"vcm": d}, feedforward={"vcm": -d[::20]})})
+    assert np.std(runs["off"].y_m) > 1e-10
+    assert np.max(np.abs(runs["ideal"].y_m)) < 1e-9 * np.max(np.abs(runs["off"].y_m))
+
+
+def test_sensitivity_function_matches_the_run_out_response(drive, servo):
+    # the run-out is periodic (one revolution): in steady state the error's harmonics are
+    # S(f) times the run-out's, at the multiples of the 120 Hz rotation
+    loop = case_loop(drive, drive.case(2), servo)
+    sectors = drive.sectors_per_revolution
+    revs = 30
+    n = revs * sectors * drive.plant_substeps
+    run = simulate_linear(loop, n, {"rro": Excitation(rro_m=drive.run_out_m)})["rro"]
+    e = run.error_m[-sectors:]
+    E = np.fft.rfft(e)
+    R = np.fft.rfft(drive.run_out_m)
+    harmonics = np.array([1, 3, 10, 40, 100, 150, 200])
+    f = harmonics * drive.sample_rate_hz / sectors
+    S = loop.sensitivity(f, drive.servo_period_s)
+    assert np.allclose(E[harmonics] / R[harmonics], S, rtol=1e-6, atol=1e-9)
+
+
+def test_sampled_head_position_is_what_the_loop_saw(drive, servo):
+    loop = case_loop(drive, drive.case(1), servo)
+    n = 20 * 500
+    rng = np.random.default_rng(2)
+    dp = 1e-9 * rng.standard_normal(n)
+    run = simulate_linear(loop, n, {"x": Excitation(rro_m=drive.run_out_m, head_m=dp)})["x"]
+    k = np.arange(n // 20)
+    assert np.allclose(run.error_m, np.resize(drive.run_out_m, len(k)) - run.y_m[::20],
+                       rtol=0, atol=1e-22)
+
+
+def test_score_window_is_the_benchmarks(drive):
+    n = round(drive.duration_s / drive.fast_period_s) + 1
+    w = score_window(drive, n)
+    assert n == 1108801
+    t = drive.fast_period_s * (np.arange(n) - 1)
+    assert t[w.start] >= 0.1 > t[w.start - 1]
+    assert w.stop == n  # 120 revolutions from there reach past the end by one sample
