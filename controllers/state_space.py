@@ -152,7 +152,7 @@ class StateSpaceServo:
             key = f"Cd_{ch.name}"
             x = states.setdefault(key, np.zeros(ch.feedback.order))
             fb = ch.feedback
-            ud = float(fb.C @ x + fb.D[0] * e)
+            ud = float(fb.C[0] @ x + fb.D[0, 0] * e)
             states[key] = fb.A @ x + fb.B[:, 0] * e
             if ch.multirate is None:
                 out[ch.name] = np.full(self.multirate_factor, ud)
@@ -162,7 +162,7 @@ class StateSpaceServo:
             fm = ch.multirate
             uc = np.empty(self.multirate_factor)
             for j in range(self.multirate_factor):
-                uc[j] = float(fm.C @ xf + fm.D[0] * ud)
+                uc[j] = float(fm.C[0] @ xf + fm.D[0, 0] * ud)
                 xf = fm.A @ xf + fm.B[:, 0] * ud
             states[key] = xf
             out[ch.name] = uc
