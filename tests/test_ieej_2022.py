@@ -175,3 +175,43 @@ def test_score_window_is_the_benchmarks(drive):
     t = drive.fast_period_s * (np.arange(n) - 1)
     assert t[w.start] >= 0.1 > t[w.start - 1]
     assert w.stop == n  # 120 revolutions from there reach past the end by one sample
+
+
+@pytest.fixture(scope="module")
+def short_drive(drive):
+    # 0.12 s, scored on the 2 revolutions after 0.1 s: the same loop, a shorter record
+    import dataclasses
+
+    return dataclasses.replace(drive, duration_s=0.12, score_revolutions=2)
+
+
+def test_mujoco_engine_agrees_with_linear_and_converges_in_the_step(short_drive, servo):
+    from adcs_mj.benchmarks.ieej_2022.mujoco_engine import run_case_mujoco
+
+    lin = run_case(short_drive, 2, servo).summary["three_sigma_percent_track"]
+    rk4 = run_case_mujoco(short_drive, 2, servo, integrator="RK4").summary
+    # RK4 integrates the rigid arm under a piecewise-constant torque exactly
+    assert abs(rk4["three_sigma_percent_track"] / lin - 1) < 1e-6
+    errors = []
+    for substeps in (1, 2, 4):
+        s = run_case_mujoco(short_drive, 2, servo, integrator="Euler",
+                            substeps=substeps).summary
+        errors.append(abs(s["three_sigma_percent_track"] / lin - 1))
+    assert errors[0] < 1e-3  # within 0.1 % of the linear engine at h = Tsc
+    # first order in h: halving the step halves the error
+    assert 1.6 < errors[0] / errors[1] < 2.4 and 1.6 < errors[1] / errors[2] < 2.4
+
+
+def test_mujoco_accelerometers_read_the_base_rotation(short_drive, servo):
+    # with a noiseless, exact pair the MuJoCo accelerometers' ADCS equals the ideal one
+    from adcs_mj.benchmarks.ieej_2022.adcs import sensor_config
+    from adcs_mj.benchmarks.ieej_2022.mujoco_engine import run_case_mujoco
+
+    exact = sensor_config(short_drive, {})
+    acc = run_case_mujoco(short_drive, 2, servo, adcs="accelerometer", sensor=exact).summary
+    ideal = run_case_mujoco(short_drive, 2, servo, adcs="ideal").summary
+    off = run_case(short_drive, 2, servo).summary
+    assert ideal["rv_only_three_sigma_percent_track"] < \
+        0.05 * off["rv_only_three_sigma_percent_track"]
+    assert acc["rv_only_three_sigma_percent_track"] == pytest.approx(
+        ideal["rv_only_three_sigma_percent_track"], rel=1e-4)
