@@ -52,6 +52,9 @@ def summary(rec: dict) -> str:
         f"{rec['raw_parallel_world_step_us']:8.3f} us per loop    ratio "
         f"{rec['raw_parallel_ratio']:.3f} (what the cores give; batched / this "
         f"{rec['batched_vs_raw_parallel']:.3f})",
+        *([f"  IEEJ 2022 benchmark: a linear case {rec['score_linear_case_s']:.2f} s; MuJoCo "
+           f"engine / bare mj_step loop {rec['score_mujoco_ratio']:.3f}"]
+          if rec.get("score_linear_case_s") is not None else []),
         f"  on {rec['machine']['cpu_count']} cores, mujoco {rec['versions']['mujoco']}; "
         f"bench took {rec['bench_wall_s']:.1f} s",
     ])

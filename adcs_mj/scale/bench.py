@@ -180,7 +180,7 @@ def _controlled_once(sim: Simulator) -> float:
 
 def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds: int = 256,
               threads: int | None = None, repeats: int = 5, batched_repeats: int = 3,
-              quiet: bool = True, render_frames: int = 6) -> dict:
+              quiet: bool = True, render_frames: int = 6, score: bool | None = None) -> dict:
     """Measure the three step costs and their ratios (see the module docstring).
 
     Parameters
@@ -202,6 +202,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     render_frames : int
         Video frames timed by :func:`render_frame_bench` (0: not measured, the
         :data:`RENDER_KEYS` are ``None``).
+    score : bool, optional
+        Time the IEEJ 2022 benchmark's engines
+        (:func:`adcs_mj.benchmarks.ieej_2022.bench.score_bench`); default: when
+        ``duration_s >= 0.1`` (not for smoke runs). Not measured: its keys are ``None``.
 
     Returns
     -------
@@ -211,6 +215,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         ``raw_beside_batched_samples_us`` (every repeat) and ``physics_steps``; and
         :data:`RENDER_KEYS` with the other keys of :func:`render_frame_bench`.
     """
+    from adcs_mj.benchmarks.ieej_2022.bench import score_bench
     from adcs_mj.physics.model import build_model
     from adcs_mj.progress import Progress
     from adcs_mj.scale.batch import BatchSimulator, World
@@ -334,6 +339,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "raw_beside_batched_samples_us": raw_b,
         "scenario": {"name": scn.name, **scn.options, "gain": "opt", "filter": "none"},
         **render_frame_bench(cfg, frames=render_frames, quiet=quiet),
+        **score_bench(duration_s >= 0.1 if score is None else score, quiet=quiet),
         "machine": machine_info(),
         "versions": package_versions(),
         "bench_wall_s": time.perf_counter() - wall0,

@@ -1,0 +1,67 @@
+"""The benchmark's costs for ``adcs-mj bench``: a linear case, and the MuJoCo engine
+against the bare ``mj_step`` loop on its own model."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+__all__ = ["SCORE_KEYS", "score_bench"]
+
+#: Keys :func:`score_bench` adds to the bench report (``None`` when not measured).
+SCORE_KEYS = ("score_linear_case_s", "score_disturbances_s", "score_mujoco_ratio",
+              "score_mujoco_run_s", "score_bare_mujoco_s", "score_mujoco_duration_s")
+
+#: Simulated time of the MuJoCo engine's timed run, s (the benchmark's 0.1 s lead-in
+#: and two revolutions scored).
+MUJOCO_DURATION_S = 0.12
+
+
+def score_bench(enabled: bool = True, *, quiet: bool = True) -> dict:
+    """Time one linear case (case 2, 1.1 s simulated) and the MuJoCo engine's ratio.
+
+    ``score_linear_case_s``: wall time of :func:`.score.run_case` on case 2 with the
+    disturbances already computed (``score_disturbances_s``: computing them, once per
+    process). ``score_mujoco_ratio``: wall time of :func:`.mujoco_engine.run_case_mujoco`
+    over ``MUJOCO_DURATION_S`` (``score_mujoco_run_s``) against the bare loop of
+    ``mj_step(m, d, nstep=20)`` per servo period, controls written between the calls,
+    on the same model for the same steps (``score_bare_mujoco_s``).
+    """
+    out = dict.fromkeys(SCORE_KEYS)
+    if not enabled:
+        return out
+    import mujoco
+
+    from adcs_mj.progress import Progress
+
+    from .drive import load_benchmark_drive
+    from .mujoco_engine import build_model, run_case_mujoco
+    from .score import disturbances, run_case
+
+    Progress("bench", quiet=quiet).log("the IEEJ 2022 benchmark: a linear case, the MuJoCo "
+                                       "engine against its bare loop")
+    drive = load_benchmark_drive()
+    servo = drive.servo()
+    t0 = time.perf_counter()
+    disturbances(drive)
+    out["score_disturbances_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run_case(drive, 2, servo)
+    out["score_linear_case_s"] = time.perf_counter() - t0
+    short = dataclasses.replace(drive, duration_s=MUJOCO_DURATION_S, score_revolutions=2)
+    disturbances(short)
+    t0 = time.perf_counter()
+    run_case_mujoco(short, 2, servo)
+    out["score_mujoco_run_s"] = time.perf_counter() - t0
+    model = build_model(short, short.fast_period_s)
+    data = mujoco.MjData(model)
+    periods = -(-(round(short.duration_s / short.fast_period_s) + 1) // short.plant_substeps)
+    t0 = time.perf_counter()
+    for k in range(periods):
+        data.ctrl[0] = 1e-3 * (k % 7)
+        data.ctrl[1] = 1e-10
+        mujoco.mj_step(model, data, nstep=short.plant_substeps)
+    out["score_bare_mujoco_s"] = time.perf_counter() - t0
+    out["score_mujoco_ratio"] = out["score_mujoco_run_s"] / out["score_bare_mujoco_s"]
+    out["score_mujoco_duration_s"] = MUJOCO_DURATION_S
+    return out
