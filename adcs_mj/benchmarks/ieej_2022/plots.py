@@ -6,27 +6,40 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["plot_benchmark"]
+__all__ = ["plot_benchmark", "benchmark_figure"]
 
 
 def plot_benchmark(results: dict, record: dict, path: Path) -> Path:
-    """Write the benchmark's figure (matplotlib Agg, written atomically).
+    """Write the benchmark's figure (:func:`benchmark_figure`) as a PNG, atomically."""
+    import matplotlib.pyplot as plt
+
+    from adcs_mj.simulation.results import atomic_write
+
+    fig = benchmark_figure(results, record)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
+    plt.close(fig)
+    return path
+
+
+def benchmark_figure(results: dict, record: dict):
+    """The head-position spectrum per disturbance, the sensitivity, the case table.
 
     Parameters
     ----------
     results : dict
-        ``{case: score_task result}`` with ``spectra`` and ``sensitivity``.
+        ``{case: score_task result}`` with ``spectra`` and ``sensitivity``; the spectra
+        of the record's worst case are drawn.
     record : dict
-        The run's record (its ``cases`` and ``published``).
-    path : Path
-        The ``.png`` to write.
+        The run's record (its ``cases``, ``published``, ``worst_case``, ...).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from adcs_mj.simulation.results import atomic_write
 
     worst = record["worst_case"]
     fig, axes = plt.subplots(1, 3, figsize=(17, 5.2),
@@ -74,6 +87,4 @@ def plot_benchmark(results: dict, record: dict, path: Path) -> Path:
     ax.set_title(f"engine {record['engine']}, ADCS {record['adcs']}, "
                  f"controller {Path(record['controller']).name}")
     fig.tight_layout()
-    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
-    plt.close(fig)
-    return path
+    return fig

@@ -16,7 +16,7 @@ import numpy as np
 
 from adcs_mj.errors import OptionError
 
-__all__ = ["ENGINES", "score_task", "score_benchmark", "case_spectra"]
+__all__ = ["ENGINES", "score_task", "score_benchmark", "score_cases", "case_spectra"]
 
 #: ``--engine`` choices.
 ENGINES = ("linear", "mujoco")
@@ -45,7 +45,7 @@ def case_spectra(result, drive) -> dict:
 
 
 def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
-               engine: str, out_dir: str | None) -> dict:
+               engine: str, out_dir: str | None, details: bool = False) -> dict:
     """Score one case (a process task: plain data in and out).
 
     Parameters
@@ -59,6 +59,8 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
     engine : {"linear", "mujoco"}
     out_dir : str or None
         Where to write ``case{N}.npz`` (the scored time series).
+    details : bool
+        Return the spectra and the sensitivity function (always with ``out_dir``).
 
     Returns
     -------
@@ -84,6 +86,7 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
     extra = {}
     if out_dir is not None:
         save_case(result, drive, Path(out_dir) / f"case{case_number}.npz")
+    if out_dir is not None or details:
         extra["spectra"] = case_spectra(result, drive)
         f = np.geomspace(10.0, 0.499 * drive.sample_rate_hz, 400)
         loop = case_loop(drive, drive.case(case_number), servo)
@@ -96,6 +99,16 @@ def score_benchmark(drive_path: str | None = None, *, cases="all",
                     controller: str = "baseline", adcs: str = "off",
                     engine: str = "linear", out_dir: str | None = None,
                     workers: int | None = None, quiet: bool = False) -> dict:
+    """Score the benchmark's cases: the record of :func:`score_cases`."""
+    return score_cases(drive_path, cases=cases, controller=controller, adcs=adcs,
+                       engine=engine, out_dir=out_dir, workers=workers, quiet=quiet)[0]
+
+
+def score_cases(drive_path: str | None = None, *, cases="all",
+                controller: str = "baseline", adcs: str = "off",
+                engine: str = "linear", out_dir: str | None = None,
+                workers: int | None = None, quiet: bool = False,
+                details: bool = False) -> tuple[dict, dict]:
     """Score the benchmark's cases.
 
     Parameters
@@ -114,11 +127,15 @@ def score_benchmark(drive_path: str | None = None, *, cases="all",
         Processes for more than one case (default: every core); 1 runs in this process.
     quiet : bool
         No progress on stderr.
+    details : bool
+        Compute every case's spectra and sensitivity function (also with ``out_dir``).
 
     Returns
     -------
-    dict
+    record : dict
         The record (see ``docs/commands.md``, ``adcs-mj score``).
+    results : dict
+        ``{case: score_task result}``.
 
     Raises
     ------
@@ -152,7 +169,7 @@ def score_benchmark(drive_path: str | None = None, *, cases="all",
         Path(out_dir).mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     progress = Progress("score", total=len(chosen), quiet=quiet, min_interval_s=0.0)
-    tasks = {c: (drive_path, c, controller, adcs, engine, out_dir) for c in chosen}
+    tasks = {c: (drive_path, c, controller, adcs, engine, out_dir, details) for c in chosen}
     results: dict = {}
 
     def done(key, res):
@@ -198,4 +215,4 @@ def score_benchmark(drive_path: str | None = None, *, cases="all",
         plot_benchmark({c: results[c] for c in chosen}, record, path)
         record["out"] = {"plot": str(path),
                          "cases_npz": [str(Path(out_dir) / f"case{c}.npz") for c in chosen]}
-    return record
+    return record, results
