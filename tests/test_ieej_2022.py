@@ -8,7 +8,7 @@ import pytest
 from scipy import signal
 
 from adcs_mj.benchmarks.ieej_2022.disturbances import filter_held, uniform_noise
-from adcs_mj.benchmarks.ieej_2022.drive import load_benchmark_drive
+from adcs_mj.benchmarks.ieej_2022.drive import default_drive_path, load_benchmark_drive
 from adcs_mj.benchmarks.ieej_2022.engine import Excitation, simulate_linear
 from adcs_mj.benchmarks.ieej_2022.plants import Mode, modal_state_space, zoh
 from adcs_mj.benchmarks.ieej_2022.score import (
@@ -215,3 +215,20 @@ def test_mujoco_accelerometers_read_the_base_rotation(short_drive, servo):
         0.05 * off["rv_only_three_sigma_percent_track"]
     assert acc["rv_only_three_sigma_percent_track"] == pytest.approx(
         ideal["rv_only_three_sigma_percent_track"], rel=1e-4)
+
+
+def test_an_exact_accelerometer_pair_is_the_ideal_feedforward(short_drive, servo):
+    # the thesis drive's [sensor] is the ideal pair: through the chain, the measured alpha
+    # is the true one, and the sheet of docs/sensors.md is what the default uses
+    from adcs_mj.benchmarks.ieej_2022.adcs import SENSOR_SHEET, sensor_from_file
+    from adcs_mj.config import config_to_dict
+
+    exact = sensor_from_file(short_drive, default_drive_path().parent / "thesis_drive.toml")
+    acc = run_case(short_drive, 2, servo, adcs="accelerometer", sensor=exact).summary
+    ideal = run_case(short_drive, 2, servo, adcs="ideal").summary
+    assert acc["three_sigma_percent_track"] == pytest.approx(
+        ideal["three_sigma_percent_track"], rel=1e-12)
+    from adcs_mj.benchmarks.ieej_2022.adcs import sensor_config
+
+    sheet = config_to_dict(sensor_config(short_drive))["sensor"]
+    assert all(sheet[k.split(".")[1]] == v for k, v in SENSOR_SHEET.items())

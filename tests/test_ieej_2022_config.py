@@ -177,3 +177,12 @@ def test_cli_bad_inputs_exit_2_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "microactuator.stroke_limit_m = 0.0" in err[0]
     assert not list(Path(tmp_path).glob("*.png"))
+
+
+def test_cli_bad_sensor_file_exits_2(tmp_path, capsys):
+    bad = tmp_path / "sensor.toml"
+    bad.write_text("[sensor]\nnoise_density_g_rthz = -1\n")
+    assert _cli(["score", "ieej-2022", "--case", "2", "--adcs", "accelerometer",
+                 "--sensor-config", str(bad)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "sensor.noise_density_g_rthz = -1.0" in err[0]

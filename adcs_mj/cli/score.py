@@ -46,6 +46,9 @@ def add_arguments(p) -> None:
                    help="linear (exact, default) or mujoco (RV as the base's rotation)")
     p.add_argument("--out", metavar="DIR", default=None,
                    help="write case{N}.npz (scored time series) and ieej_2022.png there")
+    p.add_argument("--sensor-config", metavar="FILE.toml", default=None,
+                   help="a drive file whose [sensor] is the accelerometer chain of --adcs "
+                        "accelerometer (default: the sheet of docs/sensors.md)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="processes for several cases (default: every core)")
 
@@ -74,7 +77,8 @@ def run(args, drive) -> dict:
         raise OptionError("workers", args.workers, "an integer >= 1")
     return score_benchmark(drive.source, cases=args.case, controller=args.controller,
                            adcs=args.adcs, engine=args.engine, out_dir=args.out,
-                           workers=args.workers, quiet=args.quiet)
+                           workers=args.workers, quiet=args.quiet,
+                           sensor_file=args.sensor_config)
 
 
 def summary(rec: dict) -> str:

@@ -109,6 +109,13 @@ def compare_compensators(cfg: DriveConfig, *, quick: bool = False, seed: int = 0
         amps.append(steady_amplitude(sig["time_s"][keep], sig["pes_tracks"][keep], 80.0))
     adaptive = amps[0] / amps[1]
     rows["adaptive L (MuJoCo)"] = [None, None, adaptive, None, None, None, None, adaptive, None]
+    # the IEEJ 2022 benchmark drive's column (its one ADCS path: static L, unfiltered)
+    from adcs_mj.studies.ieej_2022 import IEEJ_COLUMN, ieej_rv_reduction
+
+    ieej = ieej_rv_reduction()
+    columns.append(IEEJ_COLUMN)
+    for name, values in rows.items():
+        values.append(ieej.get(name))
     return {"columns": columns, "rows": rows, "improvement_rows": impr_rows,
             "cases": [["x", float(f)] for f in freqs],
             "sensitivity_error": SENSITIVITY_ERROR}

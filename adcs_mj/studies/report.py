@@ -66,7 +66,7 @@ ANALYSES = {
     12: ("compensators", "ADCS compensators compared: static, decoupled, designed, analog, "
                          "adaptive"),
     13: ("rack", "A rack of drives: an idle victim's PES and throughput against N and the cage"),
-    14: ("ieej_2022", "The IEEJ 2022 HDD benchmark: the published table, disturbances, ADCS"),
+    14: ("ieej_benchmark", "The IEEJ 2022 HDD benchmark: the published table, disturbances, ADCS"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive

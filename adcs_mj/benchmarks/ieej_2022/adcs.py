@@ -31,7 +31,7 @@ import numpy as np
 from adcs_mj.errors import OptionError
 
 __all__ = ["ARM_LENGTH_M", "SENSOR_SHEET", "base_acceleration", "adcs_gain", "feedforward",
-           "sensor_config"]
+           "sensor_config", "sensor_from_file"]
 
 #: Effective arm length, pivot to head, m (a 3.5-inch drive's arm).
 ARM_LENGTH_M = 0.046
@@ -73,6 +73,19 @@ def sensor_config(drive, overrides: dict | None = None):
     sheet["servo.sample_rate_hz"] = drive.sample_rate_hz
     sheet["simulation.timestep_s"] = drive.fast_period_s  # a whole fraction of Ts
     return with_overrides(default_config(), sheet)
+
+
+def sensor_from_file(drive, path):
+    """The ``[sensor]`` table of a drive file (``adcs-mj`` TOML) at the benchmark's rates.
+
+    Only the file's accelerometer chain is used; its servo and physics step are the
+    benchmark's. A bad field is the thesis loader's one-line ConfigError.
+    """
+    from adcs_mj.config import config_to_dict, load_config
+
+    table = config_to_dict(load_config(path))["sensor"]
+    table.pop("filter", None)  # the benchmark's ADCS path has no analog filter
+    return sensor_config(drive, {f"sensor.{k}": v for k, v in table.items()})
 
 
 def feedforward(drive, dist, adcs: str, sensor=None, seed: int = 0) -> np.ndarray:

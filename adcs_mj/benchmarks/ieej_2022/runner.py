@@ -45,7 +45,8 @@ def case_spectra(result, drive) -> dict:
 
 
 def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
-               engine: str, out_dir: str | None, details: bool = False) -> dict:
+               engine: str, out_dir: str | None, details: bool = False,
+               sensor_file: str | None = None) -> dict:
     """Score one case (a process task: plain data in and out).
 
     Parameters
@@ -61,6 +62,9 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
         Where to write ``case{N}.npz`` (the scored time series).
     details : bool
         Return the spectra and the sensitivity function (always with ``out_dir``).
+    sensor_file : str, optional
+        A drive file whose ``[sensor]`` is the accelerometer chain (default: the sheet
+        of docs/sensors.md, :data:`.adcs.SENSOR_SHEET`).
 
     Returns
     -------
@@ -74,12 +78,17 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
     t0 = time.perf_counter()
     drive = load_benchmark_drive(drive_path)
     servo = drive.servo(None if controller == "baseline" else controller)
+    sensor = None
+    if sensor_file is not None:
+        from .adcs import sensor_from_file
+
+        sensor = sensor_from_file(drive, sensor_file)
     if engine == "linear":
-        result = run_case(drive, case_number, servo, adcs=adcs)
+        result = run_case(drive, case_number, servo, adcs=adcs, sensor=sensor)
     elif engine == "mujoco":
         from .mujoco_engine import run_case_mujoco
 
-        result = run_case_mujoco(drive, case_number, servo, adcs=adcs)
+        result = run_case_mujoco(drive, case_number, servo, adcs=adcs, sensor=sensor)
     else:
         raise OptionError("engine", engine, f"one of {list(ENGINES)}")
     wall = time.perf_counter() - t0
@@ -98,17 +107,19 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
 def score_benchmark(drive_path: str | None = None, *, cases="all",
                     controller: str = "baseline", adcs: str = "off",
                     engine: str = "linear", out_dir: str | None = None,
-                    workers: int | None = None, quiet: bool = False) -> dict:
+                    workers: int | None = None, quiet: bool = False,
+                    sensor_file: str | None = None) -> dict:
     """Score the benchmark's cases: the record of :func:`score_cases`."""
     return score_cases(drive_path, cases=cases, controller=controller, adcs=adcs,
-                       engine=engine, out_dir=out_dir, workers=workers, quiet=quiet)[0]
+                       engine=engine, out_dir=out_dir, workers=workers, quiet=quiet,
+                       sensor_file=sensor_file)[0]
 
 
 def score_cases(drive_path: str | None = None, *, cases="all",
                 controller: str = "baseline", adcs: str = "off",
                 engine: str = "linear", out_dir: str | None = None,
                 workers: int | None = None, quiet: bool = False,
-                details: bool = False) -> tuple[dict, dict]:
+                details: bool = False, sensor_file: str | None = None) -> tuple[dict, dict]:
     """Score the benchmark's cases.
 
     Parameters
@@ -129,6 +140,9 @@ def score_cases(drive_path: str | None = None, *, cases="all",
         No progress on stderr.
     details : bool
         Compute every case's spectra and sensitivity function (also with ``out_dir``).
+    sensor_file : str, optional
+        A drive file whose ``[sensor]`` is the accelerometer chain of
+        ``adcs="accelerometer"`` (default: the sheet of docs/sensors.md).
 
     Returns
     -------
@@ -165,11 +179,16 @@ def score_cases(drive_path: str | None = None, *, cases="all",
                 raise OptionError("case", c, f"one of {numbers} or 'all'")
     if controller != "baseline":
         drive.servo(controller)  # a bad file is refused before any work
+    if sensor_file is not None:
+        from .adcs import sensor_from_file
+
+        sensor_from_file(drive, sensor_file)
     if out_dir is not None:
         Path(out_dir).mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     progress = Progress("score", total=len(chosen), quiet=quiet, min_interval_s=0.0)
-    tasks = {c: (drive_path, c, controller, adcs, engine, out_dir, details) for c in chosen}
+    tasks = {c: (drive_path, c, controller, adcs, engine, out_dir, details, sensor_file)
+             for c in chosen}
     results: dict = {}
 
     def done(key, res):
@@ -200,6 +219,7 @@ def score_cases(drive_path: str | None = None, *, cases="all",
         "all_stable": all(s["stable"] for s in summaries),
         "controller": controller,
         "adcs": adcs,
+        "sensor_file": sensor_file,
         "engine": engine,
         "published": [{"case": c, "three_sigma_percent_track": PUBLISHED[c][0],
                        "pzt_stroke_max_nm": PUBLISHED[c][1]} for c in chosen
