@@ -232,3 +232,29 @@ def test_an_exact_accelerometer_pair_is_the_ideal_feedforward(short_drive, servo
 
     sheet = config_to_dict(sensor_config(short_drive))["sensor"]
     assert all(sheet[k.split(".")[1]] == v for k, v in SENSOR_SHEET.items())
+
+
+@pytest.mark.slow  # ~15 s: the scores themselves are tested above, fast
+def test_report_section_tables_are_the_scores(tmp_path):
+    # the benchmark's report section, built in the report's own context (quick: cases 2, 9)
+    from adcs_mj.config import default_config
+    from adcs_mj.progress import Progress
+    from adcs_mj.studies.ieej_2022 import SECTION, ieej_section
+    from adcs_mj.studies.report import ReportSettings, _Context
+
+    ctx = _Context(default_config(), tmp_path, ReportSettings(quick=True), True,
+                   "adcs-mj reproduce --quick", Progress("t", quiet=True))
+    sec = ieej_section(ctx)
+    assert (sec["number"], sec["key"], sec["title"]) == SECTION
+    published, adcs = sec["tables"]
+    for row in published["rows"]:
+        case, ours, pub, stroke, pub_stroke, stable = row
+        assert (pub, pub_stroke) == PUBLISHED[case]
+        assert abs(ours - pub) < 0.03 and abs(stroke - pub_stroke) < 0.05 and stable
+    for row in adcs["rows"]:  # off, ideal, accelerometer; RV alone for each; fan; run-out
+        off, rv_off, fan, rro = row[1], row[4], row[7], row[8]
+        assert row[5] < 0.05 * rv_off  # ideal ADCS removes the RV but for its hold
+        # independent noises: their 3 sigmas add in quadrature, but for the sample's
+        # chance correlation
+        assert abs(np.sqrt(rv_off**2 + fan**2 + rro**2) / off - 1) < 0.03
+    assert (tmp_path / sec["figures"][0]["file"]).stat().st_size > 5000

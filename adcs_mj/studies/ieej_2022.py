@@ -1,4 +1,10 @@
-"""Report section 14: the IEEJ 2022 HDD benchmark (``docs/ieej_2022.md``).
+"""A report section for the IEEJ 2022 HDD benchmark (``docs/ieej_2022.md``), and the
+benchmark drive's column of report section 12 (:func:`ieej_rv_reduction`).
+
+:func:`ieej_section` builds the section in the report's format (``number``, ``key``,
+``title``, ``text``, ``figures``, ``tables``, ``results``, ``command``) from the report's
+context; it is not yet numbered among :data:`adcs_mj.studies.report.ANALYSES`
+(registering it there renumbers the report's range, ``--only 1..14``).
 
 The published table beside ours (baseline controller, ADCS off, linear engine), the
 head-position spectrum per disturbance with the sensitivity function, and ADCS off /
@@ -9,7 +15,11 @@ benchmark is a drive of its own. The quick setting scores cases 2 and 9.
 
 from __future__ import annotations
 
-__all__ = ["ieej_section", "ieej_rv_reduction", "QUICK_CASES", "IEEJ_COLUMN"]
+__all__ = ["ieej_section", "ieej_rv_reduction", "QUICK_CASES", "IEEJ_COLUMN", "SECTION"]
+
+#: The section's number, key and title in the report.
+SECTION = (14, "ieej_benchmark",
+           "The IEEJ 2022 HDD benchmark: the published table, disturbances, ADCS")
 
 #: Section 12's column for this drive.
 IEEJ_COLUMN = "IEEJ 2022 drive: RV error reduction, case 2"
@@ -38,10 +48,11 @@ QUICK_CASES = (2, 9)
 
 
 def ieej_section(ctx) -> dict:
-    """Section 14 of :func:`adcs_mj.studies.report.build_report` (``ctx``: its context)."""
+    """The benchmark's report section (``ctx``: the report's context, see the module)."""
     from adcs_mj.benchmarks.ieej_2022.plots import benchmark_figure
     from adcs_mj.benchmarks.ieej_2022.runner import score_cases
-    from adcs_mj.studies.report import _section, _table
+    from adcs_mj.jsonio import to_jsonable
+    from adcs_mj.studies.report import _table
 
     cases = list(QUICK_CASES) if ctx.settings.quick else "all"
     workers = 1 if ctx.settings.quick else None  # two cases: no process start-up
@@ -82,7 +93,8 @@ def ieej_section(ctx) -> dict:
                "Ideal: L alpha with L = R / Kp, the analogue of L_opt; the disturbances' "
                "runs add up in quadrature (the loop is linear)."),
     ]
-    figs = [ctx.figure(14, "ieej_2022", benchmark_figure(details, off),
+    number, key, title = SECTION
+    figs = [ctx.figure(number, "ieej_2022", benchmark_figure(details, off),
                        f"Head-position spectrum per disturbance (case {off['worst_case']}, "
                        "the worst), the sensitivity function of every case, and the case "
                        "table beside the published one.")]
@@ -101,4 +113,5 @@ def ieej_section(ctx) -> dict:
             "than this drive's RV. See docs/ieej_2022.md.")
     results = {"records": {a: {k: v for k, v in r.items() if k != "config"}
                            for a, r in records.items()}}
-    return _section(ctx, 14, text=text, figures=figs, tables=tables, results=results)
+    return {"number": number, "key": key, "title": title, "text": text, "figures": figs,
+            "tables": tables, "results": to_jsonable(results), "command": ctx.command(number)}

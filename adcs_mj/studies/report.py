@@ -66,7 +66,6 @@ ANALYSES = {
     12: ("compensators", "ADCS compensators compared: static, decoupled, designed, analog, "
                          "adaptive"),
     13: ("rack", "A rack of drives: an idle victim's PES and throughput against N and the cage"),
-    14: ("ieej_benchmark", "The IEEJ 2022 HDD benchmark: the published table, disturbances, ADCS"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -1017,16 +1016,10 @@ def _s13_rack(ctx: _Context) -> dict:
     return _section(ctx, 13, text=text, figures=figs, tables=tables, results=res)
 
 
-def _s14_ieej(ctx: _Context) -> dict:
-    from adcs_mj.studies.ieej_2022 import ieej_section  # its own module (the benchmark)
-
-    return ieej_section(ctx)
-
-
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
             6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
             10: _s10_flexible_modes, 11: _s11_sensor_chain, 12: _s12_compensators,
-            13: _s13_rack, 14: _s14_ieej}
+            13: _s13_rack}
 
 
 # --------------------------------------------------------------------------------------
