@@ -178,38 +178,55 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
     Phi_p, G_p, _ = plants["pzt"].lifted()
     c_res, c_pzt = res.C[0], plants["pzt"].C[0]
 
-    xc = np.zeros(len(ctrl_rows))
-    xr = np.zeros(res.order)
-    xp = np.zeros(plants["pzt"].order)
-    Xr = np.empty((K, res.order))
-    Xp = np.empty((K, plants["pzt"].order))
-    theta = np.empty((K, M))  # the arm's relative angle at every Tsc, from MuJoCo
-    Wv = np.empty((K, M))
-    Uv = np.empty((K, drive.multirate_factor))
-    Up = np.empty((K, drive.multirate_factor))
+    nr, npz, mr = res.order, plants["pzt"].order, drive.multirate_factor
     E = np.empty(K)
+    Uv = np.empty((K, mr))
+    Up = np.empty((K, mr))
+    theta = np.empty((K, M))  # the arm's relative angle at every Tsc, from MuJoCo
     dp_s = np.zeros(K * M)
     dp_s[:n_fast] = dist.fan_m[:n_fast]
     dp_s = dp_s.reshape(K, M)[:, 0]
     rro = np.resize(dist.rro_m, K)
     base_torque = BASE_INERTIA * alpha
-    th = 0.0
+    base_ctrl = np.repeat(base_torque, substeps).reshape(K, steps)
+    coil = ctrl[0].reshape(mr, hold * substeps, model.nu)  # a view of the controls
+    nc = len(ctrl_rows)
+    # one matrix per period for the controllers: [u_vcm, u_pzt, next states] from
+    # z = [controller states, e]
+    S = np.vstack([held_v, held_p, np.hstack([Phi_c, g_c[:, None]])])
+    z = np.zeros(nc + 1)
+    # the resonances' input over a period from the arm's velocities at its Tsc instants
+    # (the equivalent input u + d_f = R dtheta/dt / (Kp Tsc) per step, exact under RK4)
+    diff = np.zeros((M, M + 1))
+    diff[np.arange(M), np.arange(M)] = -1.0
+    diff[np.arange(M), np.arange(1, M + 1)] = 1.0
+    scale = ARM_LENGTH_M / (kp * dt)
+    # the linear filters together, x_f = [resonances, PZT], driven by [velocities, u_pzt]
+    A_f = np.zeros((nr + npz, nr + npz))
+    A_f[:nr, :nr], A_f[nr:, nr:] = Phi_r, Phi_p
+    B_f = np.zeros((nr + npz, M + 1 + mr))
+    B_f[:nr, :M + 1], B_f[nr:, M + 1:] = scale * (W_r @ diff), G_p
+    c_f = np.concatenate([c_res, c_pzt])
+    xf = np.zeros(nr + npz)
+    Xf = np.empty((K, nr + npz))
+    drive_in = np.zeros(M + 1 + mr)  # [velocities at the period's Tsc instants, u_pzt]
+    V = np.empty((K, M + 1))
+    roll = rollout.Rollout(nthread=0)  # one pool-less roller for every period
+    th, vel0 = 0.0, 0.0
     for k in range(K):
-        Xr[k], Xp[k] = xr, xp
-        y = ARM_LENGTH_M * th + c_res @ xr + c_pzt @ xp + dp_s[k]
-        e = rro[k] - y
-        z = np.append(xc, e)  # [controller states, e]: r = e with y's part removed
-        uv = held_v @ z
-        up = held_p @ z
-        xc = Phi_c @ xc + g_c * e
+        Xf[k] = xf
+        e = rro[k] - (ARM_LENGTH_M * th + c_f @ xf + dp_s[k])
+        z[nc] = e
+        out = S @ z
+        uv, up = out[:mr], out[mr:2 * mr]
+        z[:nc] = out[2 * mr:]
         ff = 0.0
         if adcs == "ideal":
             ff = gain * alpha[k * M]
         elif chan is not None:
-            ctrl_now = base_torque[k * M]
-            data.ctrl[0] = ctrl_now
+            data.ctrl[0] = base_torque[k * M]
             mujoco.mj_setState(model, data, state, spec_state)
-            mujoco.mj_forward(model, data)
+            mujoco.mj_forward(model, data)  # the sensors at the sample, after the controls
             a_a, a_b = data.sensordata[1], data.sensordata[4]
             if k == 0:
                 chan.reset(a_a, a_b)
@@ -218,23 +235,26 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
             ma, mb = chan.measure()
             ff = gain * angular_acceleration(ma, mb, sep)
         Uv[k], Up[k] = uv, up
-        ctrl[0, :, 1] = np.repeat(uv + ff, hold * substeps)
-        ctrl[0, :, 0] = np.repeat(base_torque[k * M:(k + 1) * M], substeps)
-        rollout.rollout(models, datas, state[None, :], ctrl, state=out_state,
-                        sensordata=out_sens, skip_checks=True, nstep=steps)
-        vel = np.concatenate([[state[v_pivot]], out_state[0, substeps - 1::substeps, v_pivot]])
-        w = ARM_LENGTH_M * np.diff(vel) / (kp * dt)  # equivalent input u + d_f per Tsc
-        Wv[k] = w
         E[k] = e
-        xr = Phi_r @ xr + W_r @ w
-        xp = Phi_p @ xp + G_p @ up
+        coil[:, :, 1] = (uv + ff)[:, None]
+        ctrl[0, :, 0] = base_ctrl[k]
+        roll.rollout(models, datas, state[None, :], ctrl, state=out_state,
+                     sensordata=out_sens, skip_checks=True, nstep=steps)
+        drive_in[0] = vel0
+        drive_in[1:M + 1] = out_state[0, substeps - 1::substeps, v_pivot]
+        drive_in[M + 1:] = up
+        V[k] = drive_in[:M + 1]
+        xf = A_f @ xf + B_f @ drive_in
         theta[k, 0] = th
         theta[k, 1:] = out_state[0, substeps - 1:steps - 1:substeps, q_pivot]
         state[:] = out_state[0, -1]
-        th = state[q_pivot]
+        th, vel0 = state[q_pivot], state[v_pivot]
         if not np.isfinite(th):
             raise SimulationDiverged(k * drive.servo_period_s,
                                      "the arm's angle is not finite (an unstable loop)")
+    roll.close()
+    Wv = scale * (V @ diff.T)  # the equivalent input per Tsc, (K, M)
+    Xr, Xp = Xf[:, :nr], Xf[:, nr:]
     # fast-rate head position: the arm's rigid motion is MuJoCo's; the resonances and
     # the PZT are the linear filters of their inputs
     y_vcm = ARM_LENGTH_M * theta.ravel() + res.outputs(Xr, Wv)
