@@ -9,6 +9,8 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
 - :mod:`~adcs_mj.controllers.reference_plant` -- the bare arm as a test plant.
 - :mod:`~adcs_mj.controllers.discretize` -- Tustin discretisation shared with the
   sampled analytic model.
+- :mod:`~adcs_mj.controllers.state_space` -- a discrete state-space servo of one or
+  two actuators with multirate filters, from an ``.npz`` (the IEEJ 2022 benchmark's).
 """
 
 from .adcs import AdcsPath, resolve_filter_corners, resolve_gain

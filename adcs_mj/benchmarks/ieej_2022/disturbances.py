@@ -88,13 +88,6 @@ class RotationalVibration:
         A, B, C, _ = signal.tf2ss(num, den)
         return A, B, C
 
-    def response(self, s: np.ndarray) -> np.ndarray:
-        """G at the complex points ``s`` (rad/s), direct term included."""
-        w1, w2 = 2 * np.pi * self.zero_hz, 2 * np.pi * self.pole_hz
-        return (self.gain * (s + 2 * np.pi * self.lead_hz) / (s + 2 * np.pi * self.lag_hz)
-                * (s * s + 2 * self.zero_damping * w1 * s + w1 * w1)
-                / (s * s + 2 * self.pole_damping * w2 * s + w2 * w2))
-
 
 def rotational_vibration(rv: RotationalVibration, n: int, dt: float) -> np.ndarray:
     """The RV sequence d_f at the VCM input, n fast steps of ``dt`` s."""

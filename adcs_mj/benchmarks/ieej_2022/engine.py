@@ -28,36 +28,7 @@ from adcs_mj.errors import SimulationDiverged
 
 from .plants import FastPlant
 
-__all__ = ["LoopTiming", "ClosedLoop", "Excitation", "simulate_linear", "LinearRun"]
-
-
-@dataclass(frozen=True)
-class LoopTiming:
-    """Rates of the loop.
-
-    Attributes
-    ----------
-    servo_period_s : float
-        Ts, s.
-    plant_substeps : int
-        Fast steps per servo period (Mr_p).
-    multirate_factor : int
-        Multirate filter steps per servo period (Mr_f); divides ``plant_substeps``.
-    """
-
-    servo_period_s: float
-    plant_substeps: int
-    multirate_factor: int
-
-    @property
-    def fast_period_s(self) -> float:
-        """Tsc = Ts / Mr_p, s."""
-        return self.servo_period_s / self.plant_substeps
-
-    @property
-    def hold(self) -> int:
-        """Fast steps each multirate output is held."""
-        return self.plant_substeps // self.multirate_factor
+__all__ = ["ClosedLoop", "Excitation", "simulate_linear", "LinearRun"]
 
 
 class ClosedLoop:
