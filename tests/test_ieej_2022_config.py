@@ -186,3 +186,14 @@ def test_cli_bad_sensor_file_exits_2(tmp_path, capsys):
                  "--sensor-config", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sensor.noise_density_g_rthz = -1.0" in err[0]
+
+
+def test_cli_unstable_controller_stops_saying_when_and_why(tmp_path, capsys):
+    # a VCM controller of 30x the gain: the loop's period map has |z| > 1
+    src = np.load(BASE / "ieej_2022" / "baseline_controller.npz")
+    path = _write_controller(tmp_path, Cd_vcm_C=30 * src["Cd_vcm_C"],
+                             Cd_vcm_D=30 * src["Cd_vcm_D"])
+    assert _cli(["score", "ieej-2022", "--case", "2", "--controller", str(path),
+                 "--quiet"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "diverged at t = " in err[0] and "unstable" in err[0]

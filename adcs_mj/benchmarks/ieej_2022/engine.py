@@ -40,11 +40,15 @@ class ClosedLoop:
         Its channels' names select the plants (``"vcm"``, ``"pzt"``).
     plants : dict of str to FastPlant
         One fast plant per channel, same timing.
+    servo_period_s : float, optional
+        Ts, s (for messages).
     """
 
-    def __init__(self, servo: StateSpaceServo, plants: dict[str, FastPlant]):
+    def __init__(self, servo: StateSpaceServo, plants: dict[str, FastPlant],
+                 servo_period_s: float | None = None):
         self.servo = servo
         self.plants = plants
+        self.servo_period_s = servo_period_s
         self.names = [ch.name for ch in servo.channels]
         sizes = []
         for ch in servo.channels:
@@ -236,15 +240,19 @@ def simulate_linear(loop: ClosedLoop, n_fast: int,
     X = np.empty((K, loop.n, c))
     x = np.zeros((loop.n, c))
     Phi = loop.Phi
-    for k in range(K):  # the one loop: sampled error -> controllers -> next state
-        X[k] = x
-        x = Phi @ x + F[k]
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging loop: said below
+        for k in range(K):  # the one loop: sampled error -> controllers -> next state
+            X[k] = x
+            x = Phi @ x + F[k]
     finite = np.all(np.isfinite(X), axis=(1, 2))
     if not np.all(finite):
         k = int(np.argmax(~finite))
+        period = loop.servo_period_s
         raise SimulationDiverged(
-            f"the closed loop diverged at servo sample {k} (fast step {k * M}): its "
-            f"period map has spectral radius {loop.spectral_radius():.6g} >= 1")
+            k * period if period else float(k),
+            f"the closed loop is unstable (servo sample {k}; its period map has spectral "
+            f"radius {loop.spectral_radius():.6g} >= 1): the controller does not "
+            "stabilise this case's plants")
     runs = {}
     for j, key in enumerate(names):
         Xj = X[:, :, j]

@@ -83,14 +83,19 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
         from .adcs import sensor_from_file
 
         sensor = sensor_from_file(drive, sensor_file)
-    if engine == "linear":
-        result = run_case(drive, case_number, servo, adcs=adcs, sensor=sensor)
-    elif engine == "mujoco":
-        from .mujoco_engine import run_case_mujoco
+    from adcs_mj.errors import SimulationDiverged
 
-        result = run_case_mujoco(drive, case_number, servo, adcs=adcs, sensor=sensor)
-    else:
-        raise OptionError("engine", engine, f"one of {list(ENGINES)}")
+    try:
+        if engine == "linear":
+            result = run_case(drive, case_number, servo, adcs=adcs, sensor=sensor)
+        elif engine == "mujoco":
+            from .mujoco_engine import run_case_mujoco
+
+            result = run_case_mujoco(drive, case_number, servo, adcs=adcs, sensor=sensor)
+        else:
+            raise OptionError("engine", engine, f"one of {list(ENGINES)}")
+    except SimulationDiverged as exc:  # plain data back: the caller raises it again
+        return {"diverged": [exc.time_s, f"case {case_number}: {exc.cause}"]}
     wall = time.perf_counter() - t0
     extra = {}
     if out_dir is not None:
@@ -193,6 +198,9 @@ def score_cases(drive_path: str | None = None, *, cases="all",
 
     def done(key, res):
         results[key] = res
+        if "diverged" in res:
+            progress.log(f"case {key}: diverged")
+            return
         s = res["summary"]
         progress.log(f"case {key}: 3 sigma {s['three_sigma_percent_track']:.4f} % of track "
                      f"(RV alone {s['rv_only_three_sigma_percent_track']:.4f} %), max |y_pzt| "
@@ -208,6 +216,11 @@ def score_cases(drive_path: str | None = None, *, cases="all",
     if failures:
         first = failures[0]
         raise RuntimeError(f"case {first.task_id} failed: {first.error}")
+    for c in chosen:
+        if "diverged" in results[c]:
+            from adcs_mj.errors import SimulationDiverged
+
+            raise SimulationDiverged(*results[c]["diverged"])
     summaries = [results[c]["summary"] for c in chosen]
     worst = max(summaries, key=lambda s: s["three_sigma_percent_track"])
     record = {

@@ -57,7 +57,7 @@ def case_loop(drive: BenchmarkDrive, case: Case, servo) -> ClosedLoop:
     plants = {ch.name: FastPlant.from_modes(tables[ch.name], drive.fast_period_s,
                                             drive.plant_substeps, hold)
               for ch in servo.channels}
-    return ClosedLoop(servo, plants)
+    return ClosedLoop(servo, plants, drive.servo_period_s)
 
 
 @dataclass(frozen=True)
