@@ -51,7 +51,15 @@ def scaled_modes(modes, freq_factor: float = 1.0, damping_factor: float = 1.0,
 
 
 def static_gain(modes) -> float:
-    """P(0) = sum r_i / w_i^2 of a table without a rigid-body term (output per input)."""
+    """P(0) = sum r_i / w_i^2 of a table without a rigid-body term (output per input).
+
+    Examples
+    --------
+    >>> import math
+    >>> w = 2 * math.pi * 100.0
+    >>> round(static_gain([Mode(100.0, 0.3, w * w), Mode(200.0, 0.1, 4 * w * w)]), 12)
+    2.0
+    """
     total = 0.0
     for m in modes:
         w = 2.0 * np.pi * m.freq_hz
