@@ -258,3 +258,42 @@ def test_report_section_tables_are_the_scores(tmp_path):
         # chance correlation
         assert abs(np.sqrt(rv_off**2 + fan**2 + rro**2) / off - 1) < 0.03
     assert (tmp_path / sec["figures"][0]["file"]).stat().st_size > 5000
+
+
+def test_pzt_is_normalised_to_its_static_gain_then_scaled(drive):
+    from adcs_mj.benchmarks.ieej_2022.plants import static_gain
+
+    for number in (3, 6):  # high temperature, PZT gain 1 and 1.05
+        case = drive.case(number)
+        pzt = case_plants(drive, case)["pzt"]
+        assert abs(static_gain(pzt)) == pytest.approx(case.microactuator_gain, rel=1e-12)
+        # the frequencies and dampings carry the case's factors, the residues' ratios stay
+        assert pzt[3].freq_hz == pytest.approx(40200.0 * 0.94)
+        assert pzt[3].damping_ratio == pytest.approx(0.008 * 1.2)
+        assert pzt[3].residue / pzt[7].residue == pytest.approx(0.8 / 10.0)
+
+
+def test_cli_out_files_recompute_the_score(tmp_path, capsys):
+    import json
+
+    from adcs_mj.cli import main
+
+    out = tmp_path / "score"
+    assert main(["score", "ieej-2022", "--case", "2", "--out", str(out), "--json",
+                 "--quiet"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    case = rec["cases"][0]
+    with np.load(out / "case2.npz") as f:
+        y, pzt = f["y_m"], f["y_pzt_m"]
+        assert len(y) == 1008000 - 1  # the benchmark's window, one sample short at the end
+        assert 3 * np.std(y) / 5.2697e-8 * 100 == pytest.approx(
+            case["three_sigma_percent_track"], rel=1e-12)
+        assert np.max(np.abs(pzt)) * 1e9 == pytest.approx(case["pzt_stroke_max_nm"],
+                                                         rel=1e-12)
+        # the disturbances' shares at the servo samples add up to the head position
+        m = 20
+        k0 = -(-100802 // m) * m - 100802
+        assert np.allclose(f["y_rv_m"] + f["y_fan_m"] + f["y_rro_m"], y[k0::m],
+                           rtol=0, atol=1e-20)
+    assert (out / "ieej_2022.png").stat().st_size > 5000
+    assert rec["worst_case"] == 2 and rec["config"]["servo"]["sample_rate_hz"] == 50400.0
