@@ -197,3 +197,9 @@ def test_cli_unstable_controller_stops_saying_when_and_why(tmp_path, capsys):
                  "--quiet"]) == 3
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "diverged at t = " in err[0] and "unstable" in err[0]
+
+
+def test_a_thesis_drive_file_is_not_a_benchmark_drive(capsys):
+    assert _cli(["score", "ieej-2022", "--config", str(BASE / "thesis_drive.toml")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "benchmark drive file" in err[0] and len(err[0]) < 300

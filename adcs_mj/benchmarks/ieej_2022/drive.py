@@ -230,8 +230,16 @@ def _file(field: str, value: Any, base_dir: Path) -> Path:
 
 def drive_from_dict(data: dict, *, base_dir: Path, source: str = "") -> BenchmarkDrive:
     """Validate the parsed TOML ``data`` (files relative to ``base_dir``)."""
-    check_keys("config", data, ("actuator", "microactuator", "servo", "benchmark"),
-               ("actuator", "microactuator", "servo", "benchmark"))
+    sections = ("actuator", "microactuator", "servo", "benchmark")
+    for key in data:  # name the section, not its (long) contents
+        if key not in sections:
+            raise ConfigError(key, f"[{key}]", f"a section of a benchmark drive file, one of "
+                              f"{list(sections)} (a thesis-drive file is not a benchmark "
+                              "drive: see models/ieej_2022.toml)")
+    for key in sections:
+        if key not in data:
+            raise ConfigError(key, None, f"a [{key}] section (required in a benchmark "
+                              "drive file, see models/ieej_2022.toml)")
     act = check_keys("actuator", data["actuator"], ("modes",), ("modes",))
     actuator_modes = parse_modes("actuator.modes", act["modes"], rigid_body=True)
     if actuator_modes[0].residue <= 0:
