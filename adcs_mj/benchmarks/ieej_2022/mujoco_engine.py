@@ -18,10 +18,10 @@ physics step well below 1/(45 kHz) and residues of both signs that no set of pos
 masses realises; the filter is exact (ZOH of the modal table over each Tsc step, the
 linear engine's). The PZT stage, the fan vibration and the run-out stay linear.
 
-Per servo period the controllers run on the sampled position; then MuJoCo is rolled
-out over the period's ``plant_substeps x substeps`` physics steps with the held coil
-input and the base's per-Tsc torque (:func:`mujoco.rollout.rollout`, one call per
-period, the controls written before it).
+Per servo period the controllers run on the sampled position; then MuJoCo steps
+through the period, ``mj_step(m, d, nstep=substeps)`` per Tsc with ``d.ctrl`` written
+between the calls: the coil's held input (changed at each multirate output) and the
+base's torque for that Tsc.
 """
 
 from __future__ import annotations
@@ -119,7 +119,6 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
         and add by superposition).
     """
     import mujoco
-    from mujoco import rollout
 
     from .engine import ClosedLoop, Excitation, simulate_linear
 
@@ -146,17 +145,7 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
     model = build_model(drive, dt / substeps, separation_m=cfg.sensor.separation_m,
                         integrator=integrator)
     data = mujoco.MjData(model)
-    models, datas = [model], [data]  # rollout's unchecked call takes lists
-    spec_state = mujoco.mjtState.mjSTATE_FULLPHYSICS
-    nstate = mujoco.mj_stateSize(model, spec_state)
-    q_pivot = 1 + 1  # state = [time, qpos(base, pivot), qvel(base, pivot), ...]
-    v_pivot = 1 + model.nq + 1
-    state = np.empty(nstate)
-    mujoco.mj_getState(model, data, state, spec_state)
-    steps = M * substeps
-    ctrl = np.zeros((1, steps, model.nu))
-    out_state = np.zeros((1, steps, nstate))
-    out_sens = np.zeros((1, steps, model.nsensordata))
+    qpos, qvel, dctrl = data.qpos, data.qvel, data.ctrl  # live views of MuJoCo's data
     chan = None
     if adcs == "accelerometer":
         from adcs_mj.physics.sensors import AccelerometerChannel, angular_acceleration
@@ -188,8 +177,7 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
     dp_s = dp_s.reshape(K, M)[:, 0]
     rro = np.resize(dist.rro_m, K)
     base_torque = BASE_INERTIA * alpha
-    base_ctrl = np.repeat(base_torque, substeps).reshape(K, steps)
-    coil = ctrl[0].reshape(mr, hold * substeps, model.nu)  # a view of the controls
+    base_ctrl = base_torque.reshape(K, M)
     nc = len(ctrl_rows)
     # one matrix per period for the controllers: [u_vcm, u_pzt, next states] from
     # z = [controller states, e]
@@ -211,7 +199,7 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
     Xf = np.empty((K, nr + npz))
     drive_in = np.zeros(M + 1 + mr)  # [velocities at the period's Tsc instants, u_pzt]
     V = np.empty((K, M + 1))
-    roll = rollout.Rollout(nthread=0)  # one pool-less roller for every period
+    step = mujoco.mj_step
     th, vel0 = 0.0, 0.0
     for k in range(K):
         Xf[k] = xf
@@ -220,12 +208,12 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
         out = S @ z
         uv, up = out[:mr], out[mr:2 * mr]
         z[:nc] = out[2 * mr:]
+        bt = base_ctrl[k]
         ff = 0.0
         if adcs == "ideal":
             ff = gain * alpha[k * M]
         elif chan is not None:
-            data.ctrl[0] = base_torque[k * M]
-            mujoco.mj_setState(model, data, state, spec_state)
+            dctrl[0] = bt[0]
             mujoco.mj_forward(model, data)  # the sensors at the sample, after the controls
             a_a, a_b = data.sensordata[1], data.sensordata[4]
             if k == 0:
@@ -236,23 +224,26 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
             ff = gain * angular_acceleration(ma, mb, sep)
         Uv[k], Up[k] = uv, up
         E[k] = e
-        coil[:, :, 1] = (uv + ff)[:, None]
-        ctrl[0, :, 0] = base_ctrl[k]
-        roll.rollout(models, datas, state[None, :], ctrl, state=out_state,
-                     sensordata=out_sens, skip_checks=True, nstep=steps)
-        drive_in[0] = vel0
-        drive_in[1:M + 1] = out_state[0, substeps - 1::substeps, v_pivot]
+        coil = (uv + ff).tolist()
+        v = V[k]
+        v[0] = vel0
+        row = theta[k]
+        row[0] = th
+        for j in range(M):  # one Tsc per call: the base's torque changes every Tsc
+            if j % hold == 0:
+                dctrl[1] = coil[j // hold]
+            dctrl[0] = bt[j]
+            step(model, data, substeps)
+            v[j + 1] = qvel[1]
+            if j + 1 < M:
+                row[j + 1] = qpos[1]
+        th, vel0 = qpos[1], v[M]
+        drive_in[:M + 1] = v
         drive_in[M + 1:] = up
-        V[k] = drive_in[:M + 1]
         xf = A_f @ xf + B_f @ drive_in
-        theta[k, 0] = th
-        theta[k, 1:] = out_state[0, substeps - 1:steps - 1:substeps, q_pivot]
-        state[:] = out_state[0, -1]
-        th, vel0 = state[q_pivot], state[v_pivot]
         if not np.isfinite(th):
             raise SimulationDiverged(k * drive.servo_period_s,
                                      "the arm's angle is not finite (an unstable loop)")
-    roll.close()
     Wv = scale * (V @ diff.T)  # the equivalent input per Tsc, (K, M)
     Xr, Xp = Xf[:, :nr], Xf[:, nr:]
     # fast-rate head position: the arm's rigid motion is MuJoCo's; the resonances and
