@@ -188,15 +188,30 @@ def test_cli_bad_sensor_file_exits_2(tmp_path, capsys):
     assert len(err) == 1 and "sensor.noise_density_g_rthz = -1.0" in err[0]
 
 
-def test_cli_unstable_controller_stops_saying_when_and_why(tmp_path, capsys):
+def test_cli_unstable_controller_is_reported_not_simulated(tmp_path, capsys):
     # a VCM controller of 30x the gain: the loop's period map has |z| > 1
+    import json
+
     src = np.load(BASE / "ieej_2022" / "baseline_controller.npz")
     path = _write_controller(tmp_path, Cd_vcm_C=30 * src["Cd_vcm_C"],
                              Cd_vcm_D=30 * src["Cd_vcm_D"])
     assert _cli(["score", "ieej-2022", "--case", "2", "--controller", str(path),
-                 "--quiet"]) == 3
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "diverged at t = " in err[0] and "unstable" in err[0]
+                 "--json", "--quiet"]) == 1
+    rec = json.loads(capsys.readouterr().out)
+    case = rec["cases"][0]
+    assert case["stable"] is False and case["spectral_radius"] > 1.0
+    assert case["three_sigma_percent_track"] is None and not case["pzt_stroke_ok"]
+    assert rec["worst_case"] == 2 and rec["worst_three_sigma_percent_track"] is None
+    assert rec["all_stable"] is False
+    # the linear loop the engine would run does diverge: the radius tells the truth
+    from adcs_mj.benchmarks.ieej_2022.engine import Excitation, simulate_linear
+    from adcs_mj.benchmarks.ieej_2022.score import case_loop
+    from adcs_mj.errors import SimulationDiverged
+
+    drive = load_benchmark_drive()
+    loop = case_loop(drive, drive.case(2), drive.servo(path))
+    with pytest.raises(SimulationDiverged, match="unstable"):
+        simulate_linear(loop, 20 * 20000, {"rro": Excitation(rro_m=drive.run_out_m)})
 
 
 def test_a_thesis_drive_file_is_not_a_benchmark_drive(capsys):

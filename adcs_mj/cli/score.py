@@ -15,7 +15,7 @@ HELP = ("score a public benchmark: the IEEJ 2022 HDD benchmark's nine cases (3 s
         "the head position in % of track, PZT stroke, stability)")
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "outputs", "load_run_config",
-           "BENCHMARKS"]
+           "exit_status", "BENCHMARKS"]
 
 #: Benchmarks this command scores.
 BENCHMARKS = ("ieej-2022",)
@@ -88,6 +88,10 @@ def summary(rec: dict) -> str:
              "  case   3 sigma %Tp (published)   RV alone   max|y_pzt| nm (published)  stable"]
     for s in rec["cases"]:
         p = published.get(s["case"])
+        if not s["stable"]:
+            lines.append(f"  {s['case']:>4}   UNSTABLE: the loop's spectral radius is "
+                         f"{s['spectral_radius']:.6g} >= 1 (not simulated)")
+            continue
         lines.append(
             f"  {s['case']:>4}   {s['three_sigma_percent_track']:8.4f} "
             f"({p['three_sigma_percent_track'] if p else float('nan'):6.2f})      "
@@ -95,9 +99,15 @@ def summary(rec: dict) -> str:
             f"{s['pzt_stroke_max_nm']:8.3f} ({p['pzt_stroke_max_nm'] if p else float('nan'):6.2f})"
             f"{'' if s['pzt_stroke_ok'] else ' OVER LIMIT'}       "
             f"{'yes' if s['stable'] else 'NO'}")
+    worst = rec["worst_three_sigma_percent_track"]
     lines.append(f"  worst: case {rec['worst_case']}, "
-                 f"{rec['worst_three_sigma_percent_track']:.4f} % of track; "
-                 f"{rec['wall_s']:.1f} s wall")
+                 + ("unstable" if worst is None else f"{worst:.4f} % of track")
+                 + f"; {rec['wall_s']:.1f} s wall")
     if "out" in rec:
         lines.append(f"  wrote {rec['out']['plot']} and {len(rec['out']['cases_npz'])} npz")
     return "\n".join(lines)
+
+
+def exit_status(rec: dict) -> int:
+    """1 when a case's loop is unstable (its record is still printed), else 0."""
+    return 0 if rec["all_stable"] else 1

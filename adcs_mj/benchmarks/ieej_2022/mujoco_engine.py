@@ -136,7 +136,12 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
     Phi_r, _, W_r = res.lifted()
     plants = {"vcm": FastPlant.from_modes(tables["vcm"], dt, M, hold),
               "pzt": FastPlant.from_modes(tables["pzt"], dt, M, hold)}
-    loop = ClosedLoop(servo, plants)  # its controller maps and the PZT's lifted map
+    loop = ClosedLoop(servo, plants, drive.servo_period_s)  # controller maps, PZT's map
+    radius = loop.spectral_radius()
+    if radius >= 1.0:
+        from .score import unstable_result
+
+        return unstable_result(drive, case.case, radius)
     n_fast = dist.n_fast
     K = -(-n_fast // M)
     alpha = np.zeros(K * M)
@@ -266,7 +271,6 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
                    E - lin["fan"].error_m - lin["rro"].error_m)
     runs = {"total": total, "rv": rv, "fan": lin["fan"], "rro": lin["rro"]}
     w_ = score_window(drive, n_fast)
-    radius = loop.spectral_radius()
 
     def three_sigma(y):
         return float(3.0 * np.std(y[w_]) / drive.track_pitch_m * 100.0)

@@ -98,9 +98,10 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
         return {"diverged": [exc.time_s, f"case {case_number}: {exc.cause}"]}
     wall = time.perf_counter() - t0
     extra = {}
-    if out_dir is not None:
+    stable = result.summary["stable"]
+    if out_dir is not None and stable:
         save_case(result, drive, Path(out_dir) / f"case{case_number}.npz")
-    if out_dir is not None or details:
+    if (out_dir is not None or details) and stable:
         extra["spectra"] = case_spectra(result, drive)
         f = np.geomspace(10.0, 0.499 * drive.sample_rate_hz, 400)
         loop = case_loop(drive, drive.case(case_number), servo)
@@ -202,6 +203,10 @@ def score_cases(drive_path: str | None = None, *, cases="all",
             progress.log(f"case {key}: diverged")
             return
         s = res["summary"]
+        if not s["stable"]:
+            progress.log(f"case {key}: UNSTABLE (spectral radius {s['spectral_radius']:.6g}"
+                         f" >= 1), not simulated [{len(results)}/{len(chosen)}]")
+            return
         progress.log(f"case {key}: 3 sigma {s['three_sigma_percent_track']:.4f} % of track "
                      f"(RV alone {s['rv_only_three_sigma_percent_track']:.4f} %), max |y_pzt| "
                      f"{s['pzt_stroke_max_nm']:.3f} nm, {'stable' if s['stable'] else 'UNSTABLE'}"
@@ -222,7 +227,10 @@ def score_cases(drive_path: str | None = None, *, cases="all",
 
             raise SimulationDiverged(*results[c]["diverged"])
     summaries = [results[c]["summary"] for c in chosen]
-    worst = max(summaries, key=lambda s: s["three_sigma_percent_track"])
+    unstable = [s for s in summaries if not s["stable"]]
+    # an unstable case is the worst: the benchmark's figure is then undefined (null)
+    worst = unstable[0] if unstable else max(
+        summaries, key=lambda s: s["three_sigma_percent_track"])
     record = {
         "benchmark": "ieej-2022",
         "cases": summaries,
@@ -247,5 +255,6 @@ def score_cases(drive_path: str | None = None, *, cases="all",
         path = Path(out_dir) / "ieej_2022.png"
         plot_benchmark({c: results[c] for c in chosen}, record, path)
         record["out"] = {"plot": str(path),
-                         "cases_npz": [str(Path(out_dir) / f"case{c}.npz") for c in chosen]}
+                         "cases_npz": [str(Path(out_dir) / f"case{c}.npz") for c in chosen
+                                       if results[c]["summary"]["stable"]]}
     return record, results

@@ -24,7 +24,8 @@ from .engine import ClosedLoop, Excitation, LinearRun, simulate_linear
 from .plants import FastPlant, scaled_modes, static_gain
 
 __all__ = ["ADCS_MODES", "PUBLISHED", "case_plants", "Disturbances", "disturbances",
-           "score_window", "CaseResult", "run_case", "case_loop", "save_case"]
+           "score_window", "CaseResult", "run_case", "case_loop", "save_case",
+           "unstable_result"]
 
 #: ``--adcs`` choices.
 ADCS_MODES = ("off", "ideal", "accelerometer")
@@ -152,13 +153,17 @@ def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off
         ``summary`` keys: ``case``, ``three_sigma_percent_track``,
         ``rv_only_three_sigma_percent_track``, ``fan_only_three_sigma_percent_track``,
         ``rro_only_three_sigma_percent_track``, ``pzt_stroke_max_nm``,
-        ``pzt_stroke_ok``, ``stable``, ``spectral_radius``.
+        ``pzt_stroke_ok``, ``stable``, ``spectral_radius``; for an unstable loop
+        (spectral radius >= 1) the scores are ``None`` and nothing is simulated
+        (:func:`unstable_result`).
     """
     if adcs not in ADCS_MODES:
         raise OptionError("adcs", adcs, f"one of {list(ADCS_MODES)}")
     case = drive.case(case_number)
     loop = case_loop(drive, case, servo)
     radius = loop.spectral_radius()
+    if radius >= 1.0:
+        return unstable_result(drive, case.case, radius)
     dist = disturbances(drive)
     excitations = {
         "rv": Excitation(plant_input={"vcm": dist.rv},
@@ -188,6 +193,20 @@ def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off
         "spectral_radius": radius,
     }
     return CaseResult(summary, runs, w)
+
+
+def unstable_result(drive: BenchmarkDrive, case_number: int, radius: float) -> CaseResult:
+    """A case whose loop is unstable: not simulated, scores ``None``, ``stable`` false.
+
+    The period map's spectral radius >= 1 says so exactly; a run would only diverge.
+    """
+    summary = {"case": case_number, "three_sigma_percent_track": None,
+               "rv_only_three_sigma_percent_track": None,
+               "fan_only_three_sigma_percent_track": None,
+               "rro_only_three_sigma_percent_track": None,
+               "pzt_stroke_max_nm": None, "pzt_stroke_ok": False, "stable": False,
+               "spectral_radius": radius}
+    return CaseResult(summary, {}, slice(0, 0))
 
 
 def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
