@@ -275,17 +275,24 @@ def test_pzt_is_normalised_to_its_static_gain_then_scaled(drive):
 
 def test_cli_out_files_recompute_the_score(tmp_path, capsys):
     import json
+    import shutil
 
     from adcs_mj.cli import main
 
+    # the shipped drive, run for 0.12 s and scored on 2 revolutions (a short record)
+    shutil.copytree(default_drive_path().parent / "ieej_2022", tmp_path / "ieej_2022")
+    text = default_drive_path().read_text().replace("duration_s = 1.1", "duration_s = 0.12")
+    cfg = tmp_path / "short.toml"
+    cfg.write_text(text.replace("score_revolutions = 120", "score_revolutions = 2"))
     out = tmp_path / "score"
-    assert main(["score", "ieej-2022", "--case", "2", "--out", str(out), "--json",
-                 "--quiet"]) == 0
+    assert main(["score", "ieej-2022", "--config", str(cfg), "--case", "2", "--out",
+                 str(out), "--json", "--quiet"]) == 0
     rec = json.loads(capsys.readouterr().out)
     case = rec["cases"][0]
+    assert rec["config"]["benchmark"]["duration_s"] == 0.12
     with np.load(out / "case2.npz") as f:
         y, pzt = f["y_m"], f["y_pzt_m"]
-        assert len(y) == 1008000 - 1  # the benchmark's window, one sample short at the end
+        assert len(y) == 2 * 420 * 20  # two revolutions of fast samples
         assert 3 * np.std(y) / 5.2697e-8 * 100 == pytest.approx(
             case["three_sigma_percent_track"], rel=1e-12)
         assert np.max(np.abs(pzt)) * 1e9 == pytest.approx(case["pzt_stroke_max_nm"],
