@@ -220,11 +220,11 @@ def run_case_mujoco(drive, case_number: int, servo, *, adcs: str = "off",
         elif chan is not None:
             dctrl[0] = bt[0]
             mujoco.mj_forward(model, data)  # the sensors at the sample, after the controls
-            a_a, a_b = data.sensordata[1], data.sensordata[4]
+            sd = data.sensordata  # site y: the tangential (sensing) axis; x: radial
             if k == 0:
-                chan.reset(a_a, a_b)
+                chan.reset(sd[1], sd[4], sd[0], sd[3])
             else:
-                chan.push(a_a, a_b)
+                chan.push(sd[1], sd[4], sd[0], sd[3])
             ma, mb = chan.measure()
             ff = gain * angular_acceleration(ma, mb, sep)
         Uv[k], Up[k] = uv, up
