@@ -302,5 +302,9 @@ def test_cli_out_files_recompute_the_score(tmp_path, capsys):
         k0 = -(-100802 // m) * m - 100802
         assert np.allclose(f["y_rv_m"] + f["y_fan_m"] + f["y_rro_m"], y[k0::m],
                            rtol=0, atol=1e-20)
+        meta = json.loads(str(f["metadata"]))
+        assert meta["case"] == 2 and meta["controller"] == "baseline"
+        assert meta["config"]["benchmark"]["rotational_vibration"]["seed"] == 1
+        assert meta["versions"]["numpy"] == np.__version__
     assert (out / "ieej_2022.png").stat().st_size > 5000
     assert rec["worst_case"] == 2 and rec["config"]["servo"]["sample_rate_hz"] == 50400.0

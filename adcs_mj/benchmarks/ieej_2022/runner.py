@@ -100,7 +100,9 @@ def score_task(drive_path: str, case_number: int, controller: str, adcs: str,
     extra = {}
     stable = result.summary["stable"]
     if out_dir is not None and stable:
-        save_case(result, drive, Path(out_dir) / f"case{case_number}.npz")
+        save_case(result, drive, Path(out_dir) / f"case{case_number}.npz",
+                  {"controller": controller, "adcs": adcs, "engine": engine,
+                   "sensor_file": sensor_file})
     if (out_dir is not None or details) and stable:
         extra["spectra"] = case_spectra(result, drive)
         f = np.geomspace(10.0, 0.499 * drive.sample_rate_hz, 400)

@@ -209,7 +209,8 @@ def unstable_result(drive: BenchmarkDrive, case_number: int, radius: float) -> C
     return CaseResult(summary, {}, slice(0, 0))
 
 
-def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
+def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path,
+              record: dict | None = None) -> None:
     """The case's scored time series as an ``.npz`` (written atomically).
 
     At the fast period ``dt_s``: ``y_m`` (the true head position, what the score is
@@ -217,7 +218,9 @@ def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
     (every ``plant_substeps``-th fast sample, period ``servo_dt_s``): ``y_vcm_m``,
     ``y_rv_m``, ``y_fan_m``, ``y_rro_m`` (the head position with one disturbance alone;
     at full rate they sum to ``y_m``), ``u_vcm``, ``u_pzt`` (actuator inputs) and
-    ``error_m`` (the sampled error the servo saw).
+    ``error_m`` (the sampled error the servo saw); ``metadata``: the JSON record (the
+    case's scores, ``record``'s keys: controller, ADCS, engine, ...; the drive's
+    configuration with its seeds, and the package versions).
     """
     w = result.window
     runs = result.runs
@@ -239,6 +242,13 @@ def save_case(result: CaseResult, drive: BenchmarkDrive, path: Path) -> None:
         "u_pzt": tot.u_held["pzt"][servo],
         "error_m": tot.error_m[k0:k0 + n_servo],
     }
+    import json
+
+    from adcs_mj.jsonio import to_jsonable
+    from adcs_mj.provenance import package_versions
     from adcs_mj.simulation.results import atomic_write
 
+    meta = {"benchmark": "ieej-2022", **result.summary, **(record or {}),
+            "config": drive.to_dict(), "versions": package_versions()}
+    arrays["metadata"] = np.array(json.dumps(to_jsonable(meta)))
     atomic_write(path, lambda tmp: np.savez_compressed(tmp, **arrays))
