@@ -12,12 +12,31 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
-from adcs_mj.benchmarks.ieej_2022.plants import Mode
 from adcs_mj.errors import ConfigError
 
-__all__ = ["parse_modes", "check_number", "check_int", "check_keys", "MODE_FIELDS"]
+__all__ = ["Mode", "parse_modes", "check_number", "check_int", "check_keys", "MODE_FIELDS"]
+
+@dataclass(frozen=True)
+class Mode:
+    """One row of a modal table.
+
+    Attributes
+    ----------
+    freq_hz : float
+        Natural frequency, Hz (0 for the rigid-body term).
+    damping_ratio : float
+        Damping ratio, >= 0.
+    residue : float
+        Numerator r_i, output units s^-2 per unit input (m s^-2 for a head position).
+    """
+
+    freq_hz: float
+    damping_ratio: float
+    residue: float
+
 
 #: The fields of one row, all required.
 MODE_FIELDS = ("freq_hz", "damping_ratio", "residue")

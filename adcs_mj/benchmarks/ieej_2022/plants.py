@@ -17,26 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from adcs_mj.modal_tables import Mode
+
 __all__ = ["Mode", "modal_state_space", "static_gain", "zoh", "FastPlant", "scaled_modes"]
-
-
-@dataclass(frozen=True)
-class Mode:
-    """One row of a modal table.
-
-    Attributes
-    ----------
-    freq_hz : float
-        Natural frequency, Hz (0 for the rigid-body term).
-    damping_ratio : float
-        Damping ratio, >= 0.
-    residue : float
-        Numerator r_i, output units s^-2 per unit input (m s^-2 for a head position).
-    """
-
-    freq_hz: float
-    damping_ratio: float
-    residue: float
 
 
 def scaled_modes(modes, freq_factor: float = 1.0, damping_factor: float = 1.0,
