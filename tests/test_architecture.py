@@ -18,9 +18,12 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "architecture.md"
-PACKAGES = ("adcs_mj", "controllers")
-#: controllers/ is installed as adcs_mj.controllers (pyproject.toml's package-dir)
-ALIASES = {"adcs_mj.controllers": "controllers"}
+PACKAGES = ("adcs_mj", "controllers", "models")
+#: controllers/ and models/ are installed as adcs_mj.controllers and adcs_mj.models
+#: (pyproject.toml's package-dir)
+ALIASES = {"adcs_mj.controllers": "controllers", "adcs_mj.models": "models"}
+#: The package's root: it names its own module only, not every adcs_mj.X
+ROOT_PACKAGE = "adcs_mj"
 
 #: docs/architecture.md, "Still out of order": (importer, imported)
 KNOWN_UPWARD = {
@@ -125,7 +128,8 @@ def layer_of(mod: str, layers) -> int | None:
     best = None
     for number, _, prefixes in layers:
         for p in prefixes:
-            if (mod == p or mod.startswith(p + ".")) and (best is None or len(p) > best[1]):
+            inside = mod.startswith(p + ".") and p != ROOT_PACKAGE
+            if (mod == p or inside) and (best is None or len(p) > best[1]):
                 best = (number, len(p))
     return None if best is None else best[0]
 
@@ -206,3 +210,4 @@ def test_the_checker_finds_a_cycle_and_an_upward_import():
     layers = [(0, "low", ["x"]), (1, "high", ["y"])]
     assert layer_of("x.sub", layers) == 0 and layer_of("y", layers) == 1
     assert layer_of("z", layers) is None
+    assert layer_of(f"{ROOT_PACKAGE}.new", [(0, "root", [ROOT_PACKAGE])]) is None

@@ -33,6 +33,7 @@ SECTION_MODULES = (
     "s11_sensor_chain",
     "s12_compensators",
     "s13_rack",
+    "s14_ieej_benchmark",
 )
 
 
