@@ -44,6 +44,7 @@ SUBCOMMANDS = [
     "bench", "sweep",
     "rack",
     "design",
+    "identify",
 ]
 
 

@@ -1,0 +1,237 @@
+"""The HDA's mounts from shaker tests: a weighted complex least-squares fit of ``T``.
+
+The model is the analytic one (:func:`adcs_mj.analytic.hda_transfer_matrix`): for a
+trial set of the eight mount fields of ``[hda]`` (:data:`MOUNT_FIELDS`, in the base
+file's ``frequency_convention``), the columns of ``T`` from the driven frame axes to the
+measured HDA accelerations. The residual of one point is
+
+.. math::
+
+    r_k = \\sqrt{w_k}\\, \\frac{T_k(p) - H_k}{\\max(|H_k|, 10^{-3} \\max_k |H|)},
+
+real and imaginary parts stacked over frequencies, outputs and tests: relative, so a
+1 % measurement error weighs the same at resonance and far above it; ``w_k`` is 1 for a
+given FRF and the inverse relative variance of an H1 estimate for time records
+(:attr:`MeasuredFRF.weights`). The start is the best point of a coarse grid of the
+two frequencies around the base file's values (the other fields at the base file's),
+then :func:`scipy.optimize.least_squares` (trust region, bounds that keep the mount
+matrices positive definite and the inertia above the CoM's parallel-axis term).
+
+Standard errors: ``sqrt(diag(s^2 (J^T J)^-1))``, ``J`` the residual's Jacobian at the
+solution (central differences) and ``s^2 = |r|^2 / (N - p)`` the residual variance.
+
+Mass and inertia are not fitted: every response is a ratio of accelerations, so M, B
+and K scaled together give the same ``T`` (the mass never shows), and the inertia
+enters only through the CoM terms ``m c / I``, of relative size ``m |c|^2 / I`` (0.14
+for the thesis drive): they are weighed, and come from the base file.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from adcs_mj.analytic.hda import hda_transfer_matrix
+from adcs_mj.config import DriveConfig
+from adcs_mj.errors import ConfigError, OptionError
+from adcs_mj.identify.drive_file import format_value
+from adcs_mj.identify.measurements import MODEL_OUTPUT, MeasuredFRF
+
+__all__ = ["MOUNT_FIELDS", "METHOD", "MountFit", "fit_mounts", "model_response"]
+
+#: The fitted fields of ``[hda]``, in the order of every parameter vector.
+MOUNT_FIELDS = ("translation_freq_hz", "translation_damping_ratio", "rotation_freq_hz",
+                "rotation_damping_ratio", "stiffness_coupling", "damping_coupling",
+                "com_x_m", "com_y_m")
+#: What the record's ``method`` says.
+METHOD = ("weighted complex least squares of the analytic HDA transfer matrix T "
+          "(scipy.optimize.least_squares, trust-region reflective), relative residuals; "
+          "standard errors from the Jacobian and the residual variance")
+_INPUT_COL = {"x": 0, "y": 1, "theta": 2}
+#: Grid of the two mount frequencies, relative to the base file's, for the start.
+_GRID = np.geomspace(0.4, 2.5, 13)
+
+
+@dataclass(frozen=True)
+class MountFit:
+    """The fitted mounts of one identification.
+
+    Attributes
+    ----------
+    fitted : dict
+        ``{field: value}`` for :data:`MOUNT_FIELDS` (Hz, dimensionless, m).
+    std : dict
+        ``{field: standard error}``, same units; ``inf`` when the data do not
+        determine the field (a singular ``J^T J``: e.g. one output that does not see it).
+    nrmse : dict
+        ``{axis: {output: ||T - H|| / ||H||}}`` over the test's frequencies.
+    points_used : int
+        Complex points (frequency, output, test) in the fit.
+    cfg : DriveConfig
+        The base configuration with the fitted values.
+    cost : float
+        ``|r|^2 / 2`` at the solution.
+    nfev : int
+        Model evaluations of the refinement.
+    """
+
+    fitted: dict
+    std: dict
+    nrmse: dict
+    points_used: int
+    cfg: DriveConfig
+    cost: float
+    nfev: int
+
+
+def _with(cfg: DriveConfig, values) -> DriveConfig:
+    """``cfg`` with the mount fields set (no validation: a trial point of the fit)."""
+    return dataclasses.replace(cfg, hda=dataclasses.replace(
+        cfg.hda, **{k: float(v) for k, v in zip(MOUNT_FIELDS, values, strict=True)}))
+
+
+def model_response(cfg: DriveConfig, meas: MeasuredFRF, freqs_hz=None) -> np.ndarray:
+    """The analytic ``T`` of ``cfg`` for ``meas``' axis and outputs, shape (n, outputs)."""
+    f = meas.freqs_hz if freqs_hz is None else freqs_hz
+    T = hda_transfer_matrix(cfg, f, outputs=[MODEL_OUTPUT[o] for o in meas.outputs])
+    return T[:, :, _INPUT_COL[meas.axis]]
+
+
+def _bounds(cfg: DriveConfig) -> tuple[np.ndarray, np.ndarray]:
+    h = cfg.hda
+    # |c| < sqrt(I/m): keeps I > m |c|^2 for any direction of the CoM offset
+    r = 0.999 * np.sqrt(h.inertia_kg_m2 / h.mass_kg / 2.0)
+    lo = np.array([1e-3, 1e-4, 1e-3, 1e-4, -0.999, -0.999, -r, -r])
+    hi = np.array([1e6, 0.999, 1e6, 0.999, 0.999, 0.999, r, r])
+    return lo, hi
+
+
+def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
+    """Fit the mount fields of ``base`` to shaker-test frequency responses.
+
+    Parameters
+    ----------
+    measurements : list of MeasuredFRF
+        One per driven axis (at most one per axis), any outputs and frequencies.
+    base : DriveConfig
+        Mass, inertia, frequency convention and the start of the fit.
+
+    Returns
+    -------
+    MountFit
+
+    Raises
+    ------
+    OptionError
+        Fewer complex points than fitted fields, two tests of one axis, or a fit that
+        does not converge (the message says why).
+    ConfigError
+        A base drive with ``hda.flexible`` enabled (the fit is of the rigid HDA).
+    """
+    from scipy.optimize import least_squares
+
+    if base.hda.flexible.enabled:
+        raise ConfigError("hda.flexible.enabled", True,
+                          "false in the base file: identify fits the rigid HDA's mounts")
+    axes = [m.axis for m in measurements]
+    if len(set(axes)) != len(axes):
+        dup = next(a for a in axes if axes.count(a) > 1)
+        raise OptionError("--shaker", dup, "one test per frame axis")
+    npts = sum(m.response.size for m in measurements)
+    if npts < len(MOUNT_FIELDS):
+        raise OptionError("--shaker", f"{npts} complex points",
+                          f"at least {len(MOUNT_FIELDS)} (one per fitted field)")
+    what = ", ".join(m.source.split(" ", 1)[-1] for m in measurements)  # AXIS=FILE
+    scales, sqrt_w = [], []
+    for m in measurements:
+        mag = np.abs(m.response)
+        scales.append(np.maximum(mag, 1e-3 * mag.max(axis=0, keepdims=True)))
+        sqrt_w.append(np.sqrt(m.weights))
+
+    def residual(p):
+        cfg = _with(base, p)
+        parts = []
+        for m, sc, sw in zip(measurements, scales, sqrt_w, strict=True):
+            e = sw * (model_response(cfg, m) - m.response) / sc
+            parts += [e.real.ravel(), e.imag.ravel()]
+        r = np.concatenate(parts)
+        return r if np.all(np.isfinite(r)) else np.full(r.size, 1e6)
+
+    h = base.hda
+    p0 = np.array([getattr(h, k) for k in MOUNT_FIELDS], dtype=float)
+    lo, hi = _bounds(base)
+    p0 = np.clip(p0, lo + 1e-9, hi - 1e-9)
+    best, best_cost = p0, np.inf
+    for gt in _GRID:
+        for gr in _GRID:
+            p = p0.copy()
+            p[0], p[2] = p0[0] * gt, p0[2] * gr
+            with np.errstate(all="ignore"):
+                c = float(np.sum(residual(p) ** 2))
+            if c < best_cost:
+                best, best_cost = p, c
+    scale = np.array([best[0], 0.05, best[2], 0.05, 0.01, 0.01, 1e-3, 1e-3])
+    with np.errstate(all="ignore"):
+        fit = least_squares(residual, best, bounds=(lo, hi), x_scale=scale, method="trf",
+                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400)
+    if fit.status <= 0:
+        raise OptionError("--shaker", what,
+                          f"data the mount model fits: the least-squares fit did not "
+                          f"converge ({fit.message})")
+    at_bound = [MOUNT_FIELDS[i] for i in np.flatnonzero(fit.active_mask)]
+    if at_bound:
+        raise OptionError("--shaker", what,
+                          "data the mount model fits: the fit ran into the limit of "
+                          f"{', '.join(at_bound)} (not a converged mount model)")
+    p = np.array([float(format_value(v)) for v in fit.x])  # the digits FITTED.toml gets
+    J = _central_jacobian(residual, p, scale * 1e-5)
+    r = residual(p)
+    dof = r.size - p.size
+    s2 = float(r @ r) / dof if dof > 0 else np.inf
+    std = _std(J, s2)
+    cfg = _with(base, p)
+    try:
+        from adcs_mj.config import config_from_dict, config_to_dict
+
+        cfg = config_from_dict({"hda": config_to_dict(cfg)["hda"]}, base=base)
+    except ConfigError as exc:
+        raise OptionError("--shaker", what,
+                          f"data the mount model fits: the fitted drive is invalid ({exc})"
+                          ) from None
+    nrmse: dict = {}
+    for m in measurements:
+        e = model_response(cfg, m) - m.response
+        nrmse[m.axis] = {o: float(np.linalg.norm(e[:, j]) / np.linalg.norm(m.response[:, j]))
+                         for j, o in enumerate(m.outputs)}
+    return MountFit(
+        fitted={k: float(v) for k, v in zip(MOUNT_FIELDS, p, strict=True)},
+        std={k: float(v) for k, v in zip(MOUNT_FIELDS, std, strict=True)},
+        nrmse=nrmse, points_used=int(npts), cfg=cfg, cost=float(fit.cost),
+        nfev=int(fit.nfev))
+
+
+def _central_jacobian(fun, p: np.ndarray, step: np.ndarray) -> np.ndarray:
+    cols = []
+    for i in range(p.size):
+        d = np.zeros_like(p)
+        d[i] = step[i]
+        cols.append((fun(p + d) - fun(p - d)) / (2.0 * step[i]))
+    return np.column_stack(cols)
+
+
+def _std(J: np.ndarray, s2: float) -> np.ndarray:
+    """``sqrt(diag(s2 (J^T J)^-1))``; ``inf`` for directions the data do not determine."""
+    # column scaling first: the fields differ by six orders of magnitude
+    norms = np.linalg.norm(J, axis=0)
+    norms[norms == 0] = 1.0
+    Js = J / norms
+    u, sv, vt = np.linalg.svd(Js, full_matrices=False)
+    ok = sv > 1e-10 * sv[0]
+    cov_s = (vt[ok].T / sv[ok] ** 2) @ vt[ok]
+    std = np.sqrt(np.clip(np.diag(cov_s) * s2, 0.0, None)) / norms
+    # a field that leans on a dropped direction is not determined
+    blind = np.any(np.abs(vt[~ok]) > 1e-3, axis=0) if np.any(~ok) else np.zeros(J.shape[1], bool)
+    std[blind] = np.inf
+    return std

@@ -1,0 +1,85 @@
+"""Measured against fitted responses, in the project's figure style (matplotlib Agg)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from adcs_mj.identify.measurements import LOW_COHERENCE, MeasuredFRF
+from adcs_mj.viz.plots import COLORS, _figure, _styled, save_figure
+
+__all__ = ["plot_mount_fit", "plot_actuator_fit"]
+
+_LABELS = {"hda_x_dd": "HDA x, (m/s$^2$)/(m/s$^2$)", "hda_y_dd": "HDA y, (m/s$^2$)/(m/s$^2$)",
+           "hda_theta_dd": "HDA $\\ddot\\theta$, (rad/s$^2$)/(m/s$^2$)"}
+
+
+def _pair(ax_mag, ax_ph, f, meas, fit, low, label_meas, label_fit):
+    ax_mag.loglog(f, np.abs(meas), ".", ms=2.5, color=COLORS["mujoco"], label=label_meas)
+    ax_mag.loglog(f, np.abs(fit), "-", color=COLORS["analytic"], label=label_fit)
+    ax_ph.semilogx(f, np.degrees(np.angle(meas)), ".", ms=2.5, color=COLORS["mujoco"])
+    ax_ph.semilogx(f, np.degrees(np.angle(fit)), "-", color=COLORS["analytic"])
+    if low is not None and np.any(low):
+        ax_mag.loglog(f[low], np.abs(meas[low]), "x", ms=5, color=COLORS["marker"],
+                      label=f"coherence < {LOW_COHERENCE:g}")
+        ax_ph.semilogx(f[low], np.degrees(np.angle(meas[low])), "x", ms=5,
+                       color=COLORS["marker"])
+    ax_ph.set_ylim(-185, 185)
+    ax_ph.set_yticks([-180, -90, 0, 90, 180])
+
+
+def plot_mount_fit(measurements: list[MeasuredFRF], fitted: list[np.ndarray], out=None):
+    """Magnitude and phase per test and output: measured points, fitted curve.
+
+    Parameters
+    ----------
+    measurements : list of MeasuredFRF
+    fitted : list of ndarray
+        The fitted model's response at each test's frequencies, same shapes.
+    out : path, optional
+        Save as PNG (atomically) and return the path.
+
+    Returns
+    -------
+    matplotlib.figure.Figure or Path
+    """
+    cols = [(m, j) for m in measurements for j in range(len(m.outputs))]
+    with _styled():
+        fig, axes = _figure(2, len(cols), size=(3.6 * len(cols) + 0.6, 5.2), sharex="col")
+        for c, (m, j) in enumerate(cols):
+            fit = fitted[measurements.index(m)][:, j]
+            low = None if m.coherence is None else m.coherence[:, j] < LOW_COHERENCE
+            _pair(axes[0, c], axes[1, c], m.freqs_hz, m.response[:, j], fit, low,
+                  "measured", "fitted model")
+            axes[0, c].set_title(f"frame {m.axis} to {m.outputs[j]}")
+            axes[0, c].set_ylabel(_LABELS[m.outputs[j]])
+            axes[1, c].set_ylabel("phase, deg")
+            axes[1, c].set_xlabel("frequency, Hz")
+        axes[0, 0].legend(loc="best")
+        fig.suptitle("adcs-mj identify: shaker tests, measured and fitted")
+    return fig if out is None else save_figure(fig, out)
+
+
+def plot_actuator_fit(freqs_hz, measured, fitted, out=None):
+    """The actuator's head position per coil current: measured points and the modal fit.
+
+    Parameters
+    ----------
+    freqs_hz : ndarray
+    measured, fitted : ndarray of complex
+        m per A.
+    out : path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure or Path
+    """
+    with _styled():
+        fig, axes = _figure(2, 1, size=(7.5, 5.2), sharex="col")
+        _pair(axes[0, 0], axes[1, 0], freqs_hz, measured, fitted, None, "measured",
+              "fitted modal table")
+        axes[0, 0].set_ylabel("head position, m/A")
+        axes[1, 0].set_ylabel("phase, deg")
+        axes[1, 0].set_xlabel("frequency, Hz")
+        axes[0, 0].legend(loc="best")
+        axes[0, 0].set_title("adcs-mj identify: actuator frequency response and modal fit")
+    return fig if out is None else save_figure(fig, out)
