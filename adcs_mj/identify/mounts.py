@@ -39,7 +39,7 @@ from adcs_mj.errors import ConfigError, OptionError
 from adcs_mj.identify.drive_file import format_value
 from adcs_mj.identify.measurements import MODEL_OUTPUT, MeasuredFRF
 
-__all__ = ["MOUNT_FIELDS", "METHOD", "MountFit", "fit_mounts", "model_response"]
+__all__ = ["MOUNT_FIELDS", "METHOD", "MAX_NRMSE", "MountFit", "fit_mounts", "model_response"]
 
 #: The fitted fields of ``[hda]``, in the order of every parameter vector.
 MOUNT_FIELDS = ("translation_freq_hz", "translation_damping_ratio", "rotation_freq_hz",
@@ -49,6 +49,8 @@ MOUNT_FIELDS = ("translation_freq_hz", "translation_damping_ratio", "rotation_fr
 METHOD = ("weighted complex least squares of the analytic HDA transfer matrix T "
           "(scipy.optimize.least_squares, trust-region reflective), relative residuals; "
           "standard errors from the Jacobian and the residual variance")
+#: Largest normalised rms misfit of any output a converged fit may leave.
+MAX_NRMSE = 0.5
 _INPUT_COL = {"x": 0, "y": 1, "theta": 2}
 #: Grid of the two mount frequencies, relative to the base file's, for the start.
 _GRID = np.geomspace(0.4, 2.5, 13)
@@ -205,6 +207,11 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
         e = model_response(cfg, m) - m.response
         nrmse[m.axis] = {o: float(np.linalg.norm(e[:, j]) / np.linalg.norm(m.response[:, j]))
                          for j, o in enumerate(m.outputs)}
+    worst = max((v, a, o) for a, d in nrmse.items() for o, v in d.items())
+    if worst[0] > MAX_NRMSE:
+        raise OptionError("--shaker", what,
+                          f"data the mount model fits: the best fit misses frame {worst[1]} "
+                          f"to {worst[2]} by nrmse {worst[0]:.3g} (> {MAX_NRMSE:g})")
     return MountFit(
         fitted={k: float(v) for k, v in zip(MOUNT_FIELDS, p, strict=True)},
         std={k: float(v) for k, v in zip(MOUNT_FIELDS, std, strict=True)},

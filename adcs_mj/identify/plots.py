@@ -42,18 +42,24 @@ def plot_mount_fit(measurements: list[MeasuredFRF], fitted: list[np.ndarray], ou
     -------
     matplotlib.figure.Figure or Path
     """
-    cols = [(m, j) for m in measurements for j in range(len(m.outputs))]
+    ncol = max(len(m.outputs) for m in measurements)
+    nrow = 2 * len(measurements)
     with _styled():
-        fig, axes = _figure(2, len(cols), size=(3.6 * len(cols) + 0.6, 5.2), sharex="col")
-        for c, (m, j) in enumerate(cols):
-            fit = fitted[measurements.index(m)][:, j]
-            low = None if m.coherence is None else m.coherence[:, j] < LOW_COHERENCE
-            _pair(axes[0, c], axes[1, c], m.freqs_hz, m.response[:, j], fit, low,
-                  "measured", "fitted model")
-            axes[0, c].set_title(f"frame {m.axis} to {m.outputs[j]}")
-            axes[0, c].set_ylabel(_LABELS[m.outputs[j]])
-            axes[1, c].set_ylabel("phase, deg")
-            axes[1, c].set_xlabel("frequency, Hz")
+        fig, axes = _figure(nrow, ncol, size=(3.7 * ncol + 0.6, 2.3 * nrow + 0.6))
+        for i, (m, fit) in enumerate(zip(measurements, fitted, strict=True)):
+            for j in range(ncol):
+                a_mag, a_ph = axes[2 * i, j], axes[2 * i + 1, j]
+                if j >= len(m.outputs):
+                    a_mag.set_visible(False)
+                    a_ph.set_visible(False)
+                    continue
+                low = None if m.coherence is None else m.coherence[:, j] < LOW_COHERENCE
+                _pair(a_mag, a_ph, m.freqs_hz, m.response[:, j], fit[:, j], low,
+                      "measured", "fitted model")
+                a_mag.set_title(f"frame {m.axis} to {m.outputs[j]}")
+                a_mag.set_ylabel(_LABELS[m.outputs[j]])
+                a_ph.set_ylabel("phase, deg")
+                a_ph.set_xlabel("frequency, Hz")
         axes[0, 0].legend(loc="best")
         fig.suptitle("adcs-mj identify: shaker tests, measured and fitted")
     return fig if out is None else save_figure(fig, out)

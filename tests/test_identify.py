@@ -1,0 +1,230 @@
+"""``adcs-mj identify``: mount fits from shaker FRFs, FITTED.toml, bad inputs (issue 19)."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+
+from adcs_mj.cli import main
+from adcs_mj.config import DriveConfig, load_config, with_overrides
+from adcs_mj.errors import ConfigError, OptionError
+from adcs_mj.identify import identify_mounts
+from adcs_mj.identify.drive_file import fitted_toml
+from adcs_mj.identify.measurements import SHAKER_OUTPUTS, MeasuredFRF, read_frf_csv
+from adcs_mj.identify.mounts import MOUNT_FIELDS, model_response
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+#: A drive unlike the thesis drive (35 Hz / 0.20, 75 Hz / 0.225, c 0.05 / 0.035,
+#: CoM (-5, +5) mm): every mount field moved.
+TRUE = {"translation_freq_hz": 42.0, "translation_damping_ratio": 0.15,
+        "rotation_freq_hz": 90.0, "rotation_damping_ratio": 0.18,
+        "stiffness_coupling": 0.08, "damping_coupling": 0.02,
+        "com_x_m": -3.0e-3, "com_y_m": 7.0e-3}
+#: The issue's tolerances: (kind, absolute or relative, bound).
+TOL = {"translation_freq_hz": ("rel", 0.005), "rotation_freq_hz": ("rel", 0.005),
+       "translation_damping_ratio": ("rel", 0.03), "rotation_damping_ratio": ("rel", 0.03),
+       "stiffness_coupling": ("abs", 0.003), "damping_coupling": ("abs", 0.003),
+       "com_x_m": ("abs", 1e-4), "com_y_m": ("abs", 1e-4)}
+
+
+def true_drive() -> DriveConfig:
+    return with_overrides(DriveConfig(), {f"hda.{k}": v for k, v in TRUE.items()})
+
+
+def noisy_frf(axis: str, freqs, rng, noise=0.01, outputs=SHAKER_OUTPUTS) -> MeasuredFRF:
+    """The true drive's response with complex Gaussian noise of ``noise`` relative rms."""
+    m0 = MeasuredFRF(axis, np.asarray(freqs, float), tuple(outputs),
+                     np.zeros((len(freqs), len(outputs)), complex))
+    H = model_response(true_drive(), m0)
+    e = (rng.standard_normal(H.shape) + 1j * rng.standard_normal(H.shape)) / np.sqrt(2)
+    return MeasuredFRF(axis, m0.freqs_hz, m0.outputs, H * (1 + noise * e))
+
+
+def write_csv(path, m: MeasuredFRF, form="re") -> None:
+    cols, names = [m.freqs_hz], ["freq_hz"]
+    for j, o in enumerate(m.outputs):
+        h = m.response[:, j]
+        if form == "re":
+            cols += [h.real, h.imag]
+            names += [f"{o}_re", f"{o}_im"]
+        else:
+            cols += [20 * np.log10(np.abs(h)), np.degrees(np.angle(h))]
+            names += [f"{o}_mag_db", f"{o}_phase_deg"]
+    np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(names),
+               comments="", fmt="%.17g")
+
+
+def check_tolerances(fitted, std, factor=1.0, sigmas=4.0):
+    for k, (kind, bound) in TOL.items():
+        err = fitted[k] - TRUE[k]
+        size = abs(err) / abs(TRUE[k]) if kind == "rel" else abs(err)
+        assert size <= factor * bound, f"{k}: fitted {fitted[k]:.6g}, true {TRUE[k]:.6g}"
+        if sigmas is not None:
+            assert abs(err) <= sigmas * std[k], f"{k}: error {err:.3g} > {sigmas} std {std[k]:.3g}"
+
+
+@pytest.fixture(scope="module")
+def two_axis_fit():
+    rng = np.random.default_rng(19)
+    f = np.geomspace(5.0, 300.0, 400)
+    meas = [noisy_frf("x", f, rng), noisy_frf("y", f, rng)]
+    return meas, identify_mounts(meas, DriveConfig())
+
+
+def test_round_trip_from_the_analytic_model(two_axis_fit):
+    """1 % complex noise, 400 points 5-300 Hz: the issue's tolerances, each within 4 std."""
+    meas, (fit, rec) = two_axis_fit
+    check_tolerances(rec["fitted"], rec["std"])
+    # the residual is the noise: nrmse near its 1 % rms, on every output
+    for axis in ("x", "y"):
+        for o in SHAKER_OUTPUTS:
+            assert 0.007 < rec["nrmse"][axis][o] < 0.013
+    assert rec["points_used"] == 2 * 400 * 3
+    assert {"fitted", "std", "nrmse", "method", "points_used"} <= set(rec)
+    assert "coherence_min" not in rec  # no time records
+
+
+def test_standard_errors_scale_with_the_noise():
+    """Ten times the noise, ten times the standard errors (the residual variance)."""
+    f = np.geomspace(5.0, 300.0, 120)
+    stds = []
+    for noise in (0.002, 0.02):
+        rng = np.random.default_rng(3)
+        meas = [noisy_frf("x", f, rng, noise), noisy_frf("y", f, rng, noise)]
+        stds.append(identify_mounts(meas, DriveConfig())[1]["std"])
+    for k in MOUNT_FIELDS:
+        assert stds[1][k] / stds[0][k] == pytest.approx(10.0, rel=0.25), k
+
+
+def test_mag_phase_columns_read_as_re_im(tmp_path):
+    rng = np.random.default_rng(0)
+    m = noisy_frf("x", np.geomspace(5, 300, 30), rng, outputs=("hda_x_dd", "hda_theta_dd"))
+    write_csv(tmp_path / "a.csv", m, "re")
+    write_csv(tmp_path / "b.csv", m, "db")
+    a, b = read_frf_csv(tmp_path / "a.csv", "x"), read_frf_csv(tmp_path / "b.csv", "x")
+    assert a.outputs == b.outputs == ("hda_x_dd", "hda_theta_dd")
+    np.testing.assert_allclose(b.response, a.response, rtol=1e-12)
+    np.testing.assert_array_equal(a.freqs_hz, m.freqs_hz)
+
+
+def test_cli_writes_a_drive_file_every_command_reads(tmp_path, capsys):
+    """Two outputs of one axis on 150 points: FITTED.toml keeps the base's comments and
+    other sections, holds the fitted values, and loads."""
+    rng = np.random.default_rng(5)
+    f = np.geomspace(5.0, 300.0, 150)
+    write_csv(tmp_path / "x.csv", noisy_frf("x", f, rng, outputs=("hda_x_dd", "hda_theta_dd")))
+    write_csv(tmp_path / "y.csv", noisy_frf("y", f, rng, outputs=("hda_y_dd", "hda_theta_dd")))
+    out = tmp_path / "fit" / "FITTED.toml"
+    rc = main(["identify", "--quiet", "--json", "--shaker", f"x={tmp_path / 'x.csv'}",
+               "--shaker", f"y={tmp_path / 'y.csv'}", "--out", str(out),
+               "--plot", str(tmp_path / "fit.png")])
+    rec = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    check_tolerances(rec["fitted"], rec["std"], factor=2.0)
+    assert set(rec["nrmse"]) == {"x", "y"} and set(rec["nrmse"]["x"]) == {"hda_x_dd",
+                                                                         "hda_theta_dd"}
+    assert rec["points_used"] == 2 * 150 * 2
+    assert len(rec["inputs"][0]["sha256"]) == 64 and rec["versions"]["numpy"]
+    text = out.read_text()
+    assert "# head/disk assembly on its shock mounts" in text  # the base file's comments
+    assert "[servo]" in text and "detent_lead_num" in text
+    cfg = load_config(out)
+    for k in MOUNT_FIELDS:
+        assert getattr(cfg.hda, k) == rec["fitted"][k]
+    assert cfg.hda.mass_kg == DriveConfig().hda.mass_kg  # weighed, not fitted
+    assert cfg.servo == load_config(None).servo
+    assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_fitted_toml_adds_an_hda_table_and_missing_fields():
+    values = dict(TRUE)
+    std = {k: 1e-3 for k in values}
+    text = fitted_toml('[servo]\ndetent_gain = 0.21\n', DriveConfig(), values, std, ["made"])
+    data = tomllib.loads(text)
+    assert data["hda"] == pytest.approx(values) and data["servo"]["detent_gain"] == 0.21
+    text = fitted_toml('[hda]\nmass_kg = 2.6  # weighed\n\n[hda.flexible]\nenabled = false\n',
+                       DriveConfig(), values, std, [])
+    data = tomllib.loads(text)
+    assert data["hda"]["mass_kg"] == 2.6 and data["hda"]["com_y_m"] == TRUE["com_y_m"]
+    assert data["hda"]["flexible"] == {"enabled": False}
+    # a layout the line editor does not follow: the whole configuration, written out
+    base = with_overrides(DriveConfig(), {"hda.mass_kg": 2.6})  # that file, loaded
+    text = fitted_toml('hda.mass_kg = 2.6\n', base, values, std, ["made"])
+    data = tomllib.loads(text)
+    assert data["hda"]["mass_kg"] == 2.6 and data["hda"]["rotation_freq_hz"] == 90.0
+
+
+_GOOD = "freq_hz,hda_x_dd_re,hda_x_dd_im\n" + "".join(
+    f"{f:g},1.0,0.1\n" for f in np.linspace(10, 200, 12))
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("f,hda_x_dd_re,hda_x_dd_im\n10,1,0\n", "a column freq_hz"),
+    (_GOOD.replace("hda_x_dd_re,hda_x_dd_im", "hda_z_dd_re,hda_z_dd_im"), "hda_z_dd_re"),
+    (_GOOD.replace("hda_x_dd_im", "hda_y_dd_im"), "a column hda_x_dd_im"),
+    ("freq_hz,hda_x_dd_re,hda_x_dd_im\n10,1,0\n30,1,0\n20,1,0\n" + "".join(
+        f"{f},1,0\n" for f in range(40, 120, 10)), "strictly increasing"),
+    ("freq_hz,hda_x_dd_re,hda_x_dd_im\n10,1,0\n10,1,0\n" + "".join(
+        f"{f},1,0\n" for f in range(20, 120, 10)), "duplicate"),
+    (_GOOD.replace(",1.0,0.1\n", ",nan,0.1\n", 1), "NaN"),
+    ("freq_hz,hda_x_dd_re,hda_x_dd_im\n10,1,0\n20,1,0\n30,1,0\n", "at least 8"),
+    ("freq_hz,hda_x_dd_re,hda_x_dd_im\n-1,1,0\n" + "".join(
+        f"{f},1,0\n" for f in range(20, 120, 10)), "> 0 Hz"),
+    ("freq_hz,hda_x_dd_re,hda_x_dd_im\n10,1\n", "3 comma-separated values"),
+    ("# only a comment\n", "a header row"),
+    (_GOOD.replace(",1.0,0.1\n", ",one,0.1\n", 1), "a number"),
+])
+def test_bad_shaker_file_is_one_line_exit_2_nothing_written(tmp_path, capsys, content,
+                                                            needle):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    out = tmp_path / "new" / "FITTED.toml"
+    rc = main(["identify", "--quiet", "--shaker", f"x={bad}", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and needle in err and "--shaker" in err, err
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("args, needle", [
+    (["--shaker", "z=FILE"], "AXIS=FILE"),
+    (["--shaker", "x"], "AXIS=FILE"),
+    ([], "at least one --shaker"),
+    (["--shaker", "x=/no/such/file.csv"], "a readable"),
+    (["--shaker", "x=GOOD", "--out", "fit.json"], "ending in .toml"),
+    (["--shaker", "x=GOOD", "--plot", "fit.pdf"], "ending in .png"),
+    (["--shaker", "x=GOOD", "--shaker", "x=GOOD"], "one test per frame axis"),
+    (["--shaker", "x=JUNK"], "data the mount model fits"),
+])
+def test_bad_options_are_one_line_exit_2(tmp_path, capsys, args, needle):
+    good = tmp_path / "good.csv"
+    rng = np.random.default_rng(1)
+    write_csv(good, noisy_frf("x", np.geomspace(5, 300, 40), rng))
+    junk = tmp_path / "junk.csv"
+    H = rng.standard_normal(50) + 1j * rng.standard_normal(50)
+    np.savetxt(junk, np.column_stack([np.geomspace(5, 300, 50), H.real, H.imag]),
+               delimiter=",", header="freq_hz,hda_theta_dd_re,hda_theta_dd_im", comments="")
+    args = [a.replace("GOOD", str(good)).replace("JUNK", str(junk)) for a in args]
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "new" / "FITTED.toml")]
+    rc = main(["identify", "--quiet", *args])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and needle in err, err
+    assert not (tmp_path / "new").exists() and not (tmp_path / "fit.json").exists()
+
+
+def test_flexible_base_is_refused():
+    base = with_overrides(DriveConfig(), {"hda.flexible.enabled": True})
+    rng = np.random.default_rng(0)
+    with pytest.raises(ConfigError, match="hda.flexible.enabled"):
+        identify_mounts([noisy_frf("x", np.geomspace(5, 300, 20), rng)], base)
+    with pytest.raises(OptionError, match="one test per frame axis"):
+        m = noisy_frf("x", np.geomspace(5, 300, 20), rng)
+        identify_mounts([m, m], DriveConfig())
