@@ -228,3 +228,93 @@ def test_flexible_base_is_refused():
     with pytest.raises(OptionError, match="one test per frame axis"):
         m = noisy_frf("x", np.geomspace(5, 300, 20), rng)
         identify_mounts([m, m], DriveConfig())
+
+
+def shaker_records(axis, rng, seconds=12.0, fs=1000.0, over=10, noise=0.03):
+    """Time records of a random shaker test of the true drive, independent of the fit's model.
+
+    The HDA in coordinates relative to the frame, ``M zdd + B zd + K z = -M e a``,
+    ``X_dd = -M^-1 (B zd + K z)``, simulated by :func:`scipy.signal.lsim` at ``over``
+    times the record's rate (its linear interpolation of the input then costs < 0.3 %
+    at 300 Hz) and sampled; the frame acceleration is white noise band-passed to
+    5-300 Hz; each output gets white noise of ``noise`` times its rms.
+    """
+    from scipy import signal
+
+    from adcs_mj.analytic.hda import mount_matrices
+
+    h = true_drive().hda
+    M, B, K = mount_matrices(
+        h, (h.translation_stiffness_n_per_m, h.rotation_stiffness_n_m_per_rad),
+        (h.translation_damping_n_s_per_m, h.rotation_damping_n_m_s_per_rad))
+    Mi = np.linalg.inv(M)
+    e = np.zeros(3)
+    e[{"x": 0, "y": 1, "theta": 2}[axis]] = 1.0
+    A = np.block([[np.zeros((3, 3)), np.eye(3)], [-Mi @ K, -Mi @ B]])
+    Bs = np.concatenate([np.zeros(3), -e])[:, None]
+    C = np.hstack([-Mi @ K, -Mi @ B])
+    n = int(seconds * fs * over)
+    t = np.arange(n) / (fs * over)
+    sos = signal.butter(4, [5.0, 300.0], btype="band", fs=fs * over, output="sos")
+    a = signal.sosfilt(sos, rng.standard_normal(n))
+    _, y, _ = signal.lsim((A, Bs, C, np.zeros((3, 1))), a, t)
+    t, a, y = t[::over], a[::over], y[::over]
+    y = y + noise * y.std(axis=0) * rng.standard_normal(y.shape)
+    return t, a, dict(zip(SHAKER_OUTPUTS, y.T, strict=True))
+
+
+def test_round_trip_from_time_records():
+    """H1 by Welch from noisy random-shaker records: within twice the FRF tolerances,
+    low-coherence points (the band edges, where the shaker puts little energy) reported."""
+    from adcs_mj.identify.measurements import LOW_COHERENCE, frf_from_time
+
+    rng = np.random.default_rng(7)
+    meas = [frf_from_time(*shaker_records(ax, rng), ax, source=ax) for ax in ("x", "y")]
+    assert meas[0].averages >= 10
+    fit, rec = identify_mounts(meas, DriveConfig())
+    check_tolerances(rec["fitted"], rec["std"], factor=2.0, sigmas=None)
+    cmin = min(v for d in rec["coherence_min"].values() for v in d.values())
+    assert cmin < LOW_COHERENCE and rec["low_coherence_points"] > 0
+    # inside the shaken band, where the shaker's energy is, the coherence is high
+    m = meas[0]
+    band = (m.freqs_hz > 20) & (m.freqs_hz < 150)
+    assert np.all(m.coherence[band, 0] > 0.95)
+
+
+def test_cli_time_records(tmp_path, capsys):
+    rng = np.random.default_rng(11)
+    t, a, ys = shaker_records("x", rng, seconds=8.0)
+    path = tmp_path / "rec.csv"
+    np.savetxt(path, np.column_stack([t, a, ys["hda_x_dd"], ys["hda_theta_dd"]]),
+               delimiter=",", header="t_s,frame_x_dd,hda_x_dd,hda_theta_dd",
+               comments="# a simulated random shaker test\n", fmt="%.12g")
+    out = tmp_path / "FITTED.toml"
+    rc = main(["identify", "--quiet", "--json", "--shaker-time", f"x={path}", "--out",
+               str(out), "--plot", str(tmp_path / "fit.png")])
+    rec = json.loads(capsys.readouterr().out)
+    assert rc == 0 and out.exists()
+    assert set(rec["coherence_min"]["x"]) == {"hda_x_dd", "hda_theta_dd"}
+    assert "Welch" in rec["method"]
+    # one axis, two outputs: the translational mode and the CoM's y offset are seen
+    assert abs(rec["fitted"]["translation_freq_hz"] / TRUE["translation_freq_hz"] - 1) < 0.01
+    assert abs(rec["fitted"]["com_y_m"] - TRUE["com_y_m"]) < 2e-4
+
+
+@pytest.mark.parametrize("content, needle", [
+    ("t_s,hda_x_dd\n0,1\n", "a column frame_x_dd"),
+    ("t_s,frame_x_dd\n" + "".join(f"{i / 1000},{i % 7}\n" for i in range(100)),
+     "at least one measured output"),
+    ("t_s,frame_x_dd,hda_x_dd\n" + "".join(f"{i / 1000},1,2\n" for i in range(10)),
+     "at least 64 samples"),
+    ("t_s,frame_x_dd,hda_x_dd\n" + "".join(f"{(i + (i > 50)) / 1000},{i % 7},1\n"
+                                           for i in range(100)), "uniformly spaced"),
+    ("t_s,frame_x_dd,hda_q\n0,1,2\n", "hda_q"),
+])
+def test_bad_time_records(tmp_path, capsys, content, needle):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    rc = main(["identify", "--quiet", "--shaker-time", f"x={bad}", "--out",
+               str(tmp_path / "new" / "F.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and needle in err and "--shaker-time" in err, err
+    assert not (tmp_path / "new").exists()
