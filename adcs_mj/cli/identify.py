@@ -39,6 +39,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--nperseg", type=int, default=None, metavar="N",
                    help="Welch segment length of --shaker-time, samples (default: the power "
                         "of two giving at least 16 segments)")
+    p.add_argument("--actuator-frf", default=None, metavar="FILE",
+                   help="the actuator's frequency response (CSV: freq_hz, head_position_re, "
+                        "head_position_im, m per A): fit its modal table, written as "
+                        "--out ACTUATOR.toml ([actuator] and its [[actuator.modes]])")
+    p.add_argument("--modes", default="auto", metavar="auto|N",
+                   help="resonances of the actuator's table: N, or auto (a stabilisation "
+                        "criterion; default)")
+    p.add_argument("--max-modes", type=int, default=30, metavar="N",
+                   help="highest order of the stabilisation diagram, pole pairs (default 30)")
     p.add_argument("--out", required=True, metavar="FITTED.toml",
                    help="the fitted drive file (the base file with the fitted values)")
     p.add_argument("--plot", default=None, metavar="FIT.png",
@@ -89,6 +98,13 @@ def run(args: argparse.Namespace, cfg) -> dict:
     from adcs_mj.identify.drive_file import fitted_toml
     from adcs_mj.progress import Progress
 
+    if args.actuator_frf is not None:
+        if args.shaker or args.shaker_time:
+            raise OptionError("--actuator-frf", args.actuator_frf,
+                              "given alone: the actuator and the mounts are identified in "
+                              "separate runs (--shaker writes a drive file, --actuator-frf "
+                              "a modal table)")
+        return _run_actuator(args)
     if not args.shaker and not args.shaker_time:
         raise OptionError("--shaker", None, "at least one --shaker or --shaker-time AXIS=FILE")
     prog = Progress("identify", quiet=args.quiet)
@@ -122,8 +138,68 @@ def run(args: argparse.Namespace, cfg) -> dict:
     return rec
 
 
+def parse_modes(text) -> str | int:
+    """``--modes``: ``"auto"`` or a whole number of resonances >= 1."""
+    if str(text) == "auto":
+        return "auto"
+    try:
+        n = int(str(text))
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise OptionError("--modes", text, "auto or a whole number of resonances >= 1")
+    return n
+
+
+def _run_actuator(args) -> dict:
+    from adcs_mj.identify.actuator import (
+        METHOD,
+        actuator_toml,
+        fit_actuator,
+        modal_response,
+        read_actuator_csv,
+    )
+    from adcs_mj.progress import Progress
+
+    modes = parse_modes(args.modes)
+    if not 2 <= args.max_modes <= 100:
+        raise OptionError("--max-modes", args.max_modes, "an integer from 2 to 100")
+    prog = Progress("identify", quiet=args.quiet)
+    f, P = read_actuator_csv(args.actuator_frf)
+    how = (f"stabilisation diagram up to {args.max_modes} pole pairs" if modes == "auto"
+           else f"{modes} modes")
+    prog.log(f"fitting the actuator's modal table to {f.size} points ({how}) ...")
+    fit = fit_actuator(f, P, modes, max_modes=args.max_modes)
+    header = [f"adcs-mj identify: the actuator's modal table fitted to {args.actuator_frf}",
+              f"{fit.n_modes} resonances (--modes {modes}), nrmse {fit.nrmse:.3g}"]
+    text = actuator_toml(fit, header)
+    out = Path(args.out)
+    atomic_write(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    if args.plot is not None:
+        from adcs_mj.identify.plots import plot_actuator_fit
+
+        plot_actuator_fit(f, P, modal_response(fit.modes, f), fit.stabilisation,
+                          out=args.plot)
+    prog.log(f"wrote {out}")
+    return {"modes": fit.modes, "std": fit.std, "n_modes": fit.n_modes,
+            "modes_option": modes, "nrmse": fit.nrmse, "method": METHOD,
+            "points_used": int(f.size), "stabilisation": fit.stabilisation,
+            "out": str(out), "plot": args.plot,
+            "inputs": [{"source": f"--actuator-frf {args.actuator_frf}",
+                        "sha256": _sha256(args.actuator_frf)}],
+            "versions": package_versions()}
+
+
 def summary(r: dict) -> str:
     """The fitted fields with their standard errors, and the fit quality."""
+    if "n_modes" in r:
+        lines = [f"{'freq_hz':>12s} {'damping_ratio':>14s} {'residue':>14s}"]
+        lines += [f"{m['freq_hz']:12.6g} {m['damping_ratio']:14.5g} {m['residue']:14.6g}"
+                  for m in r["modes"]]
+        how = "stabilisation criterion" if r["modes_option"] == "auto" else "as asked"
+        lines.append(f"{r['n_modes']} resonances and the rigid-body term ({how}); "
+                     f"nrmse {r['nrmse']:.3g} on {r['points_used']} points; wrote {r['out']}")
+        return "\n".join(lines)
     lines = [f"{'field':28s} {'fitted':>14s} {'std':>12s}"]
     for k, v in r["fitted"].items():
         s = r["std"][k]
