@@ -19,7 +19,7 @@ Method, in three steps:
    variable ``s / (2 pi f_max)``, each point weighted by ``1 / |G|`` (a relative fit, as
    the measurement's error is relative). Starting poles: pairs spread logarithmically
    evenly over the band with ``zeta = 0.01`` (even, not logarithmic: a log spread puts
-   most of them below the first resonance, where they fit noise); up to 20 relocations.
+   most of them below the first resonance, where they fit noise); up to 10 relocations.
 2. **Model order** (``modes="auto"``): vector fitting at the :data:`DIAGRAM_ORDERS`
    orders up to ``max_modes`` pole pairs gives a stabilisation diagram; a pole of the
    highest order is a mode when each of the :data:`STABLE_ORDERS` orders below has a
@@ -150,7 +150,7 @@ def _relocate(s, G, w, poles) -> np.ndarray:
     return np.where(np.abs(z.imag) < 1e-12 * np.abs(z), z.real + 0j, z)
 
 
-def vector_fit_poles(freqs_hz, P, n_pairs: int, *, iterations: int = 20) -> np.ndarray:
+def vector_fit_poles(freqs_hz, P, n_pairs: int, *, iterations: int = 10) -> np.ndarray:
     """Poles of ``s^2 P(s)`` by vector fitting with ``n_pairs`` starting pole pairs.
 
     Returns
