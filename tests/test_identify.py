@@ -318,3 +318,55 @@ def test_bad_time_records(tmp_path, capsys, content, needle):
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1 and needle in err and "--shaker-time" in err, err
     assert not (tmp_path / "new").exists()
+
+
+def write_uff(path, m: MeasuredFRF, by="id1") -> None:
+    """Dataset 58 records written by pyuff itself: the output named in id1 or by rsp_dir."""
+    import pyuff
+
+    dirs = {"hda_x_dd": 1, "hda_y_dd": 2, "hda_theta_dd": 6}
+    sets = [pyuff.prepare_58(binary=0, id1=o if by == "id1" else "HDA accelerometer",
+                             func_type=4, rsp_node=1, rsp_dir=dirs[o], ref_node=2, ref_dir=1,
+                             abscissa_spec_data_type=18, ordinate_spec_data_type=12,
+                             orddenom_spec_data_type=12, data=m.response[:, j],
+                             x=m.freqs_hz) for j, o in enumerate(m.outputs)]
+    pyuff.UFF(str(path)).write_sets(sets, mode="overwrite")
+
+
+@pytest.mark.parametrize("by", ["id1", "rsp_dir"])
+def test_uff58_reads_as_the_csv(tmp_path, by):
+    from adcs_mj.identify.measurements import read_uff58
+
+    rng = np.random.default_rng(2)
+    m = noisy_frf("y", np.geomspace(5, 300, 25), rng, outputs=("hda_y_dd", "hda_theta_dd"))
+    write_uff(tmp_path / "y.uff", m, by)
+    u = read_uff58(tmp_path / "y.uff", "y")
+    assert u.outputs == m.outputs and u.axis == "y"
+    # pyuff's ASCII writes the abscissa to 6 digits and the ordinates to 12
+    np.testing.assert_allclose(u.freqs_hz, m.freqs_hz, rtol=1e-5)
+    np.testing.assert_allclose(u.response, m.response, rtol=1e-10)
+
+
+def test_cli_fits_uff_files(tmp_path, capsys):
+    rng = np.random.default_rng(4)
+    f = np.geomspace(5.0, 300.0, 150)
+    for ax in ("x", "y"):
+        write_uff(tmp_path / f"{ax}.uff", noisy_frf(ax, f, rng))
+    rc = main(["identify", "--quiet", "--json", "--shaker", f"x={tmp_path / 'x.uff'}",
+               "--shaker", f"y={tmp_path / 'y.uff'}", "--out", str(tmp_path / "F.toml")])
+    rec = json.loads(capsys.readouterr().out)
+    assert rc == 0
+    check_tolerances(rec["fitted"], rec["std"], factor=2.0, sigmas=None)
+
+
+def test_uff_of_another_dataset_is_refused(tmp_path, capsys):
+    import pyuff
+
+    path = tmp_path / "nodes.uff"
+    pyuff.UFF(str(path)).write_sets([pyuff.prepare_15(node_nums=[1], def_cs=[0], disp_cs=[0],
+                                                      color=[1], x=[0.0], y=[0.0], z=[0.0])],
+                                    mode="overwrite")
+    rc = main(["identify", "--quiet", "--shaker", f"x={path}", "--out",
+               str(tmp_path / "new" / "F.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "dataset 58 records only" in err and err.count("\n") == 1, err

@@ -305,13 +305,19 @@ def read_time_csv(path: str | Path, axis: str, *, option: str = "--shaker-time",
     return frf_from_time(cols["t_s"], cols[ref], outs, axis, source=source, nperseg=nperseg)
 
 
+#: UFF response direction codes of the outputs: +x, +y, rotation about +z.
+_UFF_DIRECTIONS = {1: "hda_x_dd", 2: "hda_y_dd", 6: "hda_theta_dd"}
+
+
 def read_uff58(path: str | Path, axis: str, *, option: str = "--shaker") -> MeasuredFRF:
     """A shaker FRF from a Universal File Format file of dataset-58 records (``pyuff``).
 
     Each record is one output: complex ordinate data (``ord_data_type`` 5 or 6) on a
-    frequency abscissa (``abscissa_spec_data_type`` 18, Hz), its response named in the
-    record's ``id1`` (the first line of its header) as one of :data:`SHAKER_OUTPUTS`.
-    Records of other types, and other names, are refused.
+    frequency abscissa (``abscissa_spec_data_type`` 18, Hz, or 0 unspecified), the
+    output named by the record's ``id1`` (the first line of its header) as one of
+    :data:`SHAKER_OUTPUTS`, or else by its response direction ``rsp_dir`` (1: x, 2: y,
+    6: rotation about z, the codes a modal-test system writes). Records of other
+    types, and other names, are refused.
     """
     source = f"{option} {axis}={path}"
     try:
@@ -331,9 +337,15 @@ def read_uff58(path: str | Path, axis: str, *, option: str = "--shaker") -> Meas
             raise _bad(source, f"record {i + 1}", f"dataset {s.get('type')}",
                        "dataset 58 records only")
         name = str(s.get("id1", "")).strip()
+        if name not in SHAKER_OUTPUTS:  # else the response direction names it
+            name = _UFF_DIRECTIONS.get(int(s.get("rsp_dir", 0) or 0), name)
         if name not in SHAKER_OUTPUTS:
             raise _bad(source, f"record {i + 1} id1", name,
-                       f"the output's name, one of {list(SHAKER_OUTPUTS)}")
+                       f"the output's name, one of {list(SHAKER_OUTPUTS)} (or a response "
+                       "direction 1, 2 or 6: x, y, rotation about z)")
+        if int(s.get("abscissa_spec_data_type", 18) or 0) not in (0, 18):
+            raise _bad(source, f"record {i + 1} abscissa_spec_data_type",
+                       s.get("abscissa_spec_data_type"), "18 (frequency, Hz) or 0")
         if name in outputs:
             raise _bad(source, f"record {i + 1} id1", name, "each output in one record")
         data = np.asarray(s["data"])
