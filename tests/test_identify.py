@@ -370,3 +370,17 @@ def test_uff_of_another_dataset_is_refused(tmp_path, capsys):
                str(tmp_path / "new" / "F.toml")])
     err = capsys.readouterr().err
     assert rc == 2 and "dataset 58 records only" in err and err.count("\n") == 1, err
+
+
+def test_mujoco_round_trip_identifies_the_configured_drive():
+    """The report's stepped sine on a drive unlike the thesis drive, fitted from a
+    neutral start (frequencies 25 % off, no coupling, CoM centred): the configured
+    mount fields come back within the issue's tolerances."""
+    from adcs_mj.identify.round_trip import mujoco_round_trip
+
+    res = mujoco_round_trip(true_drive())
+    check_tolerances(res["fitted"], res["std"], sigmas=None)
+    assert res["pass"] and all(e["pass"] for e in res["errors"].values())
+    assert res["configured"] == TRUE
+    # noise-free: the misfit is MuJoCo's own discretisation, far below a percent
+    assert max(v for d in res["nrmse"].values() for v in d.values()) < 1e-3
