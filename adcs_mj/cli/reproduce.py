@@ -23,7 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="renders/report", metavar="DIR",
                    help="output directory (default renders/report)")
     p.add_argument("--only", default=None, metavar="N[,M]",
-                   help="regenerate only these analyses (1-13), keeping the others")
+                   help="regenerate only these analyses (1-14), keeping the others")
     p.add_argument("--quick", action="store_true",
                    help="reduced setting: coarser grids, fewer and shorter MuJoCo runs")
     p.add_argument("--seed", type=int, default=0, metavar="N",

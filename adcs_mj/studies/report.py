@@ -66,6 +66,7 @@ ANALYSES = {
     12: ("compensators", "ADCS compensators compared: static, decoupled, designed, analog, "
                          "adaptive"),
     13: ("rack", "A rack of drives: an idle victim's PES and throughput against N and the cage"),
+    14: ("identify", "Identification: the drive's simulated shaker tests fitted back"),
 }
 
 #: Seek length whose servo seek takes about 15 ms (arrival 14.9 ms on the thesis drive
@@ -1019,7 +1020,13 @@ def _s13_rack(ctx: _Context) -> dict:
 _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_error_surface,
             6: _s6_root_locus, 7: _s7_gain_error, 8: _s8_simulated, 9: _s9_drive_seeks,
             10: _s10_flexible_modes, 11: _s11_sensor_chain, 12: _s12_compensators,
-            13: _s13_rack}
+            13: _s13_rack, 14: lambda ctx: _identification(ctx, 14)}
+
+
+def _identification(ctx: _Context, number: int) -> dict:
+    from adcs_mj.studies.identify_report import identification_section
+
+    return identification_section(ctx, number)
 
 
 # --------------------------------------------------------------------------------------
