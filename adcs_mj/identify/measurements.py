@@ -26,7 +26,7 @@ from adcs_mj.errors import OptionError
 
 __all__ = [
     "SHAKER_AXES", "SHAKER_OUTPUTS", "MODEL_OUTPUT", "LOW_COHERENCE",
-    "MeasuredFRF", "read_table", "read_frf_csv", "frf_from_time", "read_time_csv",
+    "MeasuredFRF", "read_table", "read_frf_csv", "write_frf_csv", "frf_from_time", "read_time_csv",
     "read_uff58", "parse_axis_spec",
 ]
 
@@ -213,6 +213,36 @@ def read_frf_csv(path: str | Path, axis: str, *, option: str = "--shaker") -> Me
     _check_freqs(source, freqs)
     return MeasuredFRF(axis=axis, freqs_hz=freqs.copy(), outputs=tuple(outputs),
                        response=np.column_stack(resp), source=source)
+
+
+def write_frf_csv(meas: MeasuredFRF, path: str | Path, *, comment: str = "") -> Path:
+    """Write a shaker FRF in the CSV form :func:`read_frf_csv` reads (``_re``/``_im``).
+
+    Parameters
+    ----------
+    meas : MeasuredFRF
+    path : str or Path
+        Written atomically.
+    comment : str
+        Put on ``#`` lines above the header (default: the measurement's source).
+
+    Returns
+    -------
+    Path
+    """
+    from adcs_mj.simulation.results import atomic_write
+
+    lines = [f"# {c}" for c in (comment or meas.source or "").splitlines() if c]
+    lines.append("# frame " + meas.axis + " acceleration to the HDA's accelerations at the "
+                 "mount centre, (m/s^2 or rad/s^2) per frame acceleration")
+    lines.append(",".join(["freq_hz"] + [f"{o}_{p}" for o in meas.outputs for p in ("re", "im")]))
+    for k, f in enumerate(meas.freqs_hz):
+        vals = [repr(float(f))]
+        for h in meas.response[k]:
+            vals += [repr(float(h.real)), repr(float(h.imag))]
+        lines.append(",".join(vals))
+    text = "\n".join(lines) + "\n"
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
 
 
 def frf_from_time(t_s, frame_acc, outputs: dict, axis: str, *, source: str = "",
