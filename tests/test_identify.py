@@ -384,3 +384,23 @@ def test_mujoco_round_trip_identifies_the_configured_drive():
     assert res["configured"] == TRUE
     # noise-free: the misfit is MuJoCo's own discretisation, far below a percent
     assert max(v for d in res["nrmse"].values() for v in d.values()) < 1e-3
+
+
+def test_modal_convention_base_fits_the_coupled_modes():
+    """With a base in the "modal" convention the frequencies fitted are the coupled
+    modes': the fitted drive has the true drive's modes (hda_modes), and the couplings
+    and CoM (convention-free) are the same as in the damped fit."""
+    from adcs_mj.analytic import hda_modes
+
+    rng = np.random.default_rng(8)
+    f = np.geomspace(5.0, 300.0, 100)
+    meas = [noisy_frf("x", f, rng, 0.002), noisy_frf("y", f, rng, 0.002)]
+    base = with_overrides(DriveConfig(), {"hda.frequency_convention": "modal"})
+    fit, rec = identify_mounts(meas, base)
+    assert fit.cfg.hda.frequency_convention == "modal"
+    for got, want in zip(hda_modes(fit.cfg), hda_modes(true_drive()), strict=True):
+        assert got.damped_freq_hz == pytest.approx(want.damped_freq_hz, rel=1e-3)
+        assert got.damping_ratio == pytest.approx(want.damping_ratio, rel=1e-2)
+    for k in ("stiffness_coupling", "damping_coupling", "com_x_m", "com_y_m"):
+        kind, bound = TOL[k]
+        assert abs(rec["fitted"][k] - TRUE[k]) <= bound / 3, k

@@ -89,7 +89,8 @@ class MountFit:
 
 
 def _with(cfg: DriveConfig, values) -> DriveConfig:
-    """``cfg`` with the mount fields set (no validation: a trial point of the fit)."""
+    """``cfg`` with the mount fields set (a trial point of the fit; DriveConfig validates
+    it, and with the ``"modal"`` convention solves its mounts)."""
     return dataclasses.replace(cfg, hda=dataclasses.replace(
         cfg.hda, **{k: float(v) for k, v in zip(MOUNT_FIELDS, values, strict=True)}))
 
@@ -153,11 +154,15 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
         sqrt_w.append(np.sqrt(m.weights))
 
     def residual(p):
-        cfg = _with(base, p)
         parts = []
-        for m, sc, sw in zip(measurements, scales, sqrt_w, strict=True):
-            e = sw * (model_response(cfg, m) - m.response) / sc
-            parts += [e.real.ravel(), e.imag.ravel()]
+        try:
+            cfg = _with(base, p)  # validated: DriveConfig checks itself
+            for m, sc, sw in zip(measurements, scales, sqrt_w, strict=True):
+                e = sw * (model_response(cfg, m) - m.response) / sc
+                parts += [e.real.ravel(), e.imag.ravel()]
+        except (ConfigError, ValueError, np.linalg.LinAlgError):
+            # a trial point no mounts realise ("modal" convention) or an overdamped one
+            return np.full(2 * npts, 1e6)
         r = np.concatenate(parts)
         return r if np.all(np.isfinite(r)) else np.full(r.size, 1e6)
 
