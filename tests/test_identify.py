@@ -404,3 +404,28 @@ def test_modal_convention_base_fits_the_coupled_modes():
     for k in ("stiffness_coupling", "damping_coupling", "com_x_m", "com_y_m"):
         kind, bound = TOL[k]
         assert abs(rec["fitted"][k] - TRUE[k]) <= bound / 3, k
+
+
+def test_same_inputs_same_outputs_bit_for_bit(tmp_path, capsys):
+    rng = np.random.default_rng(12)
+    write_csv(tmp_path / "x.csv", noisy_frf("x", np.geomspace(5, 300, 60), rng))
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"F{k}.toml"
+        assert main(["identify", "--quiet", "--json", "--shaker", f"x={tmp_path / 'x.csv'}",
+                     "--out", str(out)]) == 0
+        rec = json.loads(capsys.readouterr().out)
+        rec.pop("out")
+        outs.append((out.read_bytes(), rec))
+    assert outs[0] == outs[1]
+
+
+def test_nperseg_beyond_the_record_is_refused(tmp_path, capsys):
+    t, a, ys = shaker_records("x", np.random.default_rng(0), seconds=0.5)
+    path = tmp_path / "rec.csv"
+    np.savetxt(path, np.column_stack([t, a, ys["hda_x_dd"]]), delimiter=",",
+               header="t_s,frame_x_dd,hda_x_dd", comments="")
+    rc = main(["identify", "--quiet", "--shaker-time", f"x={path}", "--nperseg", "4096",
+               "--out", str(tmp_path / "new" / "F.toml")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "--nperseg = 4096" in err and err.count("\n") == 1, err

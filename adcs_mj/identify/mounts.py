@@ -68,7 +68,8 @@ class MountFit:
         ``{field: standard error}``, same units; ``inf`` when the data do not
         determine the field (a singular ``J^T J``: e.g. one output that does not see it).
     nrmse : dict
-        ``{axis: {output: ||T - H|| / ||H||}}`` over the test's frequencies.
+        ``{axis: {output: ||T - H|| / ||H||}}`` over the test's frequencies, each point
+        weighted as in the fit (all alike for a given FRF; by coherence for H1).
     points_used : int
         Complex points (frequency, output, test) in the fit.
     cfg : DriveConfig
@@ -209,8 +210,9 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
                           ) from None
     nrmse: dict = {}
     for m in measurements:
-        e = model_response(cfg, m) - m.response
-        nrmse[m.axis] = {o: float(np.linalg.norm(e[:, j]) / np.linalg.norm(m.response[:, j]))
+        e2 = m.weights * np.abs(model_response(cfg, m) - m.response) ** 2
+        h2 = m.weights * np.abs(m.response) ** 2
+        nrmse[m.axis] = {o: float(np.sqrt(e2[:, j].sum() / h2[:, j].sum()))
                          for j, o in enumerate(m.outputs)}
     worst = max((v, a, o) for a, d in nrmse.items() for o, v in d.items())
     if worst[0] > MAX_NRMSE:
