@@ -53,7 +53,7 @@ METHOD = ("weighted complex least squares of the analytic HDA transfer matrix T 
 MAX_NRMSE = 0.5
 _INPUT_COL = {"x": 0, "y": 1, "theta": 2}
 #: Grid of the two mount frequencies, relative to the base file's, for the start.
-_GRID = np.geomspace(0.4, 2.5, 13)
+_GRID = np.geomspace(0.4, 2.5, 9)
 
 
 @dataclass(frozen=True)
