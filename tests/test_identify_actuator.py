@@ -104,6 +104,9 @@ def test_cli_writes_the_modal_table(tmp_path, capsys):
      ["--shaker", "x=a.csv"], "given alone"),
     ("freq_hz,head_position_re,head_position_im\n100,1,0\n200,1,0\n",
      ["--max-modes", "1"], "--max-modes"),
+    ("freq_hz,head_position_re,head_position_im\n" + "".join(
+        f"{100 + 10 * k},{(-1) ** k},{(k % 3) - 1}\n" for k in range(60)), ["--modes", "2"],
+     "a response the modal model fits"),
 ])
 def test_bad_actuator_inputs(tmp_path, capsys, content, args, needle):
     src = tmp_path / "bad.csv"

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from adcs_mj.errors import OptionError
+from adcs_mj.identify.mounts import MAX_NRMSE
 
 __all__ = ["DIAGRAM_ORDERS", "STABLE_ORDERS", "STABLE_FREQ", "STABLE_ZETA", "MAX_ZETA", "METHOD",
            "ActuatorFit", "modal_response", "vector_fit_poles", "stabilisation",
@@ -247,8 +248,9 @@ def fit_actuator(freqs_hz, P, modes="auto", *, max_modes: int = 30,
     Raises
     ------
     OptionError
-        Too few points for the parameters, no stable mode, or a refinement that does
-        not converge.
+        Too few points for the parameters, fewer modes than ``modes`` asks for, a
+        refinement that does not converge, or a table that misses the response by an
+        nrmse above :data:`adcs_mj.identify.mounts.MAX_NRMSE`.
     """
     from scipy.optimize import least_squares
 
@@ -313,6 +315,10 @@ def fit_actuator(freqs_hz, P, modes="auto", *, max_modes: int = 30,
         stds.append({"freq_hz": float(std[1 + 3 * i]), "damping_ratio": float(std[2 + 3 * i]),
                      "residue": float(std[3 + 3 * i])})
     nrmse = float(np.linalg.norm(model(x) - P) / np.linalg.norm(P))
+    if not nrmse <= MAX_NRMSE:
+        raise OptionError(source, "the measurement",
+                          f"a response the modal model fits: the best table of {n} modes "
+                          f"misses it by nrmse {nrmse:.3g} (> {MAX_NRMSE:g})")
     return ActuatorFit(modes=rows, std=stds, nrmse=nrmse, n_modes=n, stabilisation=diagram)
 
 

@@ -9,8 +9,10 @@ from adcs_mj.viz.plots import COLORS, _figure, _styled, save_figure
 
 __all__ = ["plot_mount_fit", "plot_actuator_fit"]
 
-_LABELS = {"hda_x_dd": "HDA x, (m/s$^2$)/(m/s$^2$)", "hda_y_dd": "HDA y, (m/s$^2$)/(m/s$^2$)",
-           "hda_theta_dd": "HDA $\\ddot\\theta$, (rad/s$^2$)/(m/s$^2$)"}
+_LABELS = {"hda_x_dd": "HDA x, (m/s$^2$)", "hda_y_dd": "HDA y, (m/s$^2$)",
+           "hda_theta_dd": "HDA $\\ddot\\theta$, (rad/s$^2$)"}
+#: The reference's unit per driven axis.
+_PER = {"x": "/(m/s$^2$)", "y": "/(m/s$^2$)", "theta": "/(rad/s$^2$)"}
 
 
 def _phase(h, unwrap):
@@ -64,7 +66,7 @@ def plot_mount_fit(measurements: list[MeasuredFRF], fitted: list[np.ndarray], ou
                 _pair(a_mag, a_ph, m.freqs_hz, m.response[:, j], fit[:, j], low,
                       "measured", "fitted model")
                 a_mag.set_title(f"frame {m.axis} to {m.outputs[j]}")
-                a_mag.set_ylabel(_LABELS[m.outputs[j]])
+                a_mag.set_ylabel(_LABELS[m.outputs[j]] + _PER[m.axis])
                 a_ph.set_ylabel("phase, deg")
                 a_ph.set_xlabel("frequency, Hz")
         axes[0, 0].legend(loc="best")
