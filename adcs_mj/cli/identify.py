@@ -88,6 +88,21 @@ def read_shaker(args) -> list:
     return meas
 
 
+def _made_by() -> str:
+    v = package_versions()
+    return (f"made by adcs-mj {v['adcs-mj']} (numpy {v['numpy']}, scipy {v['scipy']}"
+            f"{', pyuff ' + _pyuff_version() if _pyuff_version() else ''})")
+
+
+def _pyuff_version() -> str:
+    from importlib import metadata
+
+    try:
+        return metadata.version("pyuff")
+    except metadata.PackageNotFoundError:
+        return ""
+
+
 def _sha256(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
@@ -116,7 +131,7 @@ def run(args: argparse.Namespace, cfg) -> dict:
     header = ["adcs-mj identify: the mount fields of [hda] fitted to "
               + ", ".join(m.source for m in meas),
               "nrmse " + ", ".join(f"{a}->{o} {v:.3g}" for a, d in fit.nrmse.items()
-                                   for o, v in d.items())]
+                                   for o, v in d.items()), _made_by()]
     text = fitted_toml(base_path.read_text(encoding="utf-8"), cfg, fit.fitted, fit.std, header)
     out = Path(args.out)
 
@@ -133,7 +148,8 @@ def run(args: argparse.Namespace, cfg) -> dict:
         "out": str(out), "plot": args.plot, "base": str(base_path),
         "inputs": [{"source": s, "sha256": _sha256(s.split("=", 1)[1])}
                    for s in (m.source for m in meas)],
-        "config": config_to_dict(fit.cfg), "versions": package_versions(),
+        "config": config_to_dict(fit.cfg),
+        "versions": {**package_versions(), "pyuff": _pyuff_version() or "absent"},
     })
     return rec
 
@@ -171,7 +187,8 @@ def _run_actuator(args) -> dict:
     prog.log(f"fitting the actuator's modal table to {f.size} points ({how}) ...")
     fit = fit_actuator(f, P, modes, max_modes=args.max_modes)
     header = [f"adcs-mj identify: the actuator's modal table fitted to {args.actuator_frf}",
-              f"{fit.n_modes} resonances (--modes {modes}), nrmse {fit.nrmse:.3g}"]
+              f"{fit.n_modes} resonances (--modes {modes}), nrmse {fit.nrmse:.3g}",
+              _made_by()]
     text = actuator_toml(fit, header)
     out = Path(args.out)
     atomic_write(out, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
