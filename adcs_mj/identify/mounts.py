@@ -148,6 +148,9 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
         raise OptionError("--shaker", f"{npts} complex points",
                           f"at least {len(MOUNT_FIELDS)} (one per fitted field)")
     what = ", ".join(m.source.split(" ", 1)[-1] for m in measurements)  # AXIS=FILE
+    # the option the files came with, for the messages below
+    option = next((m.source.split(" ", 1)[0] for m in measurements
+                   if m.source.startswith("--")), "--shaker")
     scales, sqrt_w = [], []
     for m in measurements:
         mag = np.abs(m.response)
@@ -185,12 +188,12 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
         fit = least_squares(residual, best, bounds=(lo, hi), x_scale=scale, method="trf",
                             xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400)
     if fit.status <= 0:
-        raise OptionError("--shaker", what,
+        raise OptionError(option, what,
                           f"data the mount model fits: the least-squares fit did not "
                           f"converge ({fit.message})")
     at_bound = [MOUNT_FIELDS[i] for i in np.flatnonzero(fit.active_mask)]
     if at_bound:
-        raise OptionError("--shaker", what,
+        raise OptionError(option, what,
                           "data the mount model fits: the fit ran into the limit of "
                           f"{', '.join(at_bound)} (not a converged mount model)")
     p = np.array([float(format_value(v)) for v in fit.x])  # the digits FITTED.toml gets
@@ -199,13 +202,10 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
     dof = r.size - p.size
     s2 = float(r @ r) / dof if dof > 0 else np.inf
     std = _std(J, s2)
-    cfg = _with(base, p)
     try:
-        from adcs_mj.config import config_from_dict, config_to_dict
-
-        cfg = config_from_dict({"hda": config_to_dict(cfg)["hda"]}, base=base)
+        cfg = _with(base, p)
     except ConfigError as exc:
-        raise OptionError("--shaker", what,
+        raise OptionError(option, what,
                           f"data the mount model fits: the fitted drive is invalid ({exc})"
                           ) from None
     nrmse: dict = {}
@@ -216,7 +216,7 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
                          for j, o in enumerate(m.outputs)}
     worst = max((v, a, o) for a, d in nrmse.items() for o, v in d.items())
     if worst[0] > MAX_NRMSE:
-        raise OptionError("--shaker", what,
+        raise OptionError(option, what,
                           f"data the mount model fits: the best fit misses frame {worst[1]} "
                           f"to {worst[2]} by nrmse {worst[0]:.3g} (> {MAX_NRMSE:g})")
     return MountFit(
