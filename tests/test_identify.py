@@ -429,3 +429,17 @@ def test_nperseg_beyond_the_record_is_refused(tmp_path, capsys):
                "--out", str(tmp_path / "new" / "F.toml")])
     err = capsys.readouterr().err
     assert rc == 2 and "--nperseg = 4096" in err and err.count("\n") == 1, err
+
+
+def test_a_base_far_from_the_drive_is_rescued_by_the_grid():
+    """Base at 20 / 160 Hz with no coupling and the CoM centred (the refinement from it
+    fails): the grid's starts find the drive."""
+    rng = np.random.default_rng(21)
+    f = np.geomspace(5.0, 300.0, 120)
+    meas = [noisy_frf("x", f, rng), noisy_frf("y", f, rng)]
+    base = with_overrides(DriveConfig(), {
+        "hda.translation_freq_hz": 20.0, "hda.rotation_freq_hz": 160.0,
+        "hda.com_x_m": 0.0, "hda.com_y_m": 0.0, "hda.stiffness_coupling": 0.0,
+        "hda.damping_coupling": 0.0})
+    _, rec = identify_mounts(meas, base)
+    check_tolerances(rec["fitted"], rec["std"], factor=2.0, sigmas=None)

@@ -12,10 +12,12 @@ measured HDA accelerations. The residual of one point is
 real and imaginary parts stacked over frequencies, outputs and tests: relative, so a
 1 % measurement error weighs the same at resonance and far above it; ``w_k`` is 1 for a
 given FRF and the inverse relative variance of an H1 estimate for time records
-(:attr:`MeasuredFRF.weights`). The start is the best point of a coarse grid of the
-two frequencies around the base file's values (the other fields at the base file's),
-then :func:`scipy.optimize.least_squares` (trust region, bounds that keep the mount
-matrices positive definite and the inertia above the CoM's parallel-axis term).
+(:attr:`MeasuredFRF.weights`). :func:`scipy.optimize.least_squares` (trust region,
+bounds that keep the mount matrices positive definite and the inertia above the CoM's
+parallel-axis term) starts from the base file's values; if that does not converge
+inside the bounds to a relative rms residual of :data:`GOOD_MISFIT`, it starts again
+from the three best points of a grid of the two mount frequencies (0.4 to 2.5 times
+the base's, the other fields at the base's), and the lowest converged cost wins.
 
 Standard errors: ``sqrt(diag(s^2 (J^T J)^-1))``, ``J`` the residual's Jacobian at the
 solution (central differences) and ``s^2 = |r|^2 / (N - p)`` the residual variance.
@@ -51,6 +53,9 @@ METHOD = ("weighted complex least squares of the analytic HDA transfer matrix T 
           "standard errors from the Jacobian and the residual variance")
 #: Largest normalised rms misfit of any output a converged fit may leave.
 MAX_NRMSE = 0.5
+#: Relative rms residual at which a refinement is taken as the answer without trying
+#: the next start (a fit to within the measurement's noise).
+GOOD_MISFIT = 0.1
 _INPUT_COL = {"x": 0, "y": 1, "theta": 2}
 #: Grid of the two mount frequencies, relative to the base file's, for the start.
 _GRID = np.geomspace(0.4, 2.5, 9)
@@ -174,28 +179,32 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
     p0 = np.array([getattr(h, k) for k in MOUNT_FIELDS], dtype=float)
     lo, hi = _bounds(base)
     p0 = np.clip(p0, lo + 1e-9, hi - 1e-9)
-    best, best_cost = p0, np.inf
-    for gt in _GRID:
-        for gr in _GRID:
-            p = p0.copy()
-            p[0], p[2] = p0[0] * gt, p0[2] * gr
-            with np.errstate(all="ignore"):
-                c = float(np.sum(residual(p) ** 2))
-            if c < best_cost:
-                best, best_cost = p, c
-    scale = np.array([best[0], 0.05, best[2], 0.05, 0.01, 0.01, 1e-3, 1e-3])
-    with np.errstate(all="ignore"):
-        fit = least_squares(residual, best, bounds=(lo, hi), x_scale=scale, method="trf",
-                            xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=400)
-    if fit.status <= 0:
-        raise OptionError(option, what,
-                          f"data the mount model fits: the least-squares fit did not "
-                          f"converge ({fit.message})")
-    at_bound = [MOUNT_FIELDS[i] for i in np.flatnonzero(fit.active_mask)]
-    if at_bound:
-        raise OptionError(option, what,
-                          "data the mount model fits: the fit ran into the limit of "
-                          f"{', '.join(at_bound)} (not a converged mount model)")
+    scale = np.array([p0[0], 0.05, p0[2], 0.05, 0.01, 0.01, 1e-3, 1e-3])
+
+    def refine(start):
+        with np.errstate(all="ignore"):
+            return least_squares(residual, start, bounds=(lo, hi), x_scale=scale,
+                                 method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                                 max_nfev=400)
+
+    fit, why = None, ""
+    for start in _starts(residual, p0):
+        trial = refine(start)
+        if trial.status <= 0:
+            why = f"the least-squares fit did not converge ({trial.message})"
+            continue
+        at_bound = [MOUNT_FIELDS[i] for i in np.flatnonzero(trial.active_mask)]
+        if at_bound:
+            why = (f"the fit ran into the limit of {', '.join(at_bound)} (not a converged "
+                   "mount model)")
+            continue
+        if fit is None or trial.cost < fit.cost:
+            fit = trial
+        # a relative rms misfit of 10 % or less: the noise, not another minimum
+        if np.sqrt(2.0 * fit.cost / (2 * npts)) <= GOOD_MISFIT:
+            break
+    if fit is None:
+        raise OptionError(option, what, f"data the mount model fits: {why}")
     p = np.array([float(format_value(v)) for v in fit.x])  # the digits FITTED.toml gets
     J = _central_jacobian(residual, p, scale * 1e-5)
     r = residual(p)
@@ -224,6 +233,30 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
         std={k: float(v) for k, v in zip(MOUNT_FIELDS, std, strict=True)},
         nrmse=nrmse, points_used=int(npts), cfg=cfg, cost=float(fit.cost),
         nfev=int(fit.nfev))
+
+
+def _starts(residual, p0: np.ndarray):
+    """Starts of the refinement, best first: the base file's values, then the three best
+    points of a grid of the two mount frequencies around them (the others at the
+    base's), the grid evaluated only if the base's start is not good enough.
+
+    The base's start comes first because a grid can be blind: with no coupling and the
+    CoM on the mount centre, the rotational mode does not show in any response, and
+    every rotation frequency of the grid costs the same.
+    """
+    yield p0
+    costs = []
+    for gt in _GRID:
+        for gr in _GRID:
+            p = p0.copy()
+            p[0], p[2] = p0[0] * gt, p0[2] * gr
+            if gt == gr == 1.0:
+                continue
+            with np.errstate(all="ignore"):
+                costs.append((float(np.sum(residual(p) ** 2)), abs(np.log(gt * gr)), tuple(p)))
+    # ties (a blind direction) go to the grid point nearest the base's start
+    for _, _, p in sorted(costs)[:3]:
+        yield np.array(p)
 
 
 def _central_jacobian(fun, p: np.ndarray, step: np.ndarray) -> np.ndarray:
