@@ -107,6 +107,12 @@ def test_cli_writes_the_modal_table(tmp_path, capsys):
     ("freq_hz,head_position_re,head_position_im\n" + "".join(
         f"{100 + 10 * k},{(-1) ** k},{(k % 3) - 1}\n" for k in range(60)), ["--modes", "2"],
      "a response the modal model fits"),
+    ("freq_hz,head_position_re,head_position_im\n" + "".join(
+        f"{100 + 10 * k},1,0\n" for k in range(5)), [], "at least 8 frequencies"),
+    ("freq_hz,head_position_re,head_position_im\n" + "".join(
+        f"{100 + 10 * k},1,0\n" for k in range(20)), ["--modes", "6"], "at most 5"),
+    ("freq_hz,head_position_re,head_position_im\n" + "".join(
+        f"{100 + 10 * k},{k % 2},0\n" for k in range(20)), [], "non-zero head position"),
 ])
 def test_bad_actuator_inputs(tmp_path, capsys, content, args, needle):
     src = tmp_path / "bad.csv"

@@ -58,6 +58,8 @@ DIAGRAM_ORDERS = 12
 STABLE_FREQ = 0.005
 #: Relative damping-ratio difference within which two poles are the same mode.
 STABLE_ZETA = 0.10
+#: Fewest frequencies an actuator fit accepts.
+MIN_POINTS = 8
 #: Damping ratio above which a pole is taken for a fitting artefact, not a mode.
 MAX_ZETA = 0.3
 METHOD = ("vector fitting of s^2 P(s) (relative weights, stabilisation diagram over the "
@@ -256,11 +258,29 @@ def fit_actuator(freqs_hz, P, modes="auto", *, max_modes: int = 30,
 
     f = np.asarray(freqs_hz, dtype=float)
     P = np.asarray(P, dtype=complex)
+    if f.size < MIN_POINTS:
+        raise OptionError(source, f"{f.size} points", f"at least {MIN_POINTS} frequencies")
+    if not np.all(np.abs(P) > 0):
+        raise OptionError(source, "a zero response", "a non-zero head position at every "
+                          "frequency (the fit is relative)")
+    # more pole pairs than a quarter of the points fit noise, and past that the linear
+    # problem of vector fitting has more unknowns than equations
+    max_modes = max(1, min(int(max_modes), f.size // 4))
+    n_ask = modes if modes == "auto" else int(modes)
+    if n_ask != "auto" and 4 * n_ask > f.size:
+        raise OptionError("--modes", modes, f"at most {f.size // 4} for {f.size} frequencies "
+                          "(four per mode)")
     diagram = None
-    if modes == "auto":
-        fz, diagram = stabilisation(f, P, max_modes)
-    else:
-        fz = _modes_of(vector_fit_poles(f, P, int(modes)), f[0], f[-1])
+    try:
+        if modes == "auto":
+            fz, diagram = stabilisation(f, P, max_modes)
+        else:
+            fz = _modes_of(vector_fit_poles(f, P, n_ask), f[0], f[-1])
+    except np.linalg.LinAlgError:
+        raise OptionError(source, "the measurement", "a response vector fitting can "
+                          "resolve (its least-squares problem is singular: too few or "
+                          "repeated points?)") from None
+    if modes != "auto":
         if len(fz) < int(modes):
             raise OptionError("--modes", modes, f"at most {len(fz)}: vector fitting with "
                               f"{modes} pole pairs finds only {len(fz)} lightly damped "
