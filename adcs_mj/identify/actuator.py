@@ -31,10 +31,10 @@ Method, in three steps:
    least squares (:func:`scipy.optimize.least_squares`) on the relative complex error.
 
 Vector fitting is written here (a few dozen lines of linear algebra) rather than taken
-from a library: the maintained modal-analysis packages (``sdypy-EMA``/``pyEMA``) fit
-receptance data with their own pole selection (interactive, or by given approximate
-frequencies), not the rigid-body-plus-modes form with an automatic stabilisation
-criterion that this table needs.
+from a library: the maintained modal-analysis package (``sdypy-EMA``/``pyEMA``) picks
+its poles interactively or near natural frequencies the user supplies, with complex
+modal constants and residual terms; this table needs the poles chosen automatically and
+real residues in the rigid-body-plus-modes form.
 """
 
 from __future__ import annotations
