@@ -443,3 +443,21 @@ def test_a_base_far_from_the_drive_is_rescued_by_the_grid():
         "hda.damping_coupling": 0.0})
     _, rec = identify_mounts(meas, base)
     check_tolerances(rec["fitted"], rec["std"], factor=2.0, sigmas=None)
+
+
+def test_plot_marks_the_low_coherence_points():
+    """Measured and fitted magnitude and phase per output; points of coherence < 0.9
+    drawn again as crosses, exactly those."""
+    from adcs_mj.identify.plots import plot_mount_fit
+
+    f = np.geomspace(5, 300, 30)
+    m = noisy_frf("x", f, np.random.default_rng(0), outputs=("hda_x_dd", "hda_theta_dd"))
+    coh = np.full(m.response.shape, 0.99)
+    coh[:4, 1] = 0.5
+    m = MeasuredFRF("x", m.freqs_hz, m.outputs, m.response, coherence=coh, averages=16)
+    fig = plot_mount_fit([m], [model_response(true_drive(), m)])
+    mag_theta = fig.axes[1]  # row 0: magnitudes; column 1: hda_theta_dd
+    crosses = [ln for ln in mag_theta.get_lines() if ln.get_marker() == "x"]
+    assert len(crosses) == 1 and len(crosses[0].get_xdata()) == 4
+    assert not [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "x"]
+    assert mag_theta.get_title() == "frame x to hda_theta_dd"
