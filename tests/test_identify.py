@@ -461,3 +461,31 @@ def test_plot_marks_the_low_coherence_points():
     assert len(crosses) == 1 and len(crosses[0].get_xdata()) == 4
     assert not [ln for ln in fig.axes[0].get_lines() if ln.get_marker() == "x"]
     assert mag_theta.get_title() == "frame x to hda_theta_dd"
+
+
+def test_mirror_image_in_y_is_seen_only_through_y(capsys, tmp_path):
+    """Flipping both couplings and com_x mirrors the drive in y: it changes exactly the
+    responses between y and x or theta. Without one of them, a warning and the record
+    say the sign is not the data's."""
+    from adcs_mj.identify.mounts import sees_y_sign
+
+    h = true_drive().hda
+    mirror = with_overrides(true_drive(), {"hda.stiffness_coupling": -h.stiffness_coupling,
+                                           "hda.damping_coupling": -h.damping_coupling,
+                                           "hda.com_x_m": -h.com_x_m})
+    f = np.geomspace(5, 300, 40)
+    for axis, flipped in (("x", "hda_y_dd"), ("y", "hda_x_dd")):
+        m = MeasuredFRF(axis, f, SHAKER_OUTPUTS, np.zeros((40, 3), complex))
+        a, b = model_response(true_drive(), m), model_response(mirror, m)
+        for j, o in enumerate(SHAKER_OUTPUTS):
+            flips = (o == flipped) or (axis == "y" and o == "hda_theta_dd")
+            np.testing.assert_allclose(b[:, j], -a[:, j] if flips else a[:, j], rtol=1e-9)
+    m = noisy_frf("x", f, np.random.default_rng(0), outputs=("hda_x_dd", "hda_theta_dd"))
+    assert not sees_y_sign([m])
+    assert sees_y_sign([noisy_frf("x", f, np.random.default_rng(0), outputs=("hda_y_dd",))])
+    write_csv(tmp_path / "x.csv", m)
+    assert main(["identify", "--quiet", "--json", "--shaker", f"x={tmp_path / 'x.csv'}",
+                 "--out", str(tmp_path / "F.toml")]) == 0
+    out = capsys.readouterr()
+    assert json.loads(out.out)["y_sign_determined"] is False
+    assert out.err.count("\n") == 1 and "mirror image in y" in out.err

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from adcs_mj.identify.measurements import LOW_COHERENCE, MeasuredFRF
-from adcs_mj.identify.mounts import METHOD, MountFit, fit_mounts, model_response
+from adcs_mj.identify.mounts import METHOD, MountFit, fit_mounts, model_response, sees_y_sign
 
 __all__ = ["mount_record", "identify_mounts", "fitted_responses"]
 
@@ -28,6 +28,7 @@ def mount_record(fit: MountFit, measurements: list[MeasuredFRF]) -> dict:
     """
     rec = {"fitted": dict(fit.fitted), "std": dict(fit.std), "nrmse": fit.nrmse,
            "method": METHOD, "points_used": fit.points_used,
+           "y_sign_determined": sees_y_sign(measurements),
            "frequency_convention": fit.cfg.hda.frequency_convention,
            "tests": [{"axis": m.axis, "source": m.source, "outputs": list(m.outputs),
                       "points": int(m.freqs_hz.size),
@@ -47,8 +48,21 @@ def mount_record(fit: MountFit, measurements: list[MeasuredFRF]) -> dict:
 
 
 def identify_mounts(measurements: list[MeasuredFRF], base) -> tuple[MountFit, dict]:
-    """Fit the mounts (:func:`adcs_mj.identify.mounts.fit_mounts`) and build the record."""
+    """Fit the mounts (:func:`adcs_mj.identify.mounts.fit_mounts`) and build the record.
+
+    Warns (:class:`UserWarning`) when no response passes through y once
+    (:func:`adcs_mj.identify.mounts.sees_y_sign`): the signs of the couplings and of
+    ``com_x_m`` are then the start's, not the data's.
+    """
+    import warnings
+
     fit = fit_mounts(measurements, base)
+    if not sees_y_sign(measurements):
+        warnings.warn("no measured response passes through y once (frame x or theta to "
+                      "hda_y_dd, frame y to hda_x_dd or hda_theta_dd): the data cannot tell "
+                      "the drive from its mirror image in y, so the signs of "
+                      "stiffness_coupling, damping_coupling and com_x_m are not the data's "
+                      "(the fit may return either image)", stacklevel=2)
     return fit, mount_record(fit, measurements)
 
 

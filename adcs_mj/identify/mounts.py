@@ -41,7 +41,8 @@ from adcs_mj.errors import ConfigError, OptionError
 from adcs_mj.identify.drive_file import format_value
 from adcs_mj.identify.measurements import MODEL_OUTPUT, MeasuredFRF
 
-__all__ = ["MOUNT_FIELDS", "METHOD", "MAX_NRMSE", "MountFit", "fit_mounts", "model_response"]
+__all__ = ["MOUNT_FIELDS", "METHOD", "MAX_NRMSE", "sees_y_sign", "MountFit", "fit_mounts",
+           "model_response"]
 
 #: The fitted fields of ``[hda]``, in the order of every parameter vector.
 MOUNT_FIELDS = ("translation_freq_hz", "translation_damping_ratio", "rotation_freq_hz",
@@ -115,6 +116,21 @@ def _bounds(cfg: DriveConfig) -> tuple[np.ndarray, np.ndarray]:
     lo = np.array([1e-3, 1e-4, 1e-3, 1e-4, -0.999, -0.999, -r, -r])
     hi = np.array([1e6, 0.999, 1e6, 0.999, 0.999, 0.999, r, r])
     return lo, hi
+
+
+def sees_y_sign(measurements: list[MeasuredFRF]) -> bool:
+    """Whether some response passes through y once (and so fixes the sign of y).
+
+    Mirroring the drive in y -- ``stiffness_coupling``, ``damping_coupling`` and
+    ``com_x_m`` all changing sign -- flips exactly the responses between y and x or
+    theta (frame x or theta to ``hda_y_dd``, frame y to ``hda_x_dd`` or
+    ``hda_theta_dd``) and leaves the others unchanged.
+    """
+    for m in measurements:
+        cross = ("hda_x_dd", "hda_theta_dd") if m.axis == "y" else ("hda_y_dd",)
+        if any(o in m.outputs for o in cross):
+            return True
+    return False
 
 
 def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
