@@ -45,6 +45,7 @@ SUBCOMMANDS = [
     "rack",
     "design",
     "score",
+    "identify",
 ]
 
 

@@ -34,6 +34,7 @@ SECTION_MODULES = (
     "s12_compensators",
     "s13_rack",
     "s14_ieej_benchmark",
+    "s15_identify",
 )
 
 
