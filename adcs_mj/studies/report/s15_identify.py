@@ -47,9 +47,10 @@ def run(ctx: Context) -> dict:
     figs = [ctx.figure("identify", fig)]
     worst = max(v for d in res["nrmse"].values() for v in d.values())
     if res["pass"]:
-        text = ctx.prose("text.pass", worst=worst)
+        verdict = ctx.prose("verdict.pass")
     else:
-        text = ctx.prose("text.fail", worst=worst)
+        verdict = ctx.prose("verdict.fail")
+    text = ctx.prose("text", verdict=verdict, worst=worst)
     results = {k: res[k] for k in ("configured", "fitted", "std", "errors", "nrmse", "pass",
                                    "freqs_hz", "points_used")}
     return {"text": text, "figures": figs, "tables": tables, "results": results}
