@@ -416,6 +416,9 @@ class SensorConfig:
         Converter resolution, bits (a whole number); 0 = an ideal converter.
     adc_range_g : float
         The converter's full scale, +-g (needed when ``adc_bits > 0``).
+    faults : tuple of SensorFault
+        Scheduled accelerometer faults (``[[sensor.faults]]``, see ``docs/faults.md``
+        and :mod:`adcs_mj.physics.faults`); none by default.
     """
 
     gain_v_per_rad_s2: float = 1.0
@@ -435,6 +438,7 @@ class SensorConfig:
     range_g: float = 0.0
     adc_bits: float = 0.0
     adc_range_g: float = 0.0
+    faults: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -720,8 +724,16 @@ _MAY_BE_INF = "actuator.current_loop_bandwidth_hz"
 _BANDWIDTH_ALLOWED = "a bandwidth in Hz > 0, or inf (an ideal current source)"
 
 
+#: The list of tables ``[[sensor.faults]]`` (adcs_mj.physics.faults checks its rows).
+_FAULTS = "sensor.faults"
+
+
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if name == _FAULTS:
+        from adcs_mj.physics.faults import faults_from_value
+
+        return faults_from_value(value)
     if name == _MAY_BE_INF:
         if value is None:  # strict JSON's form of inf (adcs_mj.jsonio)
             return math.inf
@@ -757,6 +769,10 @@ def _validate(cfg: DriveConfig) -> None:
             v = getattr(part, f.name)
             if name == _FLEX:
                 continue  # checked as its own table
+            if name == _FAULTS:
+                if v != ():
+                    _coerce(name, (), v)  # each row, naming sensor.faults[i].field
+                continue
             if isinstance(f.default, bool):
                 if not isinstance(v, bool):
                     raise ConfigError(name, v, "true or false")
@@ -860,6 +876,10 @@ def _validate(cfg: DriveConfig) -> None:
         if getattr(cfg.hardening, name) < 0:
             raise ConfigError(f"hardening.{name}", getattr(cfg.hardening, name),
                               "a hardening deflection > 0, or 0 for a linear mount")
+    if se.faults and cfg.adcs.path == "analog":
+        raise ConfigError("sensor.faults", [f.to_dict() for f in se.faults],
+                          "none with adcs.path = 'analog' (faults act on the sampled "
+                          "channel; the analog path reads the sensors continuously)")
     delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
     steps = delay / h
     if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
@@ -1068,6 +1088,7 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
     for sec in _SECTIONS:
         d = dataclasses.asdict(getattr(cfg, sec))
         out[sec] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+    out["sensor"]["faults"] = [f.to_dict() for f in cfg.sensor.faults]
     if cfg.hda.flexible == HDAFlexibleConfig():
         del out["hda"]["flexible"]
     if cfg.actuator.current_loop_bandwidth_hz == math.inf:

@@ -33,6 +33,7 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import STANDARD_GRAVITY_M_S2
+from adcs_mj.physics.faults import FaultInjector
 
 __all__ = [
     "STANDARD_GRAVITY_M_S2",
@@ -129,6 +130,9 @@ class AccelerometerChannel:
         x = clip(x + sigma z, +-range)                  noise, measuring range
         x = q_adc * round(x / q_adc)                    converter
 
+    with the scheduled faults of ``sensor.faults`` (:mod:`adcs_mj.physics.faults`) on
+    the delayed reading (transducer faults) and on the output (output faults).
+
     Every term is off by default and then costs nothing: :attr:`passthrough`.
 
     Parameters
@@ -150,7 +154,7 @@ class AccelerometerChannel:
     __slots__ = ("n_worlds", "delay_periods", "seeds", "needs_transverse", "_fifo",
                  "_unit", "_noisy", "_rngs", "_noise", "_j", "_ga", "_gb", "_t",
                  "_res", "_rc", "_rs", "_hp", "_hc", "_hs", "_clip", "_range", "_quant",
-                 "_q", "_qsafe", "_sigma")
+                 "_q", "_qsafe", "_sigma", "_faults")
 
     def __init__(self, cfgs, seeds=0):
         single = isinstance(cfgs, DriveConfig)
@@ -195,13 +199,16 @@ class AccelerometerChannel:
         self._qsafe = per_world([x if x > 0 else 1.0 for x in q])
         self._fifo: deque = deque()
         self._rngs = None
+        # scheduled faults (docs/faults.md): none, and nothing per sample, by default
+        faults = FaultInjector(cfgs, self.seeds, not single)
+        self._faults = faults if faults.any else None
 
     @property
     def passthrough(self) -> bool:
         """No term of the chain is on: the servo sees the raw readings."""
         return (self.delay_periods == 0 and self._unit and not self._noisy
                 and not self.needs_transverse and not self._res and not self._hp
-                and not self._clip and not self._quant)
+                and not self._clip and not self._quant and self._faults is None)
 
     def reset(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
         """Start a run from the readings at t = 0 (the drive at rest before it).
@@ -226,6 +233,8 @@ class AccelerometerChannel:
         if self._noisy:
             self._rngs = [np.random.default_rng(x) for x in self.seeds]
             self._refill()
+        if self._faults is not None:
+            self._faults.reset()
 
     def _sense(self, a, b, pa, pb):
         if self.needs_transverse:
@@ -274,6 +283,9 @@ class AccelerometerChannel:
         (float, float) or (ndarray, ndarray)
         """
         a, b = self._fifo[0]
+        faults = self._faults
+        if faults is not None:  # the transducer's faults, before noise, range, converter
+            a, b = faults.before(a, b)
         if self._noisy:
             j = self._j
             if j == 2 * _NOISE_BLOCK:
@@ -296,6 +308,8 @@ class AccelerometerChannel:
             else:
                 a = np.where(q > 0, np.rint(a / qs) * qs, a)
                 b = np.where(q > 0, np.rint(b / qs) * qs, b)
+        if faults is not None:  # the output's faults (stuck, dropout, rail, intermittent)
+            a, b = faults.after(a, b)
         return a, b
 
     def _refill(self) -> None:
