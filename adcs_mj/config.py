@@ -484,12 +484,34 @@ class AdcsConfig:
         (``len(num) <= len(den)``), ``den[0] != 0``, poles inside the unit circle.
         Default ``(1.0,) / (1.0,)``: none. In TOML also as ``[adcs.compensator]`` with
         ``num`` and ``den``; ``adcs-mj design`` writes one (``docs/design.md``).
+    supervisor : str
+        ``"off"`` (default) or ``"on"``: a supervisor that watches what the servo sees
+        and fades the ADCS feed out when a sensor fails (``docs/faults.md``).
+    supervisor_* : float
+        Its detection thresholds, windows and fade times; their meaning and defaults
+        are in ``docs/faults.md`` (:mod:`adcs_mj.controllers.supervisor`).
     """
 
     path: str = "digital"
     coupling_error: float = 0.0
     compensator_num: tuple[float, ...] = (1.0,)
     compensator_den: tuple[float, ...] = (1.0,)
+    supervisor: str = "off"
+    supervisor_rail_fraction: float = 0.98
+    supervisor_common_bound_g: float = 2000.0
+    supervisor_angular_bound_rad_s2: float = 5e5
+    supervisor_frozen_s: float = 5e-4
+    supervisor_motion_g: float = 0.01
+    supervisor_jump_g: float = 0.5
+    supervisor_correlation: float = 0.7
+    supervisor_feed_error: float = 0.3
+    supervisor_window_s: float = 2e-3
+    supervisor_worse_ratio: float = 1.25
+    supervisor_better_ratio: float = 1.0
+    supervisor_pes_floor_tracks: float = 0.01
+    supervisor_hold_s: float = 5e-3
+    supervisor_fade_out_s: float = 5e-4
+    supervisor_fade_in_s: float = 2e-3
 
     @property
     def has_compensator(self) -> bool:
@@ -645,6 +667,7 @@ _CHOICES = {
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
     "adcs.path": ("digital", "decoupled", "analog"),
+    "adcs.supervisor": ("off", "on"),
     "snubber.mode": ("off", "on"),
 }
 
@@ -659,6 +682,12 @@ _POSITIVE = {
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
     "snubber.gap_m", "snubber.stiffness_n_per_m", "snubber.lever_arm_m",
+    "adcs.supervisor_rail_fraction", "adcs.supervisor_common_bound_g",
+    "adcs.supervisor_angular_bound_rad_s2", "adcs.supervisor_frozen_s",
+    "adcs.supervisor_motion_g", "adcs.supervisor_window_s", "adcs.supervisor_worse_ratio",
+    "adcs.supervisor_jump_g", "adcs.supervisor_correlation", "adcs.supervisor_feed_error",
+    "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
+    "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
 }
 
 #: Fields that are ratios in the open interval (0, 1).
@@ -876,6 +905,13 @@ def _validate(cfg: DriveConfig) -> None:
         if getattr(cfg.hardening, name) < 0:
             raise ConfigError(f"hardening.{name}", getattr(cfg.hardening, name),
                               "a hardening deflection > 0, or 0 for a linear mount")
+    if cfg.adcs.supervisor == "on" and cfg.adcs.path != "digital":
+        raise ConfigError("adcs.supervisor", "on", f"'off' with adcs.path = "
+                          f"{cfg.adcs.path!r} (the supervisor scales the digital path's feed)")
+    if not cfg.adcs.supervisor_better_ratio <= cfg.adcs.supervisor_worse_ratio:
+        raise ConfigError("adcs.supervisor_better_ratio", cfg.adcs.supervisor_better_ratio,
+                          f"<= adcs.supervisor_worse_ratio = {cfg.adcs.supervisor_worse_ratio}"
+                          " (the hysteresis between fading out and back in)")
     if se.faults and cfg.adcs.path == "analog":
         raise ConfigError("sensor.faults", [f.to_dict() for f in se.faults],
                           "none with adcs.path = 'analog' (faults act on the sampled "

@@ -62,17 +62,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 #: The configuration fields the run flags set, and the flag of each.
 RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
                    "simulation.timestep_s": "--timestep",
-                   "adcs.path": "--adcs-path"}
+                   "adcs.path": "--adcs-path",
+                   "sensor.faults": "--fault",
+                   "adcs.supervisor": "--supervisor"}
 
 
 def config_overrides(args) -> dict:
     """The configuration fields the run flags set (``--sample-rate``, ``--timestep``,
-    ``--adcs-path``), by dotted name."""
+    ``--adcs-path``, ``--supervisor``, ``--fault``), by dotted name."""
     over = {}
     for name, attr in (("servo.sample_rate_hz", "sample_rate"),
-                       ("simulation.timestep_s", "timestep"), ("adcs.path", "adcs_path")):
+                       ("simulation.timestep_s", "timestep"), ("adcs.path", "adcs_path"),
+                       ("adcs.supervisor", "supervisor")):
         if getattr(args, attr, None) is not None:
             over[name] = getattr(args, attr)
+    if getattr(args, "fault", None):  # --fault, repeated: the run's fault table
+        from adcs_mj.physics.faults import parse_fault
+
+        over["sensor.faults"] = [parse_fault(t).to_dict() for t in args.fault]
     return over
 
 

@@ -426,6 +426,14 @@ def _default_controller(preps: list[_Prepared], *, vector: bool = False):
         raise ScenarioError("gain", [p.world.gain for p in preps],
                             "one kind of gain per batch group: all adaptive or none")
     cls = AdaptiveDriveServo if adaptive.pop() else DriveServo
+    supervised = {p.cfg.adcs.supervisor for p in preps}
+    if len(supervised) > 1:
+        raise ScenarioError("adcs.supervisor", sorted(supervised),
+                            "one supervisor setting per batch group")
+    if supervised.pop() == "on":  # the feed watched and faded (docs/faults.md)
+        if cls is AdaptiveDriveServo:
+            raise ScenarioError("gain", "adaptive", "a fixed gain with adcs.supervisor = 'on'")
+        from adcs_mj.controllers.supervisor import SupervisedDriveServo as cls
     if len(preps) == 1 and not vector:
         p = preps[0]
         return cls(p.cfg, gain=p.gain, filter=p.filter)
@@ -780,7 +788,7 @@ class Engine:
         # the drive's own servo: its detent loop is known in closed form, so a gain above
         # the digital stability limit is said before the run, not found after it
         self._radius = np.ones(len(preps))
-        if self.controller_name in ("DriveServo", "AdaptiveDriveServo"):
+        if self.controller_name in ("DriveServo", "AdaptiveDriveServo", "SupervisedDriveServo"):
             for j, p in enumerate(preps):
                 # ~30 ms a drive: a batch (Monte Carlo of many drives) checks only gains
                 # near the lowest digital limit (8.3 L_opt unfiltered), one drive always
@@ -982,6 +990,11 @@ class Engine:
                 metrics = _adaptive_metrics(p, signals, dict(tele)["adcs_gain"][:, j])
             else:
                 metrics = compute_metrics(signals, p.world.scenario)
+            if p.cfg.sensor.faults or p.cfg.adcs.supervisor == "on":
+                from adcs_mj.simulation.fault_metrics import fault_metrics
+
+                metrics.update(fault_metrics(p.cfg, p.t_s, signals["pes_tracks"],
+                                             {name: log[:, j] for name, log in tele}))
             # array-valued results (a spectrum) go to the npz, not into the JSON record
             arrays = {k: v for k, v in metrics.items() if isinstance(v, np.ndarray)}
             metrics = {k: v for k, v in metrics.items() if k not in arrays}

@@ -445,6 +445,9 @@ RUN_OPTIONS = (
     (Option("adcs_path", str, None, choices=("digital", "decoupled", "analog"),
             help="how the ADCS signal reaches the coil (default: the configuration's "
                  "adcs.path; see docs/compensators.md)"), True),
+    (Option("supervisor", str, None, choices=("off", "on"),
+            help="the ADCS supervisor that fades a faulty feed out (default: the "
+                 "configuration's adcs.supervisor; see docs/faults.md)"), True),
 )
 
 
@@ -476,6 +479,11 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     """The run options (:data:`RUN_OPTIONS`), all defaulting to 'not given'."""
     for o, _ in RUN_OPTIONS:
         _add(p, o, o.help)
+    # repeatable: each is one scheduled accelerometer fault (docs/faults.md)
+    p.add_argument("--fault", dest="fault", action="append", default=argparse.SUPPRESS,
+                   metavar="KIND:SENSOR@START[-END][,PARAM=VALUE]",
+                   help="inject an accelerometer fault (repeatable; replaces the "
+                        "configuration's [[sensor.faults]]), e.g. stuck:a@0.02-0.03")
 
 
 def add_leading_cli_options(p: argparse.ArgumentParser) -> None:

@@ -1,0 +1,404 @@
+"""The ADCS supervisor: fade a failing accelerometer's feed out, and back in when healthy.
+
+``adcs.supervisor = "on"`` wraps the digital ADCS path of :class:`DriveServo`
+(:class:`SupervisedDriveServo`). Each sample the supervisor sees only what the servo
+sees -- the two readings ``a_A``, ``a_B``, the track error and the feed ``v`` the path
+computes from them -- and scales the feed by a fade factor ``f`` in [0, 1]:
+``i = clip(K_amp (u + f v))``. Its rules (thresholds ``adcs.supervisor_*``, defaults
+and reasoning in ``docs/faults.md``):
+
+1. **Rail**: a reading at ``supervisor_rail_fraction`` of the sensor's rail (its
+   range, ``sensor.range_g``, else the converter's ``adc_range_g``) or beyond; a chain
+   without either has no rail.
+2. **Physical bounds**: the pair's common reading ``(a_A + a_B) / 2`` beyond
+   ``supervisor_common_bound_g``, or its differential ``(a_A - a_B) / s`` beyond
+   ``supervisor_angular_bound_rad_s2``.
+3. **Jump**: one reading changes between two samples by more than
+   ``supervisor_jump_g`` plus the most the coil's last current step can explain (its
+   reaction on the HDA, ``(|y_dd| + 0.1 m |theta_dd|)`` per A of the plant's
+   feedthrough), while the other stays within four rms of its own recent changes (a
+   knock on the rigid HDA moves both). With snubbers, the rule rests while the pair
+   reads half the acceleration that puts the HDA at its stops (``w^2 gap`` along x/y,
+   ``w_r^2 gap / lever`` in rotation): a stop's contact can jump one reading alone.
+4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
+   moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
+   railed sensor; a healthy one always moves with its partner, noise or not).
+5. **Worse than off**: the servo's loop is linear in the feed, so the model knows what
+   the track error would be without it. With ``y`` the response of the sampled detent
+   loop without ADCS (:func:`adcs_mj.analytic.discrete.sampled_voltage_path`, the coil's
+   reaction on the HDA included) to the feed actually applied, ``pes - y`` is the track
+   error without ADCS and ``pes - y + y_full`` with the full feed. Their exponentially
+   weighted mean squares (time constant ``supervisor_window_s``) are compared: the
+   full feed trips when ``ms_on > worse_ratio^2 ms_off + floor^2``, and may come back
+   only while ``ms_on <= better_ratio^2 ms_off + floor^2`` (the hysteresis). Judged in
+   track following, once the window has filled.
+
+6. **Feed correlation**: the track error explained by the feed,
+   ``pes_on ~ beta y_full``: a correlation above ``supervisor_correlation`` with
+   ``|beta| > supervisor_feed_error`` means the feed is off by ``-beta / (1 + beta)`` of
+   itself (a right feed leaves a track error uncorrelated with it). Judged like 5.
+
+A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
+the coil); once rules 1-4 are clear and the feed would not make things worse for
+``supervisor_hold_s``, it fades back in over ``supervisor_fade_in_s``; a rule that fires
+while fading in fades it out again. With healthy sensors ``f`` stays exactly 1.0, so
+``f * v == v`` and the run equals the unsupervised one bit for bit.
+
+States (telemetry ``supervisor_state``): 0 trusted, 1 fading out, 2 off, 3 fading in;
+``supervisor_reason`` the code of :data:`REASONS` behind the latest change.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from adcs_mj.config import DriveConfig
+from adcs_mj.constants import STANDARD_GRAVITY_M_S2
+from adcs_mj.errors import ScenarioError
+
+from .protocol import MODE_DETENT
+from .servo import DriveServo
+
+__all__ = ["AdcsSupervisor", "SupervisedDriveServo", "STATES", "REASONS",
+           "TRUSTED", "FADING_OUT", "OFF", "FADING_IN", "rail_m_s2"]
+
+TRUSTED, FADING_OUT, OFF, FADING_IN = 0, 1, 2, 3
+#: State names by code (the JSON's ``supervisor_events``).
+STATES = ("trusted", "fading_out", "off", "fading_in")
+#: Lever arm bounding the sensors' distance from the HDA's mount centre, m: the coil
+#: reaction's share of a reading's jump is at most ``(|y_dd| + lever |theta_dd|)`` per A.
+REACTION_LEVER_M = 0.1
+#: A jump is one sensor's alone if the other's change stays within this many rms of
+#: its own recent sample-to-sample changes (plus the coil's share and
+#: :data:`QUIET_FLOOR_G`): a knock on the rigid HDA moves both.
+QUIET_SIGMAS = 4.0
+QUIET_FLOOR_G = 0.005
+#: With snubbers, the jump rule rests while the pair reads at least this share of the
+#: acceleration that puts the HDA at its stops (``w^2 gap``, ``w_r^2 gap / lever``).
+CONTACT_GATE = 0.5
+#: Reasons by code: why the latest state change happened.
+REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
+           "jump_a", "jump_b", "worse_than_off", "feed_correlation", "healthy")
+_R = {name: i for i, name in enumerate(REASONS)}
+
+
+def rail_m_s2(cfg: DriveConfig) -> float:
+    """The sensors' rail, m/s^2: ``sensor.range_g``, else ``adc_range_g``, else 1000 g."""
+    from adcs_mj.physics.faults import DEFAULT_RAIL_G
+
+    se = cfg.sensor
+    g = se.range_g if se.range_g > 0 else se.adc_range_g if se.adc_range_g > 0 \
+        else DEFAULT_RAIL_G
+    return g * STANDARD_GRAVITY_M_S2
+
+
+def _samples(seconds: float, period: float) -> int:
+    return max(1, int(round(seconds / period)))
+
+
+class AdcsSupervisor:
+    """The supervisor of one drive's ADCS feed (module docstring).
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+        The drive (``adcs.supervisor_*``, the sensor's rail and separation, the loop).
+
+    Attributes
+    ----------
+    state : int
+        :data:`TRUSTED`, :data:`FADING_OUT`, :data:`OFF` or :data:`FADING_IN`.
+    reason : int
+        Index into :data:`REASONS` of the latest change.
+    fade : float
+        The factor on the feed at the latest sample.
+    """
+
+    def __init__(self, cfg: DriveConfig):
+        from adcs_mj.analytic.discrete import sampled_voltage_path
+
+        ad, period = cfg.adcs, cfg.servo.sample_period_s
+        g = STANDARD_GRAVITY_M_S2
+        # a rail only where the chain has one (an ideal sensor reads what is there)
+        ranged = cfg.sensor.range_g > 0 or cfg.sensor.adc_range_g > 0
+        self._rail = ad.supervisor_rail_fraction * rail_m_s2(cfg) if ranged else math.inf
+        self._common = ad.supervisor_common_bound_g * g
+        self._angular = ad.supervisor_angular_bound_rad_s2
+        self._sep = cfg.sensor.separation_m
+        self._n_frozen = _samples(ad.supervisor_frozen_s, period)
+        self._jump = ad.supervisor_jump_g * g
+        self._quiet = QUIET_FLOOR_G * g
+        # the stops can only be reached with the mounts stretched by the gap: an HDA
+        # accelerating at about w^2 gap (linear) or w_r^2 gap / lever (angular)
+        self._gate_lin = self._gate_ang = math.inf
+        if cfg.snubber.mode == "on":
+            h, sn = cfg.hda, cfg.snubber
+            w_t, w_r = 2 * math.pi * h.translation_freq_hz, 2 * math.pi * h.rotation_freq_hz
+            self._gate_lin = CONTACT_GATE * w_t * w_t * sn.gap_m
+            self._gate_ang = CONTACT_GATE * w_r * w_r * sn.gap_m / sn.lever_arm_m
+        from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices
+
+        du = plant_matrices(cfg).Du[:, 0]
+        self._k_reaction = (abs(du[PLANT_OUTPUTS.index("y_dd")])
+                            + REACTION_LEVER_M * abs(du[PLANT_OUTPUTS.index("theta_hda_dd")]))
+        from adcs_mj.constants import SATURATION_FRACTION
+
+        self._i_sat = SATURATION_FRACTION * cfg.servo.current_limit_a
+        self._rho2 = ad.supervisor_correlation ** 2
+        self._beta = ad.supervisor_feed_error
+        self._motion = ad.supervisor_motion_g * g
+        self._alpha = 1.0 - math.exp(-period / ad.supervisor_window_s)
+        self._warm = _samples(ad.supervisor_window_s, period)
+        self._worse2 = ad.supervisor_worse_ratio ** 2
+        self._better2 = ad.supervisor_better_ratio ** 2
+        self._floor2 = ad.supervisor_pes_floor_tracks ** 2
+        self._hold = _samples(ad.supervisor_hold_s, period)
+        self._n_out = _samples(ad.supervisor_fade_out_s, period)
+        self._n_in = _samples(ad.supervisor_fade_in_s, period)
+        # the sampled detent loop without ADCS, from an amplifier-input voltage to Xe
+        A, B, C, _, _ = sampled_voltage_path(cfg, 0.0, "none", outputs=("Xe",))
+        self._A, self._B, self._C = A, B[:, 0], C[0]
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a run: trusted, the model at rest."""
+        self.state, self.reason, self.fade = TRUSTED, 0, 1.0
+        self._x = np.zeros((self._A.shape[0], 2))  # columns: applied feed, full feed
+        self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
+        self._detent_samples = 0
+        self._i = [0.0, 0.0]  # the servo's current at the last two samples, A
+        self._held = 0.0       # the last trusted feed, faded out after a trip
+        self._phase = 0      # samples into the current fade
+        self._healthy = 0    # consecutive samples fit to fade back in
+        self._last = None    # previous readings
+        self._frozen = [0, 0]
+        self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
+        self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
+
+    # -- the rules ------------------------------------------------------------------
+    def _sensor_rule(self, a: float, b: float) -> int:
+        """Rules 1-4: the code of the first that fires, 0 if none."""
+        r = self._rail
+        if not (-r < a < r and -r < b < r):
+            return _R["rail"]
+        if not abs(0.5 * (a + b)) <= self._common:
+            return _R["common_bound"]
+        if not abs((a - b) / self._sep) <= self._angular:
+            return _R["angular_bound"]
+        last = self._last
+        self._last = (a, b)
+        if last is None:
+            return 0
+        # one reading jumps alone, beyond what the coil's last current step explains (a
+        # knock on the HDA -- a snubber contact -- moves both: the body is rigid)
+        reaction = self._k_reaction * abs(self._i[0] - self._i[1])
+        allow = self._jump + reaction
+        da, db = abs(a - last[0]), abs(b - last[1])
+        # "quiet": within QUIET_SIGMAS of its own recent sample-to-sample changes
+        quiet_a = da <= QUIET_SIGMAS * math.sqrt(self._m_d[0]) + reaction + self._quiet
+        quiet_b = db <= QUIET_SIGMAS * math.sqrt(self._m_d[1]) + reaction + self._quiet
+        al = self._alpha
+        self._m_d[0] += al * (da * da - self._m_d[0])
+        self._m_d[1] += al * (db * db - self._m_d[1])
+        # with the HDA accelerating hard enough to be at its stops, a lone jump may be
+        # a contact, not a fault (the jump rule rests until the pair reads less)
+        contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
+                   or max(abs(last[0] - last[1]), abs(a - b)) / self._sep >= self._gate_ang)
+        if not contact:
+            if not da <= allow and quiet_b:
+                return _R["jump_a"]
+            if not db <= allow and quiet_a:
+                return _R["jump_b"]
+        code = 0
+        for i, (now, before, partner) in enumerate(((a, last[0], b), (b, last[1], a))):
+            if now == before:
+                if self._frozen[i] == 0:
+                    self._ref[i] = partner
+                self._frozen[i] += 1
+                if (self._frozen[i] >= self._n_frozen and code == 0
+                        and abs(partner - self._ref[i]) > self._motion):
+                    code = _R["frozen_a"] + i
+            else:
+                self._frozen[i] = 0
+        return code
+
+    def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,
+             feed_v: float, detent: bool) -> float:
+        """The fade factor for this sample's feed (advances the supervisor).
+
+        Parameters
+        ----------
+        pes_tracks : float
+            Track error, tracks.
+        accel_a_m_s2, accel_b_m_s2 : float
+            The readings, m/s^2.
+        feed_v : float
+            The ADCS path's full feed for this sample, V.
+        detent : bool
+            Whether the servo is track following (rules 5 and 6 are judged only then).
+
+        Returns
+        -------
+        float
+            The feed to apply, V: ``feed_v`` itself while trusted (bit for bit),
+            ``f`` times the last trusted feed while fading out, ``f * feed_v`` while
+            fading in, 0 while off (``fade`` holds ``f``).
+        """
+        x = self._x
+        worse = better = False
+        # the loop is linear in the feed only while the current is within its limit
+        linear = abs(self._i[0]) < self._i_sat
+        if detent and linear:
+            y_app, y_full = self._C @ x
+            off = pes_tracks - y_app
+            on = off + y_full
+            al = self._alpha
+            self._ms_off += al * (off * off - self._ms_off)
+            self._ms_on += al * (on * on - self._ms_on)
+            self._m_py += al * (on * y_full - self._m_py)
+            self._m_yy += al * (y_full * y_full - self._m_yy)
+            self._detent_samples += 1
+            if self._detent_samples >= self._warm:
+                ms_on, ms_off, floor2 = self._ms_on, self._ms_off, self._floor2
+                worse = ms_on > self._worse2 * ms_off + floor2
+                better = ms_on <= self._better2 * ms_off + floor2
+                # the track error explained by the feed: pes ~ beta y_full, a feed off by
+                # -beta / (1 + beta) of itself (0 for a right one)
+                m_py, m_yy = self._m_py, self._m_yy
+                if m_yy > 0.0 and m_py * m_py > floor2 * m_yy:
+                    correlated = (m_py * m_py > self._rho2 * m_yy * ms_on
+                                  and abs(m_py) > self._beta * m_yy)
+                    if correlated:
+                        worse = worse or 2
+                        better = False
+        else:  # seeking or saturated: the model does not apply; start it afresh after
+            self._detent_samples = 0
+            self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
+            x[:] = 0.0
+            better = True
+        rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
+        if rule == 0 and worse:
+            rule = _R["feed_correlation"] if worse == 2 else _R["worse_than_off"]
+        state = self.state
+        if state == TRUSTED:
+            if rule:
+                self._go(FADING_OUT, rule)
+        elif state == FADING_IN:
+            if rule:
+                self._go(FADING_OUT, rule, keep=True)
+        elif state == OFF:
+            self._healthy = self._healthy + 1 if (rule == 0 and better) else 0
+            if self._healthy >= self._hold:
+                self._go(FADING_IN, _R["healthy"])
+        if state == TRUSTED and self.state == TRUSTED:
+            self._held = feed_v
+        f = self._advance_fade()
+        self.fade = f
+        # fading out: the last trusted feed, not the suspect one, goes to zero smoothly
+        applied = feed_v if f == 1.0 else f * (self._held if self.state == FADING_OUT
+                                                else feed_v)
+        self.applied = applied
+        # the model moves on with this sample's applied and full feed (held over it)
+        x[:] = self._A @ x + np.outer(self._B, (applied, feed_v))
+        return applied
+
+    def commit(self, current_a: float) -> None:
+        """The current the servo commanded at this sample (for the coil-reaction rule)."""
+        self._i[1] = self._i[0]
+        self._i[0] = current_a
+
+    def _go(self, state: int, reason: int, keep: bool = False) -> None:
+        if keep:  # fading in, then out again: from the factor reached, not from 1
+            self._phase = int(round((1.0 - self.fade) * self._n_out))
+        else:
+            self._phase = 0
+        self.state, self.reason = state, reason
+        self._healthy = 0
+
+    def _advance_fade(self) -> float:
+        state = self.state
+        if state == TRUSTED:
+            return 1.0
+        if state == OFF:
+            return 0.0
+        self._phase += 1
+        if state == FADING_OUT:
+            n = self._n_out
+            if self._phase >= n:
+                self.state = OFF
+                return 0.0
+            return 0.5 * (1.0 + math.cos(math.pi * self._phase / n))
+        n = self._n_in
+        if self._phase >= n:
+            self.state = TRUSTED
+            return 1.0
+        return 0.5 * (1.0 - math.cos(math.pi * self._phase / n))
+
+
+class SupervisedDriveServo(DriveServo):
+    """:class:`DriveServo` whose digital ADCS feed passes through an :class:`AdcsSupervisor`.
+
+    Same parameters as :class:`DriveServo` (``adcs.path = "digital"``). Telemetry adds
+    ``supervisor_state``, ``adcs_fade`` and ``supervisor_reason``. A batch runs one
+    supervisor per world on that world's floats, so world i equals its single run bit
+    for bit.
+    """
+
+    telemetry = DriveServo.telemetry + ("supervisor_state", "adcs_fade", "supervisor_reason")
+
+    def __init__(self, cfg: DriveConfig, **kwargs):
+        if cfg.adcs.path != "digital":
+            raise ScenarioError("adcs.path", cfg.adcs.path,
+                                "'digital' with adcs.supervisor = 'on'")
+        self._cfgs = None
+        super().__init__(cfg, **kwargs)
+
+    @classmethod
+    def for_worlds(cls, cfgs, **kwargs) -> SupervisedDriveServo:
+        """As :meth:`DriveServo.for_worlds`, one supervisor per world."""
+        servo = super().for_worlds(cfgs, **kwargs)
+        servo._cfgs = list(cfgs)
+        return servo
+
+    def reset(self, *, target_tracks, n_worlds=None) -> None:
+        super().reset(target_tracks=target_tracks, n_worlds=n_worlds)
+        cfgs = self._cfgs or [self.cfg] * (n_worlds or 1)
+        self._sups = [AdcsSupervisor(c) for c in cfgs]
+        self._raw = self._adcs
+        self._adcs = self._faded
+        self._sample_update = self.update  # the inlined variant would bypass the feed
+        self._pes = 0.0
+        n = self.n_worlds
+        zero = 0.0 if n is None else np.zeros(n)
+        self.supervisor_state, self.supervisor_reason = zero, zero
+        self.adcs_fade = 1.0 if n is None else np.ones(n)
+
+    def update(self, pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2):
+        self._pes = pes_tracks
+        i = super().update(pes_tracks, arm_velocity_rad_s, accel_a_m_s2, accel_b_m_s2)
+        if self.n_worlds is None:
+            self._sups[0].commit(i)
+        else:
+            for j, s in enumerate(self._sups):
+                s.commit(float(i[j]))
+        return i
+
+    def _faded(self, accel_a_m_s2, accel_b_m_s2):
+        v = self._raw(accel_a_m_s2, accel_b_m_s2)
+        # the mode of the sample before (this sample's switch happens after the feed)
+        detent = self.mode == MODE_DETENT
+        if self.n_worlds is None:
+            s = self._sups[0]
+            out = s.step(self._pes, accel_a_m_s2, accel_b_m_s2, v, bool(detent))
+            self.supervisor_state, self.supervisor_reason = float(s.state), float(s.reason)
+            self.adcs_fade = s.fade
+            return out
+        pes, a, b = self._pes, accel_a_m_s2, accel_b_m_s2
+        out = np.array([s.step(float(pes[j]), float(a[j]), float(b[j]), float(v[j]),
+                               bool(detent[j])) for j, s in enumerate(self._sups)])
+        self.supervisor_state = np.array([float(s.state) for s in self._sups])
+        self.supervisor_reason = np.array([float(s.reason) for s in self._sups])
+        self.adcs_fade = np.array([s.fade for s in self._sups])
+        return out
