@@ -506,6 +506,7 @@ class AdcsConfig:
     supervisor_correlation: float = 0.7
     supervisor_feed_error: float = 0.3
     supervisor_window_s: float = 2e-3
+    supervisor_settle_s: float = 0.02
     supervisor_worse_ratio: float = 1.25
     supervisor_better_ratio: float = 1.0
     supervisor_pes_floor_tracks: float = 0.01
@@ -686,6 +687,7 @@ _POSITIVE = {
     "adcs.supervisor_angular_bound_rad_s2", "adcs.supervisor_frozen_s",
     "adcs.supervisor_motion_g", "adcs.supervisor_window_s", "adcs.supervisor_worse_ratio",
     "adcs.supervisor_jump_g", "adcs.supervisor_correlation", "adcs.supervisor_feed_error",
+    "adcs.supervisor_settle_s",
     "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
     "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
 }

@@ -150,7 +150,10 @@ class AdcsSupervisor:
         self._beta = ad.supervisor_feed_error
         self._motion = ad.supervisor_motion_g * g
         self._alpha = 1.0 - math.exp(-period / ad.supervisor_window_s)
-        self._warm = _samples(ad.supervisor_window_s, period)
+        # judged once the feeds of the seek before (which the detent model cannot see)
+        # have left the track error, and the window has filled
+        self._window_n = _samples(ad.supervisor_window_s, period)
+        self._settle_n = _samples(ad.supervisor_settle_s, period) + self._window_n
         self._worse2 = ad.supervisor_worse_ratio ** 2
         self._better2 = ad.supervisor_better_ratio ** 2
         self._floor2 = ad.supervisor_pes_floor_tracks ** 2
@@ -168,6 +171,7 @@ class AdcsSupervisor:
         self._x = np.zeros((self._A.shape[0], 2))  # columns: applied feed, full feed
         self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
         self._detent_samples = 0
+        self._warm = self._window_n  # on track from the start: the window alone
         self._i = [0.0, 0.0]  # the servo's current at the last two samples, A
         self._held = 0.0       # the last trusted feed, faded out after a trip
         self._phase = 0      # samples into the current fade
@@ -275,6 +279,8 @@ class AdcsSupervisor:
                         better = False
         else:  # seeking or saturated: the model does not apply; start it afresh after
             self._detent_samples = 0
+            if not detent:
+                self._warm = self._settle_n
             self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
             x[:] = 0.0
             better = True

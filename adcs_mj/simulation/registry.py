@@ -445,9 +445,6 @@ RUN_OPTIONS = (
     (Option("adcs_path", str, None, choices=("digital", "decoupled", "analog"),
             help="how the ADCS signal reaches the coil (default: the configuration's "
                  "adcs.path; see docs/compensators.md)"), True),
-    (Option("supervisor", str, None, choices=("off", "on"),
-            help="the ADCS supervisor that fades a faulty feed out (default: the "
-                 "configuration's adcs.supervisor; see docs/faults.md)"), True),
 )
 
 
@@ -479,7 +476,13 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
     """The run options (:data:`RUN_OPTIONS`), all defaulting to 'not given'."""
     for o, _ in RUN_OPTIONS:
         _add(p, o, o.help)
-    # repeatable: each is one scheduled accelerometer fault (docs/faults.md)
+    # the sensor faults and the supervisor (docs/faults.md): configuration fields, set
+    # from the command line like --adcs-path (adcs_mj.cli.simulate.config_overrides)
+    p.add_argument("--supervisor", dest="supervisor", choices=["off", "on"],
+                   default=argparse.SUPPRESS,
+                   help="the ADCS supervisor that fades a failing sensor's feed out "
+                        "(default: the configuration's adcs.supervisor)")
+    # repeatable: each is one scheduled accelerometer fault
     p.add_argument("--fault", dest="fault", action="append", default=argparse.SUPPRESS,
                    metavar="KIND:SENSOR@START[-END][,PARAM=VALUE]",
                    help="inject an accelerometer fault (repeatable; replaces the "
