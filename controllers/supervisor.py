@@ -14,10 +14,11 @@ and reasoning in ``docs/faults.md``):
    ``supervisor_common_bound_g``, or its differential ``(a_A - a_B) / s`` beyond
    ``supervisor_angular_bound_rad_s2``.
 3. **Jump**: one reading changes between two samples by more than
-   ``supervisor_jump_g`` plus the most the coil's last current step can explain (its
-   reaction on the HDA, ``(|y_dd| + 0.1 m |theta_dd|)`` per A of the plant's
-   feedthrough), while the other stays within four rms of its own recent changes (a
-   knock on the rigid HDA moves both). With snubbers, the rule rests while the pair
+   ``supervisor_jump_g``, or by more than ten rms of its own recent changes, plus the
+   most the coil's last current step can explain (its reaction on the HDA,
+   ``(|y_dd| + 0.1 m |theta_dd|)`` per A of the plant's feedthrough) and 0.005 g,
+   while the other stays within four rms of its own recent changes (a knock on the
+   rigid HDA moves both). With snubbers, the rule rests while the pair
    reads half the acceleration that puts the HDA at its stops (``w^2 gap`` along x/y,
    ``w_r^2 gap / lever`` in rotation): a stop's contact can jump one reading alone.
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
@@ -50,6 +51,7 @@ States (telemetry ``supervisor_state``): 0 trusted, 1 fading out, 2 off, 3 fadin
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -75,6 +77,10 @@ REACTION_LEVER_M = 0.1
 #: :data:`QUIET_FLOOR_G`): a knock on the rigid HDA moves both.
 QUIET_SIGMAS = 4.0
 QUIET_FLOOR_G = 0.005
+#: A change this many rms of a reading's own recent changes (plus the coil's share and
+#: :data:`QUIET_FLOOR_G`) is a jump too, if smaller than ``supervisor_jump_g``: a step in
+#: the sensitivity of a sensor reading a few hundredths of a g.
+OUTLIER_SIGMAS = 10.0
 #: With snubbers, the jump rule rests while the pair reads at least this share of the
 #: acceleration that puts the HDA at its stops (``w^2 gap``, ``w_r^2 gap / lever``).
 CONTACT_GATE = 0.5
@@ -92,6 +98,21 @@ def rail_m_s2(cfg: DriveConfig) -> float:
     g = se.range_g if se.range_g > 0 else se.adc_range_g if se.adc_range_g > 0 \
         else DEFAULT_RAIL_G
     return g * STANDARD_GRAVITY_M_S2
+
+
+@functools.lru_cache(maxsize=64)
+def _loop_model(cfg: DriveConfig):
+    """The sampled detent loop without ADCS, amplifier-input volts to Xe (per drive)."""
+    from adcs_mj.analytic.discrete import sampled_voltage_path
+
+    from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices
+
+    A, B, C, _, _ = sampled_voltage_path(cfg, 0.0, "none", outputs=("Xe",))
+    du = plant_matrices(cfg).Du[:, 0]
+    # the most one ampere of current step can jump a reading (its reaction on the HDA)
+    k = (abs(du[PLANT_OUTPUTS.index("y_dd")])
+         + REACTION_LEVER_M * abs(du[PLANT_OUTPUTS.index("theta_hda_dd")]))
+    return A, B[:, 0].copy(), C[0].copy(), float(k)
 
 
 def _samples(seconds: float, period: float) -> int:
@@ -117,8 +138,6 @@ class AdcsSupervisor:
     """
 
     def __init__(self, cfg: DriveConfig):
-        from adcs_mj.analytic.discrete import sampled_voltage_path
-
         ad, period = cfg.adcs, cfg.servo.sample_period_s
         g = STANDARD_GRAVITY_M_S2
         # a rail only where the chain has one (an ideal sensor reads what is there)
@@ -138,11 +157,6 @@ class AdcsSupervisor:
             w_t, w_r = 2 * math.pi * h.translation_freq_hz, 2 * math.pi * h.rotation_freq_hz
             self._gate_lin = CONTACT_GATE * w_t * w_t * sn.gap_m
             self._gate_ang = CONTACT_GATE * w_r * w_r * sn.gap_m / sn.lever_arm_m
-        from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices
-
-        du = plant_matrices(cfg).Du[:, 0]
-        self._k_reaction = (abs(du[PLANT_OUTPUTS.index("y_dd")])
-                            + REACTION_LEVER_M * abs(du[PLANT_OUTPUTS.index("theta_hda_dd")]))
         from adcs_mj.constants import SATURATION_FRACTION
 
         self._i_sat = SATURATION_FRACTION * cfg.servo.current_limit_a
@@ -161,8 +175,7 @@ class AdcsSupervisor:
         self._n_out = _samples(ad.supervisor_fade_out_s, period)
         self._n_in = _samples(ad.supervisor_fade_in_s, period)
         # the sampled detent loop without ADCS, from an amplifier-input voltage to Xe
-        A, B, C, _, _ = sampled_voltage_path(cfg, 0.0, "none", outputs=("Xe",))
-        self._A, self._B, self._C = A, B[:, 0], C[0]
+        self._A, self._B, self._C, self._k_reaction = _loop_model(cfg)
         self.reset()
 
     def reset(self) -> None:
@@ -201,8 +214,9 @@ class AdcsSupervisor:
         allow = self._jump + reaction
         da, db = abs(a - last[0]), abs(b - last[1])
         # "quiet": within QUIET_SIGMAS of its own recent sample-to-sample changes
-        quiet_a = da <= QUIET_SIGMAS * math.sqrt(self._m_d[0]) + reaction + self._quiet
-        quiet_b = db <= QUIET_SIGMAS * math.sqrt(self._m_d[1]) + reaction + self._quiet
+        m_a, m_b = self._m_d
+        quiet_a = da <= QUIET_SIGMAS * math.sqrt(m_a) + reaction + self._quiet
+        quiet_b = db <= QUIET_SIGMAS * math.sqrt(m_b) + reaction + self._quiet
         al = self._alpha
         self._m_d[0] += al * (da * da - self._m_d[0])
         self._m_d[1] += al * (db * db - self._m_d[1])
@@ -211,9 +225,14 @@ class AdcsSupervisor:
         contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
                    or max(abs(last[0] - last[1]), abs(a - b)) / self._sep >= self._gate_ang)
         if not contact:
-            if not da <= allow and quiet_b:
+            # beyond the absolute jump, or an outlier among its own recent changes
+            big_a = not da <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_a) + reaction
+                                  + self._quiet)
+            big_b = not db <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_b) + reaction
+                                  + self._quiet)
+            if big_a and quiet_b:
                 return _R["jump_a"]
-            if not db <= allow and quiet_a:
+            if big_b and quiet_a:
                 return _R["jump_b"]
         code = 0
         for i, (now, before, partner) in enumerate(((a, last[0], b), (b, last[1], a))):
@@ -283,8 +302,10 @@ class AdcsSupervisor:
                 self._warm = self._settle_n
             self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
             x[:] = 0.0
-            better = True
         rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
+        if rule:  # readings known bad: the shadow of the full feed restarts from reality
+            x[:, 1] = x[:, 0]
+            self._ms_on, self._m_py, self._m_yy = self._ms_off, 0.0, 0.0
         if rule == 0 and worse:
             rule = _R["feed_correlation"] if worse == 2 else _R["worse_than_off"]
         state = self.state

@@ -1,0 +1,64 @@
+"""Measure the fault and supervisor targets of docs/faults.md (issue 20).
+
+    PYTHONPATH=. python scripts/fault_targets.py [--quick] [--out FILE.json]
+
+Prints one line per case on stderr and the summary on stdout; ``--out`` saves every
+row with the configuration, seed and versions (the project's provenance record).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from adcs_mj.config import config_to_dict, default_config
+from adcs_mj.jsonio import strict_json
+from adcs_mj.provenance import package_versions
+from adcs_mj.studies.faults import (
+    false_alarm_census,
+    fault_study,
+    recovery_study,
+    target_summary,
+)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="a few census runs of each kind")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", metavar="FILE.json")
+    args = p.parse_args(argv)
+    cfg = default_config()
+
+    def say(text):
+        print(text, file=sys.stderr, flush=True)
+
+    study = fault_study(cfg, seed=args.seed, progress=say)
+    for r in study:
+        det = r.get("detection_s")
+        say(f"{r['scene']:15s} {r['kind']:13s} off {r['off']['peak_tracks']:.3g}/"
+            f"{r['off']['sigma_tracks']:.3g}  adcs {r['adcs']['peak_tracks']:.3g}/"
+            f"{r['adcs']['sigma_tracks']:.3g}  supervised {r['supervised']['peak_tracks']:.3g}/"
+            f"{r['supervised']['sigma_tracks']:.3g}  ratio {r['peak_ratio']:.3f}/"
+            f"{r['sigma_ratio']:.3f}  detected "
+            f"{'-' if det is None else f'{det * 1e3:.2f} ms'}  {'ok' if r['meets'] else 'MISS'}")
+    recovery = recovery_study(cfg, seed=args.seed)
+    for r in recovery:
+        say(f"recovery {r['kind']:13s} {r['recovery_s'] * 1e3:.2f} ms "
+            f"{'ok' if r['meets'] else 'MISS'}")
+    census = false_alarm_census(cfg, quick=args.quick, seed=args.seed, progress=None)
+    for r in census:
+        say(f"census {r['label']:40s} events {r['events']}  identical {r['identical']}")
+    summary = target_summary(study, recovery, census)
+    print(strict_json(summary, indent=1))
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(strict_json({"summary": summary, "study": study, "recovery": recovery,
+                                  "census": census, "seed": args.seed,
+                                  "config": config_to_dict(cfg),
+                                  "versions": package_versions()}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
