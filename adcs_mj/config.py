@@ -509,7 +509,7 @@ class AdcsConfig:
     supervisor_settle_s: float = 0.02
     supervisor_worse_ratio: float = 1.25
     supervisor_better_ratio: float = 1.0
-    supervisor_pes_floor_tracks: float = 0.01
+    supervisor_pes_floor_tracks: float = 0.03
     supervisor_hold_s: float = 5e-3
     supervisor_fade_out_s: float = 5e-4
     supervisor_fade_in_s: float = 2e-3

@@ -17,13 +17,14 @@ and reasoning in ``docs/faults.md``):
    ``supervisor_jump_g``, or by more than ten rms of its own recent changes, plus the
    most the coil's last current step can explain (its reaction on the HDA,
    ``(|y_dd| + 0.1 m |theta_dd|)`` per A of the plant's feedthrough) and 0.005 g,
-   while the other stays within four rms of its own recent changes (a knock on the
-   rigid HDA moves both). With snubbers, the rule rests while the pair
+   while the other changes by at most a tenth of that and stays within four rms of its
+   own recent changes (a knock on the rigid HDA moves both). With snubbers, the rule rests while the pair
    reads half the acceleration that puts the HDA at its stops (``w^2 gap`` along x/y,
    ``w_r^2 gap / lever`` in rotation): a stop's contact can jump one reading alone.
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
-   railed sensor; a healthy one always moves with its partner, noise or not).
+   railed sensor; a healthy one always moves with its partner, noise or not); three
+   times that window with a converter, in whose counts a healthy reading may dwell.
 5. **Worse than off**: the servo's loop is linear in the feed, so the model knows what
    the track error would be without it. With ``y`` the response of the sampled detent
    loop without ADCS (:func:`adcs_mj.analytic.discrete.sampled_voltage_path`, the coil's
@@ -77,6 +78,13 @@ REACTION_LEVER_M = 0.1
 #: :data:`QUIET_FLOOR_G`): a knock on the rigid HDA moves both.
 QUIET_SIGMAS = 4.0
 QUIET_FLOOR_G = 0.005
+#: ... and by at most this share of the jump (a rotation about a point near one sensor
+#: moves the other a little; a fault leaves it alone).
+JUMP_ALONE = 0.1
+#: With a converter (``sensor.adc_bits > 0``) the frozen window is this many times
+#: ``supervisor_frozen_s``: noise of 0.7 counts rms leaves a reading in one count for
+#: 10 samples with probability ~3e-4, for 30 with ~4e-11.
+QUANTISED_FROZEN = 3
 #: A change this many rms of a reading's own recent changes (plus the coil's share and
 #: :data:`QUIET_FLOOR_G`) is a jump too, if smaller than ``supervisor_jump_g``: a step in
 #: the sensitivity of a sensor reading a few hundredths of a g.
@@ -147,6 +155,8 @@ class AdcsSupervisor:
         self._angular = ad.supervisor_angular_bound_rad_s2
         self._sep = cfg.sensor.separation_m
         self._n_frozen = _samples(ad.supervisor_frozen_s, period)
+        if cfg.sensor.adc_bits > 0:  # a healthy reading may dwell in one count a while
+            self._n_frozen *= QUANTISED_FROZEN
         self._jump = ad.supervisor_jump_g * g
         self._quiet = QUIET_FLOOR_G * g
         # the stops can only be reached with the mounts stretched by the gap: an HDA
@@ -215,8 +225,10 @@ class AdcsSupervisor:
         da, db = abs(a - last[0]), abs(b - last[1])
         # "quiet": within QUIET_SIGMAS of its own recent sample-to-sample changes
         m_a, m_b = self._m_d
-        quiet_a = da <= QUIET_SIGMAS * math.sqrt(m_a) + reaction + self._quiet
-        quiet_b = db <= QUIET_SIGMAS * math.sqrt(m_b) + reaction + self._quiet
+        quiet_a = (da <= QUIET_SIGMAS * math.sqrt(m_a) + reaction + self._quiet
+                   and da <= JUMP_ALONE * db)
+        quiet_b = (db <= QUIET_SIGMAS * math.sqrt(m_b) + reaction + self._quiet
+                   and db <= JUMP_ALONE * da)
         al = self._alpha
         self._m_d[0] += al * (da * da - self._m_d[0])
         self._m_d[1] += al * (db * db - self._m_d[1])
