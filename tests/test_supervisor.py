@@ -40,10 +40,24 @@ def _with(cfg, kind, sensor="a", start=START, end=None, **params):
     scenarios.seek(100, duration_s=0.02),
     random_vibration("rv-enterprise", duration_s=0.04, discard_s=0.01),
     scenarios.shock("y", 10.0, 2.0, snubbers="on", duration_s=0.03),
-], ids=["vibration", "seek", "rv-enterprise", "shock-10g-snubbers"])
+    scenarios.shock("theta", 1000.0, 2.0, snubbers="on", duration_s=0.02),
+    random_vibration("btx", duration_s=0.04, discard_s=0.01),
+    "tap",
+    "sheet",
+], ids=["vibration", "seek", "rv-enterprise", "shock-y-10g-snubbers",
+        "shock-theta-1000-snubbers", "btx", "hammer-tap", "realistic-sheet-rv"])
 def test_healthy_sensors_leave_every_signal_bit_for_bit_unchanged(scn):
-    off = Simulator(CFG, scn).run()
-    on = Simulator(SUP, scn).run()
+    """The census's hard cases, short (scripts/fault_targets.py runs them all)."""
+    cfg = CFG
+    if scn == "tap":  # a tap's onset from rest moves both sensors, in proportion
+        scn = scenarios.impulse("theta", 1e-4, time_s=0.002, duration_s=0.02)
+    elif scn == "sheet":  # noise, mismatch, AC coupling, converter
+        from adcs_mj.studies.faults import SPEC_SHEET
+
+        cfg = with_overrides(CFG, SPEC_SHEET)
+        scn = random_vibration("rv-enterprise", duration_s=0.1, discard_s=0.01)
+    off = Simulator(cfg, scn).run()
+    on = Simulator(with_overrides(cfg, {"adcs.supervisor": "on"}), scn).run()
     for name, sig in off.signals.items():
         assert_array_equal(on.signals[name], sig, err_msg=name)
     assert on.metrics["supervisor_events"] == [] and on.metrics["adcs_off_fraction"] == 0.0

@@ -256,7 +256,8 @@ def parse_fault(text: str) -> SensorFault:
     """
     if not isinstance(text, str):
         raise ScenarioError("--fault", text, _CLI_FORM)
-    head, *rest = text.strip().split(",")
+    # parameters after commas, or after '+' (a sweep's grid separates values by commas)
+    head, *rest = re.split(r",|(?<![eE])\+", text.strip())
     m = _CLI.match(head)
     if m is None:
         raise ScenarioError("--fault", text, _CLI_FORM)

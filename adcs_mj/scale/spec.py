@@ -178,7 +178,10 @@ SWEEP_SCENARIOS: Sequence[str] = _NamesWithRack()
 #: in :mod:`adcs_mj.scale.sweep`.
 DEFAULT_METRIC: Mapping[str, str] = _WithRack(registry.SweepMetricView(), RACK_METRIC)
 
-_SPECIAL = ("gain", "filter")
+_SPECIAL = ("gain", "filter", "fault")
+#: The ``fault`` factor: one accelerometer fault in the ``--fault`` form (parameters
+#: joined by ``+``, since commas separate a grid's values), or ``none``.
+NO_FAULT = "none"
 _WORD_GAINS = ("opt", "nominal", "adaptive")
 
 
@@ -251,6 +254,15 @@ def _value(name: str, text: str, scenario: str, option: str):
             return _number(t, option, "")
         except ScenarioError:
             return t
+    if name == "fault":
+        if t != NO_FAULT:
+            from adcs_mj.physics.faults import parse_fault
+
+            try:
+                parse_fault(t)
+            except ScenarioError as exc:
+                raise ScenarioError(option, f"fault={t}", f"'none' or {exc.allowed}") from None
+        return t
     if _is_word(name, scenario):
         return t
     if name == "actuator.current_loop_bandwidth_hz":
@@ -618,6 +630,11 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
             opts[name] = value
         elif kind == "gain":
             gain = value
+        elif kind == "fault":  # the row's fault table (docs/faults.md)
+            from adcs_mj.physics.faults import parse_fault
+
+            cfg_over["sensor.faults"] = ([] if value == NO_FAULT
+                                         else [parse_fault(value).to_dict()])
         else:
             filt = value
     return cfg_over, opts, gain, filt
