@@ -1,9 +1,10 @@
 """Measure the fault and supervisor targets of docs/faults.md (issue 20).
 
-    PYTHONPATH=. python scripts/fault_targets.py [--quick] [--out FILE.json]
+    PYTHONPATH=. python scripts/fault_targets.py [--quick] [--out FILE.json] [--report DIR]
 
 Prints one line per case on stderr and the summary on stdout; ``--out`` saves every
-row with the configuration, seed and versions (the project's provenance record).
+row with the configuration, seed and versions (the project's provenance record);
+``--report DIR`` writes the report section (small multiples, tables, census) there.
 """
 
 from __future__ import annotations
@@ -27,8 +28,15 @@ def main(argv=None) -> int:
     p.add_argument("--quick", action="store_true", help="a few census runs of each kind")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", metavar="FILE.json")
+    p.add_argument("--report", metavar="DIR", help="write the report section there")
     args = p.parse_args(argv)
     cfg = default_config()
+    if args.report:
+        from adcs_mj.studies.fault_report import SECTION, write_fault_report
+
+        rep = write_fault_report(cfg, args.report, quick=args.quick, seed=args.seed)
+        print(strict_json(rep["sections"][str(SECTION[0])]["results"]["summary"], indent=1))
+        return 0
 
     def say(text):
         print(text, file=sys.stderr, flush=True)
