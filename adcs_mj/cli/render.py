@@ -96,6 +96,12 @@ def add_arguments(p) -> None:
                    help="servo sample rate, Hz")
     p.add_argument("--timestep", type=float, default=None, metavar="S",
                    help="physics timestep, s")
+    p.add_argument("--fault", action="append", default=None,
+                   metavar="KIND:SENSOR@START[-END][,PARAM=VALUE]",
+                   help="an accelerometer fault (repeatable, docs/faults.md); the PES strip "
+                        "marks its start and, with --supervisor on, the feed's state")
+    p.add_argument("--supervisor", choices=["off", "on"], default=None,
+                   help="the ADCS supervisor (default: the configuration's adcs.supervisor)")
 
 
 def _scenario(args, cfg: DriveConfig):

@@ -410,6 +410,8 @@ class _Strip:
             py = self._y(np.clip(r.signals["pes_tracks"][keep], -self.ylim, self.ylim))
             self.traces.append((t_ms[keep], np.column_stack([px, py])))
 
+        # a supervised run's feed state (docs/faults.md): where it was not trusted
+        self.feed = [_feed_spans(r, self.span_ms) for r in results]
         img = Image.new("RGB", (width, height), _BG)
         d = ImageDraw.Draw(img)
         ytop, ybot = self._y(np.array([self.settle, -self.settle]))
@@ -443,9 +445,41 @@ class _Strip:
             if n >= 2:
                 d.line([tuple(p) for p in pts[:n].tolist()],
                        fill=_RUN_COLOURS[i % len(_RUN_COLOURS)], width=2)
+        for i, spans in enumerate(self.feed):  # one bar per run along the bottom
+            y = self.y1 - 4 - 5 * i
+            for t0, t1, colour in spans:
+                if t0 < t_ms:
+                    d.rectangle([float(self._x(t0)), y - 3, float(self._x(min(t1, t_ms))), y],
+                                fill=colour)
         x = float(self._x(np.array([t_ms]))[0])
         d.line([(x, self.y0), (x, self.y1)], fill=(240, 240, 240), width=1)
         return img
+
+
+#: The feed's state in the PES strip: fading out or in (amber), off (red).
+_FEED_COLOURS = {1: (240, 180, 60), 2: (230, 70, 60), 3: (240, 180, 60)}
+
+
+def _feed_spans(result: SimulationResult, span_ms: float) -> list:
+    """``(t0_ms, t1_ms, colour)`` where a supervised run's ADCS feed was not trusted, and
+    a white tick at each fault's start; empty for an unsupervised run without faults."""
+    sig = result.signals
+    out = []
+    for f in result.config.sensor.faults:
+        t = 1e3 * f.start_s
+        if t <= span_ms:
+            out.append((t, t + 0.004 * span_ms, (245, 245, 245)))
+    state = sig.get("ctl_supervisor_state")
+    if state is None:
+        return out
+    t_ms = 1e3 * sig["time_s"]
+    dt = t_ms[1] - t_ms[0] if len(t_ms) > 1 else 0.0
+    edges = np.flatnonzero(np.diff(np.r_[-1.0, state, -1.0]))
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        colour = _FEED_COLOURS.get(int(state[a]))
+        if colour is not None and t_ms[a] <= span_ms:
+            out.append((t_ms[a], t_ms[b - 1] + dt, colour))
+    return out
 
 
 # Half-width of a mark's bar per the radius it is drawn with (see _Scene3D._segment).
