@@ -284,7 +284,7 @@ def parse_grid(text: str, scenario: str) -> tuple[str, tuple]:
     """``NAME=V1,V2,...`` or ``NAME=START:STOP:N`` -> (canonical name, values)."""
     name, rest = parse_assignment(text, "--grid")
     name = canonical_name(name, scenario, "--grid")
-    if ":" in rest and "," not in rest:
+    if ":" in rest and "," not in rest and name != "fault":  # a fault's text has colons
         parts = rest.split(":")
         allowed = "START:STOP:N with numbers START, STOP and a whole N >= 2"
         if len(parts) != 3 or _is_word(name, scenario):
