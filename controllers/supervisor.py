@@ -18,9 +18,10 @@ and reasoning in ``docs/faults.md``):
    most the coil's last current step can explain (its reaction on the HDA,
    ``(|y_dd| + 0.1 m |theta_dd|)`` per A of the plant's feedthrough) and 0.005 g,
    while the other changes by at most a tenth of that and stays within four rms of its
-   own recent changes (a knock on the rigid HDA moves both). With snubbers, the rule rests while the pair
-   reads half the acceleration that puts the HDA at its stops (``w^2 gap`` along x/y,
-   ``w_r^2 gap / lever`` in rotation): a stop's contact can jump one reading alone.
+   own recent changes (a knock on the rigid HDA moves both). With snubbers, the rule
+   rests while the pair reads half the acceleration that puts the HDA at its stops
+   (``w^2 gap`` along x/y, ``w_r^2 gap / lever`` in rotation): a stop's contact can
+   jump one reading alone.
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
@@ -32,19 +33,24 @@ and reasoning in ``docs/faults.md``):
    error without ADCS and ``pes - y + y_full`` with the full feed. Their exponentially
    weighted mean squares (time constant ``supervisor_window_s``) are compared: the
    full feed trips when ``ms_on > worse_ratio^2 ms_off + floor^2``, and may come back
-   only while ``ms_on <= better_ratio^2 ms_off + floor^2`` (the hysteresis). Judged in
-   track following, once the window has filled.
-
+   only while ``ms_on <= better_ratio^2 ms_off + floor^2`` (the hysteresis).
 6. **Feed correlation**: the track error explained by the feed,
    ``pes_on ~ beta y_full``: a correlation above ``supervisor_correlation`` with
-   ``|beta| > supervisor_feed_error`` means the feed is off by ``-beta / (1 + beta)`` of
-   itself (a right feed leaves a track error uncorrelated with it). Judged like 5.
+   ``|beta| > supervisor_feed_error`` (and the explained part above the floor) means
+   the feed is off by ``-beta / (1 + beta)`` of itself (a right feed leaves a track
+   error uncorrelated with it).
 
-A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
-the coil); once rules 1-4 are clear and the feed would not make things worse for
-``supervisor_hold_s``, it fades back in over ``supervisor_fade_in_s``; a rule that fires
-while fading in fades it out again. With healthy sensors ``f`` stays exactly 1.0, so
-``f * v == v`` and the run equals the unsupervised one bit for bit.
+Rules 5 and 6 are judged in track following with the current within its limit (the
+loop linear in the feed), from one window after the start of a run on track and from
+``supervisor_settle_s`` plus a window after a seek (the model starts at the detent
+switch and cannot see the feeds of the seek before).
+
+A trip fades the last trusted feed out over ``supervisor_fade_out_s`` (raised cosine:
+no step into the coil, no suspect reading passed on); once rules 1-4 are clear and rule
+5 judges the full feed not worse than off (rule 6 clear) for ``supervisor_hold_s``, it
+fades back in over ``supervisor_fade_in_s``; a rule that fires while fading in fades it
+out again. With healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v``
+itself and the run equals the unsupervised one bit for bit.
 
 States (telemetry ``supervisor_state``): 0 trusted, 1 fading out, 2 off, 3 fading in;
 ``supervisor_reason`` the code of :data:`REASONS` behind the latest change.
@@ -112,7 +118,6 @@ def rail_m_s2(cfg: DriveConfig) -> float:
 def _loop_model(cfg: DriveConfig):
     """The sampled detent loop without ADCS, amplifier-input volts to Xe (per drive)."""
     from adcs_mj.analytic.discrete import sampled_voltage_path
-
     from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices
 
     A, B, C, _, _ = sampled_voltage_path(cfg, 0.0, "none", outputs=("Xe",))
