@@ -26,6 +26,8 @@ and reasoning in ``docs/faults.md``):
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
    times that window with a converter, in whose counts a healthy reading may dwell.
+   Both readings constant while the coil's current moved enough that its reaction
+   would have changed their difference by 0.001 g (or four counts): both frozen.
 5. **Worse than off**: the servo's loop is linear in the feed, so the model knows what
    the track error would be without it. With ``y`` the response of the sampled detent
    loop without ADCS (:func:`adcs_mj.analytic.discrete.sampled_voltage_path`, the coil's
@@ -45,8 +47,9 @@ loop linear in the feed), from one window after the start of a run on track and 
 ``supervisor_settle_s`` plus a window after a seek (the model starts at the detent
 switch and cannot see the feeds of the seek before).
 
-A trip fades the last trusted feed out over ``supervisor_fade_out_s`` (raised cosine:
-no step into the coil, no suspect reading passed on); once rules 1-4 are clear and rule
+A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
+the coil) -- after rules 1-4 the last trusted feed, so that no suspect reading is
+passed on; once rules 1-4 are clear and rule
 5 judges the full feed not worse than off (rule 6 clear) for ``supervisor_hold_s``, it
 fades back in over ``supervisor_fade_in_s``; a rule that fires while fading in fades it
 out again. With healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v``
@@ -91,6 +94,9 @@ JUMP_ALONE = 0.1
 #: ``supervisor_frozen_s``: noise of 0.7 counts rms leaves a reading in one count for
 #: 10 samples with probability ~3e-4, for 30 with ~4e-11.
 QUANTISED_FROZEN = 3
+#: Both readings constant: frozen if the coil's reaction would have moved their
+#: difference by this much (or by four converter counts), g.
+BOTH_FROZEN_G = 1e-3
 #: A change this many rms of a reading's own recent changes (plus the coil's share and
 #: :data:`QUIET_FLOOR_G`) is a jump too, if smaller than ``supervisor_jump_g``: a step in
 #: the sensitivity of a sensor reading a few hundredths of a g.
@@ -100,7 +106,8 @@ OUTLIER_SIGMAS = 10.0
 CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
-           "jump_a", "jump_b", "worse_than_off", "feed_correlation", "healthy")
+           "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
+           "healthy")
 _R = {name: i for i, name in enumerate(REASONS)}
 
 
@@ -123,9 +130,9 @@ def _loop_model(cfg: DriveConfig):
     A, B, C, _, _ = sampled_voltage_path(cfg, 0.0, "none", outputs=("Xe",))
     du = plant_matrices(cfg).Du[:, 0]
     # the most one ampere of current step can jump a reading (its reaction on the HDA)
-    k = (abs(du[PLANT_OUTPUTS.index("y_dd")])
-         + REACTION_LEVER_M * abs(du[PLANT_OUTPUTS.index("theta_hda_dd")]))
-    return A, B[:, 0].copy(), C[0].copy(), float(k)
+    c = abs(du[PLANT_OUTPUTS.index("theta_hda_dd")])  # rad/s^2 per A
+    k = abs(du[PLANT_OUTPUTS.index("y_dd")]) + REACTION_LEVER_M * c
+    return A, B[:, 0].copy(), C[0].copy(), float(k), float(c)
 
 
 def _samples(seconds: float, period: float) -> int:
@@ -190,7 +197,11 @@ class AdcsSupervisor:
         self._n_out = _samples(ad.supervisor_fade_out_s, period)
         self._n_in = _samples(ad.supervisor_fade_in_s, period)
         # the sampled detent loop without ADCS, from an amplifier-input voltage to Xe
-        self._A, self._B, self._C, self._k_reaction = _loop_model(cfg)
+        self._A, self._B, self._C, self._k_reaction, coupling = _loop_model(cfg)
+        # both frozen: the coil's reaction must have moved their difference by this much
+        se = cfg.sensor
+        q = 2.0 * se.adc_range_g * g / 2.0 ** se.adc_bits if se.adc_bits > 0 else 0.0
+        self._di_both = max(BOTH_FROZEN_G * g, 4.0 * q) / (coupling * self._sep)
         self.reset()
 
     def reset(self) -> None:
@@ -208,6 +219,7 @@ class AdcsSupervisor:
         self._frozen = [0, 0]
         self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
         self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
+        self._iref = [0.0, 0.0]  # the servo's current then
 
     # -- the rules ------------------------------------------------------------------
     def _sensor_rule(self, a: float, b: float) -> int:
@@ -256,12 +268,20 @@ class AdcsSupervisor:
             if now == before:
                 if self._frozen[i] == 0:
                     self._ref[i] = partner
+                    self._iref[i] = self._i[0]
                 self._frozen[i] += 1
                 if (self._frozen[i] >= self._n_frozen and code == 0
                         and abs(partner - self._ref[i]) > self._motion):
                     code = _R["frozen_a"] + i
             else:
                 self._frozen[i] = 0
+        fa, fb = self._frozen
+        if code == 0 and min(fa, fb) >= self._n_frozen:
+            # both constant, though the coil's current has moved since the later froze:
+            # its reaction on the HDA would have moved their difference
+            later = 0 if fa < fb else 1
+            if abs(self._i[0] - self._iref[later]) > self._di_both:
+                code = _R["frozen_both"]
         return code
 
     def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,
@@ -340,9 +360,10 @@ class AdcsSupervisor:
             self._held = feed_v
         f = self._advance_fade()
         self.fade = f
-        # fading out: the last trusted feed, not the suspect one, goes to zero smoothly
-        applied = feed_v if f == 1.0 else f * (self._held if self.state == FADING_OUT
-                                                else feed_v)
+        # fading out after a bad reading: the last trusted feed, not the suspect one,
+        # goes to zero smoothly; after a PES rule, the feed itself
+        hold = self.state == FADING_OUT and self.reason < _R["worse_than_off"]
+        applied = feed_v if f == 1.0 else f * (self._held if hold else feed_v)
         self.applied = applied
         # the model moves on with this sample's applied and full feed (held over it)
         x[:] = self._A @ x + np.outer(self._B, (applied, feed_v))

@@ -27,6 +27,8 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--quick", action="store_true", help="a few census runs of each kind")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--sensors", default="a,b,both",
+                   help="the faulty sensor(s) of the study, comma-separated (default a,b,both)")
     p.add_argument("--out", metavar="FILE.json")
     p.add_argument("--report", metavar="DIR", help="write the report section there")
     args = p.parse_args(argv)
@@ -41,10 +43,11 @@ def main(argv=None) -> int:
     def say(text):
         print(text, file=sys.stderr, flush=True)
 
-    study = fault_study(cfg, seed=args.seed, progress=say)
+    study = [r for sensor in args.sensors.split(",")
+             for r in fault_study(cfg, sensor=sensor, seed=args.seed)]
     for r in study:
         det = r.get("detection_s")
-        say(f"{r['scene']:15s} {r['kind']:13s} off {r['off']['peak_tracks']:.3g}/"
+        say(f"{r['sensor']:4s} {r['scene']:15s} {r['kind']:13s} off {r['off']['peak_tracks']:.3g}/"
             f"{r['off']['sigma_tracks']:.3g}  adcs {r['adcs']['peak_tracks']:.3g}/"
             f"{r['adcs']['sigma_tracks']:.3g}  supervised {r['supervised']['peak_tracks']:.3g}/"
             f"{r['supervised']['sigma_tracks']:.3g}  ratio {r['peak_ratio']:.3f}/"
