@@ -501,7 +501,7 @@ class AdcsConfig:
     supervisor_common_bound_g: float = 2000.0
     supervisor_angular_bound_rad_s2: float = 5e5
     supervisor_frozen_s: float = 5e-4
-    supervisor_motion_g: float = 0.01
+    supervisor_motion_g: float = 0.002
     supervisor_jump_g: float = 0.5
     supervisor_correlation: float = 0.7
     supervisor_feed_error: float = 0.3

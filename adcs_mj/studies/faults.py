@@ -142,7 +142,10 @@ def fault_study(cfg: DriveConfig, *, kinds=FAULT_KINDS, scenes=FAULT_SCENES,
             row["peak_ratio"] = sup["peak_tracks"] / off["peak_tracks"]
             row["sigma_ratio"] = sup["sigma_tracks"] / off["sigma_tracks"]
             det = row.get("detection_s")
-            row["abrupt"] = kind in ABRUPT_KINDS
+            # the same bias on both sensors cancels in their difference: the feed never
+            # sees it, and there is nothing to detect
+            row["abrupt"] = kind in ABRUPT_KINDS and not (kind == "bias_step"
+                                                          and sensor == "both")
             row["meets"] = bool(row["peak_ratio"] <= PEAK_RATIO
                                 and row["sigma_ratio"] <= PEAK_RATIO
                                 and (not row["abrupt"] or (det is not None
