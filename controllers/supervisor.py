@@ -307,7 +307,7 @@ class AdcsSupervisor:
             fading in, 0 while off (``fade`` holds ``f``).
         """
         x = self._x
-        worse = better = False
+        worse, better, correlated = False, False, False
         # the loop is linear in the feed only while the current is within its limit
         linear = abs(self._i[0]) < self._i_sat
         if detent and linear:
@@ -330,9 +330,7 @@ class AdcsSupervisor:
                 if m_yy > 0.0 and m_py * m_py > floor2 * m_yy:
                     correlated = (m_py * m_py > self._rho2 * m_yy * ms_on
                                   and abs(m_py) > self._beta * m_yy)
-                    if correlated:
-                        worse = worse or 2
-                        better = False
+                    better = better and not correlated
         else:  # seeking or saturated: the model does not apply; start it afresh after
             self._detent_samples = 0
             if not detent:
@@ -344,7 +342,9 @@ class AdcsSupervisor:
             x[:, 1] = x[:, 0]
             self._ms_on, self._m_py, self._m_yy = self._ms_off, 0.0, 0.0
         if rule == 0 and worse:
-            rule = _R["feed_correlation"] if worse == 2 else _R["worse_than_off"]
+            rule = _R["worse_than_off"]
+        elif rule == 0 and correlated:
+            rule = _R["feed_correlation"]
         state = self.state
         if state == TRUSTED:
             if rule:
@@ -356,7 +356,7 @@ class AdcsSupervisor:
             self._healthy = self._healthy + 1 if (rule == 0 and better) else 0
             if self._healthy >= self._hold:
                 self._go(FADING_IN, _R["healthy"])
-        if state == TRUSTED and self.state == TRUSTED:
+        if rule == 0 and state in (TRUSTED, FADING_IN):  # the last feed believed right
             self._held = feed_v
         f = self._advance_fade()
         self.fade = f
@@ -364,7 +364,6 @@ class AdcsSupervisor:
         # goes to zero smoothly; after a PES rule, the feed itself
         hold = self.state == FADING_OUT and self.reason < _R["worse_than_off"]
         applied = feed_v if f == 1.0 else f * (self._held if hold else feed_v)
-        self.applied = applied
         # the model moves on with this sample's applied and full feed (held over it)
         x[:] = self._A @ x + np.outer(self._B, (applied, feed_v))
         return applied
@@ -376,7 +375,8 @@ class AdcsSupervisor:
 
     def _go(self, state: int, reason: int, keep: bool = False) -> None:
         if keep:  # fading in, then out again: from the factor reached, not from 1
-            self._phase = int(round((1.0 - self.fade) * self._n_out))
+            f = min(1.0, max(0.0, self.fade))
+            self._phase = int(round(self._n_out * math.acos(2.0 * f - 1.0) / math.pi))
         else:
             self._phase = 0
         self.state, self.reason = state, reason
