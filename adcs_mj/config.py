@@ -755,14 +755,14 @@ _MAY_BE_INF = "actuator.current_loop_bandwidth_hz"
 _BANDWIDTH_ALLOWED = "a bandwidth in Hz > 0, or inf (an ideal current source)"
 
 
-#: The list of tables ``[[sensor.faults]]`` (adcs_mj.physics.faults checks its rows).
+#: The list of tables ``[[sensor.faults]]`` (adcs_mj.fault_table checks its rows).
 _FAULTS = "sensor.faults"
 
 
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
     if name == _FAULTS:
-        from adcs_mj.physics.faults import faults_from_value
+        from adcs_mj.fault_table import faults_from_value
 
         return faults_from_value(value)
     if name == _MAY_BE_INF:

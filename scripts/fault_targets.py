@@ -4,7 +4,8 @@
 
 Prints one line per case on stderr and the summary on stdout; ``--out`` saves every
 row with the configuration, seed and versions (the project's provenance record);
-``--report DIR`` writes the report section (small multiples, tables, census) there.
+``--report DIR`` writes the report's section 16 there (as ``adcs-mj reproduce --out DIR
+--only 16``).
 """
 
 from __future__ import annotations
@@ -34,10 +35,13 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     cfg = default_config()
     if args.report:
-        from adcs_mj.studies.fault_report import SECTION, write_fault_report
+        from adcs_mj.studies.report import build_report
+        from adcs_mj.studies.report.s16_faults import SECTION
 
-        rep = write_fault_report(cfg, args.report, quick=args.quick, seed=args.seed)
-        print(strict_json(rep["sections"][str(SECTION[0])]["results"]["summary"], indent=1))
+        rep = build_report(cfg, args.report, only=[SECTION.number], quick=args.quick,
+                           seed=args.seed, quiet=False)
+        print(strict_json(rep["sections"][str(SECTION.number)]["results"]["summary"],
+                          indent=1))
         return 0
 
     def say(text):

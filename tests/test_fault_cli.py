@@ -73,7 +73,7 @@ def test_the_fault_factor_of_a_sweep_sets_each_rows_fault_table():
 
 
 def test_the_video_strip_marks_the_fault_and_the_feed_state():
-    from adcs_mj.viz.video import _FEED_COLOURS, _feed_spans
+    from adcs_mj.viz.overlay import _FEED_COLOURS, _feed_spans
 
     cfg = with_overrides(CFG, {"sensor.faults": [{"sensor": "a", "kind": "dropout",
                                                   "start_s": 0.002}]})
@@ -91,7 +91,7 @@ def test_the_video_strip_marks_the_fault_and_the_feed_state():
 
 
 def test_the_small_multiples_have_a_panel_per_kind():
-    from adcs_mj.studies.fault_report import plot_fault_multiples
+    from adcs_mj.studies.report.s16_faults import plot_fault_multiples
 
     t = np.arange(200) * 5e-4
     pes = np.sin(2 * np.pi * 80 * t)

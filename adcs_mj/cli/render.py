@@ -82,7 +82,7 @@ def add_arguments(p) -> None:
                         "perspective, closeup")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="simulated time, s (default: chosen per scenario; rack 0.1)")
-    from adcs_mj.cli.rack import add_workload_arguments
+    from adcs_mj.cli._rack_options import add_workload_arguments
     from adcs_mj.simulation.rack import WRITE_FAULT_TRACKS
 
     add_workload_arguments(p, prefix="rack: ",
@@ -153,7 +153,7 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
     if not 0 <= args.victim < rack.drives:  # shown even when it seeks (random-seeks)
         raise OptionError("--victim", args.victim, f"a drive index from 0 to {rack.drives - 1}")
     from adcs_mj.simulation.rack import check_rack_memory, rack_gain
-    from adcs_mj.viz.video import _check_size, _check_timing, _is_number
+    from adcs_mj.viz.plan import _check_size, _check_timing, _is_number
 
     rack_gain(cfg, args.gain)  # before the panel without ADCS runs
     # the video's own checks, before the two simulations rather than after them

@@ -26,7 +26,7 @@ from adcs_mj.physics.faults import ABRUPT_KINDS, FAULT_KINDS, FAULT_PARAMETERS
 
 __all__ = ["FAULT_SCENES", "MODES", "PEAK_RATIO", "DETECT_S", "RECOVER_S", "FaultScene",
            "fault_study", "recovery_study", "false_alarm_census", "census_scenarios",
-           "target_summary"]
+           "target_summary", "QUICK_SCENES"]
 
 #: The three ways each fault run is simulated.
 MODES = ("off", "adcs", "supervised")
@@ -62,6 +62,8 @@ class FaultScene:
 FAULT_SCENES = (FaultScene("vibration-80hz", 0.05, 0.2),
                 FaultScene("rv-enterprise", 0.1, 0.25),
                 FaultScene("seek-400", 0.002, 0.15))
+#: The quick setting's one scene (the report's ``--quick``).
+QUICK_SCENES = (FaultScene("vibration-80hz", 0.05, 0.1),)
 
 
 def _faulty(cfg: DriveConfig, kind: str, sensor: str, start_s: float, end_s=None,
@@ -91,12 +93,14 @@ def _measures(res, scene: FaultScene, period: float) -> dict:
         peak = res.metrics.get("pes_peak_after_arrival_tracks")
     else:
         peak = float(np.abs(pes[t >= scene.start_s - 1e-12]).max())
-    tail = pes[-int(round(TAIL_S / period)):]
+    tail_s = min(TAIL_S, scene.duration_s - scene.start_s)  # a short run: after the fault
+    tail = pes[-int(round(tail_s / period)):]
     return {"peak_tracks": peak, "sigma_tracks": float(tail.std())}
 
 
 def fault_study(cfg: DriveConfig, *, kinds=FAULT_KINDS, scenes=FAULT_SCENES,
-                sensor: str = "a", seed: int = 0, progress=None) -> list[dict]:
+                sensor: str = "a", seed: int = 0, progress=None,
+                traces: dict | None = None) -> list[dict]:
     """Every fault kind in every scene, ADCS off / unsupervised / supervised.
 
     Parameters
@@ -110,6 +114,9 @@ def fault_study(cfg: DriveConfig, *, kinds=FAULT_KINDS, scenes=FAULT_SCENES,
     seed : int
     progress : callable, optional
         ``progress(text)`` after each case.
+    traces : dict, optional
+        Filled with the first scene's PES per kind and mode (``None``: diverged), its
+        ``time_s`` and ``start_s``, for the small multiples.
 
     Returns
     -------
@@ -132,6 +139,13 @@ def fault_study(cfg: DriveConfig, *, kinds=FAULT_KINDS, scenes=FAULT_SCENES,
                                             "on" if mode == "supervised" else "off"})
                 res = _run(c, scn, 0.0 if mode == "off" else "opt", seed)
                 row[mode] = _measures(res, scene, period)
+                if traces is not None and scene is scenes[0]:
+                    ok = not isinstance(res, SimulationDiverged)
+                    traces.setdefault("kinds", {}).setdefault(kind, {})[mode] = (
+                        res.signals["pes_tracks"] if ok else None)
+                    if ok:
+                        traces["time_s"], traces["start_s"] = (res.signals["time_s"],
+                                                               scene.start_s)
                 if mode == "supervised" and not isinstance(res, SimulationDiverged):
                     m = res.metrics
                     det = m["fault_detected_s"]
@@ -198,9 +212,9 @@ def census_scenarios(cfg: DriveConfig, *, quick: bool = False, seed: int = 0) ->
     from adcs_mj.studies.seek_stats import seek_mix
 
     out = []
-    lengths = seek_mix(4 if quick else 32, 3000, seed)
+    lengths = seek_mix(2 if quick else 32, 3000, seed)
     out += [(f"seek {n}", scenarios.seek(float(n)), cfg) for n in sorted(lengths)]
-    shocks = [("x", 12.0), ("y", 10.0)] if quick else [
+    shocks = [("y", 10.0)] if quick else [
         ("x", 5.0), ("x", 10.0), ("x", 12.0), ("y", 5.0), ("y", 10.0),
         ("theta", 100.0), ("theta", 1000.0)]
     for axis, amp in shocks:
@@ -208,7 +222,7 @@ def census_scenarios(cfg: DriveConfig, *, quick: bool = False, seed: int = 0) ->
                                                                       snubbers="on"), cfg))
     out.append(("shock x 5 (no snubbers)", scenarios.shock("x", 5.0, 2.0), cfg))
     dur = 0.15 if quick else 0.3
-    for name in (list(PROFILES)[:2] if quick else PROFILES):
+    for name in (list(PROFILES)[:1] if quick else PROFILES):
         out.append((f"random {name}", random_vibration(name, duration_s=dur), cfg))
     imp = registry.get("impulse")
     for axis in (("theta",) if quick else ("theta", "x", "y")):
@@ -221,9 +235,10 @@ def census_scenarios(cfg: DriveConfig, *, quick: bool = False, seed: int = 0) ->
         out.append((f"vibration {axis} {freq:g} Hz",
                     scenarios.vibration(axis, freq, 0.5, duration_s=0.1), cfg))
     sheet = with_overrides(cfg, SPEC_SHEET)
-    out.append(("vibration x 80 Hz, realistic sheet",
-                scenarios.vibration("x", 80.0, 0.5, duration_s=0.1), sheet))
-    out.append(("seek 400, realistic sheet", scenarios.seek(400.0), sheet))
+    if not quick:
+        out.append(("vibration x 80 Hz, realistic sheet",
+                    scenarios.vibration("x", 80.0, 0.5, duration_s=0.1), sheet))
+        out.append(("seek 400, realistic sheet", scenarios.seek(400.0), sheet))
     out.append(("rv-enterprise, realistic sheet",
                 random_vibration("rv-enterprise", duration_s=dur), sheet))
     return out
