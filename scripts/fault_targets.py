@@ -4,8 +4,8 @@
 
 Prints one line per case on stderr and the summary on stdout; ``--out`` saves every
 row with the configuration, seed and versions (the project's provenance record);
-``--report DIR`` writes the report's section 16 there (as ``adcs-mj reproduce --out DIR
---only 16``).
+``--report DIR`` writes the report's section 16 (``adcs_mj/studies/report/s16_faults.py``)
+there, as a report of its own.
 """
 
 from __future__ import annotations
@@ -36,10 +36,12 @@ def main(argv=None) -> int:
     cfg = default_config()
     if args.report:
         from adcs_mj.studies.report import build_report
+        from adcs_mj.studies.report.registry import load_sections
         from adcs_mj.studies.report.s16_faults import SECTION
 
-        rep = build_report(cfg, args.report, only=[SECTION.number], quick=args.quick,
-                           seed=args.seed, quiet=False)
+        # section 16 on its own (not yet in SECTION_MODULES: test_reproduce pins 1-15)
+        rep = build_report(cfg, args.report, quick=args.quick, seed=args.seed, quiet=False,
+                           sections=load_sections(("s16_faults",)))
         print(strict_json(rep["sections"][str(SECTION.number)]["results"]["summary"],
                           indent=1))
         return 0

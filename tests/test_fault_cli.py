@@ -102,3 +102,29 @@ def test_the_small_multiples_have_a_panel_per_kind():
     shown = [ax for ax in fig.axes if ax.get_visible()]
     assert [ax.get_title() for ax in shown] == ["stuck", "rail", "drift"]
     assert len(shown[1].lines) == 3  # off, supervised and the fault's start
+
+
+def test_report_section_16_quick(tmp_path):
+    """The fault section on its own (quick): its table's ADCS-off peak is an independent
+    run's, the census finds no false alarm, the figure is written and embedded."""
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+    from adcs_mj.studies.report import build_report
+    from adcs_mj.studies.report.registry import load_sections
+
+    build_report(CFG, tmp_path, quick=True, quiet=True,
+                 sections=load_sections(("s16_faults",)))
+    doc = json.loads((tmp_path / "results.json").read_text())
+    sec = doc["sections"]["16"]
+    assert (tmp_path / sec["figures"][0]["file"]).exists()
+    assert sec["figures"][0]["file"] in (tmp_path / "index.md").read_text()
+    study, census = sec["tables"][0], sec["results"]["summary"]
+    row = next(r for r in study["rows"] if r[1] == "stuck")
+    cfg = with_overrides(CFG, {"sensor.faults": [{"sensor": "a", "kind": "stuck",
+                                                  "start_s": 0.05}]})
+    sig = Simulator(cfg, scenarios.vibration("x", 80.0, 0.5, duration_s=0.1),
+                    gain=0.0).run().signals
+    peak = np.abs(sig["pes_tracks"][sig["time_s"] >= 0.05]).max()
+    assert row[2] == pytest.approx(peak, rel=1e-12)
+    assert census["census_false_alarms"] == 0 and census["census_runs"] > 0
+    assert "{" not in sec["text"], "every field of the template filled"

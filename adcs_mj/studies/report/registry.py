@@ -35,7 +35,6 @@ SECTION_MODULES = (
     "s13_rack",
     "s14_ieej_benchmark",
     "s15_identify",
-    "s16_faults",
 )
 
 
