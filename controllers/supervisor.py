@@ -109,6 +109,10 @@ REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
            "healthy")
 _R = {name: i for i, name in enumerate(REASONS)}
+#: The rules on the readings (1-4): after them the last trusted feed fades out.
+_READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
+                                          "frozen_a", "frozen_b", "frozen_both",
+                                          "jump_a", "jump_b"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -362,7 +366,7 @@ class AdcsSupervisor:
         self.fade = f
         # fading out after a bad reading: the last trusted feed, not the suspect one,
         # goes to zero smoothly; after a PES rule, the feed itself
-        hold = self.state == FADING_OUT and self.reason < _R["worse_than_off"]
+        hold = self.state == FADING_OUT and self.reason in _READING_RULES
         applied = feed_v if f == 1.0 else f * (self._held if hold else feed_v)
         # the model moves on with this sample's applied and full feed (held over it)
         x[:] = self._A @ x + np.outer(self._B, (applied, feed_v))

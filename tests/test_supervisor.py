@@ -159,3 +159,13 @@ def test_bad_supervisor_settings_are_one_error_naming_the_field(over, field):
 def test_an_adaptive_gain_is_refused_with_the_supervisor():
     with pytest.raises(ScenarioError, match="adcs.supervisor"):
         Simulator(SUP, VIB, gain="adaptive").run()
+
+
+def test_a_railed_sensor_of_a_ranged_chain_trips_the_rail_rule_at_once():
+    """With sensor.range_g the rail is the range: the reading at it is rule 1's."""
+    cfg = with_overrides(CFG, {"sensor.range_g": 50.0, "adcs.supervisor": "on"})
+    sig = Simulator(_with(cfg, "rail", sign=-1.0), VIB).run()
+    first = sig.metrics["supervisor_events"][0]
+    assert first == {"t_s": pytest.approx(START), "state": "fading_out", "reason": "rail"}
+    k = round(START / T)
+    assert np.all(sig.signals["accel_a_m_s2"][k:] == -50.0 * 9.80665)
