@@ -416,6 +416,9 @@ class SensorConfig:
         Converter resolution, bits (a whole number); 0 = an ideal converter.
     adc_range_g : float
         The converter's full scale, +-g (needed when ``adc_bits > 0``).
+    faults : tuple of SensorFault
+        Scheduled accelerometer faults (``[[sensor.faults]]``, see ``docs/faults.md``
+        and :mod:`adcs_mj.physics.faults`); none by default.
     """
 
     gain_v_per_rad_s2: float = 1.0
@@ -435,6 +438,7 @@ class SensorConfig:
     range_g: float = 0.0
     adc_bits: float = 0.0
     adc_range_g: float = 0.0
+    faults: tuple = ()
 
 
 @dataclass(frozen=True)
@@ -480,12 +484,35 @@ class AdcsConfig:
         (``len(num) <= len(den)``), ``den[0] != 0``, poles inside the unit circle.
         Default ``(1.0,) / (1.0,)``: none. In TOML also as ``[adcs.compensator]`` with
         ``num`` and ``den``; ``adcs-mj design`` writes one (``docs/design.md``).
+    supervisor : str
+        ``"off"`` (default) or ``"on"``: a supervisor that watches what the servo sees
+        and fades the ADCS feed out when a sensor fails (``docs/faults.md``).
+    supervisor_* : float
+        Its detection thresholds, windows and fade times; their meaning and defaults
+        are in ``docs/faults.md`` (:mod:`adcs_mj.controllers.supervisor`).
     """
 
     path: str = "digital"
     coupling_error: float = 0.0
     compensator_num: tuple[float, ...] = (1.0,)
     compensator_den: tuple[float, ...] = (1.0,)
+    supervisor: str = "off"
+    supervisor_rail_fraction: float = 0.98
+    supervisor_common_bound_g: float = 2000.0
+    supervisor_angular_bound_rad_s2: float = 5e5
+    supervisor_frozen_s: float = 5e-4
+    supervisor_motion_g: float = 0.002
+    supervisor_jump_g: float = 0.5
+    supervisor_correlation: float = 0.7
+    supervisor_feed_error: float = 0.3
+    supervisor_window_s: float = 2e-3
+    supervisor_settle_s: float = 0.02
+    supervisor_worse_ratio: float = 1.25
+    supervisor_better_ratio: float = 1.0
+    supervisor_pes_floor_tracks: float = 0.03
+    supervisor_hold_s: float = 5e-3
+    supervisor_fade_out_s: float = 5e-4
+    supervisor_fade_in_s: float = 2e-3
 
     @property
     def has_compensator(self) -> bool:
@@ -641,6 +668,7 @@ _CHOICES = {
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
     "adcs.path": ("digital", "decoupled", "analog"),
+    "adcs.supervisor": ("off", "on"),
     "snubber.mode": ("off", "on"),
 }
 
@@ -655,6 +683,13 @@ _POSITIVE = {
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
     "snubber.gap_m", "snubber.stiffness_n_per_m", "snubber.lever_arm_m",
+    "adcs.supervisor_rail_fraction", "adcs.supervisor_common_bound_g",
+    "adcs.supervisor_angular_bound_rad_s2", "adcs.supervisor_frozen_s",
+    "adcs.supervisor_motion_g", "adcs.supervisor_window_s", "adcs.supervisor_worse_ratio",
+    "adcs.supervisor_jump_g", "adcs.supervisor_correlation", "adcs.supervisor_feed_error",
+    "adcs.supervisor_settle_s",
+    "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
+    "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
 }
 
 #: Fields that are ratios in the open interval (0, 1).
@@ -720,8 +755,16 @@ _MAY_BE_INF = "actuator.current_loop_bandwidth_hz"
 _BANDWIDTH_ALLOWED = "a bandwidth in Hz > 0, or inf (an ideal current source)"
 
 
+#: The list of tables ``[[sensor.faults]]`` (adcs_mj.fault_table checks its rows).
+_FAULTS = "sensor.faults"
+
+
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if name == _FAULTS:
+        from adcs_mj.fault_table import faults_from_value
+
+        return faults_from_value(value)
     if name == _MAY_BE_INF:
         if value is None:  # strict JSON's form of inf (adcs_mj.jsonio)
             return math.inf
@@ -757,6 +800,10 @@ def _validate(cfg: DriveConfig) -> None:
             v = getattr(part, f.name)
             if name == _FLEX:
                 continue  # checked as its own table
+            if name == _FAULTS:
+                if v != ():
+                    _coerce(name, (), v)  # each row, naming sensor.faults[i].field
+                continue
             if isinstance(f.default, bool):
                 if not isinstance(v, bool):
                     raise ConfigError(name, v, "true or false")
@@ -860,6 +907,17 @@ def _validate(cfg: DriveConfig) -> None:
         if getattr(cfg.hardening, name) < 0:
             raise ConfigError(f"hardening.{name}", getattr(cfg.hardening, name),
                               "a hardening deflection > 0, or 0 for a linear mount")
+    if cfg.adcs.supervisor == "on" and cfg.adcs.path != "digital":
+        raise ConfigError("adcs.supervisor", "on", f"'off' with adcs.path = "
+                          f"{cfg.adcs.path!r} (the supervisor scales the digital path's feed)")
+    if not cfg.adcs.supervisor_better_ratio <= cfg.adcs.supervisor_worse_ratio:
+        raise ConfigError("adcs.supervisor_better_ratio", cfg.adcs.supervisor_better_ratio,
+                          f"<= adcs.supervisor_worse_ratio = {cfg.adcs.supervisor_worse_ratio}"
+                          " (the hysteresis between fading out and back in)")
+    if se.faults and cfg.adcs.path == "analog":
+        raise ConfigError("sensor.faults", [f.to_dict() for f in se.faults],
+                          "none with adcs.path = 'analog' (faults act on the sampled "
+                          "channel; the analog path reads the sensors continuously)")
     delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
     steps = delay / h
     if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
@@ -1068,6 +1126,7 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
     for sec in _SECTIONS:
         d = dataclasses.asdict(getattr(cfg, sec))
         out[sec] = {k: (list(v) if isinstance(v, tuple) else v) for k, v in d.items()}
+    out["sensor"]["faults"] = [f.to_dict() for f in cfg.sensor.faults]
     if cfg.hda.flexible == HDAFlexibleConfig():
         del out["hda"]["flexible"]
     if cfg.actuator.current_loop_bandwidth_hz == math.inf:
