@@ -199,7 +199,7 @@ CASES = [
     ("render windup --out v.mp4 --width -2", 2, r"--width = -2 .*even number"),
     ("render windup --out v.mp4 --timestep -1e-5", 2, r"--timestep = -1e-05"),
     ("render windup --out v.mp4 --sample-rate 30000", 2, r"--sample-rate = 30000\.0"),
-    ("reproduce --out rep --only 42", 2, r"--only = '42' .*1 to 15"),
+    ("reproduce --out rep --only 42", 2, r"--only = '42' .*1 to 16"),
     ("seek-stats --timestep -1e-5", 2, r"--timestep = -1e-05"),
     ("seek-stats --sample-rate 30000", 2, r"--sample-rate = 30000\.0"),
     # -- configurations --------------------------------------------------------------------

@@ -296,7 +296,7 @@ def test_only_keeps_the_other_sections_and_is_deterministic(quick, tmp_path):
 def test_bad_only_exits_2(only, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path), "--only", only]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--only" in err[0] and "from 1 to 15" in err[0], err
+    assert len(err) == 1 and "--only" in err[0] and "from 1 to 16" in err[0], err
 
 
 def test_summary_is_readable(quick):

@@ -35,6 +35,7 @@ SECTION_MODULES = (
     "s13_rack",
     "s14_ieej_benchmark",
     "s15_identify",
+    "s16_faults",
 )
 
 
