@@ -377,10 +377,9 @@ def hda_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
         monic denominators. ``T31..T33`` are (rad/s^2) per frame acceleration,
         ``T34, T35`` rad/s^2 per N, ``T36`` rad/s^2 per N m of torque on the HDA.
 
-    Raises
-    ------
-    ValueError
-        With ``hda.flexible`` enabled (the closed forms are those of the rigid HDA).
+    With ``hda.flexible`` enabled the row is the base's ``theta_dd`` (the output
+    ``theta_dd`` of :func:`hda_transfer_matrix`), from the 6x6 polynomial matrix of
+    :func:`flexible_matrices`.
 
     Notes
     -----
@@ -398,8 +397,7 @@ def hda_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
     variable ``s / w0``, ``w0`` the geometric mean of the root magnitudes).
     """
     if cfg.hda.flexible.enabled:
-        raise ValueError("hda_tf_row3: the rational row 3 is that of the rigid HDA; "
-                         "use hda_transfer_matrix with hda.flexible enabled")
+        return _flexible_tf_row3(cfg)
     M, Bm, K = mass_matrix(cfg), damping_matrix(cfg), stiffness_matrix(cfg)
     P = [[np.array([M[i, j], Bm[i, j], K[i, j]]) for j in range(3)] for i in range(3)]
     # Row 3 of adj(P): adj[2, j] = cofactor of element (j, 2).
@@ -410,6 +408,49 @@ def hda_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
         num = _polysum(np.polymul(adj3[k], [Bm[k, j], K[k, j]]) for k in range(3))
         out[f"T3{j + 1}"] = _lowest_terms(num, det)
     for j in range(3):  # forces: s^2 adj[2, j]
+        out[f"T3{j + 4}"] = _lowest_terms(np.polymul([1.0, 0.0, 0.0], adj3[j]), det)
+    return out
+
+
+def _poly_det(P) -> np.ndarray:
+    """Determinant of a square matrix of polynomials (Laplace along the first row)."""
+    n = len(P)
+    if n == 1:
+        return np.asarray(P[0][0], dtype=float)
+    out = np.zeros(1)
+    for j in range(n):
+        if not np.any(P[0][j]):
+            continue  # the flexible P is sparse: skip the zero entries' minors
+        minor = [[P[r][c] for c in range(n) if c != j] for r in range(1, n)]
+        out = np.polyadd(out, (-1) ** j * np.polymul(P[0][j], _poly_det(minor)))
+    return out
+
+
+def _flexible_tf_row3(cfg: DriveConfig) -> dict[str, RationalTF]:
+    """:func:`hda_tf_row3` of the flexible HDA: the base's theta_dd from its 6x6 P(s).
+
+    The mounts act on the base alone (:func:`flexible_matrices`), so the frame enters
+    through ``[B_mount s + K_mount; 0]`` and the forces through ``[I; 0]``.
+    """
+    h = cfg.hda
+    M, Bq, Kq = flexible_matrices(h, h.flexible_joints)
+    _, Bm, Km = mount_matrices(
+        h, (h.translation_stiffness_n_per_m, h.rotation_stiffness_n_m_per_rad),
+        (h.translation_damping_n_s_per_m, h.rotation_damping_n_m_s_per_rad))
+    n = M.shape[0]
+    P = [[np.array([M[i, j], Bq[i, j], Kq[i, j]]) for j in range(n)] for i in range(n)]
+
+    def cofactor(i, j):
+        minor = [[P[r][c] for c in range(n) if c != j] for r in range(n) if r != i]
+        return (-1) ** (i + j) * _poly_det(minor)
+
+    adj3 = [cofactor(k, 2) for k in range(n)]  # row 3 of adj(P)
+    det = _trim(_polysum(np.polymul(P[2][k], adj3[k]) for k in range(n)))
+    out = {}
+    for j in range(3):  # frame inputs reach the base's three DOFs only
+        num = _polysum(np.polymul(adj3[k], [Bm[k, j], Km[k, j]]) for k in range(3))
+        out[f"T3{j + 1}"] = _lowest_terms(num, det)
+    for j in range(3):
         out[f"T3{j + 4}"] = _lowest_terms(np.polymul([1.0, 0.0, 0.0], adj3[j]), det)
     return out
 

@@ -44,6 +44,7 @@ SUBCOMMANDS = [
     "bench", "sweep",
     "rack",
     "design",
+    "config",
 ]
 
 
@@ -82,6 +83,9 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
                     "wind-up in disk drives (after D. B. Davies, MIT 1991).",
         epilog="Every command takes --config FILE.toml, --json and --quiet; "
                "'adcs-mj COMMAND --help' lists its options.")
+    from adcs_mj import __version__
+
+    parser.add_argument("--version", action="version", version=f"adcs-mj {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     modules = {}

@@ -57,26 +57,24 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the drive configuration with the compensator (written atomically)")
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return repr(float(v))
+def outputs(args: argparse.Namespace) -> list:
+    """``--out``, checked before the design runs (it used to fail only after it)."""
+    from adcs_mj.cli._outputs import file_output
+
+    if Path(args.out).suffix != ".toml":
+        raise OptionError("out", args.out, "a file name ending in .toml")
+    return [file_output("--out", args.out)]
 
 
 def design_toml(cfg: DriveConfig, header: list[str]) -> str:
     """The whole configuration as TOML, ``C(z)`` as ``[adcs.compensator]``."""
-    d = config_to_dict(cfg)
+    from adcs_mj.tomlio import config_document, dumps
+
+    d = config_document(cfg)
     adcs = d["adcs"]
-    comp = {"num": adcs.pop("compensator_num"), "den": adcs.pop("compensator_den")}
-    lines = [f"# {h}" for h in header]
-    for sec, table in d.items():
-        lines += ["", f"[{sec}]"] + [f"{k} = {_toml_value(v)}" for k, v in table.items()]
-        if sec == "adcs":
-            lines += ["", "[adcs.compensator]"] + [f"{k} = {_toml_value(v)}"
-                                                    for k, v in comp.items()]
-    return "\n".join(lines) + "\n"
+    adcs["compensator"] = {"num": adcs.pop("compensator_num"),
+                           "den": adcs.pop("compensator_den")}
+    return dumps(d, header)
 
 
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
@@ -85,9 +83,7 @@ def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     if args.filter not in FILTER_CORNERS_HZ:
         raise OptionError("filter", args.filter, f"one of {list(FILTER_CORNERS_HZ)}")
     targets = DesignTargets(band_hz=band, extend_to_hz=args.extend_to)
-    out = Path(args.out)
-    if out.suffix != ".toml":
-        raise OptionError("out", args.out, "a file name ending in .toml")
+    out = Path(args.out)  # checked by outputs() before any work
     d = design_compensator(cfg, filter=args.filter, path=args.adcs_path, targets=targets,
                            order=args.order)
     m = d.margins

@@ -1,0 +1,144 @@
+"""Every command of the README's table runs with every model file the loader accepts.
+
+``adcs-mj analyze --config models/flexible_hda.toml``, advertised in the README, ended
+in a traceback (the HDA's rational transfer row had no flexible form). Each README
+command now runs, with its cheapest options, on each ``models/*.toml``: it must exit
+with its documented status, print one strict JSON object, and every configuration it
+records must carry the model file's HDA (not the shipped drive's).
+
+Two explicit exceptions, both named here:
+
+- a file listed in :data:`PENDING` is skipped *only while* the loader refuses it (the
+  IEEJ 2022 benchmark drive's ``[[actuator.modes]]`` are being wired in by issue 18);
+  once it loads, its rows run like the others;
+- on ``thesis_drive.toml`` (the default, on which every command's own test module
+  already renders), the cases whose cost is rendering a video are marked ``slow``.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import shlex
+from pathlib import Path
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from adcs_mj.cli import main
+from adcs_mj.config import ConfigError, config_to_dict, load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+MODELS = sorted((ROOT / "models").glob("*.toml"))
+#: model files the loader may not accept yet, and why (skipped only while refused)
+PENDING = {"ieej_2022.toml": "issue 18 wires [[actuator.modes]] and [microactuator] "
+                             "into the loader"}
+
+#: the README's commands with their cheapest options (``--json --quiet`` added)
+CASES = [
+    "analyze",
+    "simulate seek --tracks 50 --gain opt --duration 0.01",
+    "simulate vibration --axis x --freq 80 --amp 0.5 --filter lp400 --duration 0.02",
+    "simulate shock --axis x --amp 300 --duration-ms 2 --snubbers on --duration 0.01",
+    "simulate random --profile rv-enterprise --duration 0.05 --discard 0.01 --seed 0",
+    "simulate impulse --axis x --amp 1e-3 --at 0.05,0 --contact-ms 0.5 --duration 0.01",
+    "simulate windup --seek-ms 14",
+    "simulate vibration --adcs-path decoupled --duration 0.02",
+    "simulate vibration --adcs-path analog --duration 0.02",
+    "simulate vibration --gain adaptive --duration 0.02",
+    "simulate vibration --duration 0.01 --out run.npz",
+    "simulate vibration --duration 0.01 --out run.csv",
+    "simulate vibration --duration 0.005 --render run.mp4",
+    "design --filter lp400 --out DESIGN.toml",
+    "rack --drives 2 --workload idle-victim --duration 0.02 --seed 0",
+    "render rack --drives 2 --duration 0.01 --width 160 --height 150 --out rack.mp4",
+    "render windup --tracks 50 --compare --width 160 --height 150 --out w.mp4",
+    "validate --quick",
+    "seek-stats --mix 2 --max-tracks 100 --seed 0",
+    "reproduce --quick --only 1 --out rep",
+    "sweep --scenario vibration --grid gain=0,opt --set duration=0.02 --workers 1 --out sw",
+    "bench --duration 0.005 --worlds 2 --repeats 1 --batched-repeats 1",
+    "demo --quick --out dm",
+    "config --dump",
+]
+RENDERS = ("--render", "render ", "demo")
+
+
+def _readme_commands() -> set[str]:
+    text = (ROOT / "README.md").read_text()
+    table = re.search(r"## What you can do\n(.*?)\n\n", text, re.S).group(1)
+    found = set(re.findall(r"`adcs-mj ([a-z-]+)", table))
+    return found | {"demo"}  # "The demo" has its own section
+
+
+def test_every_readme_command_has_a_case():
+    covered = {c.split()[0] for c in CASES}
+    missing = _readme_commands() - covered
+    assert not missing, f"README commands without a case here: {sorted(missing)}"
+
+
+def _params():
+    for model in MODELS:
+        for case in CASES:
+            marks = []
+            if model.name == "thesis_drive.toml" and any(r in case for r in RENDERS):
+                marks.append(pytest.mark.slow)
+            yield pytest.param(model, case, marks=marks, id=f"{model.stem}:{case}")
+
+
+def _configs(node):
+    """Every recorded configuration (a dict with an ``hda`` section) in a JSON result."""
+    if isinstance(node, dict):
+        if "hda" in node and isinstance(node["hda"], dict) and "mass_kg" in node["hda"]:
+            yield node
+        for v in node.values():
+            yield from _configs(v)
+    elif isinstance(node, list):
+        for v in node:
+            yield from _configs(v)
+
+
+@pytest.mark.parametrize(("model", "case"), list(_params()))
+def test_readme_command_runs_with_model(model, case, tmp_path, monkeypatch, capsys):
+    try:
+        cfg = load_config(model)
+    except ConfigError as exc:
+        if model.name in PENDING:
+            pytest.skip(f"{model.name}: {PENDING[model.name]} ({exc})")
+        raise
+    monkeypatch.chdir(tmp_path)
+    status = main(shlex.split(case) + ["--config", str(model), "--json", "--quiet"])
+    out, err = capsys.readouterr()
+    result = json.loads(out)  # one strict JSON object, nothing else
+    expected = 0
+    if case.startswith("design"):  # documented: 1 when the targets are not met
+        expected = 0 if result["meets_targets"] else 1
+    assert status == expected, err
+    hda = config_to_dict(cfg)["hda"]
+    for rec in _configs(result):
+        assert rec["hda"] == hda, f"{case}: recorded a configuration of another drive"
+    if case.startswith("config"):
+        (tmp_path / "dump.toml").write_text(result["toml"])
+        assert load_config(tmp_path / "dump.toml") == cfg
+
+
+def test_flexible_rational_row_matches_the_state_space_model():
+    """The flexible HDA's T31..T36 (from its 6x6 polynomial matrix) against the 18-state
+    realisation's frequency response, across both mount and flexible modes."""
+    from adcs_mj.analytic import hda_tf_row3, hda_transfer_matrix
+
+    cfg = load_config(ROOT / "models" / "flexible_hda.toml")
+    tfs = hda_tf_row3(cfg)
+    f = np.array([1.0, 12.5, 35.0, 79.0, 300.0, 540.0, 1000.0, 1650.0, 1750.0, 5000.0])
+    T = hda_transfer_matrix(cfg, f)
+    s = 2j * np.pi * f
+    for j, (name, tf) in enumerate(tfs.items()):
+        scale = np.abs(T[:, 2, j]).max()
+        assert_allclose(tf(s) / scale, T[:, 2, j] / scale, rtol=0, atol=1e-8, err_msg=name)
+        assert tf.den[0] == 1.0 and len(tf.num) <= len(tf.den), name
+    # six second-order modes: at most a 12th-order denominator, the mount and flexible
+    # poles among its roots
+    poles_hz = np.abs(np.roots(tfs["T36"].den)) / (2 * np.pi)
+    assert len(tfs["T36"].den) <= 13
+    assert np.any(np.abs(poles_hz - 540.1) < 1.0)
