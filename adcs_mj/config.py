@@ -25,9 +25,9 @@ from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor
 from adcs_mj.errors import ConfigError
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    import tomllib  # noqa: F401 - kept importable from here; files go through adcs_mj.infile
 else:  # pragma: no cover
-    import tomli as tomllib
+    import tomli as tomllib  # noqa: F401
 
 __all__ = [
     "HDAFlexibleConfig",
@@ -1108,15 +1108,10 @@ def load_config(path: str | Path | None = None,
     ConfigError
         If the file is missing, is not valid TOML, or any field is invalid.
     """
-    p = _shipped_toml() if path is None else Path(path)
-    try:
-        text = p.read_bytes()
-    except OSError as exc:
-        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    from adcs_mj.infile import load_toml
+
+    # checked as a file first: a FIFO, /dev/zero, a huge or 2000-deep file is refused
+    data = load_toml(_shipped_toml() if path is None else path, "--config")
     for name, value in (overrides or {}).items():
         *sections, key = name.split(".")
         node = data

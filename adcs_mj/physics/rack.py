@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.analytic.hda import damping_matrix, mass_matrix, stiffness_matrix
-from adcs_mj.config import DriveConfig, config_from_dict, load_config, tomllib
+from adcs_mj.config import DriveConfig, config_from_dict, load_config
 from adcs_mj.errors import ConfigError
 from adcs_mj.physics.model import _INTEGRATORS, _set_polynomial, build_spec
 
@@ -223,9 +223,11 @@ def has_rack_table(path: str | Path | None) -> bool:
     for a file that cannot be read or parsed: the drive's loader names that fault)."""
     if path is None:
         return False
+    from adcs_mj.infile import load_toml
+
     try:
-        return "rack" in tomllib.loads(Path(path).read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return "rack" in load_toml(path, "--config")
+    except ConfigError:
         return False
 
 
@@ -246,13 +248,9 @@ def load_rack(path: str | Path | None = None) -> tuple[DriveConfig, RackConfig]:
     """
     if path is None:
         return load_config(), RackConfig()
-    p = Path(path)
-    try:  # the file's faults in load_config's words (it reads the drive of the same file)
-        data = tomllib.loads(p.read_bytes().decode("utf-8"))
-    except OSError as exc:
-        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    from adcs_mj.infile import load_toml
+
+    data = load_toml(path, "--config")  # checked as load_config checks the same file
     rack = rack_from_dict(data.pop("rack", {}))
     return config_from_dict(data, base=load_config()), rack
 
