@@ -11,7 +11,13 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
   sampled analytic model.
 """
 
-from .adcs import AdcsPath, resolve_filter_corners, resolve_gain
+if __name__ != "adcs_mj.controllers":  # a source checkout's top-level ``controllers``
+    # the installed modules themselves, not a second copy whose classes differ
+    from adcs_mj._aliases import alias_package
+
+    alias_package(__name__, "adcs_mj.controllers")
+
+from .adcs import AdcsPath, resolve_filter_corners, resolve_gain  # noqa: E402
 from .discretize import tustin
 from .protocol import (
     MODE_DETENT,
