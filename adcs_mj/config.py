@@ -620,6 +620,13 @@ class DriveConfig:
         return divmod(total, self.steps_per_sample)
 
 
+#: Most physics steps per servo sample (1e5: h >= 5e-10 s at 20 kHz). The sampled
+#: analytic model composes them one by one and MuJoCo takes each: 1e-12 s hung at load.
+MAX_STEPS_PER_SAMPLE = 100_000
+#: Longest ``sensor.delay_s``, servo periods (10 ms at 20 kHz; an ADC's conversion and
+#: transfer take a fraction of one). A delay line of ``delay_s / T`` states is built.
+MAX_DELAY_PERIODS = 200
+
 #: The nested table ``[hda.flexible]``: dotted names ``hda.flexible.<field>``.
 _FLEX = "hda.flexible"
 
@@ -825,6 +832,12 @@ def _validate(cfg: DriveConfig) -> None:
             f"a whole fraction of the servo sample period {1.0 / s.sample_rate_hz:.6g} s "
             f"(got {n:.6g} physics steps per sample)",
         )
+    if round(n) > MAX_STEPS_PER_SAMPLE:  # every model (MuJoCo's, the sampled one) steps them
+        raise ConfigError(
+            "simulation.timestep_s", cfg.simulation.timestep_s,
+            f"at most {MAX_STEPS_PER_SAMPLE} physics steps per servo sample (a timestep >= "
+            f"{1.0 / (s.sample_rate_hz * MAX_STEPS_PER_SAMPLE):.3g} s at "
+            f"{s.sample_rate_hz:g} Hz; got {n:.3g} steps)")
     if cfg.sensor.gain_error <= -1:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
@@ -867,6 +880,13 @@ def _validate(cfg: DriveConfig) -> None:
             "sensor.delay_s", delay,
             f"0 or a whole number of physics steps >= 0 (a multiple of "
             f"simulation.timestep_s = {h:g} s)")
+    if delay > MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:  # one state per period held
+        raise ConfigError(
+            "sensor.delay_s", delay,
+            f"a conversion delay of at most {MAX_DELAY_PERIODS} servo periods "
+            f"({MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:g} s at "
+            f"{cfg.servo.sample_rate_hz:g} Hz): the sampled model and the sensor channel "
+            "hold one state per period of delay")
 
 
 def _validate_flexible(cfg: DriveConfig) -> None:
@@ -1043,6 +1063,10 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
     ConfigError
         If a name is not a configuration field or a value is invalid.
     """
+    from adcs_mj._types import require_config, require_mapping
+
+    require_config("cfg", cfg)
+    require_mapping("overrides", overrides, "{'hda.mass_kg': 2.6}")
     nested: dict[str, dict[str, Any]] = {}
     for name, value in overrides.items():
         sec, _, key = name.partition(".")
@@ -1108,8 +1132,15 @@ def load_config(path: str | Path | None = None,
     ConfigError
         If the file is missing, is not valid TOML, or any field is invalid.
     """
+    import os
+
+    from adcs_mj._types import require
     from adcs_mj.infile import load_toml
 
+    if path is not None:
+        require("path", path, (str, os.PathLike), "a path to a TOML file (str or Path)")
+    if overrides is not None:
+        require("overrides", overrides, Mapping, "a mapping such as {'adcs.path': 'analog'}")
     # checked as a file first: a FIFO, /dev/zero, a huge or 2000-deep file is refused
     data = load_toml(_shipped_toml() if path is None else path, "--config")
     for name, value in (overrides or {}).items():

@@ -11,8 +11,9 @@ One mechanism here serves every command:
 - a module's ``outputs(args)`` lists the files and folders it will write; they are
   checked before any work (:mod:`adcs_mj.cli._outputs`), and a failure at write time
   is one line (exit 1), with folders the run created but left empty removed again;
-- Ctrl-C ends every command with one line and exit status 130, leaving no partial file
-  (files are written atomically; empty folders the run made are removed);
+- Ctrl-C ends every command with one line and exit status 130, SIGTERM with 143
+  (:mod:`adcs_mj.cli._signals`), leaving no partial file (files are written
+  atomically; empty folders the run made are removed);
 - warnings (a loop above its stability limit, ...) are one line,
   ``adcs-mj COMMAND: warning: ...``, on stderr, also under ``--quiet`` (they are not
   progress).
@@ -71,7 +72,8 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # noqa: D401 - argparse API
-        sys.stderr.write(f"adcs-mj: error: {message}\n")
+        command = " ".join(self.prog.split()[:2])  # "adcs-mj sweep", as every error says
+        sys.stderr.write(f"{command}: error: {message}\n")
         raise SystemExit(2)
 
 
@@ -114,18 +116,22 @@ def _one_line_warnings(command: str):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    from adcs_mj.cli._signals import exit_status, terminating
+
     command = "adcs-mj"
     try:
-        parser, modules = build_parser()
-        args = parser.parse_args(argv)
-        command = args.command
-        with warnings.catch_warnings():
-            warnings.showwarning = _one_line_warnings(command)
-            return _run(parser, modules[command], args)
-    except KeyboardInterrupt:
+        with terminating():  # SIGTERM unwinds as Ctrl-C does (exit 143, not 130)
+            parser, modules = build_parser()
+            args = parser.parse_args(argv)
+            command = args.command
+            with warnings.catch_warnings():
+                warnings.showwarning = _one_line_warnings(command)
+                return _run(parser, modules[command], args)
+    except KeyboardInterrupt as exc:
+        status, word = exit_status(exc)
         sys.stderr.write(f"{'adcs-mj ' if command != 'adcs-mj' else ''}{command}: "
-                         "interrupted\n")
-        return 130
+                         f"{word}\n")
+        return status
 
 
 def _check_servo(cfg, args) -> None:

@@ -1,10 +1,16 @@
 """What a run will cost, known before it starts: samples, memory and wall time.
 
 A run keeps every signal at every servo sample in memory until it is summarised and
-saved, so its memory grows with ``duration x sample rate``. :func:`check_runs` refuses
-work that cannot fit (one :class:`~adcs_mj.errors.OptionError` naming the option that
-made it long, what it would need and what is available) and prints an estimate on
-stderr for work that fits but takes long.
+saved, so its memory grows with ``duration x sample rate``; its wall time grows with its
+physics steps (``sample rate / timestep`` per simulated second: a 1e-9 s timestep is
+50 000 steps per sample). :func:`check_runs` refuses work that cannot fit (one
+:class:`~adcs_mj.errors.OptionError` naming the option that made it long, what it would
+need and what is available) and prints an estimate on stderr for work that fits but
+takes long. The same estimator counts what else a command materialises before it
+works: video frames (:func:`check_video`), sweep rows -- grid points times Monte Carlo
+draws (:data:`MAX_SWEEP_ROWS`, checked by :mod:`adcs_mj.scale.spec` before a row is
+built) -- and the delay line a configuration asks for (``sensor.delay_s``, bounded at
+load by :mod:`adcs_mj.config`).
 """
 
 from __future__ import annotations
@@ -16,8 +22,9 @@ import sys
 from adcs_mj.errors import OptionError
 
 __all__ = ["BYTES_PER_SAMPLE", "US_PER_SAMPLE", "US_PER_RACK_DRIVE_SAMPLE", "LONG_RUN_S",
+           "US_PER_STEP", "MAX_VIDEO_S", "MAX_SWEEP_ROWS",
            "available_memory_bytes",
-           "estimate", "check_runs", "human_bytes"]
+           "estimate", "check_runs", "check_video", "human_bytes"]
 
 #: Memory per servo sample of one run, bytes: 22 signals (~256 B) measured on the shipped
 #: drive, times ~2.5 for the engine's work arrays and the copies made when saving, rounded
@@ -26,6 +33,18 @@ BYTES_PER_SAMPLE = 1024
 #: Wall time per servo sample of one single-world run, microseconds (the shipped drive at
 #: h = 1e-5 s, 2 RK4 steps per sample: ~100-250 us measured on a loaded 2-core machine).
 US_PER_SAMPLE = 150.0
+#: Steps per sample the figures above were measured at (h = 1e-5 s at 20 kHz).
+BASE_STEPS_PER_SAMPLE = 2
+#: Wall time per further physics step of one single-world run, microseconds (RK4 on the
+#: shipped drive: 16.6-17.8 us measured at h = 1e-6 and 2.5e-7 s on a loaded 2-core
+#: machine).
+US_PER_STEP = 15.0
+#: Longest video a command renders, seconds of playing time (the default slow motion
+#: plays a run in 2.4-6 s; a --slowmo that asks for 300 000 frames is a typo).
+MAX_VIDEO_S = 600.0
+#: Most rows a sweep plans (grid points x Monte Carlo draws): its table and its row
+#: list are held in memory before the first run (a 1e9-point grid was materialised).
+MAX_SWEEP_ROWS = 1_000_000
 #: Per world and sample in the batched engine (sweeps), microseconds.
 US_PER_WORLD_SAMPLE = 20.0
 #: Per drive and sample of a rack (N drives in one world, stepped one after another),
@@ -76,7 +95,8 @@ def _human_time(s: float) -> str:
 
 def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
              at_once: int = 1, batched: bool = False, workers: int = 1,
-             cost_us: float | None = None) -> dict:
+             cost_us: float | None = None,
+             steps_per_sample: int = BASE_STEPS_PER_SAMPLE) -> dict:
     """Samples, peak memory and wall time of ``runs`` runs of ``duration_s``.
 
     Parameters
@@ -96,16 +116,24 @@ def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
     cost_us : float, optional
         Wall time per run and sample, us, where the engine's usual figure does not hold
         (a rack: :data:`US_PER_RACK_DRIVE_SAMPLE` per drive).
+    steps_per_sample : int
+        Physics steps per servo sample; beyond :data:`BASE_STEPS_PER_SAMPLE` each costs
+        :data:`US_PER_STEP` more (the batched engine's cost scales with the steps).
 
     Returns
     -------
     dict
-        ``samples`` (per run), ``memory_bytes`` (peak), ``wall_s`` (about).
+        ``samples`` (per run), ``steps`` (physics steps per run), ``memory_bytes``
+        (peak), ``wall_s`` (about).
     """
     samples = math.floor(duration_s * sample_rate_hz + 1e-9) + 1
     if cost_us is None:
         cost_us = US_PER_WORLD_SAMPLE if batched else US_PER_SAMPLE
-    return {"samples": samples,
+    extra = max(0, int(steps_per_sample) - BASE_STEPS_PER_SAMPLE)
+    if extra:  # the physics steps, not only the servo samples, cost time
+        cost_us = (cost_us * steps_per_sample / BASE_STEPS_PER_SAMPLE if batched
+                   else cost_us + extra * US_PER_STEP)
+    return {"samples": samples, "steps": samples * int(steps_per_sample),
             "memory_bytes": samples * BYTES_PER_SAMPLE * at_once * max(1, workers),
             "wall_s": samples * runs * cost_us * 1e-6 / max(1, workers)}
 
@@ -127,6 +155,9 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
     length_option, rate_option : str, optional (keyword)
         What the refusal's hint calls the length and the sample rate (default
         ``--duration``, ``--sample-rate``).
+    step_option : (str, value), optional (keyword)
+        The option or field that set the physics timestep (``("--timestep", 1e-9)``),
+        named instead of ``option`` when the steps, not the samples, make the work long.
 
     Raises
     ------
@@ -136,6 +167,7 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
     # what sets the length, in the hint (a sweep's rows take it from their duration)
     length = kwargs.pop("length_option", "--duration")
     rate = kwargs.pop("rate_option", "--sample-rate")
+    step_option = kwargs.pop("step_option", None)
     est = estimate(duration_s, sample_rate_hz, **kwargs)
     avail = available_memory_bytes()
     if est["memory_bytes"] > MEMORY_SHARE * avail:
@@ -149,16 +181,81 @@ def check_runs(command: str, option: str, value, duration_s: float, sample_rate_
             f"fits; every sample is kept in memory, so what helps is a shorter {length}"
             + (", a smaller --chunk-size" if kwargs.get("batched") else "")
             + f" or a lower {rate})")
+    runs = kwargs.get("runs", 1)
+    steps = kwargs.get("steps_per_sample", BASE_STEPS_PER_SAMPLE)
     if est["wall_s"] > MAX_WALL_S:
+        base = estimate(duration_s, sample_rate_hz,
+                        **dict(kwargs, steps_per_sample=BASE_STEPS_PER_SAMPLE))
+        if step_option is not None and base["wall_s"] <= MAX_WALL_S:
+            # the steps make it long: name the timestep, and the coarsest one that fits
+            name, h = step_option
+            fits = max(1, int(steps * MAX_WALL_S / est["wall_s"]))
+            raise OptionError(
+                name, h,
+                f"work that ends within {_human_time(MAX_WALL_S)}: {steps} physics steps "
+                f"per servo sample make {est['steps'] * runs:.3g} steps, about "
+                f"{_human_time(est['wall_s'])} of wall time (at most ~{fits} steps per "
+                f"sample fit, a timestep of ~{1.0 / (sample_rate_hz * fits):.3g} s)")
         raise OptionError(
             option, value,
             f"work that ends within {_human_time(MAX_WALL_S)}: "
-            f"{est['samples'] * kwargs.get('runs', 1):.3g} samples would take about "
+            f"{est['samples'] * runs:.3g} samples would take about "
             f"{_human_time(est['wall_s'])} of wall time")
     if est["wall_s"] > LONG_RUN_S and not quiet:
+        steps_note = (f" ({est['steps'] * runs:.3g} physics steps)"
+                      if steps > BASE_STEPS_PER_SAMPLE else "")
         sys.stderr.write(
-            f"[{command}] estimate: {est['samples'] * kwargs.get('runs', 1):.3g} samples, "
+            f"[{command}] estimate: {est['samples'] * runs:.3g} samples{steps_note}, "
             f"~{human_bytes(est['memory_bytes'])} of memory, about "
             f"{_human_time(est['wall_s'])} of wall time\n")
         sys.stderr.flush()
     return est
+
+
+def check_video(option: str, value, span_s: float, slowmo: float | None, fps: float,
+                *, panels: int = 1, length: tuple[str, float] | None = None) -> int:
+    """Refuse a video with more frames than :data:`MAX_VIDEO_S` of playing time holds.
+
+    Parameters
+    ----------
+    option, value
+        The option that sets the frame count (``--slowmo``), named in the refusal.
+    span_s : float
+        Simulated time replayed, s.
+    slowmo : float or None
+        Seconds of video per simulated second (``None``: the automatic choice, which
+        plays a run of up to a few seconds in 2.4-6 s, and a longer one in real time).
+    fps : float
+        Frames per second.
+    panels : int
+        Runs drawn side by side in each frame.
+    length : (str, float), optional
+        The option that set ``span_s`` (``("--duration", 1e9)``), named instead of
+        ``option`` when ``slowmo`` is automatic (the length, then, makes the frames).
+
+    Returns
+    -------
+    int
+        The frames the video will have.
+
+    Raises
+    ------
+    OptionError
+        ``--slowmo = K is not allowed: expected a video that plays at most 10 min ...``.
+    """
+    from adcs_mj.viz.video import auto_slowmo, frame_count
+
+    k = auto_slowmo(span_s) if slowmo is None else float(slowmo)
+    frames = frame_count(span_s, k, fps)
+    if frames > MAX_VIDEO_S * fps + 1:
+        if slowmo is None and length is not None:
+            option, value = length
+            hint = f"at most ~{MAX_VIDEO_S / k:.3g} s of simulated time fits"
+        else:
+            hint = f"a slow motion of at most ~{MAX_VIDEO_S / span_s:.3g} fits"
+        raise OptionError(
+            option, value,
+            f"a video that plays at most {_human_time(MAX_VIDEO_S)}: {span_s:.4g} s "
+            f"replayed at x{k:g} is {frames:.3g} frames ({_human_time(frames / fps)} at "
+            f"{fps:g} fps, {panels} panel(s) each); {hint}")
+    return frames

@@ -160,6 +160,10 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
 
     # both panels' runs are held at once, N drives each
     check_rack_memory(rack.drives, duration, cfg.servo.sample_rate_hz, held=2)
+    from adcs_mj.cli._budget import check_video
+
+    check_video("--slowmo", args.slowmo, duration, args.slowmo, args.fps, panels=2,
+                length=("--duration", duration))
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, rec, runs = render_rack(
         cfg, rack, args.out, workload=args.workload, victim=args.victim,
@@ -197,6 +201,12 @@ def run(args, cfg: DriveConfig) -> dict:
     cfg = config_for_run(cfg, args)
     scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
     check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
+    from adcs_mj.cli._budget import check_video
+    from adcs_mj.viz.video import _check_timing
+
+    _check_timing(args.fps, args.slowmo)  # the frames are counted before any run
+    check_video("--slowmo", args.slowmo, scn.duration_s, args.slowmo, args.fps,
+                panels=2 if args.compare else 1, length=("--duration", scn.duration_s))
     filt = args.filter or cfg.sensor.filter
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, runs, plan = render_runs(

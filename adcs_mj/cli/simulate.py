@@ -133,7 +133,8 @@ def outputs(args) -> list:
         raise ScenarioError("--out", out, "a file name ending in .npz or .csv")
     if render is not None and not render.endswith(".mp4"):
         raise ScenarioError("--render", render, "a file name ending in .mp4")
-    return ([file_output("--out", out)] if out is not None else []) + \
+    sidecars = (".csv.json",) if out is not None and out.endswith(".csv") else ()
+    return ([file_output("--out", out, *sidecars)] if out is not None else []) + \
         ([file_output("--render", render, ".json")] if render is not None else [])
 
 
@@ -149,8 +150,12 @@ def check_budget(command: str, args, cfg: DriveConfig, scn, runs: int = 1) -> di
         option, value = "--sample-rate", args.sample_rate
     else:
         option, value = "--duration", scn.duration_s
+    # the physics steps count too: the option (or field) that set the timestep
+    step = (("--timestep", args.timestep) if getattr(args, "timestep", None) is not None
+            else ("simulation.timestep_s", cfg.simulation.timestep_s))
     return check_runs(command, option, value, scn.duration_s, cfg.servo.sample_rate_hz,
-                      runs=runs, quiet=args.quiet)
+                      runs=runs, quiet=args.quiet, steps_per_sample=cfg.steps_per_sample,
+                      step_option=step)
 
 
 def build_scenario(args, cfg: DriveConfig) -> scenarios.Scenario:

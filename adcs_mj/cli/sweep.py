@@ -303,6 +303,9 @@ def _run(args, cfg: DriveConfig) -> dict:
         mc = 1000 if args.mc is None else args.mc
         if mc < 1:
             raise ScenarioError("--mc", mc, "a whole number of drives >= 1")
+        from adcs_mj.scale.spec import _check_rows
+
+        _check_rows(1, mc)  # the drives are drawn before any runs
         if args.seed < 0:
             raise ScenarioError("--seed", args.seed, "an integer >= 0")
         executor = make_executor(args.executor, workers=args.workers, dask=args.dask)

@@ -281,6 +281,11 @@ def parse_grid(text: str, scenario: str) -> tuple[str, tuple]:
         count = _number(parts[2], "--grid", allowed)
         if count != int(count) or count < 2:
             raise ScenarioError("--grid", text, allowed)
+        from adcs_mj.cli._budget import MAX_SWEEP_ROWS
+
+        if count > MAX_SWEEP_ROWS:  # before np.linspace materialises it
+            raise ScenarioError("--grid", text, f"START:STOP:N with N <= {MAX_SWEEP_ROWS} "
+                                f"(the most rows a sweep plans; N = {count:.3g})")
         return name, tuple(float(v) for v in np.linspace(lo, hi, int(count)))
     try:
         values = tuple(_value(name, v, scenario, "--grid") for v in rest.split(","))
@@ -493,6 +498,7 @@ class SweepSpec:
             raise ScenarioError("--mc", self.mc, "a whole number of samples >= 1")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ScenarioError("--seed", self.seed, "an integer >= 0")
+        _check_rows(self.n_grid, self.mc)  # before any row is built
         names = [n for n, _ in self.grid] + [n for n, _ in self.vary]
         dup = sorted({n for n in names if names.count(n) > 1} | (set(names) & set(self.fixed)))
         if dup:
@@ -572,6 +578,23 @@ def _nominal(spec: SweepSpec, cfg: DriveConfig, name: str):
 
 def _stream(seed: int, j: int, purpose: int) -> np.random.SeedSequence:
     return np.random.SeedSequence(seed, spawn_key=(j, purpose))
+
+
+def _check_rows(n_grid: int, mc: int) -> None:
+    """Refuse a sweep of more rows (grid points x Monte Carlo draws) than
+    :data:`~adcs_mj.cli._budget.MAX_SWEEP_ROWS`, naming what makes it large."""
+    from adcs_mj.cli._budget import MAX_SWEEP_ROWS
+
+    if n_grid * mc <= MAX_SWEEP_ROWS:
+        return
+    if n_grid > MAX_SWEEP_ROWS or mc == 1:
+        option, value = "--grid", f"{n_grid} points"
+    else:
+        option, value = "--mc", mc
+    raise ScenarioError(option, value,
+                        f"a sweep of at most {MAX_SWEEP_ROWS} rows: {n_grid} grid point(s) "
+                        f"x {mc} Monte Carlo draw(s) is {n_grid * mc:.3g} rows (every row "
+                        "is planned in memory before the first run)")
 
 
 def plan_rows(spec: SweepSpec) -> list[Row]:

@@ -54,7 +54,9 @@ from __future__ import annotations
 import json
 import math
 import os
+import re
 import time
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -379,17 +381,29 @@ def _write_chunk(path: Path, fingerprint: str, result: dict) -> None:
 
 
 def _read_chunk(path: Path, fingerprint: str) -> dict | None:
-    """A chunk file's rows and columns, or None if it belongs to another sweep or is
-    unreadable (it is then recomputed)."""
+    """A chunk file's rows and columns, or None if it belongs to another sweep, is
+    unreadable or is not whole (it is then recomputed).
+
+    Verified before reuse: the archive opens and every member reads (a truncated chunk
+    was a ``BadZipFile`` that ended the resumed sweep), its rows are the ones its name
+    says, and every column has one value per row.
+    """
+    m = re.fullmatch(r"chunk-(\d+)-(\d+)\.npz", path.name)
     try:
         with np.load(path, allow_pickle=False) as z:
             meta = json.loads(str(z["metadata"]))
             if meta.get("fingerprint") != fingerprint:
                 return None
+            rows = [int(r) for r in z["rows"]]
             cols = {k[4:]: z[k].tolist() for k in z.files if k.startswith("col_")}
-            return {"rows": [int(r) for r in z["rows"]], "columns": cols}
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
         return None
+    if m is not None and (not rows or rows[0] != int(m.group(1))
+                          or rows[-1] != int(m.group(2)) or rows != sorted(set(rows))):
+        return None  # a resumed sweep's chunk may skip rows, never reorder them
+    if meta.get("rows") != rows or any(len(v) != len(rows) for v in cols.values()):
+        return None
+    return {"rows": rows, "columns": cols}
 
 
 # -- the sweep -------------------------------------------------------------------------

@@ -7,8 +7,10 @@ an interrupted save never leaves a half-written file.
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
+import glob
 import json
 import os
 import tempfile
@@ -95,11 +97,65 @@ def compute_metrics(signals: dict[str, np.ndarray], scenario: Scenario) -> dict[
     return out
 
 
+#: Signals that hold whole numbers (written as integers in a CSV).
+INTEGER_SIGNALS = ("mode",)
+
+
+def csv_sidecar(path: str | Path) -> Path:
+    """The JSON sidecar of a run's CSV: ``run.csv`` -> ``run.csv.json`` (not ``run.json``,
+    which a ``--render run.mp4`` beside it writes)."""
+    p = Path(path)
+    return p.with_name(p.name + ".json")
+
+
+def remove_stale_partials(path: str | Path) -> list[Path]:
+    """Remove the hidden partial files of earlier writers of ``path`` that no longer run.
+
+    :func:`atomic_write` writes ``path`` as ``.STEM.PID.XXXXXXXX.SUFFIX`` beside it and
+    renames it; a writer killed by SIGKILL (which cannot be caught) leaves that file.
+    One whose ``PID`` is not a running process is removed; a running writer's is kept.
+
+    Returns
+    -------
+    list of Path
+        The files removed.
+    """
+    path = Path(path)
+    removed = []
+    try:
+        candidates = list(path.parent.glob(f".{glob.escape(path.stem)}.*{path.suffix}"))
+    except OSError:
+        return removed
+    for p in candidates:
+        pid = p.name[len(path.stem) + 2:].split(".", 1)[0]
+        if not pid.isdigit() or _running(int(pid)) or not p.is_file():
+            continue
+        with contextlib.suppress(OSError):
+            p.unlink()
+            removed.append(p)
+    return removed
+
+
+def _running(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True  # someone else's process (or not a pid): keep its file
+    return True
+
+
 def atomic_write(path: str | Path, write) -> Path:
     """Call ``write(tmp_path)`` and rename the result to ``path`` only if it succeeded."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
+    remove_stale_partials(path)
+    # the writer's pid in the name: a later run can tell a killed writer's leftover
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.{os.getpid()}.", suffix=path.suffix,
+                               dir=path.parent)
     os.close(fd)
     # mkstemp makes the file private (0600); give it the permissions a plain open() would
     umask = os.umask(0)
@@ -218,7 +274,15 @@ class SimulationResult:
         return atomic_write(path, write)
 
     def save_csv(self, path: str | Path) -> Path:
-        """Save the signals as CSV; the JSON record goes in ``# `` comment lines on top."""
+        """Save the signals as a plain CSV and the JSON record in a sidecar beside it.
+
+        The CSV is one header row of column names and one row per servo sample, so
+        ``pandas.read_csv(path)`` (or :mod:`csv`) reads it as it is; integer signals
+        (:data:`INTEGER_SIGNALS`, e.g. the servo ``mode``) are written as integers,
+        floats in their shortest exact form. The record (configuration, seed, versions,
+        metrics) and the columns' names go in ``PATH.json`` (:func:`csv_sidecar`),
+        as the ``.npz`` holds them inside.
+        """
         cols, names = [], []
         for key, val in self.signals.items():
             arr = np.asarray(val)
@@ -229,16 +293,22 @@ class SimulationResult:
                 for j in range(arr.shape[1]):
                     cols.append(arr[:, j])
                     names.append(f"{key}_{('x', 'y', 'theta')[j] if arr.shape[1] == 3 else j}")
-        meta = json.dumps(to_jsonable(self.record()))
+        whole = [np.issubdtype(c.dtype, np.integer) or np.issubdtype(c.dtype, np.bool_)
+                 or n in INTEGER_SIGNALS for c, n in zip(cols, names, strict=True)]
+        meta = dict(to_jsonable(self.record()), csv={
+            "file": Path(path).name, "columns": names,
+            "integer_columns": [n for n, w in zip(names, whole, strict=True) if w]})
 
         def write(tmp):
             with open(tmp, "w", newline="") as fh:
-                fh.write(f"# {meta}\n")
                 w = csv.writer(fh)
                 w.writerow(names)
-                for row in np.column_stack(cols):
-                    w.writerow([repr(float(v)) for v in row])
+                for i in range(len(cols[0]) if cols else 0):
+                    w.writerow([str(int(c[i])) if wh else repr(float(c[i]))
+                                for c, wh in zip(cols, whole, strict=True)])
 
+        sidecar = csv_sidecar(path)
+        atomic_write(sidecar, lambda tmp: Path(tmp).write_text(json.dumps(meta, indent=1)))
         return atomic_write(path, write)
 
 

@@ -72,6 +72,10 @@ class Simulator:
 
     def __init__(self, cfg: DriveConfig, scenario: Scenario, *, gain="opt", filter=None,
                  seed: int = 0, controller=None, quiet: bool = True):
+        from adcs_mj._types import require_config, require_scenario
+
+        require_config("cfg", cfg)  # a TypeError naming it, not an AttributeError inside
+        require_scenario("scenario", scenario)
         seed = _check_seed("--seed", seed)
         self.world = World(cfg, scenario, gain, filter, seed)
         # set-up is checked here, before any work (gain, filter, taps, durations)

@@ -64,6 +64,7 @@ __all__ = [
     "Exaggeration",
     "auto_exaggeration",
     "auto_slowmo",
+    "frame_count",
     "frame_times",
     "visual_pes",
     "visual_qpos",
@@ -299,8 +300,13 @@ def frame_times(span_s: float, slowmo: float, fps: float) -> np.ndarray:
     Frame ``k`` shows ``t_k = k / (slowmo fps)`` for ``k = 0 .. floor(span_s slowmo fps)``:
     ``floor(span_s * slowmo * fps) + 1`` frames, the last at or before ``span_s``.
     """
-    n = int(math.floor(span_s * slowmo * fps + 1e-9)) + 1
-    return np.arange(n) / (slowmo * fps)
+    return np.arange(frame_count(span_s, slowmo, fps)) / (slowmo * fps)
+
+
+def frame_count(span_s: float, slowmo: float, fps: float) -> int:
+    """Frames of a video of ``span_s`` simulated seconds (:func:`frame_times`), known
+    before any frame is made (the work estimate counts them)."""
+    return int(math.floor(span_s * slowmo * fps + 1e-9)) + 1
 
 
 def visual_pes(pes_tracks: np.ndarray, head: float, band_tracks: float) -> np.ndarray:
