@@ -26,6 +26,12 @@ from adcs_mj import _glenv  # noqa: F401, I001
 from adcs_mj.config import DriveConfig, default_config, load_config
 from adcs_mj.errors import ConfigError, OptionError, ScenarioError, SimulationDiverged
 
+from typing import TYPE_CHECKING  # noqa: E402
+
+if TYPE_CHECKING:  # what __getattr__ imports on first use, visible to type checkers
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
 __version__ = "0.1.0"
 
 __all__ = [

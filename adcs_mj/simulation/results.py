@@ -232,8 +232,8 @@ class SimulationResult:
     gain: float
     filter: str
     seed: int
-    signals: dict
-    metrics: dict
+    signals: dict[str, np.ndarray]
+    metrics: dict[str, Any]
     wall_time_s: float = 0.0
     controller_name: str = "DriveServo"
     arrays: dict = dataclasses.field(default_factory=dict)

@@ -70,7 +70,9 @@ class Simulator:
     True
     """
 
-    def __init__(self, cfg: DriveConfig, scenario: Scenario, *, gain="opt", filter=None,
+    def __init__(self, cfg: DriveConfig, scenario: Scenario, *,
+                 gain: float | str = "opt",
+                 filter: str | float | None = None,
                  seed: int = 0, controller=None, quiet: bool = True):
         from adcs_mj._types import require_config, require_scenario
 
