@@ -165,7 +165,9 @@ def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
     -------
     dict
         ``freqs_hz``, ``mujoco`` and ``analytic`` (complex, tracks/A),
-        ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a``.
+        ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a`` and ``peak_hz`` (the
+        true peak of the MuJoCo FRF over the band, not the largest grid value, which is
+        ``grid_max_tracks_per_a``).
     """
     if source == victim:
         raise ValueError(f"source and victim must differ, got {source} for both")
@@ -178,14 +180,47 @@ def rack_frf_check(rack: RackConfig, cfg, *, source: int = 1, victim: int = 0,
     bj = B[:, rm.vcm_ctrl_adr[source]]
     z = np.exp(1j * 2 * math.pi * f * h)
     eye = np.eye(2 * m.nv)
+    def response(freq):
+        return c @ np.linalg.solve(np.exp(1j * 2 * math.pi * freq * h) * eye - A, bj)
+
     hm = np.array([c @ np.linalg.solve(zk * eye - A, bj) for zk in z])
     ha = _analytic_coil_to_pes(rack, _analytic_cfgs(rm, analytic_cfg), source, victim, h, f)
     db = 20 * np.log10(np.abs(hm) / np.abs(ha))
     deg = np.degrees(np.angle(hm / ha))
+    peak_hz, peak = _true_peak(response, A, h, f)
     return {"freqs_hz": f, "mujoco": hm, "analytic": ha,
             "max_db_error": float(np.max(np.abs(db))),
             "max_deg_error": float(np.max(np.abs(deg))),
-            "peak_tracks_per_a": float(np.max(np.abs(hm)))}
+            "peak_tracks_per_a": peak, "peak_hz": peak_hz,
+            "grid_max_tracks_per_a": float(np.max(np.abs(hm)))}
+
+
+def _true_peak(response, A, h: float, f) -> tuple[float, float]:
+    """The largest ``|response|`` over ``[f.min(), f.max()]`` Hz, and where it is.
+
+    A 40-point grid misses a lightly damped resonance between its points (the rack's
+    0.982 tracks/A on the grid against a 1.03 peak). Candidates: every grid point and
+    the damped frequency of every pole of the sampled model ``A`` (``z = e^{s h}``) in
+    the band; each is refined by a bounded search between its neighbours.
+    """
+    from scipy.optimize import minimize_scalar
+
+    lo, hi = float(np.min(f)), float(np.max(f))
+    poles = np.linalg.eigvals(A)
+    wd = np.abs(np.angle(poles[np.abs(poles) > 0])) / (2 * math.pi * h)
+    cands = np.unique(np.concatenate([np.asarray(f, float), wd[(wd > lo) & (wd < hi)]]))
+    best_f, best = lo, -1.0
+    for fc in cands:
+        a, b = max(lo, fc * 0.97), min(hi, fc * 1.03)
+        if b > a:
+            r = minimize_scalar(lambda x: -abs(response(x)), bounds=(a, b), method="bounded",
+                                options={"xatol": 1e-6 * fc})
+            fx, val = float(r.x), float(-r.fun)
+        else:
+            fx, val = float(fc), float(abs(response(fc)))
+        if val > best:
+            best_f, best = fx, val
+    return best_f, best
 
 
 def validate_rack(rack: RackConfig, cfg, *, analytic_cfg=None,
@@ -209,7 +244,8 @@ def validate_rack(rack: RackConfig, cfg, *, analytic_cfg=None,
     dict
         ``rack`` (drives, positions, angles, cage, HDA mounting), ``modes`` (rows, each
         with ``pass``), ``modes_pass``, ``frf`` (``source``, ``victim``, ``freqs_hz``
-        range, ``n_freqs``, ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a``,
+        range, ``n_freqs``, ``max_db_error``, ``max_deg_error``, ``peak_tracks_per_a``
+        with its ``peak_hz`` (the true peak), ``grid_max_tracks_per_a``,
         ``pass``; ``None`` when the drives do not couple: rigid cage or one drive),
         ``frf_pass``, ``tolerances``, ``hda_flexible_ignored``, ``pass``.
     """
@@ -239,7 +275,9 @@ def validate_rack(rack: RackConfig, cfg, *, analytic_cfg=None,
                       "n_freqs": len(frf["freqs_hz"]),
                       "max_db_error": frf["max_db_error"],
                       "max_deg_error": frf["max_deg_error"],
-                      "peak_tracks_per_a": frf["peak_tracks_per_a"], "pass": ok}
+                      "peak_tracks_per_a": frf["peak_tracks_per_a"],
+                      "peak_hz": frf["peak_hz"],
+                      "grid_max_tracks_per_a": frf["grid_max_tracks_per_a"], "pass": ok}
         out["frf_pass"] = ok
     else:
         out["frf"], out["frf_pass"] = None, True
