@@ -183,3 +183,23 @@ def test_csv_output_loads_with_plain_tools(tmp_path, monkeypatch, capsys):
     z = np.load(tmp_path / "run.npz")
     np.testing.assert_array_equal(df["pes_tracks"].to_numpy(), z["pes_tracks"])
     np.testing.assert_array_equal(df["mode"].to_numpy(), z["mode"].astype(int))
+
+
+def test_readme_pes_example_runs_and_plots(tmp_path, monkeypatch):
+    import re
+
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"### The PES without and with ADCS, from the arrays\s+```python\n"
+                      r"(.*?)```", text, re.S)
+    assert block, "README has the PES example"
+    monkeypatch.chdir(tmp_path)
+    env: dict = {}
+    exec(compile(block.group(1), "README.md", "exec"), env)
+    ax = env["ax"]
+    lines = ax.get_lines()
+    assert len(lines) == 2
+    # the plotted arrays are the runs' own: ADCS makes the 80 Hz error smaller
+    without, with_ = (np.max(np.abs(ln.get_ydata()[len(ln.get_ydata()) // 2:])) for ln in lines)
+    assert with_ < without / 2
+    assert "tracks" in ax.get_ylabel() and "ms" in ax.get_xlabel()
+    assert (tmp_path / "pes.png").stat().st_size > 1000
