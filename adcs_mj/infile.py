@@ -29,7 +29,8 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["MAX_CONFIG_BYTES", "MAX_TOML_DEPTH", "read_input", "load_toml", "toml_depth"]
+__all__ = ["MAX_CONFIG_BYTES", "MAX_TOML_DEPTH", "read_input", "load_toml", "toml_depth",
+           "name_too_long"]
 
 #: Largest configuration file read, bytes. The shipped files are ~10 KiB; a drive file
 #: with a long compensator or a rack stays far below 1 MiB.
@@ -39,7 +40,7 @@ MAX_CONFIG_BYTES = 1 << 20
 MAX_TOML_DEPTH = 16
 
 
-def _too_long(path: str) -> str | None:
+def name_too_long(path: str) -> str | None:
     """Why ``path`` cannot be a name on this file system, or ``None``."""
     try:
         name_max = os.pathconf(_nearest_folder(path), "PC_NAME_MAX")
@@ -99,7 +100,7 @@ def read_input(path: str | os.PathLike, option: str = "--config", *,
         raise refuse("the path is empty")
     if "\x00" in shown:
         raise refuse("the path contains a NUL character")
-    why = _too_long(shown)
+    why = name_too_long(shown)
     if why is not None:
         raise refuse(why)
     try:

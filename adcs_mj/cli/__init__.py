@@ -122,6 +122,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with terminating():  # SIGTERM unwinds as Ctrl-C does (exit 143, not 130)
             parser, modules = build_parser()
+            first = (sys.argv[1:] if argv is None else argv)[:1]
+            if first and first[0] in ("--config", "--json", "--quiet"):
+                parser.error(f"{first[0]} goes after the command: adcs-mj COMMAND "
+                             f"{first[0]} ... (e.g. adcs-mj analyze {first[0]}"
+                             + (" FILE.toml)" if first[0] == "--config" else ")"))
             args = parser.parse_args(argv)
             command = args.command
             with warnings.catch_warnings():

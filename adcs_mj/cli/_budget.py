@@ -126,6 +126,9 @@ def estimate(duration_s: float, sample_rate_hz: float, *, runs: int = 1,
         ``samples`` (per run), ``steps`` (physics steps per run), ``memory_bytes``
         (peak), ``wall_s`` (about).
     """
+    if not math.isfinite(duration_s * sample_rate_hz):  # 1e308 s: no integer count of samples
+        return {"samples": math.inf, "steps": math.inf, "memory_bytes": math.inf,
+                "wall_s": math.inf}
     samples = math.floor(duration_s * sample_rate_hz + 1e-9) + 1
     if cost_us is None:
         cost_us = US_PER_WORLD_SAMPLE if batched else US_PER_SAMPLE

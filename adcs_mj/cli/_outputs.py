@@ -90,7 +90,12 @@ def _probe_folder(folder: Path) -> str | None:
 
 
 def _check_path(out: Output, path: Path, kind: str) -> None:
+    from adcs_mj.infile import name_too_long
+
     shown = str(path)
+    long = name_too_long(shown)  # the input files' check: refused now, not after the run
+    if long is not None:
+        raise _refuse(out, long)
     if os.path.lexists(path):
         if kind == "file":
             if path.is_dir():

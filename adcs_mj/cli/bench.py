@@ -29,7 +29,11 @@ def run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.scale.bench import bench_scenario, run_bench
 
     if args.duration > 0 and args.worlds > 0 and args.repeats > 0:  # else run_bench says why
-        check_runs(NAME, "--duration", args.duration, bench_scenario(args.duration).duration_s,
+        # the option that makes the work long: --worlds when the batched runs dominate
+        batched = args.batched_repeats * args.worlds // 4
+        option, value = (("--worlds", args.worlds) if batched > 4 * args.repeats
+                         and args.worlds > 256 else ("--duration", args.duration))
+        check_runs(NAME, option, value, bench_scenario(args.duration).duration_s,
                    cfg.servo.sample_rate_hz, quiet=args.quiet,
                    runs=4 * args.repeats + args.batched_repeats * args.worlds // 4)
 

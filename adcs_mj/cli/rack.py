@@ -202,8 +202,8 @@ def _render_size(args) -> tuple[int, int]:
         _check_size(width, height)
     except ValueError:
         raise ScenarioError("--render-size", args.render_size,
-                            "WIDTHxHEIGHT in even pixels, width >= 64 and height >= 150, "
-                            "e.g. 640x360") from None
+                            "WIDTHxHEIGHT in even pixels, width >= 64 and height >= 150 "
+                            "(each at most 8192), e.g. 640x360") from None
     try:
         _check_timing(args.render_fps, None)
     except ValueError as exc:

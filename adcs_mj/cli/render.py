@@ -199,6 +199,9 @@ def run(args, cfg: DriveConfig) -> dict:
 
     wall0 = time.perf_counter()
     cfg = config_for_run(cfg, args)
+    from adcs_mj.viz.video import _check_size
+
+    _check_size(args.width, args.height)  # before simulating (it was checked at render)
     scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
     check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
     from adcs_mj.cli._budget import check_video

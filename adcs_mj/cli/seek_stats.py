@@ -24,7 +24,8 @@ def _lengths(text: str) -> list[int]:
 def add_arguments(p) -> None:
     p.add_argument("--lengths", default=None, metavar="N1,N2,...",
                    help="explicit seek lengths, tracks")
-    p.add_argument("--mix", type=int, default=32, metavar="N", help="number of random lengths")
+    p.add_argument("--mix", type=int, default=None, metavar="N",
+                   help="number of random lengths (default 32; not with --lengths)")
     p.add_argument("--max-tracks", type=int, default=2000, metavar="N")
     p.add_argument("--seed", type=int, default=0, metavar="N")
     p.add_argument("--gain", default="opt", metavar="{opt,FLOAT}",
@@ -42,6 +43,14 @@ def run(args, cfg: DriveConfig) -> dict:
 
     cfg = config_for_run(cfg, args)
     stroke = ARM_STROKE_RAD * cfg.servo.tracks_per_rad
+    if args.lengths is not None and args.mix is not None:
+        raise ScenarioError("--mix", args.mix, "nothing with --lengths (the lengths are the "
+                            "mix); give one of them")
+    if args.lengths is not None and not args.lengths.strip():  # it ran the default mix
+        raise ScenarioError("--lengths", args.lengths, "a list of seek lengths N1,N2,... "
+                            "(an empty list leaves nothing to average)")
+    if args.mix is None:
+        args.mix = 32
     if args.lengths:
         lengths = _lengths(args.lengths)
         bad = [n for n in lengths if n == 0 or abs(n) > stroke]

@@ -146,6 +146,8 @@ def check_budget(command: str, args, cfg: DriveConfig, scn, runs: int = 1) -> di
 
     if getattr(args, "duration", None) is not None:
         option, value = "--duration", args.duration
+    elif getattr(args, "seek_ms", None) is not None:  # the wind-up's run follows its seek
+        option, value = "--seek-ms", args.seek_ms
     elif getattr(args, "sample_rate", None) is not None:
         option, value = "--sample-rate", args.sample_rate
     else:

@@ -675,7 +675,9 @@ TAP_TIME = Option("time", float, 0.002, param="time_s", unit="s", low=0.0, low_o
                   help="when the tap starts, s (rounded to the next servo sample)")
 CONTACT_MS = Option(
     "contact_ms", float, HAMMER_CONTACT_MS, unit="ms", low=0.0, low_open=False,
-    allowed="0 (the ideal impulse) or a contact time > 0 ms", metavar="T",
+    high=MAX_PULSE_MS,  # 1e9 ms built a pulse that exhausted memory
+    allowed=f"0 (the ideal impulse) or a contact time > 0 and <= {MAX_PULSE_MS:g} ms",
+    metavar="T",
     help="hammer contact time, ms: a half-sine force pulse of that length (a hard-tipped "
          "hammer on the aluminium casting; at least 2 servo periods); 0 = the ideal "
          "impulse, a velocity jump the accelerometers never see")

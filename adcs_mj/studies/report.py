@@ -1026,7 +1026,7 @@ _RUNNERS = {1: _s1_impact, 2: _s2_windup, 3: _s3_frf, 4: _s4_actuator, 5: _s5_er
 # entry point
 # --------------------------------------------------------------------------------------
 def parse_only(text: str | None) -> list[int]:
-    """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them when empty).
+    """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them for ``None``).
 
     Parameters
     ----------
@@ -1042,8 +1042,8 @@ def parse_only(text: str | None) -> list[int]:
     OptionError
         Naming ``only`` and the allowed numbers.
     """
-    if text is None or str(text).strip() == "":
-        return sorted(ANALYSES)
+    if text is None:
+        return sorted(ANALYSES)  # an empty --only '' is refused below: it ran everything
     try:
         nums = sorted({int(v) for v in str(text).split(",") if v.strip()})
     except ValueError:

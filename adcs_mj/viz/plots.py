@@ -903,12 +903,26 @@ def plot_chain_improvements(result: Mapping, *, title: str | None = None, out=No
     ax = axes[0, 0]
     width = 0.8 / max(1, len(cases))
     y = np.arange(len(names))
+    vals = np.array(vals, dtype=float)
+    finite = np.isfinite(vals) & (vals > 0)
+    top = float(np.max(vals[finite])) if finite.any() else 10.0
+    low = float(np.min(vals[finite])) if finite.any() else 1.0
     for j, case in enumerate(cases):
-        ax.barh(y + (j - 0.5 * (len(cases) - 1)) * width, vals[:, j], height=width, label=case)
+        yj = y + (j - 0.5 * (len(cases) - 1)) * width
+        v = np.where(finite[:, j], vals[:, j], top * 2.0)  # unbounded: drawn to the edge
+        # bars from 1x (no improvement), not from the axis' edge: a factor below 1 points
+        # left of the reference line, and 25x looks 25 times longer than 1x on the log axis
+        bars = ax.barh(yj, v - 1.0, left=1.0, height=width, label=case)
+        for k in np.flatnonzero(~finite[:, j]):  # no point silently lost off the log axis
+            bars[k].set_hatch("//")
+            ax.text(top * 2.0, yj[k], " unbounded", va="center", fontsize=7)
+    ax.axvline(1.0, color="0.2", lw=1.0, label="1x (no improvement)")
     ax.set_yticks(y, names)
     ax.invert_yaxis()
     ax.set_xscale("log")
-    ax.set_xlabel("improvement factor at L_opt (error at L = 0 / error at L_opt)")
+    ax.set_xlim(min(low, 1.0) / 1.5, max(top, 1.0) * (4.0 if (~finite).any() else 1.5))
+    ax.set_xlabel("improvement factor at L_opt, x (error at L = 0 / error at L_opt; "
+                  "bars from 1x)")
     ax.set_title(title or "ADCS with a real accelerometer pair: each term of the sheet alone, "
                  "then all")
     ax.legend(fontsize=8, loc="lower right")

@@ -106,6 +106,11 @@ th{background:#eef3fa}td:first-child,th:first-child{text-align:left}
 figure{margin:1em 0}img{max-width:100%;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#555}code,pre{background:#f4f4f4;padding:.1em .3em}
 pre{padding:.5em;overflow-x:auto}.note{font-size:.85em;color:#555}
+.table-wrap{overflow-x:auto}
+@media print{body{max-width:none;margin:0;font-size:10pt}a{color:inherit}
+figure,tr,img{break-inside:avoid;page-break-inside:avoid}
+figcaption,h2,h3,.table-title{break-after:avoid;page-break-after:avoid}
+thead{display:table-header-group}pre{white-space:pre-wrap}}
 """
 
 
@@ -137,21 +142,26 @@ def render_html(report: dict, out_dir: str | Path) -> str:
                         f'src="data:image/png;base64,{data}"><figcaption>{esc(fg["caption"])}'
                         "</figcaption></figure>")
         for t in s["tables"]:
-            body.append(f"<p><strong>{esc(t['title'])}</strong></p><table><tr>"
-                        + "".join(f"<th>{esc(c)}</th>" for c in t["columns"]) + "</tr>")
+            # a <thead> repeats on every printed page; the title stays with its table
+            body.append(f'<p class="table-title"><strong>{esc(t["title"])}</strong></p>'
+                        '<div class="table-wrap"><table><thead><tr>'
+                        + "".join(f'<th scope="col">{esc(c)}</th>' for c in t["columns"])
+                        + "</tr></thead><tbody>")
             for row in t["rows"]:
                 cells = "".join(f"<td>{esc(format_cell(v))}</td>" for v in row)
                 body.append(f"<tr>{cells}</tr>")
-            body.append("</table>")
+            body.append("</tbody></table></div>")
             if t.get("note"):
                 body.append(f'<p class="note">{esc(t["note"])}</p>')
         body.append(f"<p>Regenerate this section alone:</p><pre>{esc(s['command'])}</pre>"
                     f'<p class="note">Computed in {s.get("wall_time_s", 0.0):.1f} s.</p>')
-    body.append("<h2>Configuration, seed and versions</h2><table>")
+    body.append("<h2>Configuration, seed and versions</h2><table><thead><tr>"
+                '<th scope="col">what</th><th scope="col">value</th></tr></thead><tbody>')
     body += [f"<tr><td>{esc(a)}</td><td>{esc(b)}</td></tr>" for a, b in _provenance_rows(report)]
-    body.append("</table><p>The full configuration and every computed number: "
-                "results.json.</p>")
+    body.append('</tbody></table><p>The full configuration and every computed number: '
+                '<a href="results.json">results.json</a>.</p>')
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            '<meta name="viewport" content="width=device-width, initial-scale=1">'
             "<title>adcs-mj reproduction report</title><style>" + _CSS + "</style></head><body>\n"
             + "\n".join(body) + "\n</body></html>\n")
 

@@ -802,13 +802,23 @@ class _Encoder:
             self._log.close()
 
 
+#: Largest frame side, pixels (Mesa's offscreen framebuffers reach 8192 at least).
+MAX_FRAME_PIXELS = 8192
+
+
 def _check_size(width, height) -> None:
     # H.264 yuv420p needs even sizes; 150 pixels leave the 3-D view at least 48 over the
     # strip (80) and the time bar (20)
+    # at most MAX_FRAME_PIXELS a side: larger, the offscreen framebuffer cannot be made,
+    # and the GL error blamed the back-end for a frame size (100000 wide)
     for name, v, least in (("width", width, 64), ("height", height, 150)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least or v % 2:
             raise OptionError(name, v, f"an even number of pixels >= {least} "
                                 "(H.264 yuv420p)")
+        if v > MAX_FRAME_PIXELS:
+            raise OptionError(name, v, f"an even number of pixels from {least} to "
+                                f"{MAX_FRAME_PIXELS} (an offscreen framebuffer's largest "
+                                "side; 8K video is 7680 x 4320)")
 
 
 def _is_number(v) -> bool:
