@@ -36,7 +36,8 @@ window.addEventListener('load', () => {
   const imgs = [...document.images];
   const out = {
     images: imgs.length,
-    images_laid_out: imgs.filter(i => i.naturalWidth > 0 && i.getBoundingClientRect().width > 0).length,
+    images_laid_out: imgs.filter(
+      i => i.naturalWidth > 0 && i.getBoundingClientRect().width > 0).length,
     tables: document.querySelectorAll('table').length,
     tables_with_thead: document.querySelectorAll('table > thead').length,
     viewport: !!document.querySelector('meta[name=viewport]'),
