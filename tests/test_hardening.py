@@ -268,3 +268,21 @@ def test_api_type_errors_name_the_parameter(i):
     with pytest.raises(TypeError) as info:
         call()
     assert re.search(pattern, str(info.value)), (name, str(info.value))
+
+
+# -- class 7: videos at every accepted size -------------------------------------------------
+@pytest.mark.parametrize("what", ["rack --drives 2", "windup --tracks 20 --compare"])
+def test_the_smallest_accepted_frame_renders(what, tmp_path, monkeypatch, capsys):
+    from adcs_mj.viz.video import read_video
+
+    monkeypatch.chdir(tmp_path)
+    code, out, err = _run(["render", *what.split(), "--duration", "0.005", "--slowmo", "100",
+                           "--width", "64", "--height", "150", "--out", "v.mp4", "--quiet",
+                           "--json"], capsys)
+    assert code == 0, err
+    frames, fps = read_video(tmp_path / "v.mp4")
+    assert frames.shape[1:3] == (150, 64)  # the size the checks accept, as asked
+    # the frames the record announces; the run's last sample is one period before 5 ms
+    assert len(frames) == json.loads(out)["frames"] == math.floor(
+        (0.005 - 1 / 20000) * 100 * 30 + 1e-9) + 1
+    assert frames.std() > 0  # drawn, not blank

@@ -222,7 +222,10 @@ class _VictimStrip(_Strip):
 
         self.w, self.h = width, height
         self.font, self.bold = font, bold
-        self.left, self.right, self.top, self.bottom = 56, 10, 20, 20
+        # the margins shrink with a narrow frame: at the smallest accepted width (64 px)
+        # the fixed 56 + 10 left the plot box a negative width
+        self.left, self.right = min(56, width // 4), min(10, width // 16)
+        self.top, self.bottom = 20, 20
         self.x0, self.x1 = self.left, width - self.right
         self.y0, self.y1 = self.top, height - self.bottom
         self.span_ms = span_s * 1e3
