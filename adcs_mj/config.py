@@ -846,6 +846,9 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     _validate_compensator(cfg.adcs)
     _validate_analog(cfg)
+    from adcs_mj import physical_ranges
+
+    physical_ranges.check(cfg)  # beyond any real part, or beyond what h integrates
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import io
 import json
 import os
@@ -259,20 +260,22 @@ def run_case(line: str, expect, folder: Path) -> tuple[str, str]:
                 code = main(shlex.split(line) + ["--quiet"] if line else [])
             except SystemExit as exc:
                 code = exc.code
-    except (_Alarm, MemoryError) as exc:
-        escaped = exc
-    except Exception as exc:  # noqa: BLE001 - the tour records it
-        escaped = exc
+    except (_Alarm, MemoryError, Exception) as exc:  # noqa: BLE001 - the tour records it
+        # keep the kind and the words only: the exception's frames hold what it allocated
+        escaped = (type(exc).__name__, str(exc)[:300])
+        exc.__traceback__ = None
+        del exc
     finally:
         signal.alarm(0)
+        gc.collect()
     text = err.getvalue()
     lines = [ln for ln in text.splitlines() if ln.strip() and ": warning: " not in ln
              and not ln.startswith("[")]
     msg = lines[-1] if lines else ""
-    if isinstance(escaped, (_Alarm, MemoryError)):
-        return "unbounded", type(escaped).__name__
+    if escaped is not None and escaped[0] in ("_Alarm", "MemoryError"):
+        return "unbounded", escaped[0]
     if escaped is not None or "Traceback" in text:
-        return "traceback", f"{type(escaped).__name__}: {escaped}" if escaped else msg
+        return "traceback", f"{escaped[0]}: {escaped[1]}" if escaped else msg
     if expect is OK:
         return ("clean", msg) if code in (0, None) else ("misleading", msg or f"exit {code}")
     status = 2
@@ -299,7 +302,8 @@ def main(argv=None) -> int:
     record = []
     cwd = os.getcwd()
     for line, expect in cases:
-        with tempfile.TemporaryDirectory(prefix="adcs-tour.") as tmp:
+        with tempfile.TemporaryDirectory(prefix="adcs-tour.",
+                                         ignore_cleanup_errors=True) as tmp:
             folder = Path(tmp)
             _setup(folder, repo)
             os.chdir(folder)

@@ -96,7 +96,42 @@ MESSAGES = [
     ("config --dump --config neg.toml", r"hda\.mass_kg = -1\.0"),
 ]
 
-CASES = WORK + FILES + OUTPUTS + MESSAGES
+#: class 3: physical ranges, and what the physics step can integrate
+RANGES = [
+    ("simulate vibration --config gainerr.toml",
+     r"sensor\.gain_error = 1000000\.0 .*within \(-1, 1\]"),
+    ("simulate vibration --config noisebig.toml",
+     r"sensor\.noise_rms_g = 1000000\.0 .*0 to 10 g rms"),
+    ("analyze --config density.toml", r"sensor\.noise_density_g_rthz = 1000\.0"),
+    ("analyze --config resonance.toml", r"sensor\.resonance_hz = 1000000000000\.0 .*1 MHz"),
+    ("analyze --config separation.toml", r"sensor\.separation_m = 100\.0 .*0\.5 m"),
+    ("analyze --config coupling.toml", r"adcs\.coupling_error = 5\.0 .*\(-1, 1\]"),
+    ("analyze --config mountfast.toml",
+     r"hda\.rotation_freq_hz = 1000000000\.0 .*< 5000 Hz \(5% of the physics step rate"),
+    ("simulate vibration --timestep 5e-5 --config mount2k.toml",
+     r"hda\.translation_freq_hz = 2000\.0 .*< 1000 Hz"),
+    ("simulate shock --snubbers on --config stiffstop.toml",
+     r"snubber\.stiffness_n_per_m = 1000000000000000\.0 .*contact rings at 3\.16e\+06 Hz"),
+    # empty lists given to list options (they ran everything)
+    ("seek-stats --lengths ''", r"--lengths = '' .*an empty list"),
+    ("reproduce --out rep --only ''", r"--only = '' .*analysis numbers"),
+    ("seek-stats --lengths 10,20 --mix 3", r"--mix = 3 .*nothing with --lengths"),
+]
+
+#: the fresh tour's findings (scripts/tour_bad_inputs.py), now refusals
+TOUR = [
+    ("simulate vibration --duration 1e308", r"--duration = 1e\+308 .*fits in memory"),
+    ("simulate impulse --contact-ms 1e9", r"--contact-ms = 1000000000\.0 .*<= 100 ms"),
+    ("simulate windup --seek-ms 1e9", r"--seek-ms = 1000000000\.0 .*fits in memory"),
+    ("bench --worlds 1000000000", r"--worlds = 1000000000 .*within 7 days"),
+    ("render windup --out v.mp4 --width 100000", r"--width = 100000 .*from 64 to 8192"),
+    ("rack --render v.mp4 --render-size 100000x150", r"--render-size = '100000x150'"),
+    ("simulate vibration --out " + "o" * 300 + ".npz",
+     r"--out = 'o{300}\.npz' .*a name in it is 304 bytes long"),
+    ("--config x.toml analyze", r"^adcs-mj: error: --config goes after the command"),
+]
+
+CASES = WORK + FILES + OUTPUTS + MESSAGES + RANGES + TOUR
 
 
 @pytest.fixture
@@ -109,11 +144,22 @@ def files(workdir):  # noqa: F811 - the fixture of test_bad_inputs, plus this mo
     (workdir / "nul.toml").write_bytes(b"[hda]\x00\n")
     (workdir / "side.csv.json").mkdir()
     (workdir / "xdir.toml").mkdir()
+    for name, text in (("gainerr", "[sensor]\ngain_error = 1e6\n"),
+                       ("noisebig", "[sensor]\nnoise_rms_g = 1e6\n"),
+                       ("density", "[sensor]\nnoise_density_g_rthz = 1e3\n"),
+                       ("resonance", "[sensor]\nresonance_hz = 1e12\n"),
+                       ("separation", "[sensor]\nseparation_m = 100.0\n"),
+                       ("coupling", "[adcs]\ncoupling_error = 5.0\n"),
+                       ("mountfast", "[hda]\nrotation_freq_hz = 1e9\n"),
+                       ("mount2k", "[hda]\ntranslation_freq_hz = 2000.0\n"
+                                   "rotation_freq_hz = 2500.0\n"),
+                       ("stiffstop", "[snubber]\nstiffness_n_per_m = 1e15\n")):
+        (workdir / f"{name}.toml").write_text(text)
     return workdir
 
 
 def test_the_tables_are_large_enough():
-    assert len(CASES) >= 80 and len({c[0] for c in CASES}) == len(CASES)
+    assert len(CASES) >= 100 and len({c[0] for c in CASES}) == len(CASES)
 
 
 @pytest.mark.parametrize("line,pattern", CASES, ids=[c[0][:90] for c in CASES])
