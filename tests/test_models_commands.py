@@ -11,8 +11,10 @@ Two explicit exceptions, both named here:
 - a file listed in :data:`PENDING` is skipped *only while* the loader refuses it (the
   IEEJ 2022 benchmark drive's ``[[actuator.modes]]`` are being wired in by issue 18);
   once it loads, its rows run like the others;
-- on ``thesis_drive.toml`` (the default, on which every command's own test module
-  already renders), the cases whose cost is rendering a video are marked ``slow``.
+- ``thesis_drive.toml`` is the file ``default_config()`` reads, the drive every
+  command's own test module already runs: its rows are marked ``slow`` (``pytest -m
+  slow`` runs them), except ``config --dump``, so the default run pays for the other
+  model files only.
 """
 
 from __future__ import annotations
@@ -62,7 +64,6 @@ CASES = [
     "demo --quick --out dm",
     "config --dump",
 ]
-RENDERS = ("--render", "render ", "demo")
 
 
 def _readme_commands() -> set[str]:
@@ -82,7 +83,7 @@ def _params():
     for model in MODELS:
         for case in CASES:
             marks = []
-            if model.name == "thesis_drive.toml" and any(r in case for r in RENDERS):
+            if model.name == "thesis_drive.toml" and not case.startswith("config"):
                 marks.append(pytest.mark.slow)
             yield pytest.param(model, case, marks=marks, id=f"{model.stem}:{case}")
 
