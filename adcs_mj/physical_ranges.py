@@ -51,8 +51,9 @@ def check(cfg) -> None:
         if not (lo <= v <= hi) or (lo == -1.0 and v == -1.0):
             raise ConfigError(f"sensor.{name}", v, what)
     c = cfg.adcs.coupling_error
-    if not -1.0 < c <= 1.0:
-        raise ConfigError("adcs.coupling_error", c, "a relative coupling error within (-1, 1]")
+    if not -1.0 < c <= 10.0:  # analyze's robustness table goes to +200 %
+        raise ConfigError("adcs.coupling_error", c,
+                          "a relative coupling error within (-1, 10] (-100 % to +1000 %)")
     h = cfg.simulation.timestep_s
     top = STEP_SHARE / h
     for name in ("translation_freq_hz", "rotation_freq_hz"):

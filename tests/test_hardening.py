@@ -105,7 +105,7 @@ RANGES = [
     ("analyze --config density.toml", r"sensor\.noise_density_g_rthz = 1000\.0"),
     ("analyze --config resonance.toml", r"sensor\.resonance_hz = 1000000000000\.0 .*1 MHz"),
     ("analyze --config separation.toml", r"sensor\.separation_m = 100\.0 .*0\.5 m"),
-    ("analyze --config coupling.toml", r"adcs\.coupling_error = 5\.0 .*\(-1, 1\]"),
+    ("analyze --config coupling.toml", r"adcs\.coupling_error = 50\.0 .*\(-1, 10\]"),
     ("analyze --config mountfast.toml",
      r"hda\.rotation_freq_hz = 1000000000\.0 .*< 5000 Hz \(5% of the physics step rate"),
     ("simulate vibration --timestep 5e-5 --config mount2k.toml",
@@ -149,7 +149,7 @@ def files(workdir):  # noqa: F811 - the fixture of test_bad_inputs, plus this mo
                        ("density", "[sensor]\nnoise_density_g_rthz = 1e3\n"),
                        ("resonance", "[sensor]\nresonance_hz = 1e12\n"),
                        ("separation", "[sensor]\nseparation_m = 100.0\n"),
-                       ("coupling", "[adcs]\ncoupling_error = 5.0\n"),
+                       ("coupling", "[adcs]\ncoupling_error = 50.0\n"),
                        ("mountfast", "[hda]\nrotation_freq_hz = 1e9\n"),
                        ("mount2k", "[hda]\ntranslation_freq_hz = 2000.0\n"
                                    "rotation_freq_hz = 2500.0\n"),

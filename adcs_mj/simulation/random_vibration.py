@@ -646,6 +646,8 @@ def _register() -> None:
             raise ScenarioError("--duration", None, "a simulated time > 0 s (the record's "
                                 "length; random vibration has no default)")
         prof = o["psd"] if o["psd"] is not None else (o["profile"] or "rv-enterprise")
+        if o["psd"] is not None:  # always a table: 'abc' is a bad --psd, not a profile name
+            prof = parse_psd(o["psd"])
         scn = random_vibration(prof, o["axis"], duration_s=o["duration"], seed=o[SEEDED_OPTION],
                                discard_s=o["discard"],
                                sample_rate_hz=None if cfg is None else cfg.servo.sample_rate_hz)
