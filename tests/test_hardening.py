@@ -112,6 +112,9 @@ RANGES = [
      r"hda\.translation_freq_hz = 2000\.0 .*< 1000 Hz"),
     ("simulate shock --snubbers on --config stiffstop.toml",
      r"snubber\.stiffness_n_per_m = 1000000000000000\.0 .*contact rings at 3\.16e\+06 Hz"),
+    ("rack --config overlap.toml", r"rack\.positions_m = .*at least 0\.04 m apart \(drives 0 "
+     r"and 1 are 0\.01 m apart: they overlap"),
+    ("validate --quick --config overlap.toml", r"rack\.positions_m = .*overlap"),
     # empty lists given to list options (they ran everything)
     ("seek-stats --lengths ''", r"--lengths = '' .*an empty list"),
     ("reproduce --out rep --only ''", r"--only = '' .*analysis numbers"),
@@ -153,7 +156,9 @@ def files(workdir):  # noqa: F811 - the fixture of test_bad_inputs, plus this mo
                        ("mountfast", "[hda]\nrotation_freq_hz = 1e9\n"),
                        ("mount2k", "[hda]\ntranslation_freq_hz = 2000.0\n"
                                    "rotation_freq_hz = 2500.0\n"),
-                       ("stiffstop", "[snubber]\nstiffness_n_per_m = 1e15\n")):
+                       ("stiffstop", "[snubber]\nstiffness_n_per_m = 1e15\n"),
+                       ("overlap", "[rack]\ndrives = 2\npositions_m = [[0.0, 0.0, 0.0], "
+                                   "[0.01, 0.0, 0.0]]\n")):
         (workdir / f"{name}.toml").write_text(text)
     return workdir
 

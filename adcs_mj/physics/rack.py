@@ -110,6 +110,11 @@ def _shown(v):
     return list(v) if isinstance(v, tuple) else v
 
 
+#: Closest two drives' mount centres may be, m: below it one drive sits inside the other
+#: (a half-height 5.25-inch drive is 41 mm tall, 146 mm wide).
+MIN_DRIVE_SPACING_M = 0.04
+
+
 @dataclass(frozen=True)
 class RackConfig:
     """The enclosure: how many drives, where, and the cage on its mounts.
@@ -174,6 +179,15 @@ class RackConfig:
         if ang is None or len(ang) != n or not all(map(math.isfinite, ang)):
             raise ConfigError("rack.angles_deg", _shown(self.angles_deg),
                               f"{n} finite angles in degrees (one per drive)")
+        for i in range(n):  # a drive inside another: the cage holds them side by side
+            for j in range(i):
+                gap = math.dist(pos[i], pos[j])
+                if gap < MIN_DRIVE_SPACING_M:
+                    raise ConfigError(
+                        "rack.positions_m", _shown(self.positions_m),
+                        f"drives at least {MIN_DRIVE_SPACING_M:g} m apart (drives {j} and {i} "
+                        f"are {gap:.3g} m apart: they overlap in the cage; a 5.25-inch drive "
+                        "is 0.146 x 0.203 x 0.041 m or more)")
         object.__setattr__(self, "positions_m", pos)
         object.__setattr__(self, "angles_deg", ang)
         for name in ("cage_mass_kg", "cage_inertia_kg_m2", "translation_freq_hz",
