@@ -42,12 +42,27 @@ class _AliasFinder(importlib.abc.MetaPathFinder, importlib.abc.Loader):
         pass  # already executed under its real name
 
 
+def same_folder(target: str, folder: str) -> bool:
+    """Whether package ``target`` is installed from ``folder`` (an editable install of
+    this checkout), not from another copy (a wheel, another worktree)."""
+    import os
+
+    try:
+        spec = importlib.util.find_spec(target)
+    except (ImportError, ValueError):
+        return False
+    where = list(getattr(spec, "submodule_search_locations", None) or [])
+    return any(os.path.realpath(w) == os.path.realpath(folder) for w in where)
+
+
 def alias_package(alias: str, target: str) -> None:
     """Make ``alias`` (and its submodules) the very modules of package ``target``.
 
     Called from the package's ``__init__`` when it finds itself imported under
-    ``alias``: ``sys.modules[alias]`` becomes ``target``, so the import statement that
-    is running returns the real package.
+    ``alias`` from the folder ``target`` is installed from: ``sys.modules[alias]``
+    becomes ``target``, so the import statement that is running returns the real
+    package. (A checkout whose folder is not the installed one -- a wheel installed
+    beside it, another worktree -- is other code: it is left to load as itself.)
     """
     if not any(isinstance(f, _AliasFinder) and f.alias == alias for f in sys.meta_path):
         sys.meta_path.insert(0, _AliasFinder(alias, target))  # before the path finder

@@ -12,10 +12,12 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
 """
 
 if __name__ != "adcs_mj.controllers":  # a source checkout's top-level ``controllers``
-    # the installed modules themselves, not a second copy whose classes differ
-    from adcs_mj._aliases import alias_package
+    # the installed modules themselves, not a second copy whose classes differ (when
+    # adcs_mj.controllers is installed from this very folder)
+    from adcs_mj._aliases import alias_package, same_folder
 
-    alias_package(__name__, "adcs_mj.controllers")
+    if same_folder("adcs_mj.controllers", __path__[0]):
+        alias_package(__name__, "adcs_mj.controllers")
 
 from .adcs import AdcsPath, resolve_filter_corners, resolve_gain  # noqa: E402
 from .discretize import tustin

@@ -125,6 +125,11 @@ def test_config_dump_of_a_rack_file_keeps_its_rack(tmp_path, monkeypatch, capsys
 
 
 def test_import_controllers_from_a_checkout_is_one_copy():
+    from adcs_mj._aliases import same_folder
+
+    if not same_folder("adcs_mj.controllers", str(ROOT / "controllers")):
+        pytest.skip("adcs_mj.controllers is installed from another folder than this "
+                    "checkout's controllers/ (another worktree or a wheel): two trees")
     code = ("import controllers, adcs_mj.controllers as real\n"
             "from controllers.servo import DriveServo as S\n"
             "import controllers.examples.pd_controller as pd\n"
