@@ -115,6 +115,8 @@ RANGES = [
     ("rack --config overlap.toml", r"rack\.positions_m = .*at least 0\.04 m apart \(drives 0 "
      r"and 1 are 0\.01 m apart: they overlap"),
     ("validate --quick --config overlap.toml", r"rack\.positions_m = .*overlap"),
+    ("simulate random --duration 0.2 --psd 10:0.01,100:1e9",
+     r"--psd = '10:0\.01,100:1e9' .*at most 333\.3 rms .*9\.129e\+04 rms"),
     # empty lists given to list options (they ran everything)
     ("seek-stats --lengths ''", r"--lengths = '' .*an empty list"),
     ("reproduce --out rep --only ''", r"--only = '' .*analysis numbers"),

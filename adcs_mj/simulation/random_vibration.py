@@ -54,7 +54,7 @@ from scipy.signal import welch
 
 from adcs_mj.config import ServoConfig
 from adcs_mj.errors import ScenarioError
-from adcs_mj.simulation.scenarios import AXES, STANDARD_GRAVITY_M_S2, Scenario
+from adcs_mj.simulation.scenarios import AXES, MAX_FRAME_AMP, STANDARD_GRAVITY_M_S2, Scenario
 
 __all__ = [
     "RandomProfile",
@@ -143,6 +143,12 @@ class RandomProfile:
                                 "breakpoints)")
         if self.axis is not None and self.axis not in AXES:
             raise ScenarioError("--axis", self.axis, f"one of {list(AXES)}")
+        top = MAX_FRAME_AMP / 3.0  # its 3-sigma peaks within the other scenarios' range
+        if not self.rms <= top:
+            raise ScenarioError(opt, self.text, f"a PSD of at most {top:.4g} rms (g or "
+                                f"rad/s^2; its 3-sigma peaks within the +-{MAX_FRAME_AMP:g} "
+                                f"that vibration and shock allow): this one is "
+                                f"{self.rms:.4g} rms")
 
     # -- description ---------------------------------------------------------------
     @property
