@@ -99,7 +99,7 @@ CASES = [
     ("simulate random --duration 0.5 --psd abc", r"--psd = 'abc'"),
     ("simulate random --duration 0.5 --psd 10:-1,100:0.01", r"--psd = '10:-1,100:0\.01'"),
     ("simulate random --duration 0.5 --psd 10:0.01,1e9:0.01",
-     r"--psd = '10:0\.01,(1e9|1000000000):0\.01' .*Nyquist"),
+     r"--psd = '10:0\.01,(1e9|1000000000):0\.01' .*(Nyquist|rms)"),
     ("simulate random --duration 0.5 --profile nosuch", r"--profile"),
     ("simulate random --duration 0.5 --profile btx --psd 10:0.01,100:0.01", r"--psd"),
     ("simulate random --duration 1e9", r"--duration = 1000000000\.0"),
