@@ -26,7 +26,13 @@ from adcs_mj import _glenv  # noqa: F401, I001
 from adcs_mj.config import DriveConfig, default_config, load_config
 from adcs_mj.errors import ConfigError, OptionError, ScenarioError, SimulationDiverged
 
-from adcs_mj._version import __version__
+from typing import TYPE_CHECKING  # noqa: E402
+
+if TYPE_CHECKING:  # what __getattr__ imports on first use, visible to type checkers
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+from adcs_mj._version import __version__  # noqa: E402
 
 __all__ = [
     "DriveConfig",

@@ -25,9 +25,9 @@ from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor
 from adcs_mj.errors import ConfigError
 
 if sys.version_info >= (3, 11):
-    import tomllib
+    import tomllib  # noqa: F401 - kept importable from here; files go through adcs_mj.infile
 else:  # pragma: no cover
-    import tomli as tomllib
+    import tomli as tomllib  # noqa: F401
 
 __all__ = [
     "HDAFlexibleConfig",
@@ -647,6 +647,13 @@ class DriveConfig:
         return divmod(total, self.steps_per_sample)
 
 
+#: Most physics steps per servo sample (1e5: h >= 5e-10 s at 20 kHz). The sampled
+#: analytic model composes them one by one and MuJoCo takes each: 1e-12 s hung at load.
+MAX_STEPS_PER_SAMPLE = 100_000
+#: Longest ``sensor.delay_s``, servo periods (10 ms at 20 kHz; an ADC's conversion and
+#: transfer take a fraction of one). A delay line of ``delay_s / T`` states is built.
+MAX_DELAY_PERIODS = 200
+
 #: The nested table ``[hda.flexible]``: dotted names ``hda.flexible.<field>``.
 _FLEX = "hda.flexible"
 
@@ -872,6 +879,12 @@ def _validate(cfg: DriveConfig) -> None:
             f"a whole fraction of the servo sample period {1.0 / s.sample_rate_hz:.6g} s "
             f"(got {n:.6g} physics steps per sample)",
         )
+    if round(n) > MAX_STEPS_PER_SAMPLE:  # every model (MuJoCo's, the sampled one) steps them
+        raise ConfigError(
+            "simulation.timestep_s", cfg.simulation.timestep_s,
+            f"at most {MAX_STEPS_PER_SAMPLE} physics steps per servo sample (a timestep >= "
+            f"{1.0 / (s.sample_rate_hz * MAX_STEPS_PER_SAMPLE):.3g} s at "
+            f"{s.sample_rate_hz:g} Hz; got {n:.3g} steps)")
     if cfg.sensor.gain_error <= -1:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
@@ -880,6 +893,9 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     _validate_compensator(cfg.adcs)
     _validate_analog(cfg)
+    from adcs_mj import physical_ranges
+
+    physical_ranges.check(cfg)  # beyond any real part, or beyond what h integrates
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:
@@ -925,6 +941,13 @@ def _validate(cfg: DriveConfig) -> None:
             "sensor.delay_s", delay,
             f"0 or a whole number of physics steps >= 0 (a multiple of "
             f"simulation.timestep_s = {h:g} s)")
+    if delay > MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:  # one state per period held
+        raise ConfigError(
+            "sensor.delay_s", delay,
+            f"a conversion delay of at most {MAX_DELAY_PERIODS} servo periods "
+            f"({MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:g} s at "
+            f"{cfg.servo.sample_rate_hz:g} Hz): the sampled model and the sensor channel "
+            "hold one state per period of delay")
 
 
 def _validate_flexible(cfg: DriveConfig) -> None:
@@ -1101,6 +1124,10 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
     ConfigError
         If a name is not a configuration field or a value is invalid.
     """
+    from adcs_mj._types import require_mapping
+
+    require_config("cfg", cfg)
+    require_mapping("overrides", overrides, "{'hda.mass_kg': 2.6}")
     nested: dict[str, dict[str, Any]] = {}
     for name, value in overrides.items():
         sec, _, key = name.partition(".")
@@ -1167,15 +1194,17 @@ def load_config(path: str | Path | None = None,
     ConfigError
         If the file is missing, is not valid TOML, or any field is invalid.
     """
-    p = _shipped_toml() if path is None else Path(path)
-    try:
-        text = p.read_bytes()
-    except OSError as exc:
-        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
-    try:
-        data = tomllib.loads(text.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    import os
+
+    from adcs_mj._types import require
+    from adcs_mj.infile import load_toml
+
+    if path is not None:
+        require("path", path, (str, os.PathLike), "a path to a TOML file (str or Path)")
+    if overrides is not None:
+        require("overrides", overrides, Mapping, "a mapping such as {'adcs.path': 'analog'}")
+    # checked as a file first: a FIFO, /dev/zero, a huge or 2000-deep file is refused
+    data = load_toml(_shipped_toml() if path is None else path, "--config")
     for name, value in (overrides or {}).items():
         *sections, key = name.split(".")
         node = data
@@ -1188,3 +1217,14 @@ def load_config(path: str | Path | None = None,
                 with_overrides(default_config(), {name: node[key]})
             node[key] = value
     return config_from_dict(data)
+
+
+def require_config(name: str, value: Any) -> DriveConfig:
+    """``value`` if it is a :class:`~adcs_mj.config.DriveConfig`."""
+    hint = ("adcs_mj.load_config(PATH) reads a file" if isinstance(value, (str, bytes))
+            or hasattr(value, "__fspath__") else
+            "adcs_mj.config.config_from_dict(TABLE) builds one from a mapping"
+            if isinstance(value, Mapping) else "adcs_mj.default_config() is the thesis drive")
+    from adcs_mj._types import require
+
+    return require(name, value, DriveConfig, f"a DriveConfig ({hint})")

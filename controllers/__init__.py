@@ -13,7 +13,15 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
   two actuators with multirate filters, from an ``.npz`` (the IEEJ 2022 benchmark's).
 """
 
-from .adcs import AdcsPath, resolve_filter_corners, resolve_gain
+if __name__ != "adcs_mj.controllers":  # a source checkout's top-level ``controllers``
+    # the installed modules themselves, not a second copy whose classes differ (when
+    # adcs_mj.controllers is installed from this very folder)
+    from adcs_mj._aliases import alias_package, same_folder
+
+    if same_folder("adcs_mj.controllers", __path__[0]):
+        alias_package(__name__, "adcs_mj.controllers")
+
+from .adcs import AdcsPath, resolve_filter_corners, resolve_gain  # noqa: E402
 from .discretize import tustin
 from .protocol import (
     MODE_DETENT,

@@ -28,8 +28,6 @@ ROOT_PACKAGE = "adcs_mj"
 #: docs/architecture.md, "Still out of order": (importer, imported)
 KNOWN_UPWARD = {
     ("adcs_mj.config", "adcs_mj.analytic.hda"),
-    ("adcs_mj.simulation.engine", "adcs_mj.cli._budget"),
-    ("adcs_mj.simulation.rack", "adcs_mj.cli._budget"),
 }
 KNOWN_CYCLES = [
     {"adcs_mj.config", "adcs_mj.analytic.hda"},

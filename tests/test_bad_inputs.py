@@ -465,7 +465,7 @@ def test_warning_is_shown_under_quiet_never_on_stdout(workdir, capsys):
 
 def test_rack_budget_counts_every_drive(workdir, capsys, monkeypatch):
     # 1 GiB: one drive's 5 s fit (~41 s would), sixteen drives held twice do not
-    from adcs_mj.cli import _budget
+    from adcs_mj import budget as _budget
 
     monkeypatch.setattr(_budget, "available_memory_bytes", lambda: 1 << 30)
     before = _tree(workdir)
@@ -516,7 +516,7 @@ def test_render_rack_video_options_refused_before_simulating(opts, workdir, caps
 def test_rack_sweep_estimate_counts_a_rack_drive_sample(workdir, capsys, monkeypatch):
     # the announced wall time of a rack sweep: N drives x samples x runs at the rack's
     # cost per drive-sample, not the batched engine's (a third of it)
-    from adcs_mj.cli import _budget
+    from adcs_mj import budget as _budget
 
     # a tiny wall-time cap: the sweep stops at its budget check, after the estimate
     monkeypatch.setattr(_budget, "MAX_WALL_S", 1e-3)

@@ -11,8 +11,9 @@ One mechanism here serves every command:
 - a module's ``outputs(args)`` lists the files and folders it will write; they are
   checked before any work (:mod:`adcs_mj.cli._outputs`), and a failure at write time
   is one line (exit 1), with folders the run created but left empty removed again;
-- Ctrl-C ends every command with one line and exit status 130, leaving no partial file
-  (files are written atomically; empty folders the run made are removed);
+- Ctrl-C ends every command with one line and exit status 130, SIGTERM with 143
+  (:mod:`adcs_mj.cli._signals`), leaving no partial file (files are written
+  atomically; empty folders the run made are removed);
 - warnings (a loop above its stability limit, ...) are one line,
   ``adcs-mj COMMAND: warning: ...``, on stderr, also under ``--quiet`` (they are not
   progress).
@@ -46,6 +47,7 @@ SUBCOMMANDS = [
     "design",
     "score",
     "identify",
+    "config",
 ]
 
 
@@ -72,7 +74,8 @@ class _Parser(argparse.ArgumentParser):
         self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message):  # noqa: D401 - argparse API
-        sys.stderr.write(f"adcs-mj: error: {message}\n")
+        command = " ".join(self.prog.split()[:2])  # "adcs-mj sweep", as every error says
+        sys.stderr.write(f"{command}: error: {message}\n")
         raise SystemExit(2)
 
 
@@ -84,6 +87,9 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
                     "wind-up in disk drives (after D. B. Davies, MIT 1991).",
         epilog="Every command takes --config FILE.toml, --json and --quiet; "
                "'adcs-mj COMMAND --help' lists its options.")
+    from adcs_mj import __version__
+
+    parser.add_argument("--version", action="version", version=f"adcs-mj {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
     modules = {}
@@ -112,18 +118,27 @@ def _one_line_warnings(command: str):
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    from adcs_mj.cli._signals import exit_status, terminating
+
     command = "adcs-mj"
     try:
-        parser, modules = build_parser()
-        args = parser.parse_args(argv)
-        command = args.command
-        with warnings.catch_warnings():
-            warnings.showwarning = _one_line_warnings(command)
-            return _run(parser, modules[command], args)
-    except KeyboardInterrupt:
+        with terminating():  # SIGTERM unwinds as Ctrl-C does (exit 143, not 130)
+            parser, modules = build_parser()
+            first = (sys.argv[1:] if argv is None else argv)[:1]
+            if first and first[0] in ("--config", "--json", "--quiet"):
+                parser.error(f"{first[0]} goes after the command: adcs-mj COMMAND "
+                             f"{first[0]} ... (e.g. adcs-mj analyze {first[0]}"
+                             + (" FILE.toml)" if first[0] == "--config" else ")"))
+            args = parser.parse_args(argv)
+            command = args.command
+            with warnings.catch_warnings():
+                warnings.showwarning = _one_line_warnings(command)
+                return _run(parser, modules[command], args)
+    except KeyboardInterrupt as exc:
+        status, word = exit_status(exc)
         sys.stderr.write(f"{'adcs-mj ' if command != 'adcs-mj' else ''}{command}: "
-                         "interrupted\n")
-        return 130
+                         f"{word}\n")
+        return status
 
 
 def _check_servo(cfg, args) -> None:

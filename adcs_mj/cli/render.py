@@ -166,6 +166,10 @@ def run_rack_video(args, cfg: DriveConfig, *, runs=None) -> dict:
 
     # both panels' runs are held at once, N drives each
     check_rack_memory(rack.drives, duration, cfg.servo.sample_rate_hz, held=2)
+    from adcs_mj.viz.plan import check_video
+
+    check_video("--slowmo", args.slowmo, duration, args.slowmo, args.fps, panels=2,
+                length=("--duration", duration))
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, rec, runs = render_rack(
         cfg, rack, args.out, workload=args.workload, victim=args.victim,
@@ -201,8 +205,17 @@ def run(args, cfg: DriveConfig) -> dict:
 
     wall0 = time.perf_counter()
     cfg = config_for_run(cfg, args)
+    from adcs_mj.viz.video import _check_size
+
+    _check_size(args.width, args.height)  # before simulating (it was checked at render)
     scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
     check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
+    from adcs_mj.viz.plan import check_video
+    from adcs_mj.viz.video import _check_timing
+
+    _check_timing(args.fps, args.slowmo)  # the frames are counted before any run
+    check_video("--slowmo", args.slowmo, scn.duration_s, args.slowmo, args.fps,
+                panels=2 if args.compare else 1, length=("--duration", scn.duration_s))
     filt = args.filter or cfg.sensor.filter
     backend = select_backend()  # fail early, before simulating, if nothing can render
     path, runs, plan = render_runs(

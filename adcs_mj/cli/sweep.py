@@ -240,7 +240,7 @@ def _check_plain_options(args) -> None:
 
 def _check_budget(args, spec, rows) -> None:
     """Refuse a sweep whose chunks cannot fit in memory; announce a long one."""
-    from adcs_mj.cli._budget import US_PER_RACK_DRIVE_SAMPLE, check_runs
+    from adcs_mj.budget import US_PER_RACK_DRIVE_SAMPLE, check_runs
     from adcs_mj.config import with_overrides
     from adcs_mj.scale.spec import build_scenario, row_settings
 
@@ -303,6 +303,9 @@ def _run(args, cfg: DriveConfig) -> dict:
         mc = 1000 if args.mc is None else args.mc
         if mc < 1:
             raise ScenarioError("--mc", mc, "a whole number of drives >= 1")
+        from adcs_mj.scale.spec import _check_rows
+
+        _check_rows(1, mc)  # the drives are drawn before any runs
         if args.seed < 0:
             raise ScenarioError("--seed", args.seed, "an integer >= 0")
         executor = make_executor(args.executor, workers=args.workers, dask=args.dask)

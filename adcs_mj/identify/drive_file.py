@@ -6,7 +6,7 @@ fitted value (its comment replaced by the standard error), a field the file did 
 set is added at the end of the table, and a file without ``[hda]`` gets one. The
 result is parsed back and compared with the fitted values; a layout the line editor
 cannot follow (``hda.x = ...`` dotted keys, an inline table) falls back to the whole
-configuration written out (:func:`adcs_mj.cli.design.design_toml`, the project's config
+configuration written out (:func:`adcs_mj.tomlio.config_toml`, the project's config
 writer).
 """
 
@@ -101,8 +101,8 @@ def fitted_toml(base_text: str, base: DriveConfig, values: dict, std: dict,
         same = False
     if same:
         return text
-    from adcs_mj.cli.design import design_toml
+    from adcs_mj.tomlio import config_toml
 
     cfg = config_from_dict({"hda": {k: float(format_value(v)) for k, v in values.items()}},
                            base=base)
-    return design_toml(cfg, header)
+    return config_toml(cfg, header)

@@ -44,7 +44,7 @@ import mujoco
 import numpy as np
 
 from adcs_mj.analytic.hda import damping_matrix, mass_matrix, stiffness_matrix
-from adcs_mj.config import DriveConfig, config_from_dict, load_config, tomllib
+from adcs_mj.config import DriveConfig, config_from_dict, load_config
 from adcs_mj.errors import ConfigError
 from adcs_mj.physics.model import _INTEGRATORS, _set_polynomial, build_spec
 
@@ -108,6 +108,11 @@ def _real(v) -> float:
 
 def _shown(v):
     return list(v) if isinstance(v, tuple) else v
+
+
+#: Closest two drives' mount centres may be, m: below it one drive sits inside the other
+#: (a half-height 5.25-inch drive is 41 mm tall, 146 mm wide).
+MIN_DRIVE_SPACING_M = 0.04
 
 
 @dataclass(frozen=True)
@@ -174,6 +179,15 @@ class RackConfig:
         if ang is None or len(ang) != n or not all(map(math.isfinite, ang)):
             raise ConfigError("rack.angles_deg", _shown(self.angles_deg),
                               f"{n} finite angles in degrees (one per drive)")
+        for i in range(n):  # a drive inside another: the cage holds them side by side
+            for j in range(i):
+                gap = math.dist(pos[i], pos[j])
+                if gap < MIN_DRIVE_SPACING_M:
+                    raise ConfigError(
+                        "rack.positions_m", _shown(self.positions_m),
+                        f"drives at least {MIN_DRIVE_SPACING_M:g} m apart (drives {j} and {i} "
+                        f"are {gap:.3g} m apart: they overlap in the cage; a 5.25-inch drive "
+                        "is 0.146 x 0.203 x 0.041 m or more)")
         object.__setattr__(self, "positions_m", pos)
         object.__setattr__(self, "angles_deg", ang)
         for name in ("cage_mass_kg", "cage_inertia_kg_m2", "translation_freq_hz",
@@ -223,9 +237,11 @@ def has_rack_table(path: str | Path | None) -> bool:
     for a file that cannot be read or parsed: the drive's loader names that fault)."""
     if path is None:
         return False
+    from adcs_mj.infile import load_toml
+
     try:
-        return "rack" in tomllib.loads(Path(path).read_bytes().decode("utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return "rack" in load_toml(path, "--config")
+    except ConfigError:
         return False
 
 
@@ -246,13 +262,9 @@ def load_rack(path: str | Path | None = None) -> tuple[DriveConfig, RackConfig]:
     """
     if path is None:
         return load_config(), RackConfig()
-    p = Path(path)
-    try:  # the file's faults in load_config's words (it reads the drive of the same file)
-        data = tomllib.loads(p.read_bytes().decode("utf-8"))
-    except OSError as exc:
-        raise ConfigError("--config", str(p), f"a readable TOML file ({exc.strerror})") from None
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
-        raise ConfigError("--config", str(p), f"valid TOML ({exc})") from None
+    from adcs_mj.infile import load_toml
+
+    data = load_toml(path, "--config")  # checked as load_config checks the same file
     rack = rack_from_dict(data.pop("rack", {}))
     return config_from_dict(data, base=load_config()), rack
 

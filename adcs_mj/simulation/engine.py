@@ -242,8 +242,8 @@ def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
     if n < 1:
         raise ScenarioError("--duration", scenario.duration_s,
                             f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
-    # the library refuses what cannot fit, as the command line does (adcs_mj.cli._budget)
-    from adcs_mj.cli._budget import (
+    # the library refuses what cannot fit, as the command line does (adcs_mj.budget)
+    from adcs_mj.budget import (
         BYTES_PER_SAMPLE,
         MEMORY_SHARE,
         available_memory_bytes,

@@ -171,9 +171,9 @@ def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *
     ------
     ScenarioError
         Naming ``--duration``: not a finite time > 0, or more than
-        :data:`~adcs_mj.cli._budget.MEMORY_SHARE` of the available memory.
+        :data:`~adcs_mj.budget.MEMORY_SHARE` of the available memory.
     """
-    from adcs_mj.cli._budget import (
+    from adcs_mj.budget import (
         BYTES_PER_SAMPLE,
         MEMORY_SHARE,
         available_memory_bytes,

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.progress import Progress
@@ -70,8 +71,14 @@ class Simulator:
     True
     """
 
-    def __init__(self, cfg: DriveConfig, scenario: Scenario, *, gain="opt", filter=None,
+    def __init__(self, cfg: DriveConfig, scenario: Scenario, *,
+                 gain: float | str = "opt",
+                 filter: str | float | None = None,
                  seed: int = 0, controller=None, quiet: bool = True):
+        from adcs_mj.config import require_config
+
+        require_config("cfg", cfg)  # a TypeError naming it, not an AttributeError inside
+        require_scenario("scenario", scenario)
         seed = _check_seed("--seed", seed)
         self.world = World(cfg, scenario, gain, filter, seed)
         # set-up is checked here, before any work (gain, filter, taps, durations)
@@ -110,3 +117,12 @@ class Simulator:
 def simulate(cfg: DriveConfig, scenario: Scenario, **kwargs) -> SimulationResult:
     """Shorthand for ``Simulator(cfg, scenario, **kwargs).run()``."""
     return Simulator(cfg, scenario, **kwargs).run()
+
+
+def require_scenario(name: str, value: Any) -> Any:
+    """``value`` if it is a :class:`~adcs_mj.simulation.scenarios.Scenario`."""
+    hint = (f"adcs_mj.scenarios.{value}(...) builds one" if isinstance(value, str)
+            and value.isidentifier() else "adcs_mj.scenarios.vibration(...), seek(...), ...")
+    from adcs_mj._types import require
+
+    return require(name, value, Scenario, f"a Scenario ({hint})")

@@ -23,10 +23,10 @@ if TYPE_CHECKING:
     from adcs_mj.simulation.results import SimulationResult
     from adcs_mj.viz.scene3d import _Joints
 
-__all__ = ["Exaggeration", "auto_exaggeration", "auto_slowmo", "frame_times", "visual_pes",
-           "visual_qpos", "nice_floor", "VideoPlan", "video_plan", "DEFAULT_WIDTH",
-           "DEFAULT_HEIGHT", "DEFAULT_FPS", "TARGET_ROTATION_RAD", "TARGET_DISPLACEMENT_M",
-           "TARGET_HEAD_OFFSET_M", "TARGET_VIDEO_S"]
+__all__ = ["Exaggeration", "auto_exaggeration", "auto_slowmo", "check_video", "frame_count",
+           "frame_times", "visual_pes", "visual_qpos", "nice_floor", "VideoPlan", "video_plan",
+           "DEFAULT_WIDTH", "DEFAULT_HEIGHT", "DEFAULT_FPS", "TARGET_ROTATION_RAD",
+           "TARGET_DISPLACEMENT_M", "TARGET_HEAD_OFFSET_M", "TARGET_VIDEO_S"]
 
 DEFAULT_WIDTH = 640
 DEFAULT_HEIGHT = 480
@@ -226,8 +226,13 @@ def frame_times(span_s: float, slowmo: float, fps: float) -> np.ndarray:
     Frame ``k`` shows ``t_k = k / (slowmo fps)`` for ``k = 0 .. floor(span_s slowmo fps)``:
     ``floor(span_s * slowmo * fps) + 1`` frames, the last at or before ``span_s``.
     """
-    n = int(math.floor(span_s * slowmo * fps + 1e-9)) + 1
-    return np.arange(n) / (slowmo * fps)
+    return np.arange(frame_count(span_s, slowmo, fps)) / (slowmo * fps)
+
+
+def frame_count(span_s: float, slowmo: float, fps: float) -> int:
+    """Frames of a video of ``span_s`` simulated seconds (:func:`frame_times`), known
+    before any frame is made (the work estimate counts them)."""
+    return int(math.floor(span_s * slowmo * fps + 1e-9)) + 1
 
 
 def visual_pes(pes_tracks: np.ndarray, head: float, band_tracks: float) -> np.ndarray:
@@ -270,13 +275,23 @@ def visual_qpos(result: SimulationResult, t_s: np.ndarray, ex: Exaggeration,
     return out
 
 
+#: Largest frame side, pixels (Mesa's offscreen framebuffers reach 8192 at least).
+MAX_FRAME_PIXELS = 8192
+
+
 def _check_size(width, height) -> None:
     # H.264 yuv420p needs even sizes; 150 pixels leave the 3-D view at least 48 over the
     # strip (80) and the time bar (20)
+    # at most MAX_FRAME_PIXELS a side: larger, the offscreen framebuffer cannot be made,
+    # and the GL error blamed the back-end for a frame size (100000 wide)
     for name, v, least in (("width", width, 64), ("height", height, 150)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < least or v % 2:
             raise OptionError(name, v, f"an even number of pixels >= {least} "
                                 "(H.264 yuv420p)")
+        if v > MAX_FRAME_PIXELS:
+            raise OptionError(name, v, f"an even number of pixels from {least} to "
+                                f"{MAX_FRAME_PIXELS} (an offscreen framebuffer's largest "
+                                "side; 8K video is 7680 x 4320)")
 
 
 def _is_number(v) -> bool:
@@ -289,3 +304,52 @@ def _check_timing(fps, slowmo) -> None:
         raise OptionError("fps", fps, "frames per second between 1 and 240")
     if slowmo is not None and not (_is_number(slowmo) and slowmo > 0):
         raise OptionError("slowmo", slowmo, "a slow-motion factor > 0 (1 = real time)")
+
+
+def check_video(option: str, value, span_s: float, slowmo: float | None, fps: float,
+                *, panels: int = 1, length: tuple[str, float] | None = None) -> int:
+    """Refuse a video with more frames than :data:`MAX_VIDEO_S` of playing time holds.
+
+    Parameters
+    ----------
+    option, value
+        The option that sets the frame count (``--slowmo``), named in the refusal.
+    span_s : float
+        Simulated time replayed, s.
+    slowmo : float or None
+        Seconds of video per simulated second (``None``: the automatic choice, which
+        plays a run of up to a few seconds in 2.4-6 s, and a longer one in real time).
+    fps : float
+        Frames per second.
+    panels : int
+        Runs drawn side by side in each frame.
+    length : (str, float), optional
+        The option that set ``span_s`` (``("--duration", 1e9)``), named instead of
+        ``option`` when ``slowmo`` is automatic (the length, then, makes the frames).
+
+    Returns
+    -------
+    int
+        The frames the video will have.
+
+    Raises
+    ------
+    OptionError
+        ``--slowmo = K is not allowed: expected a video that plays at most 10 min ...``.
+    """
+    from adcs_mj.budget import MAX_VIDEO_S, _human_time
+
+    k = auto_slowmo(span_s) if slowmo is None else float(slowmo)
+    frames = frame_count(span_s, k, fps)
+    if frames > MAX_VIDEO_S * fps + 1:
+        if slowmo is None and length is not None:
+            option, value = length
+            hint = f"at most ~{MAX_VIDEO_S / k:.3g} s of simulated time fits"
+        else:
+            hint = f"a slow motion of at most ~{MAX_VIDEO_S / span_s:.3g} fits"
+        raise OptionError(
+            option, value,
+            f"a video that plays at most {_human_time(MAX_VIDEO_S)}: {span_s:.4g} s "
+            f"replayed at x{k:g} is {frames:.3g} frames ({_human_time(frames / fps)} at "
+            f"{fps:g} fps, {panels} panel(s) each); {hint}")
+    return frames

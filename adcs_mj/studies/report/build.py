@@ -25,7 +25,7 @@ ANALYSES = {n: (s.key, s.title) for n, s in SECTIONS.items()}
 
 
 def parse_only(text: str | None, sections: Mapping[int, Section] | None = None) -> list[int]:
-    """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them when empty).
+    """Parse ``"N[,M...]"`` into sorted analysis numbers (all of them for ``None``).
 
     Parameters
     ----------
@@ -44,8 +44,8 @@ def parse_only(text: str | None, sections: Mapping[int, Section] | None = None) 
         Naming ``only`` and the allowed numbers.
     """
     known = SECTIONS if sections is None else sections
-    if text is None or str(text).strip() == "":
-        return sorted(known)
+    if text is None:
+        return sorted(known)  # an empty --only '' is refused below: it ran everything
     try:
         nums = sorted({int(v) for v in str(text).split(",") if v.strip()})
     except ValueError:
