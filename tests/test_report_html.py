@@ -91,3 +91,15 @@ def test_factor_bars_start_at_1x_on_a_log_axis_with_a_reference_line():
     assert any(np.allclose(ln.get_xdata(), 1.0) for ln in ax.get_lines())  # the 1x line
     assert any("unbounded" in t.get_text() for t in ax.texts)  # inf is shown, not lost
     assert "x" in ax.get_xlabel() and "1x" in ax.get_xlabel()
+
+
+def test_gain_error_plot_keeps_an_unbounded_factor_on_the_axis():
+    from adcs_mj.viz.plots import plot_gain_error
+
+    fig = plot_gain_error([0.0, 0.1, 0.2], [math.inf, 10.0, 5.0], reference=False)
+    ax = fig.axes[0]
+    marks = [ln for ln in ax.get_lines() if "unbounded" in ln.get_label()]
+    assert len(marks) == 1
+    x, y = marks[0].get_data()
+    assert list(x) == [0.0] and y[0] == ax.get_ylim()[1]  # at e = 0, on the top edge
+    assert ax.get_yscale() == "log"

@@ -472,8 +472,16 @@ def plot_gain_error(errors, factors, *, reference: bool = True, points: Mapping 
             pf = np.array([np.nan if v is None else float(v) for v in pf])
             a.semilogy(100 * np.asarray(pe, float), pf, next(markers), mfc="none", ms=7,
                        color=next(colors), label=label)
+        unbounded = ~np.isfinite(np.array([np.inf if v is None else float(v)
+                                           for v in factors]))
+        if unbounded.any():  # drawn at the top edge, not silently lost off the log axis
+            top = a.get_ylim()[1]
+            a.plot(100 * e[unbounded], np.full(int(unbounded.sum()), top), "^",
+                   color=COLORS["analytic"], clip_on=False, ms=8,
+                   label="unbounded (exact cancellation), at the top edge")
+            a.set_ylim(top=top)
         a.set_xlabel("relative gain error e, %   (L = (1 + e) L_opt)")
-        a.set_ylabel("improvement factor (error without / with ADCS)")
+        a.set_ylabel("improvement factor, x (error without / with ADCS)")
         a.set_title("Improvement versus gain error (unfiltered ADCS)"
                     + (f"\n{measure}" if measure else ""))
         a.set_xlim(0, 100 * e.max() * 1.02)
