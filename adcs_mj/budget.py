@@ -9,8 +9,8 @@ need and what is available) and prints an estimate on stderr for work that fits 
 takes long. The same estimator counts what else a command materialises before it
 works: video frames (:func:`adcs_mj.viz.plan.check_video`), sweep rows -- grid points
 times Monte Carlo draws (:data:`MAX_SWEEP_ROWS`, checked by :mod:`adcs_mj.scale.spec`
-before a row is built) -- and the delay line a configuration asks for (``sensor.delay_s``, bounded at
-load by :mod:`adcs_mj.config`).
+before a row is built) -- and the delay line a configuration asks for
+(``sensor.delay_s``, bounded at load by :mod:`adcs_mj.config`).
 """
 
 from __future__ import annotations
