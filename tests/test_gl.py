@@ -65,7 +65,7 @@ def test_valid_values_agree_with_mujoco(value, mujoco_accepts):
 def test_invalid_mujoco_gl_clear_error_from_the_cli(tmp_path):
     out = tmp_path / "w.mp4"
     proc = subprocess.run(
-        [ADCS_MJ, "render", "windup", "--tracks", "50", "--width", "160", "--height", "120",
+        [ADCS_MJ, "render", "windup", "--tracks", "50", "--width", "160", "--height", "150",
          "--slowmo", "1", "--out", str(out)],
         env=_env(MUJOCO_GL="bogus"), capture_output=True, text=True, timeout=120)
     assert proc.returncode == 4, proc.stderr

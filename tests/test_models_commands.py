@@ -73,8 +73,14 @@ def _readme_commands() -> set[str]:
     return found | {"demo"}  # "The demo" has its own section
 
 
+#: README commands that read their own kind of input rather than a drive file of models/
+#: for every case: ``score`` its benchmark's drive, ``identify`` measurements (made in
+#: the test from the analytic model of the drive it then fits)
+OWN_INPUT_CASES = ["score ieej-2022 --case 2", "identify --shaker x=x.csv --out FIT.toml"]
+
+
 def test_every_readme_command_has_a_case():
-    covered = {c.split()[0] for c in CASES}
+    covered = {c.split()[0] for c in CASES + OWN_INPUT_CASES}
     missing = _readme_commands() - covered
     assert not missing, f"README commands without a case here: {sorted(missing)}"
 
@@ -143,3 +149,44 @@ def test_flexible_rational_row_matches_the_state_space_model():
     poles_hz = np.abs(np.roots(tfs["T36"].den)) / (2 * np.pi)
     assert len(tfs["T36"].den) <= 13
     assert np.any(np.abs(poles_hz - 540.1) < 1.0)
+
+
+def test_score_runs_on_its_benchmark_drive(capsys):
+    """``score`` reads the benchmark's own drive file: case 2 within the published table."""
+    status = main(shlex.split(OWN_INPUT_CASES[0]) + ["--config", str(ROOT / "models" /
+                  "ieej_2022.toml"), "--json", "--quiet"])
+    result = json.loads(capsys.readouterr().out)
+    assert status == 0
+    (case,) = result["cases"]
+    assert case["case"] == 2 and abs(case["three_sigma_percent_track"] - 13.17) < 0.03
+
+
+@pytest.mark.parametrize("model", [m for m in MODELS if m.name not in PENDING
+                                   and not load_config(m).hda.flexible.enabled],
+                         ids=lambda m: m.stem)
+def test_identify_runs_on_measurements_of_a_model(model, tmp_path, monkeypatch, capsys):
+    """``identify`` with a model file as its base, fed that drive's own analytic shaker
+    response along x: the fitted file loads and gives back the drive's x-axis modes."""
+    from adcs_mj.identify.measurements import SHAKER_OUTPUTS, MeasuredFRF
+    from adcs_mj.identify.mounts import model_response
+
+    cfg = load_config(model)
+    freqs = np.geomspace(5.0, 300.0, 200)
+    m0 = MeasuredFRF("x", freqs, tuple(SHAKER_OUTPUTS),
+                     np.zeros((len(freqs), len(SHAKER_OUTPUTS)), complex))
+    H = model_response(cfg, m0)
+    cols, names = [freqs], ["freq_hz"]
+    for j, o in enumerate(SHAKER_OUTPUTS):
+        cols += [H[:, j].real, H[:, j].imag]
+        names += [f"{o}_re", f"{o}_im"]
+    monkeypatch.chdir(tmp_path)
+    np.savetxt("x.csv", np.column_stack(cols), delimiter=",", header=",".join(names),
+               comments="", fmt="%.17g")
+    status = main(shlex.split(OWN_INPUT_CASES[1]) + ["--config", str(model), "--json",
+                                                       "--quiet"])
+    result = json.loads(capsys.readouterr().out)
+    assert status == 0
+    fitted = load_config(tmp_path / "FIT.toml")
+    for k in ("translation_freq_hz", "rotation_freq_hz"):
+        assert getattr(fitted.hda, k) == pytest.approx(getattr(cfg.hda, k), rel=1e-3), k
+        assert result["fitted"][k] == pytest.approx(getattr(cfg.hda, k), rel=1e-3), k

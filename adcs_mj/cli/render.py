@@ -205,13 +205,13 @@ def run(args, cfg: DriveConfig) -> dict:
 
     wall0 = time.perf_counter()
     cfg = config_for_run(cfg, args)
-    from adcs_mj.viz.video import _check_size
+    from adcs_mj.viz.plan import _check_size
 
     _check_size(args.width, args.height)  # before simulating (it was checked at render)
     scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
     check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
     from adcs_mj.viz.plan import check_video
-    from adcs_mj.viz.video import _check_timing
+    from adcs_mj.viz.plan import _check_timing
 
     _check_timing(args.fps, args.slowmo)  # the frames are counted before any run
     check_video("--slowmo", args.slowmo, scn.duration_s, args.slowmo, args.fps,
