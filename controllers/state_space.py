@@ -202,10 +202,19 @@ def load_state_space_servo(path: str | Path, *, multirate_factor: int = 2,
                          "expected an integer >= 1")
     try:
         with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):  # a lone .npy array, not an archive
+                raise ValueError("a single array, not an .npz archive")
             arrays = {k: np.array(data[k]) for k in data.files}
-    except (OSError, ValueError) as exc:
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is one refusal
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "pickled" in why:
+            why = "not an .npz archive of numbers"
         raise ValueError(f"controller file {str(path)!r} is not allowed: expected a "
-                         f"readable .npz of Cd_vcm_A ... arrays ({exc})") from None
+                         f"readable .npz of Cd_vcm_A ... arrays ({why})") from None
+    for key, a in arrays.items():  # real numbers only: a complex or text entry is no matrix
+        if not (np.issubdtype(a.dtype, np.integer) or np.issubdtype(a.dtype, np.floating)):
+            raise ValueError(f"controller file {str(path)!r} array {key!r} of dtype "
+                             f"{a.dtype} is not allowed: expected real numbers")
     channels = []
     for name in actuators:
         systems = {}

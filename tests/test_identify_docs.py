@@ -6,10 +6,17 @@ import json
 import re
 from pathlib import Path
 
+import sys
+
 import numpy as np
 
 from adcs_mj.cli import main
 from adcs_mj.config import load_config
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
 
 DOC = (Path(__file__).resolve().parents[1] / "docs" / "identify.md").read_text()
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,3 +50,9 @@ def test_actuator_example_writes_the_benchmark_response(tmp_path, monkeypatch):
     exec(compile(code, "identify.md", "exec"), {})
     data = np.loadtxt(tmp_path / "vcm.csv", delimiter=",", skiprows=1)
     assert data.shape == (1000, 3) and data[0, 0] == 100.0
+    # the documented command on that file finds what the page says: 15 resonances
+    monkeypatch.chdir(tmp_path)
+    assert main(["identify", "--actuator-frf", "vcm.csv", "--out", "vcm_modes.toml",
+                 "--quiet"]) == 0
+    rows = tomllib.loads((tmp_path / "vcm_modes.toml").read_text())["actuator"]["modes"]
+    assert rows[0]["freq_hz"] == 0.0 and len(rows) == 16

@@ -51,9 +51,9 @@ SUBCOMMANDS = [
 ]
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
+def _add_common(p: argparse.ArgumentParser, config_help: str | None = None) -> None:
     p.add_argument("--config", metavar="FILE.toml", default=None,
-                   help="drive parameters (default: the shipped thesis drive)")
+                   help=config_help or "drive parameters (default: the shipped thesis drive)")
     p.add_argument("--json", action="store_true",
                    help="print one strict JSON object on stdout and nothing else")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
@@ -101,7 +101,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
                 continue
             raise
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
-        _add_common(p)
+        _add_common(p, getattr(mod, "CONFIG_HELP", None))  # a command's own kind of drive
         mod.add_arguments(p)
         modules[mod.NAME] = mod
     return parser, modules

@@ -210,8 +210,7 @@ def run(args, cfg: DriveConfig) -> dict:
     _check_size(args.width, args.height)  # before simulating (it was checked at render)
     scn = scenarios_check(_scenario(args, cfg), cfg)  # what the run would refuse, first
     check_budget(NAME, args, cfg, scn, runs=2 if args.compare else 1)
-    from adcs_mj.viz.plan import check_video
-    from adcs_mj.viz.plan import _check_timing
+    from adcs_mj.viz.plan import _check_timing, check_video
 
     _check_timing(args.fps, args.slowmo)  # the frames are counted before any run
     check_video("--slowmo", args.slowmo, scn.duration_s, args.slowmo, args.fps,

@@ -32,6 +32,10 @@ def _case(text: str):
         ) from None
 
 
+#: ``--config`` of score names the benchmark's drive file, not a thesis-drive file
+CONFIG_HELP = "the benchmark's drive file (default: models/ieej_2022.toml)"
+
+
 def add_arguments(p) -> None:
     p.add_argument("benchmark", choices=BENCHMARKS, help="the benchmark (ieej-2022)")
     p.add_argument("--case", type=_case, default="all", metavar="N|all",

@@ -42,6 +42,9 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["Case", "BenchmarkDrive", "load_benchmark_drive", "drive_from_dict",
            "default_drive_path", "CASE_FIELDS"]
 
+#: Longest run a benchmark drive file may ask for, s (memory: ~0.25 GB per second a case).
+MAX_DURATION_S = 10.0
+
 #: Fields of one ``[[benchmark.cases]]`` row besides ``case``.
 CASE_FIELDS = ("actuator_freq_factor", "actuator_damping_factor",
                "microactuator_freq_factor", "microactuator_damping_factor",
@@ -274,6 +277,11 @@ def drive_from_dict(data: dict, *, base_dir: Path, source: str = "") -> Benchmar
                         "sectors_per_revolution", "rotational_vibration", "fan", "run_out",
                         "cases"))
     duration = _positive("benchmark", bench, "duration_s")
+    if duration > MAX_DURATION_S:  # every fast sample of every disturbance is held at once
+        raise ConfigError("benchmark.duration_s", duration,
+                          f"a run of at most {MAX_DURATION_S:g} s (the benchmark's is 1.1 s; "
+                          "a case holds every fast sample of each disturbance in memory, "
+                          "some 0.25 GB per simulated second)")
     start = check_number("benchmark.score_start_s", bench["score_start_s"], low=0.0)
     if start >= duration:
         raise ConfigError("benchmark.score_start_s", start,
