@@ -183,11 +183,12 @@ def fault_from_dict(table, where: str = "sensor.faults[0]", cli: bool = False) -
     end = table.get("end_s")
     end = None if end is None else _number(where, "end_s", end, cli)
     params = {k: v for k, v in table.items() if k not in _KEYS}
+    normalised = _normalised(kind, params, where, cli)  # an unknown name before its value
     for name, value in params.items():
         _number(where, name, value, cli)
     f = object.__new__(SensorFault)  # checked below with its own name for the message
     for name, value in (("sensor", sensor), ("kind", kind), ("start_s", start),
-                        ("end_s", end), ("params", _normalised(kind, params, where, cli))):
+                        ("end_s", end), ("params", normalised)):
         object.__setattr__(f, name, value)
     check_fault(f, where, cli)
     return f
@@ -225,6 +226,17 @@ def parse_fault(text: str) -> SensorFault:
     head, *rest = re.split(r",|(?<![eE])\+", text.strip())
     m = _CLI.match(head)
     if m is None:
+        loose = re.match(r"^[a-z_]+:[a-z]+@(?P<start>[^-]*|-[^-]*)(?:-(?P<end>.*))?$", head)
+        if loose is not None:  # the form is right, a time is not: say which and why
+            for field, value in (("start_s", loose["start"]), ("end_s", loose["end"])):
+                try:
+                    number = float(value) if value is not None else 0.0
+                except ValueError:
+                    continue
+                if not (math.isfinite(number) and number >= 0):
+                    raise ScenarioError("--fault", text,
+                                        f"{field} a finite time >= 0 s (got {value}); "
+                                        f"{_CLI_FORM}")
         raise ScenarioError("--fault", text, _CLI_FORM)
     table: dict = {"kind": m["kind"], "sensor": m["sensor"], "start_s": float(m["start"])}
     if m["end"] is not None:
@@ -232,6 +244,8 @@ def parse_fault(text: str) -> SensorFault:
     for item in rest:
         key, eq, val = item.partition("=")
         key = key.strip()
+        if key in table and key not in _KEYS:
+            raise ScenarioError("--fault", text, f"each parameter once ({key} is given twice)")
         if not eq or not key or key in _KEYS:
             raise ScenarioError("--fault", text, f"parameters as param=value after the "
                                 f"times; {_CLI_FORM}")
