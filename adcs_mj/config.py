@@ -284,7 +284,11 @@ def _solve_modal_mounts(h: HDAConfig) -> tuple[float, float, float, float]:
         raise ConfigError("hda.frequency_convention", "modal",
                           "mount frequencies and damping ratios that some positive "
                           "stiffness and damping can give the coupled HDA; these cannot "
-                          "(use 'damped' or 'natural')")
+                          "(use 'damped' or 'natural')",
+                          related=tuple(f"hda.{k}" for k in (
+                              "translation_freq_hz", "rotation_freq_hz",
+                              "translation_damping_ratio", "rotation_damping_ratio",
+                              "mass_kg", "inertia_kg_m2", "com_x_m", "com_y_m")))
     return tuple(float(v) for v in np.exp(sol))
 
 
@@ -850,6 +854,7 @@ def _validate(cfg: DriveConfig) -> None:
             "hda.inertia_kg_m2", h.inertia_kg_m2,
             f"> mass_kg * |com|^2 = {h.mass_kg * r2:.6g} kg m^2 "
             "(the inertia about the mount centre includes the CoM's parallel-axis term)",
+            related=("hda.mass_kg", "hda.com_x_m", "hda.com_y_m"),
         )
     if h.frequency_convention == "modal":
         h.translation_stiffness_n_per_m  # noqa: B018 - solve now: fail at load, not later
@@ -858,12 +863,13 @@ def _validate(cfg: DriveConfig) -> None:
     a = cfg.actuator
     if not a.mass_kg < h.mass_kg:
         raise ConfigError("actuator.mass_kg", a.mass_kg,
-                          f"< hda.mass_kg = {h.mass_kg} (the arm is part of the HDA)")
+                          f"< hda.mass_kg = {h.mass_kg} (the arm is part of the HDA)",
+                          related=("hda.mass_kg",))
     s = cfg.servo
     if len(s.detent_lead_den) < len(s.detent_lead_num):
         raise ConfigError("servo.detent_lead_num", list(s.detent_lead_num),
                           "a proper lead compensator: no more numerator than denominator "
-                          "coefficients")
+                          "coefficients", related=("servo.detent_lead_den",))
     if s.detent_lead_den[0] == 0:
         raise ConfigError("servo.detent_lead_den", list(s.detent_lead_den),
                           "a non-zero leading coefficient")
@@ -878,13 +884,14 @@ def _validate(cfg: DriveConfig) -> None:
             "simulation.timestep_s", cfg.simulation.timestep_s,
             f"a whole fraction of the servo sample period {1.0 / s.sample_rate_hz:.6g} s "
             f"(got {n:.6g} physics steps per sample)",
+            related=("servo.sample_rate_hz",),
         )
     if round(n) > MAX_STEPS_PER_SAMPLE:  # every model (MuJoCo's, the sampled one) steps them
         raise ConfigError(
             "simulation.timestep_s", cfg.simulation.timestep_s,
             f"at most {MAX_STEPS_PER_SAMPLE} physics steps per servo sample (a timestep >= "
             f"{1.0 / (s.sample_rate_hz * MAX_STEPS_PER_SAMPLE):.3g} s at "
-            f"{s.sample_rate_hz:g} Hz; got {n:.3g} steps)")
+            f"{s.sample_rate_hz:g} Hz; got {n:.3g} steps)", related=("servo.sample_rate_hz",))
     if cfg.sensor.gain_error <= -1:
         raise ConfigError("sensor.gain_error", cfg.sensor.gain_error, "a relative error > -1")
     if cfg.sensor.noise_rms_g < 0:
@@ -915,7 +922,8 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("sensor.adc_bits", se.adc_bits, "a whole number of bits, 0 (ideal) to 32")
     if se.adc_bits > 0 and se.adc_range_g <= 0:
         raise ConfigError("sensor.adc_range_g", se.adc_range_g,
-                          "a full scale > 0 g when sensor.adc_bits > 0")
+                          "a full scale > 0 g when sensor.adc_bits > 0",
+                          related=("sensor.adc_bits",))
     if not 0 <= cfg.snubber.damping_ratio < 1:
         raise ConfigError("snubber.damping_ratio", cfg.snubber.damping_ratio,
                           "a contact damping ratio in [0, 1)")
@@ -925,29 +933,32 @@ def _validate(cfg: DriveConfig) -> None:
                               "a hardening deflection > 0, or 0 for a linear mount")
     if cfg.adcs.supervisor == "on" and cfg.adcs.path != "digital":
         raise ConfigError("adcs.supervisor", "on", f"'off' with adcs.path = "
-                          f"{cfg.adcs.path!r} (the supervisor scales the digital path's feed)")
+                          f"{cfg.adcs.path!r} (the supervisor scales the digital path's feed)",
+                          related=("adcs.path",))
     if not cfg.adcs.supervisor_better_ratio <= cfg.adcs.supervisor_worse_ratio:
         raise ConfigError("adcs.supervisor_better_ratio", cfg.adcs.supervisor_better_ratio,
                           f"<= adcs.supervisor_worse_ratio = {cfg.adcs.supervisor_worse_ratio}"
-                          " (the hysteresis between fading out and back in)")
+                          " (the hysteresis between fading out and back in)",
+                          related=("adcs.supervisor_worse_ratio",))
     if se.faults and cfg.adcs.path == "analog":
         raise ConfigError("sensor.faults", [f.to_dict() for f in se.faults],
                           "none with adcs.path = 'analog' (faults act on the sampled "
-                          "channel; the analog path reads the sensors continuously)")
+                          "channel; the analog path reads the sensors continuously)",
+                          related=("adcs.path",))
     delay, h = cfg.sensor.delay_s, cfg.simulation.timestep_s
     steps = delay / h
     if delay < 0 or abs(steps - round(steps)) > 1e-6 * max(1.0, steps):
         raise ConfigError(
             "sensor.delay_s", delay,
             f"0 or a whole number of physics steps >= 0 (a multiple of "
-            f"simulation.timestep_s = {h:g} s)")
+            f"simulation.timestep_s = {h:g} s)", related=("simulation.timestep_s",))
     if delay > MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:  # one state per period held
         raise ConfigError(
             "sensor.delay_s", delay,
             f"a conversion delay of at most {MAX_DELAY_PERIODS} servo periods "
             f"({MAX_DELAY_PERIODS / cfg.servo.sample_rate_hz:g} s at "
             f"{cfg.servo.sample_rate_hz:g} Hz): the sampled model and the sensor channel "
-            "hold one state per period of delay")
+            "hold one state per period of delay", related=("servo.sample_rate_hz",))
 
 
 def _validate_flexible(cfg: DriveConfig) -> None:
@@ -955,23 +966,28 @@ def _validate_flexible(cfg: DriveConfig) -> None:
     h, fx = cfg.hda, cfg.hda.flexible
     if not fx.mass_kg < h.mass_kg:
         raise ConfigError("hda.flexible.mass_kg", fx.mass_kg,
-                          f"< hda.mass_kg = {h.mass_kg} (the core is part of the HDA)")
+                          f"< hda.mass_kg = {h.mass_kg} (the core is part of the HDA)",
+                          related=("hda.mass_kg",))
     if fx.carries == "arm" and not fx.mass_kg > cfg.actuator.mass_kg:
         raise ConfigError("hda.flexible.mass_kg", fx.mass_kg,
-                          f"> actuator.mass_kg = {cfg.actuator.mass_kg} (the core carries the arm)")
+                          f"> actuator.mass_kg = {cfg.actuator.mass_kg} (the core carries the arm)",
+                          related=("actuator.mass_kg", "hda.flexible.carries"))
     if not fx.translation_freq_hz > fx.rotation_freq_hz:
         raise ConfigError("hda.flexible.translation_freq_hz", fx.translation_freq_hz,
                           f"> hda.flexible.rotation_freq_hz = {fx.rotation_freq_hz} Hz "
-                          "(the modes are told apart by frequency order)")
+                          "(the modes are told apart by frequency order)",
+                          related=("hda.flexible.rotation_freq_hz",))
     if not min(fx.rotation_freq_hz, fx.translation_freq_hz) > 3 * max(
             h.translation_freq_hz, h.rotation_freq_hz):
         raise ConfigError("hda.flexible.rotation_freq_hz", fx.rotation_freq_hz,
-                          "well above the mount modes (> 3 times hda.*_freq_hz)")
+                          "well above the mount modes (> 3 times hda.*_freq_hz)",
+                          related=("hda.flexible.translation_freq_hz", "hda.translation_freq_hz",
+                                   "hda.rotation_freq_hz"))
     step_hz = 1.0 / cfg.simulation.timestep_s
     if not fx.translation_freq_hz < 0.05 * step_hz:
         raise ConfigError("hda.flexible.translation_freq_hz", fx.translation_freq_hz,
                           f"< {0.05 * step_hz:g} Hz (5 % of the physics step rate, so that "
-                          "RK4 resolves the mode)")
+                          "RK4 resolves the mode)", related=("simulation.timestep_s",))
     h.flexible_joints  # noqa: B018 - solve now: fail at load, not later
 
 
@@ -989,7 +1005,8 @@ def _validate_analog(cfg: DriveConfig) -> None:
         if bw != math.inf:
             raise ConfigError("actuator.current_loop_bandwidth_hz", bw,
                               f"inf with adcs.path = {cfg.adcs.path!r} (a finite current "
-                              "loop is modelled with adcs.path = 'analog' only)")
+                              "loop is modelled with adcs.path = 'analog' only)",
+                              related=("adcs.path",))
         return
     why = "0 with adcs.path = 'analog' (it reads the accelerometers continuously, not "
     for name, what in (("delay_s", "through a sampled channel)"),
@@ -1003,11 +1020,13 @@ def _validate_analog(cfg: DriveConfig) -> None:
                        ("gain_error_b", "with a mismatched pair)"),
                        ("transverse_sensitivity", "with a transverse sensitivity)")):
         if getattr(se, name) != 0:
-            raise ConfigError(f"sensor.{name}", getattr(se, name), why + what)
+            raise ConfigError(f"sensor.{name}", getattr(se, name), why + what,
+                              related=("adcs.path",))
     if cfg.adcs.has_compensator:
         raise ConfigError("adcs.compensator_num", list(cfg.adcs.compensator_num),
                           "[1.0] / [1.0] (no C(z)) with adcs.path = 'analog': C(z) is a "
-                          "digital filter, the analog path has none")
+                          "digital filter, the analog path has none",
+                          related=("adcs.path", "adcs.compensator_den"))
 
 
 def _validate_compensator(adcs: AdcsConfig) -> None:
@@ -1019,7 +1038,7 @@ def _validate_compensator(adcs: AdcsConfig) -> None:
     if len(num) > len(den):
         raise ConfigError("adcs.compensator_num", list(num),
                           f"at most {len(den)} coefficients (as many as compensator_den): "
-                          "a causal filter")
+                          "a causal filter", related=("adcs.compensator_den",))
     if len(den) > 1:
         import numpy as np
 
@@ -1074,6 +1093,7 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
     if not isinstance(data, Mapping):
         raise ConfigError("<config>", data, "a table of sections")
     parts = {}
+    changed: dict[str, Any] = {}  # what the data changes from base: what the user set
     for sec, table in data.items():
         if sec not in _SECTIONS:
             raise ConfigError(sec, table, f"a known section, one of {list(_SECTIONS)}")
@@ -1089,12 +1109,41 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
             name = f"{sec}.{key}"
             if name == _FLEX:
                 updates[key] = _flexible_from_dict(value, current.flexible)
+                changed.update({f"{_FLEX}.{f.name}": getattr(updates[key], f.name)
+                                for f in fields(HDAFlexibleConfig)
+                                if getattr(updates[key], f.name) != getattr(current.flexible,
+                                                                            f.name)})
                 continue
             if key not in known:
                 raise ConfigError(name, value, f"a known field of [{sec}], one of {sorted(known)}")
             updates[key] = _coerce(name, getattr(current, key), value)
+            if updates[key] != getattr(current, key):
+                changed[name] = updates[key]
         parts[sec] = replace(current, **updates)
-    return replace(base, **parts)
+    try:
+        return replace(base, **parts)
+    except ConfigError as err:
+        raise _blame_what_was_set(err, changed) from None
+
+
+def _blame_what_was_set(err: ConfigError, changed: Mapping[str, Any]) -> ConfigError:
+    """A cross-check's refusal, naming first the field the user changed.
+
+    A check that ties fields together raises naming one of them (``field``) and lists
+    the others it reads (``related``). When the user changed one of those others but
+    not ``field`` itself (``[hda] mass_kg = 1e-30`` trips the check that the arm's
+    ``actuator.mass_kg`` is part of it), the refusal names the changed field first
+    (:class:`ConfigError`'s ``set_by``), then the check; otherwise ``err`` as it is.
+    """
+    if not err.related or err.field in changed or err.set_by is not None:
+        return err
+    named = [f for f in err.related if f in changed]
+    if not named:
+        return err
+    value = changed[named[0]]
+    shown = list(value) if isinstance(value, tuple) else value
+    return ConfigError(err.field, err.value, err.allowed, err.related,
+                       set_by=(named[0], shown))
 
 
 def _flexible_from_dict(table: Any, current: HDAFlexibleConfig) -> HDAFlexibleConfig:

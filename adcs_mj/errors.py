@@ -22,16 +22,30 @@ class ConfigError(ValueError):
         The value that arrived.
     allowed : str
         What is allowed, in words (``"a finite number > 0"``).
+    related : tuple of str, optional
+        For a check that ties fields together, the other fields it reads (dotted
+        names).
+    set_by : (str, object), optional
+        The field among ``related`` that the user set, and its value, when ``field``
+        itself is not one they set: the message then names it first (``[hda] mass_kg =
+        1e-30`` trips the check of ``actuator.mass_kg``). Filled in by
+        :func:`adcs_mj.config.config_from_dict`.
     """
 
-    def __init__(self, field: str, value: object, allowed: str):
+    def __init__(self, field: str, value: object, allowed: str,
+                 related: tuple[str, ...] = (), set_by: tuple[str, object] | None = None):
         self.field = field
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{field} = {value!r} is not allowed: expected {allowed}")
+        self.related = tuple(related)
+        self.set_by = set_by
+        msg = f"{field} = {value!r} is not allowed: expected {allowed}"
+        if set_by is not None:
+            msg = f"{set_by[0]} = {set_by[1]!r} conflicts with {field} (not set here): {msg}"
+        super().__init__(msg)
 
     def __reduce__(self):  # picklable: a sweep's worker process sends it back
-        return (type(self), (self.field, self.value, self.allowed))
+        return (type(self), (self.field, self.value, self.allowed, self.related, self.set_by))
 
 
 class ScenarioError(ValueError):

@@ -63,7 +63,7 @@ def check(cfg) -> None:
                 f"hda.{name}", f,
                 f"< {top:g} Hz ({STEP_SHARE:.0%} of the physics step rate 1/h at "
                 f"simulation.timestep_s = {h:g} s, so that the integrator resolves the mount "
-                "mode; or a smaller timestep)")
+                "mode; or a smaller timestep)", related=("simulation.timestep_s",))
     sn = cfg.snubber
     if sn.mode == "on":
         m, inertia = cfg.hda.mass_kg, cfg.hda.inertia_kg_m2
@@ -76,4 +76,6 @@ def check(cfg) -> None:
                     "snubber.stiffness_n_per_m", sn.stiffness_n_per_m,
                     f"a stop whose contact rings below {top:g} Hz ({STEP_SHARE:.0%} of 1/h at "
                     f"h = {h:g} s; its {label} contact rings at {f:.3g} Hz): a softer stop "
-                    "or a smaller simulation.timestep_s")
+                    "or a smaller simulation.timestep_s",
+                    related=("snubber.mode", "hda.mass_kg", "hda.inertia_kg_m2",
+                             "snubber.lever_arm_m", "simulation.timestep_s"))
