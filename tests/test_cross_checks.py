@@ -90,13 +90,36 @@ def test_a_file_that_copies_the_shipped_drive_blames_the_value_it_changed(tmp_pa
     assert info.value.set_by == ("hda.mass_kg", 1e-30)
 
 
-def test_the_command_line_names_the_field_of_the_file(workdir, capsys):  # noqa: F811
+TINY = ("hda.mass_kg = 1e-30 conflicts with actuator.mass_kg (not set here): "
+        "actuator.mass_kg = 0.03 is not allowed: expected < hda.mass_kg = 1e-30")
+#: (command line, the start of its error after "adcs-mj CMD: error: ")
+COMMANDS = [
+    ("analyze --config tiny.toml", TINY),
+    ("config --dump --config tiny.toml", TINY),
+    ("simulate vibration --config tiny.toml", TINY),
+    ("sweep --scenario vibration --grid hda.mass_kg=1e-30,1 --out sw", TINY),
+    ("simulate vibration --config com.toml",
+     "hda.com_x_m = 0.05 conflicts with hda.inertia_kg_m2 (not set here)"),
+    ("analyze --config bits.toml",
+     "sensor.adc_bits = 12.0 conflicts with sensor.adc_range_g (not set here)"),
+]
+
+
+@pytest.mark.parametrize("line,start", COMMANDS, ids=[c[0] for c in COMMANDS])
+def test_the_command_line_names_the_field_of_the_file(line, start, workdir, capsys):  # noqa: F811
+    import shlex
+
+    from test_bad_inputs import _tree
+
     (workdir / "tiny.toml").write_text("[hda]\nmass_kg = 1e-30\n")
-    code, out, err = _run(["analyze", "--config", "tiny.toml"], capsys)
+    (workdir / "com.toml").write_text("[hda]\ncom_x_m = 0.05\n")
+    (workdir / "bits.toml").write_text("[sensor]\nadc_bits = 12\n")
+    before = _tree(workdir)
+    code, out, err = _run(shlex.split(line) + ["--quiet"], capsys)
     assert code == 2 and out == ""
-    assert _error_line(err).startswith(
-        "adcs-mj analyze: error: hda.mass_kg = 1e-30 conflicts with actuator.mass_kg (not "
-        "set here): actuator.mass_kg = 0.03 is not allowed: expected < hda.mass_kg = 1e-30")
+    cmd = line.split()[0]
+    assert _error_line(err).startswith(f"adcs-mj {cmd}: error: {start}"), err
+    assert _tree(workdir) == before
 
 
 def test_the_refusal_survives_a_worker_process():

@@ -801,6 +801,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
             resolve_gain(cfg, g)
             resolve_filter_corners(cfg, filt)
         except ConfigError as exc:
-            raise ConfigError(exc.field, exc.value, exc.allowed + where) from None
+            raise ConfigError(exc.field, exc.value, exc.allowed + where, exc.related,
+                              exc.set_by) from None
         except ScenarioError as exc:
             raise ScenarioError(exc.option, exc.value, exc.allowed + where) from None
