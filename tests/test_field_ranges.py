@@ -154,3 +154,64 @@ def test_the_numbers_of_the_page_are_the_codes():
                    f"from 1 to {MAX_DRIVES}", f"least {MIN_DRIVE_SPACING_M:g} m apart"):
         assert quoted in text, quoted
     assert math.isclose(STEP_SHARE, 0.05)  # the flexible modes' rule, 5 % of 1/h
+
+
+#: (a fault table, the field refused or None when accepted): the rows of fault_rows()
+FAULTS = [
+    ({"sensor": "c", "kind": "stuck", "start_s": 0.0}, "sensor"),
+    ({"sensor": "a", "kind": "melt", "start_s": 0.0}, "kind"),
+    ({"sensor": "a", "kind": "stuck", "start_s": -0.001}, "start_s"),
+    ({"sensor": "a", "kind": "stuck", "start_s": 0.0}, None),
+    ({"sensor": "a", "kind": "stuck", "start_s": 0.01, "end_s": 0.01}, "end_s"),
+    ({"sensor": "b", "kind": "gain_step", "start_s": 0.0, "factor": 1.0}, "factor"),
+    ({"sensor": "b", "kind": "gain_step", "start_s": 0.0, "factor": 0.0}, "factor"),
+    ({"sensor": "b", "kind": "gain_step", "start_s": 0.0, "factor": 0.5}, None),
+    ({"sensor": "a", "kind": "rail", "start_s": 0.0, "sign": 2.0}, "sign"),
+    ({"sensor": "a", "kind": "rail", "start_s": 0.0, "sign": -1.0, "level_g": 0.0}, None),
+    ({"sensor": "a", "kind": "rail", "start_s": 0.0, "level_g": -1.0}, "level_g"),
+    ({"sensor": "both", "kind": "noise_burst", "start_s": 0.0, "rms_g": 0.0}, "rms_g"),
+    ({"sensor": "a", "kind": "intermittent", "start_s": 0.0, "length_s": 0.0}, "length_s"),
+    ({"sensor": "a", "kind": "intermittent", "start_s": 0.0, "rate_hz": 0.0}, "rate_hz"),
+    ({"sensor": "a", "kind": "drift", "start_s": 0.0, "rate_per_s": -5.0}, None),
+    ({"sensor": "a", "kind": "stuck", "start_s": 0.0, "factor": 2.0}, "factor"),
+]
+
+
+@pytest.mark.parametrize("table,refused", FAULTS, ids=[str(i) for i in range(len(FAULTS))])
+def test_the_fault_rows_are_the_validations(table, refused):
+    from adcs_mj.fault_table import fault_from_dict
+
+    if refused is None:
+        assert fault_from_dict(table).kind == table["kind"]
+        return
+    with pytest.raises(ConfigError) as info:
+        fault_from_dict(table)
+    assert info.value.field == f"sensor.faults[0].{refused}"
+
+
+def _two(dx):
+    return {"drives": 2, "positions_m": ((0.0, 0.0, 0.0), (dx, 0.0, 0.0))}
+
+
+#: (RackConfig fields, the field refused or None): the rows of rack_rows()
+RACKS = [
+    ({"drives": 0}, "drives"), ({"drives": 17}, "drives"), ({"drives": 16}, None),
+    (_two(0.039), "positions_m"), (_two(0.04), None),
+    ({"drives": 1, "angles_deg": (0.0, 1.0)}, "angles_deg"),
+    ({"cage": "loose"}, "cage"), ({"hda_mounting": "glued"}, "hda_mounting"),
+    ({"cage_mass_kg": 0.0}, "cage_mass_kg"), ({"rotation_freq_hz": -1.0}, "rotation_freq_hz"),
+    ({"translation_damping_ratio": 1.0}, "translation_damping_ratio"),
+    ({"rotation_damping_ratio": 0.0}, None),
+]
+
+
+@pytest.mark.parametrize("kw,refused", RACKS, ids=[str(i) for i in range(len(RACKS))])
+def test_the_rack_rows_are_the_validations(kw, refused):
+    from adcs_mj.physics.rack import RackConfig
+
+    if refused is None:
+        RackConfig(**kw)
+        return
+    with pytest.raises(ConfigError) as info:
+        RackConfig(**kw)
+    assert info.value.field == f"rack.{refused}"
