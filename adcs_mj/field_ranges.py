@@ -161,8 +161,9 @@ def cross_checks() -> list[tuple[str, tuple[str, ...], str]]:
          "no C(z) (`[1.0] / [1.0]`) with adcs.path = `analog`"),
         ("hda.translation_freq_hz", ("simulation.timestep_s",),
          f"< {step} (hda.rotation_freq_hz too): the integrator resolves the mount modes"),
-        ("snubber.stiffness_n_per_m", ("snubber.mode", "hda.mass_kg", "hda.inertia_kg_m2",
-                                       "snubber.lever_arm_m", "simulation.timestep_s"),
+        ("snubber.stiffness_n_per_m", ("hda.mass_kg", "hda.inertia_kg_m2",
+                                       "snubber.lever_arm_m", "simulation.timestep_s",
+                                       "snubber.mode"),
          f"with mode = `on`: contact frequencies sqrt(k/m) and lever_arm_m sqrt(k/I) "
          f"(/ 2 pi) < {step}"),
         ("sensor.adc_range_g", ("sensor.adc_bits",), "> 0 when adc_bits > 0"),

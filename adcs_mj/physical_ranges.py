@@ -77,5 +77,5 @@ def check(cfg) -> None:
                     f"a stop whose contact rings below {top:g} Hz ({STEP_SHARE:.0%} of 1/h at "
                     f"h = {h:g} s; its {label} contact rings at {f:.3g} Hz): a softer stop "
                     "or a smaller simulation.timestep_s",
-                    related=("snubber.mode", "hda.mass_kg", "hda.inertia_kg_m2",
-                             "snubber.lever_arm_m", "simulation.timestep_s"))
+                    related=("hda.mass_kg", "hda.inertia_kg_m2", "snubber.lever_arm_m",
+                             "simulation.timestep_s", "snubber.mode"))

@@ -102,6 +102,10 @@ COMMANDS = [
      "hda.com_x_m = 0.05 conflicts with hda.inertia_kg_m2 (not set here)"),
     ("analyze --config bits.toml",
      "sensor.adc_bits = 12.0 conflicts with sensor.adc_range_g (not set here)"),
+    # a flag's field: the flag is named (the file only turns the stops on)
+    ("simulate shock --timestep 5e-5 --config snub.toml",
+     "--timestep = 5e-05 is not allowed: expected a value for which "
+     "snubber.stiffness_n_per_m = 10000000.0 is a stop whose contact rings below 1000 Hz"),
 ]
 
 
@@ -114,6 +118,7 @@ def test_the_command_line_names_the_field_of_the_file(line, start, workdir, caps
     (workdir / "tiny.toml").write_text("[hda]\nmass_kg = 1e-30\n")
     (workdir / "com.toml").write_text("[hda]\ncom_x_m = 0.05\n")
     (workdir / "bits.toml").write_text("[sensor]\nadc_bits = 12\n")
+    (workdir / "snub.toml").write_text("[snubber]\nmode = \"on\"\n")
     before = _tree(workdir)
     code, out, err = _run(shlex.split(line) + ["--quiet"], capsys)
     assert code == 2 and out == ""

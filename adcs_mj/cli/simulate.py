@@ -125,6 +125,11 @@ def _in_flag_terms(args, over: dict, build) -> DriveConfig:
                                 f"a rate whose sample period is a whole number of physics "
                                 f"steps of {exc.value:g} s (it is {steps:.6g} steps), or "
                                 "a --timestep dividing it") from None
+        by = exc.set_by  # a check between fields that a flag's field broke
+        if by is not None and by[0] in RUN_FLAG_FIELDS and by[0] in over:
+            raise ScenarioError(RUN_FLAG_FIELDS[by[0]], over[by[0]],
+                                f"a value for which {exc.field} = {exc.value!r} is "
+                                f"{exc.allowed}") from None
         if option is None or exc.field not in over or exc.value != over[exc.field]:
             raise  # not the flag's value: the file's own
         raise ScenarioError(option, exc.value, exc.allowed) from None
