@@ -10,6 +10,22 @@ from __future__ import annotations
 __all__ = ["ConfigError", "ScenarioError", "OptionError", "SimulationDiverged",
            "RenderBackendError"]
 
+#: Longest value a message quotes in full, characters: a whole table pasted into one
+#: line (the benchmark drive's 16 modes given to the thesis loader) reads as noise.
+_MAX_SHOWN = 120
+
+
+def _shown(value: object) -> str:
+    """``repr(value)``, or a short description of a list or table too long to quote."""
+    text = repr(value)
+    if len(text) <= _MAX_SHOWN:
+        return text
+    if isinstance(value, (list, tuple)):
+        return f"<a {type(value).__name__} of {len(value)} items>"
+    if isinstance(value, dict):
+        return f"<a table of {len(value)} keys: {', '.join(map(str, list(value)[:5]))}...>"
+    return text  # a path or a number the user typed is quoted whole
+
 
 class ConfigError(ValueError):
     """A drive configuration field is missing, unknown, of the wrong type or out of range.
@@ -39,9 +55,9 @@ class ConfigError(ValueError):
         self.allowed = allowed
         self.related = tuple(related)
         self.set_by = set_by
-        msg = f"{field} = {value!r} is not allowed: expected {allowed}"
+        msg = f"{field} = {_shown(value)} is not allowed: expected {allowed}"
         if set_by is not None:
-            msg = f"{set_by[0]} = {set_by[1]!r} conflicts with {field} (not set here): {msg}"
+            msg = f"{set_by[0]} = {_shown(set_by[1])} conflicts with {field} (not set here): {msg}"
         super().__init__(msg)
 
     def __reduce__(self):  # picklable: a sweep's worker process sends it back
@@ -66,7 +82,7 @@ class ScenarioError(ValueError):
         self.option = option
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
+        super().__init__(f"{option} = {_shown(value)} is not allowed: expected {allowed}")
 
     def __reduce__(self):  # picklable: a sweep's worker process sends it back
         return (type(self), (self.option, self.value, self.allowed))
@@ -84,7 +100,7 @@ class OptionError(ValueError):
         self.option = option
         self.value = value
         self.allowed = allowed
-        super().__init__(f"{option} = {value!r} is not allowed: expected {allowed}")
+        super().__init__(f"{option} = {_shown(value)} is not allowed: expected {allowed}")
 
     def __reduce__(self):  # picklable: a sweep's worker process sends it back
         return (type(self), (self.option, self.value, self.allowed))

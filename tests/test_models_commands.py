@@ -8,9 +8,10 @@ records must carry the model file's HDA (not the shipped drive's).
 
 Two explicit exceptions, both named here:
 
-- a file listed in :data:`PENDING` is skipped *only while* the loader refuses it (the
-  IEEJ 2022 benchmark drive's ``[[actuator.modes]]`` are being wired in by issue 18);
-  once it loads, its rows run like the others;
+- a file listed in :data:`PENDING` is not in the matrix while the loader refuses it
+  (the IEEJ 2022 benchmark drive's ``[[actuator.modes]]`` are not yet wired into the
+  thesis loader): a test checks that it is refused in one short line, and fails once it
+  loads, so that its rows join the others;
 - ``thesis_drive.toml`` is the file ``default_config()`` reads, the drive every
   command's own test module already runs: its rows are marked ``slow`` (``pytest -m
   slow`` runs them), except ``config --dump``, so the default run pays for the other
@@ -79,6 +80,20 @@ def _readme_commands() -> set[str]:
 OWN_INPUT_CASES = ["score ieej-2022 --case 2", "identify --shaker x=x.csv --out FIT.toml"]
 
 
+@pytest.mark.parametrize("name", sorted(PENDING))
+def test_pending_files_are_refused_in_one_short_line(name, capsys):
+    """A model file the thesis loader does not read yet is refused before any work, in
+    one short line naming its first foreign field (when the loader reads it, this fails:
+    move the file from PENDING into the matrix above)."""
+    with pytest.raises(ConfigError) as info:
+        load_config(ROOT / "models" / name)
+    msg = str(info.value)
+    assert "\n" not in msg and len(msg) < 400 and info.value.field.split(".")[0] in msg
+    assert main(["analyze", "--config", str(ROOT / "models" / name)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and err.startswith("adcs-mj analyze: error:")
+
+
 def test_every_readme_command_has_a_case():
     covered = {c.split()[0] for c in CASES + OWN_INPUT_CASES}
     missing = _readme_commands() - covered
@@ -87,6 +102,8 @@ def test_every_readme_command_has_a_case():
 
 def _params():
     for model in MODELS:
+        if model.name in PENDING:  # refused in one line: test_pending_files_are_refused
+            continue
         for case in CASES:
             marks = []
             if model.name == "thesis_drive.toml" and not case.startswith("config"):
@@ -108,12 +125,7 @@ def _configs(node):
 
 @pytest.mark.parametrize(("model", "case"), list(_params()))
 def test_readme_command_runs_with_model(model, case, tmp_path, monkeypatch, capsys):
-    try:
-        cfg = load_config(model)
-    except ConfigError as exc:
-        if model.name in PENDING:
-            pytest.skip(f"{model.name}: {PENDING[model.name]} ({exc})")
-        raise
+    cfg = load_config(model)
     monkeypatch.chdir(tmp_path)
     status = main(shlex.split(case) + ["--config", str(model), "--json", "--quiet"])
     out, err = capsys.readouterr()

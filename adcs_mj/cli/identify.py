@@ -43,10 +43,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the actuator's frequency response (CSV: freq_hz, head_position_re, "
                         "head_position_im, m per A): fit its modal table, written as "
                         "--out ACTUATOR.toml ([actuator] and its [[actuator.modes]])")
-    p.add_argument("--modes", default="auto", metavar="auto|N",
+    p.add_argument("--modes", default=None, metavar="auto|N",
                    help="resonances of the actuator's table: N, or auto (a stabilisation "
                         "criterion; default)")
-    p.add_argument("--max-modes", type=int, default=30, metavar="N",
+    p.add_argument("--max-modes", type=int, default=None, metavar="N",
                    help="highest order of the stabilisation diagram, pole pairs (default 30)")
     p.add_argument("--out", required=True, metavar="FITTED.toml",
                    help="the fitted drive file (the base file with the fitted values)")
@@ -107,12 +107,34 @@ def _sha256(path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
+def _check_applicable(args) -> None:
+    """An option of the other kind of run is refused, not ignored: ``--modes`` and
+    ``--max-modes`` fit an actuator, ``--nperseg`` averages time records."""
+    if args.nperseg is not None and not args.shaker_time:
+        raise OptionError("--nperseg", args.nperseg, "given with --shaker-time only (the "
+                          "Welch segment of a time record; an FRF has none)")
+    if args.actuator_frf is None:
+        for flag, value in (("--modes", args.modes), ("--max-modes", args.max_modes)):
+            if value is not None:
+                raise OptionError(flag, value, "given with --actuator-frf only (the mounts' "
+                                  "fit has a fixed set of fields)")
+    elif args.max_modes is not None and args.modes not in (None, "auto"):
+        raise OptionError("--max-modes", args.max_modes, "given with --modes auto only (it "
+                          f"bounds the stabilisation diagram; --modes {args.modes} fixes the "
+                          "count)")
+
+
 def run(args: argparse.Namespace, cfg) -> dict:
     """Read, fit, write ``--out`` (and ``--plot``); return the record."""
     from adcs_mj.identify import fitted_responses, identify_mounts
     from adcs_mj.identify.drive_file import fitted_toml
     from adcs_mj.progress import Progress
 
+    _check_applicable(args)
+    if args.modes is None:
+        args.modes = "auto"
+    if args.max_modes is None:
+        args.max_modes = 30
     if args.actuator_frf is not None:
         if args.shaker or args.shaker_time:
             raise OptionError("--actuator-frf", args.actuator_frf,
