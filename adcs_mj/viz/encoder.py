@@ -81,10 +81,8 @@ class VideoEncoder:
     fps : float
         Frames per second.
 
-    Examples
-    --------
-    >>> with VideoEncoder(tmp, 320, 240, 30.0) as enc:   # doctest: +SKIP
-    ...     enc.add(frame)                               # (240, 320, 3) uint8
+    Used as a context: ``with VideoEncoder(path, 320, 240, 30.0) as enc: enc.add(frame)``
+    for each ``(240, 320, 3)`` uint8 frame; leaving the context closes the file.
     """
 
     def __init__(self, path, width: int, height: int, fps: float):
