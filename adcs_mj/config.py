@@ -694,10 +694,10 @@ _POSITIVE = {
     "sensor.gain_v_per_rad_s2", "sensor.separation_m",
     "frame.mass_kg", "frame.inertia_kg_m2", "simulation.timestep_s",
     "snubber.gap_m", "snubber.stiffness_n_per_m", "snubber.lever_arm_m",
-    "adcs.supervisor_rail_fraction", "adcs.supervisor_common_bound_g",
+    "adcs.supervisor_common_bound_g",
     "adcs.supervisor_angular_bound_rad_s2", "adcs.supervisor_frozen_s",
     "adcs.supervisor_motion_g", "adcs.supervisor_window_s", "adcs.supervisor_worse_ratio",
-    "adcs.supervisor_jump_g", "adcs.supervisor_correlation", "adcs.supervisor_feed_error",
+    "adcs.supervisor_jump_g", "adcs.supervisor_feed_error",
     "adcs.supervisor_settle_s",
     "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
     "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
@@ -707,6 +707,8 @@ _POSITIVE = {
 _UNIT_INTERVAL = {
     "hda.translation_damping_ratio", "hda.rotation_damping_ratio",
     "servo.seek_decel_fraction", "sensor.filter_damping_ratio",
+    # a share of the sensor's range, a correlation coefficient: above 1 they never fire
+    "adcs.supervisor_rail_fraction", "adcs.supervisor_correlation",
 }
 
 #: The same two kinds of field in the nested table ``[hda.flexible]`` (kept apart: the
