@@ -49,6 +49,7 @@ def _set(d, path, value):
 _DELETE = object()
 
 BAD = [
+    ("benchmark/duration_s", 30.0, "benchmark.duration_s", "at most 10 s"),  # memory
     # (where in the TOML, the value, the field the message names, a word it says)
     ("actuator/modes/3/damping_ratio", -0.02, "actuator.modes[3].damping_ratio", ">= 0"),
     ("actuator/modes/0/freq_hz", 5.0, "actuator.modes[0].freq_hz", "rigid-body"),
@@ -142,6 +143,27 @@ def test_controller_file_with_wrong_shapes_is_refused(tmp_path, key, value, word
     assert err.value.field == "servo.controller_file"
 
 
+@pytest.mark.parametrize("content,word", [
+    (b"", "No data left in file"),                      # an empty file
+    (b"not an archive at all", "not an .npz archive"),   # text named .npz
+])
+def test_an_unreadable_controller_file_is_one_refusal(tmp_path, content, word):
+    path = tmp_path / "ctl.npz"
+    path.write_bytes(content)
+    with pytest.raises(ValueError) as err:
+        load_state_space_servo(path)
+    assert word in str(err.value) and "\n" not in str(err.value)
+
+
+@pytest.mark.parametrize("value,dtype", [(np.array([["a"]]), "<U1"),
+                                         (np.zeros((9, 9), complex), "complex128")])
+def test_a_controller_of_text_or_complex_numbers_is_refused(tmp_path, value, dtype):
+    path = _write_controller(tmp_path, Cd_vcm_A=value)
+    with pytest.raises(ValueError) as err:
+        load_state_space_servo(path)
+    assert f"'Cd_vcm_A' of dtype {dtype}" in str(err.value) and "real numbers" in str(err.value)
+
+
 def test_controller_without_multirate_filters_holds_its_output(tmp_path):
     path = _write_controller(tmp_path, Fm_vcm_A=None, Fm_vcm_B=None, Fm_vcm_C=None,
                              Fm_vcm_D=None)
@@ -186,6 +208,21 @@ def test_cli_bad_sensor_file_exits_2(tmp_path, capsys):
                  "--sensor-config", str(bad)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "sensor.noise_density_g_rthz = -1.0" in err[0]
+
+
+@pytest.mark.parametrize("args,word", [
+    (["--adcs", "off", "--sensor-config", "EMPTY"],
+     "is not allowed: expected given with --adcs accelerometer only"),
+    (["--adcs", "accelerometer", "--sensor-config", "EMPTY"], "a drive file with a [sensor]"),
+    (["--adcs", "accelerometer", "--sensor-config", "NOPE"], "--sensor-config = "),
+])
+def test_cli_sensor_file_refusals_name_the_option(tmp_path, capsys, args, word):
+    (tmp_path / "empty.toml").write_text("# no sensor here\n")
+    args = [str(tmp_path / "empty.toml") if a == "EMPTY" else
+            str(tmp_path / "nope.toml") if a == "NOPE" else a for a in args]
+    assert _cli(["score", "ieej-2022", "--case", "2", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and word in err[0], err
 
 
 def test_cli_unstable_controller_is_reported_not_simulated(tmp_path, capsys):

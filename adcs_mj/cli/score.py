@@ -79,6 +79,9 @@ def run(args, drive) -> dict:
 
     if args.workers is not None and args.workers < 1:
         raise OptionError("workers", args.workers, "an integer >= 1")
+    if args.sensor_config is not None and args.adcs != "accelerometer":
+        raise OptionError("--sensor-config", args.sensor_config, "given with --adcs "
+                          "accelerometer only (the chain the measured pair goes through)")
     return score_benchmark(drive.source, cases=args.case, controller=args.controller,
                            adcs=args.adcs, engine=args.engine, out_dir=args.out,
                            workers=args.workers, quiet=args.quiet,

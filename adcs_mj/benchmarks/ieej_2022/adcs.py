@@ -82,7 +82,14 @@ def sensor_from_file(drive, path):
     benchmark's. A bad field is the thesis loader's one-line ConfigError.
     """
     from adcs_mj.config import config_to_dict, load_config
+    from adcs_mj.errors import OptionError
+    from adcs_mj.infile import load_toml
 
+    # checked as --sensor-config's file first, so a bad file names the option it came from
+    if "sensor" not in load_toml(path, "--sensor-config"):
+        raise OptionError("--sensor-config", str(path), "a drive file with a [sensor] table "
+                          "(the accelerometer chain to use; without one the pair is ideal: "
+                          "--adcs ideal)")
     table = config_to_dict(load_config(path))["sensor"]
     table.pop("filter", None)  # the benchmark's ADCS path has no analog filter
     return sensor_config(drive, {f"sensor.{k}": v for k, v in table.items()})
