@@ -26,12 +26,8 @@ ALIASES = {"adcs_mj.controllers": "controllers", "adcs_mj.models": "models"}
 ROOT_PACKAGE = "adcs_mj"
 
 #: docs/architecture.md, "Still out of order": (importer, imported)
-KNOWN_UPWARD = {
-    ("adcs_mj.config.sections", "adcs_mj.analytic.hda"),
-}
+KNOWN_UPWARD: set[tuple[str, str]] = set()
 KNOWN_CYCLES = [
-    {"adcs_mj.config", "adcs_mj.config.loading", "adcs_mj.config.sections",
-     "adcs_mj.analytic.hda"},
     {"adcs_mj.simulation.scenarios", "adcs_mj.simulation.random_vibration",
      "adcs_mj.simulation.registry", "adcs_mj.simulation.results"},
 ]

@@ -5,6 +5,10 @@ Modules, by concept:
 - :mod:`adcs_mj.analytic.hda` -- the HDA on its mounts: ``M, B, K``, the 12-state
   model with frame inputs, the transfer matrix ``T``, mount modes, row 3 of ``T``; with
   ``[hda.flexible]`` the 18-state base + core model and its flexible modes.
+- :mod:`adcs_mj.analytic.mounts` -- the mount physics under it: ``M, B, K`` from
+  per-axis constants, the ``"modal"`` convention's mount constants and the flexible
+  joints, solved from the measured modes (the configuration calls it; it imports no
+  configuration).
 - :mod:`adcs_mj.analytic.loop` -- the continuous detent loop with ADCS and sensor filters.
 - :mod:`adcs_mj.analytic.analyses` -- stability limit, root locus, optimal gain,
   improvement factors.

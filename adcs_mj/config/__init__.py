@@ -63,8 +63,6 @@ from adcs_mj.config.sections import (  # noqa: F401
     ServoConfig,
     SimulationConfig,
     SnubberConfig,
-    _coupled_modes,
-    _solve_modal_mounts,
     config_fields,
     flexible_fields,
 )
@@ -75,6 +73,18 @@ if sys.version_info >= (3, 11):
     import tomllib  # noqa: F401 - kept importable from here; files go through adcs_mj.infile
 else:  # pragma: no cover
     import tomli as tomllib  # noqa: F401
+
+
+
+def __getattr__(name: str):
+    """The mount solvers' old private names here: they live in :mod:`adcs_mj.analytic.mounts`
+    (imported on demand: the analytic package imports this one)."""
+    if name in ("_coupled_modes", "_solve_modal_mounts"):
+        from adcs_mj.analytic import mounts
+
+        return getattr(mounts, name.replace("_solve_", "solve_"))
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
 
 __all__ = [
     "HDAFlexibleConfig",

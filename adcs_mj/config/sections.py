@@ -13,7 +13,6 @@ import math
 from dataclasses import dataclass, field, fields
 
 from adcs_mj.config.checks import _FLEX, _validate
-from adcs_mj.errors import ConfigError
 
 __all__ = [
     "HDAFlexibleConfig", "HDAConfig", "ActuatorConfig", "ServoConfig", "SensorConfig",
@@ -137,21 +136,23 @@ class HDAConfig:
     @functools.cached_property
     def _modal_mounts(self) -> tuple[float, float, float, float]:
         # cached on the frozen instance (cached_property writes __dict__ directly)
-        return _solve_modal_mounts(self)
+        from adcs_mj.analytic.mounts import solve_modal_mounts
+
+        return solve_modal_mounts(self)
 
     @functools.cached_property
     def flexible_joints(self) -> tuple[float, float, float, float]:
         """Core-to-base springs ``(k_t, k_r, b_t, b_r)`` (N/m, N m/rad, N s/m, N m s/rad).
 
         Solved so that the coupled model (mounts, base, core) has the configured
-        flexible modes (:func:`adcs_mj.analytic.hda.solve_flexible_joints`).
+        flexible modes (:func:`adcs_mj.analytic.mounts.solve_flexible_joints`).
 
         Raises
         ------
         ConfigError
             If the flexible modes are off or cannot be realised.
         """
-        from adcs_mj.analytic.hda import solve_flexible_joints
+        from adcs_mj.analytic.mounts import solve_flexible_joints
 
         return solve_flexible_joints(self)
 
@@ -192,74 +193,6 @@ class HDAConfig:
         if self.frequency_convention == "modal":
             return self._modal_mounts[3]
         return 2.0 * self.rotation_damping_ratio * self.rotation_omega_rad_s * self.inertia_kg_m2
-
-
-def _coupled_modes(h: HDAConfig, k: float, kr: float, b: float, br: float):
-    """(damped Hz, zeta) of the mean translational and the rotational mode of M, B, K."""
-    import numpy as np
-
-    # imported here: the analytic package imports this module
-    from adcs_mj.analytic.hda import mount_matrices
-
-    m, inertia = h.mass_kg, h.inertia_kg_m2
-    mass, damp, stiff = mount_matrices(h, (k, kr), (b, br))
-    minv = np.linalg.inv(mass)
-    a = np.block([[np.zeros((3, 3)), np.eye(3)], [-minv @ stiff, -minv @ damp]])
-    lam, vec = np.linalg.eig(a)
-    upper = np.flatnonzero(lam.imag > 0)
-    if len(upper) != 3:
-        return None
-    # the rotational mode is the one whose kinetic energy is most in theta
-    diag = np.array([m, m, inertia])
-    share = [diag[2] * abs(vec[2, i]) ** 2 / float(diag @ np.abs(vec[:3, i]) ** 2)
-             for i in upper]
-    rot = upper[int(np.argmax(share))]
-    trans = [i for i in upper if i != rot]
-    fd = lambda i: lam[i].imag / (2 * math.pi)  # noqa: E731
-    zeta = lambda i: -lam[i].real / abs(lam[i])  # noqa: E731
-    return (np.mean([fd(i) for i in trans]), np.mean([zeta(i) for i in trans]),
-            fd(rot), zeta(rot))
-
-
-def _solve_modal_mounts(h: HDAConfig) -> tuple[float, float, float, float]:
-    """k, k_r, b, b_r that give the coupled model the configured modes (``"modal"``).
-
-    Raises
-    ------
-    ConfigError
-        If no positive mount stiffness and damping reproduces them.
-    """
-    import numpy as np
-    from scipy.optimize import least_squares
-
-    target = np.array([h.translation_freq_hz, h.translation_damping_ratio,
-                       h.rotation_freq_hz, h.rotation_damping_ratio])
-    wt, wr = 2 * math.pi * h.translation_freq_hz, 2 * math.pi * h.rotation_freq_hz
-    x0 = np.log([wt**2 * h.mass_kg, wr**2 * h.inertia_kg_m2,
-                 2 * h.translation_damping_ratio * wt * h.mass_kg,
-                 2 * h.rotation_damping_ratio * wr * h.inertia_kg_m2])
-
-    def residual(logx):
-        with np.errstate(all="ignore"):
-            got = _coupled_modes(h, *np.exp(logx))
-        if got is None or not np.all(np.isfinite(got)):
-            return np.full(4, 1e3)  # overdamped or degenerate: far from any target
-        return (np.array(got) - target) / target
-
-    # log-parameters within 6 decades of the per-axis guess keep every matrix finite
-    fit = least_squares(residual, x0, bounds=(x0 - 14.0, x0 + 14.0), xtol=1e-15,
-                        ftol=1e-15, gtol=1e-15)
-    sol = fit.x
-    if np.max(np.abs(residual(sol))) > 1e-9:
-        raise ConfigError("hda.frequency_convention", "modal",
-                          "mount frequencies and damping ratios that some positive "
-                          "stiffness and damping can give the coupled HDA; these cannot "
-                          "(use 'damped' or 'natural')",
-                          related=tuple(f"hda.{k}" for k in (
-                              "translation_freq_hz", "rotation_freq_hz",
-                              "translation_damping_ratio", "rotation_damping_ratio",
-                              "mass_kg", "inertia_kg_m2", "com_x_m", "com_y_m")))
-    return tuple(float(v) for v in np.exp(sol))
 
 
 @dataclass(frozen=True)
