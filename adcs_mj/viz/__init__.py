@@ -1,6 +1,7 @@
 """Drawing: computed arrays and simulation results turned into files; nothing is simulated.
 
-- :mod:`adcs_mj.viz.plots` -- matplotlib figures of the analyses and of runs (Agg, headless);
+- :mod:`adcs_mj.viz.plots` -- matplotlib figures of the analyses and of runs (Agg, headless),
+  by concept: frequency responses, time series, studies' summaries, one shared style;
 - :mod:`adcs_mj.viz.video` -- 3-D videos and stills of recorded runs (H.264 MP4, PNG),
   composed from :mod:`~adcs_mj.viz.plan` (what a video shows and magnifies),
   :mod:`~adcs_mj.viz.scene3d` (the drive in 3-D), :mod:`~adcs_mj.viz.overlay` (strip
