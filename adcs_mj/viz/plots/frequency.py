@@ -232,18 +232,18 @@ def plot_root_locus(cfg: DriveConfig, filters: Sequence[str] = ("none", "lp200",
                 a.plot(p0.real, p0.imag, "x", color="k", ms=7, mew=1.6, zorder=3,
                        label="L = 0")
                 a.plot(p1.real, p1.imag, "o", mfc="none", color=COLORS["marker"], ms=7,
-                       mew=1.4, zorder=4, label=f"L = L_opt = {lopt:.4g}")
+                       mew=1.4, zorder=4, label=f"L = L_opt = {lopt:.4g} V/V")
                 if pl is not None:
                     crit = pl[np.argsort(np.abs(pl.real))[:2]]
                     a.plot(crit.real, crit.imag, "*", color="#f1c40f", mec="k", ms=11,
-                           zorder=5, label=f"stability limit L = {lim:.4g}")
+                           zorder=5, label=f"stability limit L = {lim:.4g} V/V")
                 a.axvline(0.0, color="0.3", lw=0.9)
                 a.set_xlabel("Re(s), rad/s")
                 a.set_ylabel("Im(s), rad/s")
             ax[1, c].set_xlim(zoom[0], zoom[1])
             ax[1, c].set_ylim(0.0, zoom[2])
             ratio = f" = {lim / lopt:.1f} L_opt" if math.isfinite(lim) else ""
-            ax[0, c].set_title(f"{_filter_label(name)}\nstability limit L = {lim:.4g}{ratio}")
+            ax[0, c].set_title(f"{_filter_label(name)}\nstability limit L = {lim:.4g} V/V{ratio}")
             ax[1, c].set_title("zoom on the crossing")
             fig.colorbar(sc, ax=ax[:, c], location="bottom", shrink=0.8, pad=0.02,
                          label="ADCS gain L, V/V")
@@ -293,7 +293,7 @@ def plot_error_surface(cfg: DriveConfig, filters: Sequence[str] = ("none", "lp20
             im = a.pcolormesh(f, g * 1e3, np.clip(data[name], vmin, None), norm=norm,
                               shading="nearest", cmap="viridis", rasterized=True)
             a.axhline(cfg.l_opt * 1e3, color="w", ls="--", lw=1.2,
-                      label=f"L_opt = {cfg.l_opt:.4g}")
+                      label=f"L_opt = {cfg.l_opt:.4g} V/V")
             if optimal_gains and name in optimal_gains:
                 fo, lo = (np.asarray(v, float) for v in optimal_gains[name])
                 a.plot(fo, lo * 1e3, "o", ms=3, color=COLORS["mujoco"],
@@ -386,7 +386,7 @@ def plot_flexible_modes(rigid: DriveConfig, flexible: DriveConfig, freqs_hz, *,
                      color=COLORS.get(name, None), label=f"flexible, {_filter_label(name)}")
         b.axhline(1.0, color="0.6", lw=0.8)
         b.set_xlabel("frequency, Hz")
-        b.set_ylabel("|ADCS path gain| at L_opt")
+        b.set_ylabel("|ADCS path gain| at L_opt, A/A")
         b.set_title("Coil current -> accelerometers -> filter -> coil current")
         for ax_ in (a, b):
             for m in flex_modes:
@@ -422,7 +422,7 @@ def plot_actuator_open_loop(cfg: DriveConfig, freqs_hz=None, *, margins: Mapping
     with _styled():
         fig, ax = _figure(2, 1, size=(7.0, 5.6), sharex=True)
         ax[0, 0].loglog(f, np.abs(kp * plant), color=COLORS["without"],
-                        label=f"without lead: K_p P(s), K_p = {kp:g}")
+                        label=f"without lead: K_p P(s), K_p = {kp:g} V/track")
         ax[0, 0].loglog(f, np.abs(loop), color=COLORS["with"],
                         label="with lead: K_p C_det(s) P(s)")
         ax[0, 0].axhline(1.0, color="0.4", lw=0.9)

@@ -138,7 +138,7 @@ def plot_rack_scaling(result: Mapping, *, out=None):
     """
     fig, axes = _figure(2, 2, size=(9.0, 6.0))
     for col, (key, xs, xlabel) in enumerate((
-            ("by_drives", result["drives"], "drives in the rack, N"),
+            ("by_drives", result["drives"], "drives in the rack N, count"),
             ("by_cage", result["cage_rotation_hz"],
              "cage rotation mount frequency, Hz (N = 4)"))):
         pts = result[key]
@@ -153,7 +153,7 @@ def plot_rack_scaling(result: Mapping, *, out=None):
                               label=label)
         axes[0, col].set_yscale("log")
         axes[0, col].set_ylabel("idle victim's PES sigma, tracks")
-        axes[1, col].set_ylabel("seeks completed, all drives")
+        axes[1, col].set_ylabel("seeks completed by all drives, count")
         axes[1, col].set_xlabel(xlabel)
         for r in (0, 1):
             axes[r, col].set_xscale("log", base=2)

@@ -16,7 +16,7 @@ __all__ = ["plot_runs", "plot_seeks", "plot_vibration", "plot_windup", "plot_imp
 def _result_label(res) -> str:
     if res.gain == 0:
         return "without ADCS"
-    lab = f"with ADCS, L = {res.gain:.4g}"
+    lab = f"with ADCS, L = {res.gain:.4g} V/V"
     if res.filter != "none":
         lab += f", {_filter_label(res.filter)}"
     return lab
