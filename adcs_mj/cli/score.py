@@ -12,7 +12,7 @@ from adcs_mj.errors import OptionError
 
 NAME = "score"
 HELP = ("score a public benchmark: the IEEJ 2022 HDD benchmark's nine cases (3 sigma of "
-        "the head position in % of track, PZT stroke, stability)")
+        "the head position in percent of track, PZT stroke, stability)")
 
 __all__ = ["NAME", "HELP", "add_arguments", "run", "summary", "outputs", "load_run_config",
            "exit_status", "BENCHMARKS"]

@@ -197,6 +197,10 @@ def stabilisation(freqs_hz, P, max_modes: int):
     """Vector fitting at the :data:`DIAGRAM_ORDERS` orders up to ``max_modes`` pole pairs;
     the stable modes of the highest order.
 
+    A response without noise makes vector fitting singular above its own order: the
+    orders then end at the highest one that resolves, whose modes match the response
+    exactly and are all taken (the refinement and its nrmse check them).
+
     Returns
     -------
     stable : list of (freq_hz, damping_ratio)
@@ -204,8 +208,19 @@ def stabilisation(freqs_hz, P, max_modes: int):
         ``{"order", "freq_hz", "damping_ratio", "stable"}`` for every in-band pole.
     """
     f = np.asarray(freqs_hz, dtype=float)
-    orders = list(range(max(1, max_modes - DIAGRAM_ORDERS + 1), max_modes + 1))
-    per_order = [_modes_of(vector_fit_poles(f, P, n), f[0], f[-1]) for n in orders]
+    top = max_modes
+    while True:
+        orders = list(range(max(1, top - DIAGRAM_ORDERS + 1), top + 1))
+        try:
+            per_order = [_modes_of(vector_fit_poles(f, P, n), f[0], f[-1]) for n in orders]
+            break
+        except np.linalg.LinAlgError:
+            # a response without noise is matched exactly at its own order, and vector
+            # fitting above it is singular: the diagram ends at the highest order it
+            # resolves, whose modes are exact (nothing left to stabilise against)
+            if top == 1:
+                raise
+            top -= 1
     diagram = []
     for k, (n, modes) in enumerate(zip(orders, per_order, strict=True)):
         for fz in modes:
@@ -213,9 +228,9 @@ def stabilisation(freqs_hz, P, max_modes: int):
             ok = len(below) == STABLE_ORDERS and all(any(_same(fz, g) for g in lo)
                                                      for lo in below)
             diagram.append({"order": n, "freq_hz": fz[0], "damping_ratio": fz[1],
-                            "stable": bool(ok)})
-    top = [d for d in diagram if d["order"] == max_modes and d["stable"]]
-    return [(d["freq_hz"], d["damping_ratio"]) for d in top], diagram
+                            "stable": bool(ok or (top < max_modes and n == top))})
+    chosen = [d for d in diagram if d["order"] == top and d["stable"]]
+    return [(d["freq_hz"], d["damping_ratio"]) for d in chosen], diagram
 
 
 def _residues(freqs_hz, P, modes_fz):

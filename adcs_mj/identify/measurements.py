@@ -113,7 +113,8 @@ def read_table(path: str | Path, source: str) -> tuple[list[str], np.ndarray]:
         NaN or infinity (named with its row and column).
     """
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        # utf-8-sig: a spreadsheet's "CSV UTF-8" starts with a byte-order mark
+        text = Path(path).read_text(encoding="utf-8-sig")
     except (OSError, UnicodeDecodeError) as exc:
         why = getattr(exc, "strerror", None) or str(exc)
         raise _bad(source, "", str(path), f"a readable UTF-8 CSV file ({why})") from None

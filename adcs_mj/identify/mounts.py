@@ -172,6 +172,12 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
     # the option the files came with, for the messages below
     option = next((m.source.split(" ", 1)[0] for m in measurements
                    if m.source.startswith("--")), "--shaker")
+    for m in measurements:  # the fit is relative: a column that saw nothing has no scale
+        dead = [o for j, o in enumerate(m.outputs) if not np.any(m.response[:, j])]
+        if dead:
+            raise OptionError(option, f"{m.source.split(' ', 1)[-1]}: {dead[0]}",
+                              "a measured output (this column is zero at every frequency; "
+                              "leave it out)")
     scales, sqrt_w = [], []
     for m in measurements:
         mag = np.abs(m.response)

@@ -154,9 +154,12 @@ class BenchmarkDrive:
         path = self.controller_file if path is None else Path(path)
         try:
             return load_state_space_servo(path, multirate_factor=self.multirate_factor)
-        except ValueError as exc:
+        except ValueError as exc:  # the loader's words without its own "not allowed"
+            why = str(exc).removeprefix(f"controller file {str(path)!r} ")
+            why = why.replace(" is not allowed: expected ", "; expected ").replace(
+                "is not allowed: expected ", "expected ")
             raise ConfigError("servo.controller_file", str(path),
-                              f"a controller file in the baseline's layout ({exc})") from None
+                              f"a controller file in the baseline's layout ({why})") from None
 
     def to_dict(self) -> dict[str, Any]:
         """The drive as plain data (what a result records as its configuration)."""

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from adcs_mj.errors import OptionError
+from adcs_mj.errors import ConfigError, OptionError
 
 __all__ = ["ENGINES", "score_task", "score_benchmark", "score_cases", "case_spectra"]
 
@@ -185,8 +185,11 @@ def score_cases(drive_path: str | None = None, *, cases="all",
         for c in chosen:
             if c not in numbers:
                 raise OptionError("case", c, f"one of {numbers} or 'all'")
-    if controller != "baseline":
-        drive.servo(controller)  # a bad file is refused before any work
+    if controller != "baseline":  # a bad file is refused before any work, as the
+        try:                       # parameter the caller set (not the drive's field)
+            drive.servo(controller)
+        except ConfigError as exc:
+            raise OptionError("controller", controller, exc.allowed) from None
     if sensor_file is not None:
         from .adcs import sensor_from_file
 
