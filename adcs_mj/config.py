@@ -517,6 +517,8 @@ class AdcsConfig:
     supervisor_hold_s: float = 5e-3
     supervisor_fade_out_s: float = 5e-4
     supervisor_fade_in_s: float = 2e-3
+    supervisor_reaction_error: float = 0.25
+    supervisor_reaction_floor_rad_s2: float = 30.0
 
     @property
     def has_compensator(self) -> bool:
@@ -701,6 +703,7 @@ _POSITIVE = {
     "adcs.supervisor_settle_s",
     "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
     "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
+    "adcs.supervisor_reaction_error", "adcs.supervisor_reaction_floor_rad_s2",
 }
 
 #: Fields that are ratios in the open interval (0, 1).

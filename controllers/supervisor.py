@@ -41,6 +41,10 @@ and reasoning in ``docs/faults.md``):
    ``|beta| > supervisor_feed_error`` (and the explained part above the floor) means
    the feed is off by ``-beta / (1 + beta)`` of itself (a right feed leaves a track
    error uncorrelated with it).
+7. **Reaction**: the readings against what the servo's own current makes them read
+   (its reaction on the HDA, :func:`_reaction_model`), in a seek:
+   :meth:`AdcsSupervisor._reaction_rule`; ADCS comes back only once the channel that
+   fired is judged right again.
 
 Rules 5 and 6 are judged in track following with the current within its limit (the
 loop linear in the feed), from one window after the start of a run on track and from
@@ -48,7 +52,7 @@ loop linear in the feed), from one window after the start of a run on track and 
 switch and cannot see the feeds of the seek before).
 
 A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
-the coil) -- after rules 1-4 the last trusted feed, so that no suspect reading is
+the coil) -- after rules 1-4 and 7 the last trusted feed, so that no suspect reading is
 passed on; once rules 1-4 are clear and rule
 5 judges the full feed not worse than off (rule 6 clear) for ``supervisor_hold_s``, it
 fades back in over ``supervisor_fade_in_s``; a rule that fires while fading in fades it
@@ -107,12 +111,13 @@ CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
-           "healthy")
+           "healthy", "reaction", "reaction_a", "reaction_b")
 _R = {name: i for i, name in enumerate(REASONS)}
 #: The rules on the readings (1-4): after them the last trusted feed fades out.
 _READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
                                           "frozen_a", "frozen_b", "frozen_both",
-                                          "jump_a", "jump_b"))
+                                          "jump_a", "jump_b", "reaction", "reaction_a",
+                                          "reaction_b"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -137,6 +142,40 @@ def _loop_model(cfg: DriveConfig):
     c = abs(du[PLANT_OUTPUTS.index("theta_hda_dd")])  # rad/s^2 per A
     k = abs(du[PLANT_OUTPUTS.index("y_dd")]) + REACTION_LEVER_M * c
     return A, B[:, 0].copy(), C[0].copy(), float(k), float(c)
+
+
+@functools.lru_cache(maxsize=64)
+def _reaction_model(cfg: DriveConfig):
+    """What the coil current alone makes the sensors read, sampled (per drive).
+
+    ``x_k = A x_{k-1} + B i_{k-1}``, ``p_k = C x_k + D i_{k-1}``: the readings at sample
+    ``k`` see the current held since sample ``k - 1`` (zero-order hold), its reaction
+    ``-K_t i`` on the HDA through the mounts and the HDA's inertia
+    (:func:`adcs_mj.analytic.loop.plant_matrices`). Rows of ``p``: the angular
+    acceleration (rad/s^2), then the readings of A and B (m/s^2,
+    :func:`adcs_mj.physics.sensors.sensor_levers`). ``None`` where the model cannot
+    say (a flexible HDA).
+    """
+    from scipy.linalg import expm
+
+    from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices
+    from adcs_mj.physics.sensors import sensor_levers
+
+    levers = None if cfg.hda.flexible.enabled else sensor_levers(cfg)
+    if levers is None:
+        return None
+    p = plant_matrices(cfg)
+    n, h = p.A.shape[0], cfg.servo.sample_period_s
+    m = expm(np.block([[p.A, p.Bu], [np.zeros((1, n + 1))]]) * h)
+    rows = [PLANT_OUTPUTS.index(k) for k in ("theta_hda_dd", "x_dd", "y_dd")]
+    # [theta_dd, x_dd, y_dd] -> [theta_dd, a_A, a_B], each reading with the share
+    # transverse_sensitivity of its perpendicular axis (the part's spec, like its range)
+    ax = levers[:, 0] + cfg.sensor.transverse_sensitivity * levers[:, 1]
+    to_reading = np.array([[1.0, 0.0, 0.0],
+                           [ax[0, 2], ax[0, 0], ax[0, 1]],
+                           [ax[1, 2], ax[1, 0], ax[1, 1]]])
+    return (m[:n, :n].copy(), m[:n, n].copy(), to_reading @ p.C[rows],
+            to_reading @ p.Du[rows, 0])
 
 
 def _samples(seconds: float, period: float) -> int:
@@ -206,6 +245,14 @@ class AdcsSupervisor:
         se = cfg.sensor
         q = 2.0 * se.adc_range_g * g / 2.0 ** se.adc_bits if se.adc_bits > 0 else 0.0
         self._di_both = max(BOTH_FROZEN_G * g, 4.0 * q) / (coupling * self._sep)
+        # rule 7: the reaction of the servo's own current, predicted; judged on the rigid
+        # HDA at the sample instant (a flexible one or a delayed reading: not judged)
+        model = _reaction_model(cfg)
+        self._react = model is not None and cfg.sensor.delay_s == 0
+        self._Ar, self._Br, self._Cr, self._Dr = model or (np.zeros((1, 1)), np.zeros(1),
+                                                           np.zeros((3, 1)), np.zeros(3))
+        self._react_floor2 = ad.supervisor_reaction_floor_rad_s2 ** 2
+        self._react_error = ad.supervisor_reaction_error
         self.reset()
 
     def reset(self) -> None:
@@ -224,6 +271,11 @@ class AdcsSupervisor:
         self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
         self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
         self._iref = [0.0, 0.0]  # the servo's current then
+        self._xr = np.zeros(self._Ar.shape[0])  # the HDA's response to the current
+        # per channel (angular, A, B): mean squares of the prediction p, of the rest
+        # r = reading - p, and their mean product
+        self._m_pp, self._m_rp, self._m_rr = np.zeros(3), np.zeros(3), np.zeros(3)
+        self._reaction_bad = 0  # the channel of rule 7 that fired, until judged right
 
     # -- the rules ------------------------------------------------------------------
     def _sensor_rule(self, a: float, b: float) -> int:
@@ -288,6 +340,50 @@ class AdcsSupervisor:
                 code = _R["frozen_both"]
         return code
 
+    def _reaction_rule(self, a: float, b: float, detent: bool) -> int:
+        """Rule 7: the readings against the predicted reaction of the servo's current.
+
+        With ``p`` what the current alone makes a channel read (the angular
+        ``(a - b) / s``, A, B) and ``r = reading - p``, a sensitivity ``k`` times the
+        right one leaves ``r = (k - 1) p``. Judged in a seek, whose current is the
+        servo's and large, while the predicted angular acceleration's rms is above
+        ``supervisor_reaction_floor_rad_s2``: a channel fires when ``r`` follows ``p``
+        by more than ``supervisor_reaction_error`` of it with the correlation of rule
+        6. Not in track following: the current is small, or the feed's, whose reaction
+        follows the readings whatever their sensitivity.
+        """
+        i_prev = self._i[0]
+        x = self._Ar @ self._xr + self._Br * i_prev
+        self._xr = x
+        if not self._react:
+            return 0
+        p = self._Cr @ x + self._Dr * i_prev
+        r = np.array(((a - b) / self._sep, a, b)) - p
+        al = self._alpha
+        m_pp, m_rp, m_rr = self._m_pp, self._m_rp, self._m_rr
+        m_pp += al * (p * p - m_pp)
+        m_rp += al * (r * p - m_rp)
+        m_rr += al * (r * r - m_rr)
+        if detent or not m_pp[0] > self._react_floor2:
+            # track following: the current is small, or the feed's, whose reaction
+            # follows the readings whatever their sensitivity -- not judged
+            return 0
+        e = self._react_error
+        fit = m_rp * m_rp > self._rho2 * m_rr * m_pp
+        code = 0
+        for j, name in enumerate(("reaction", "reaction_a", "reaction_b")):
+            if abs(m_rp[j]) > e * m_pp[j] and fit[j]:
+                code = _R[name]
+                break
+        bad = self._reaction_bad
+        if code:
+            self._reaction_bad = code
+        elif bad:  # judged right again by the channel that fired (hysteresis: half)
+            j = (_R["reaction"], _R["reaction_a"], _R["reaction_b"]).index(bad)
+            if abs(m_rp[j]) <= 0.5 * e * m_pp[j]:
+                self._reaction_bad = 0
+        return code
+
     def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,
              feed_v: float, detent: bool) -> float:
         """The fade factor for this sample's feed (advances the supervisor).
@@ -342,6 +438,9 @@ class AdcsSupervisor:
             self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
             x[:] = 0.0
         rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
+        react = self._reaction_rule(accel_a_m_s2, accel_b_m_s2, bool(detent))
+        rule = rule or react
+        better = better and not self._reaction_bad
         if rule:  # readings known bad: the shadow of the full feed restarts from reality
             x[:, 1] = x[:, 0]
             self._ms_on, self._m_py, self._m_yy = self._ms_off, 0.0, 0.0

@@ -41,6 +41,7 @@ __all__ = [
     "noise_sigma_m_s2",
     "angular_acceleration",
     "delay_split",
+    "sensor_levers",
 ]
 
 
@@ -322,3 +323,42 @@ class AccelerometerChannel:
             z = np.stack([g.standard_normal(2 * _NOISE_BLOCK) for g in self._rngs], axis=1)
             self._noise = list(sigma[None, :] * z)  # rows: (N,) arrays, one per reading
         self._j = 0
+
+
+def sensor_levers(cfg: DriveConfig) -> np.ndarray | None:
+    """How each accelerometer's two in-plane axes read the rigid HDA's planar motion.
+
+    An axis ``u`` of a site at ``r`` in the HDA's frame reads
+    ``u_x x_dd + u_y y_dd + (u_y r_x - u_x r_y) theta_dd`` (the centripetal term,
+    ``theta_d^2 r``, left out: below 1e-6 of a reading here). The measuring axis is the
+    site's x, the perpendicular one (``sensor.transverse_sensitivity``) its y.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+
+    Returns
+    -------
+    ndarray or None
+        Shape (2, 2, 3): sensor (A, B), axis (measuring, perpendicular),
+        ``[u_x, u_y, lever_m]`` (per m/s^2 of ``x_dd`` and ``y_dd``; m, per rad/s^2 of
+        ``theta_dd``); ``None`` when the sites are not on the rigid HDA's body
+        (``hda.flexible`` carrying the sensors).
+    """
+    import mujoco
+
+    from adcs_mj.physics.model import build_spec
+
+    model = build_spec(cfg, frame="rigid", scene=False).compile()
+    out = np.zeros((2, 2, 3))
+    for i, name in enumerate(("accel_a", "accel_b")):
+        site = model.site(name)
+        if model.body(int(site.bodyid[0])).name != "hda":
+            return None
+        rot = np.zeros(9)
+        mujoco.mju_quat2Mat(rot, site.quat)
+        rx, ry = site.pos[0], site.pos[1]
+        for j in range(2):  # the site's x, then y axis, in the body's frame
+            ux, uy = rot[j], rot[3 + j]
+            out[i, j] = (ux, uy, uy * rx - ux * ry)
+    return out
