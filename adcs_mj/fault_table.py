@@ -28,6 +28,10 @@ __all__ = [
     "faults_from_value",
     "parse_fault",
     "fault_text",
+    "PARAMETER_BOUNDS",
+    "check_faults_for_run",
+    "fault_divergence_cause",
+    "add_fault_arguments",
 ]
 
 #: The kinds of fault, in the order of the issue and the report.
@@ -52,6 +56,18 @@ ABRUPT_KINDS = ("stuck", "dropout", "rail", "gain_step", "bias_step")
 DEFAULT_RAIL_G = 1000.0
 
 _KEYS = ("sensor", "kind", "start_s", "end_s")
+
+#: Largest size of each parameter: an order of magnitude beyond any real part (as the
+#: sensor's own ranges, :data:`adcs_mj.physical_ranges.SENSOR_BOUNDS`), so that only a
+#: value that would mean nothing is refused.
+PARAMETER_BOUNDS = {
+    "factor": (100.0, "a sensitivity factor up to 100 (a part that fails: 0.5-3)"),
+    "rate_per_s": (1e3, "a sensitivity drift of at most 1000 per s in size"),
+    "bias_g": (1e5, "a bias of at most 1e5 g in size (the largest sensor.range_g)"),
+    "rms_g": (1e5, "a noise burst of at most 1e5 g rms (the largest sensor.range_g)"),
+    "level_g": (1e5, "a rail level of at most 1e5 g (the largest sensor.range_g)"),
+    "length_s": (1.0, "a dropout of at most 1 s (longer: a dropout fault)"),
+}
 
 
 def _err(where: str, field: str, value, allowed: str, cli: bool):
@@ -141,6 +157,8 @@ def check_fault(f: SensorFault, where: str, cli: bool = False) -> None:
             raise _err(where, name, value, "1 or -1", cli)
         if name == "factor" and v == 1.0:
             raise _err(where, name, value, "a factor other than 1 (1 is no fault)", cli)
+        if name in PARAMETER_BOUNDS and not abs(v) <= PARAMETER_BOUNDS[name][0]:
+            raise _err(where, name, value, PARAMETER_BOUNDS[name][1], cli)
 
 
 def _normalised(kind: str, params: Mapping, where: str, cli: bool) -> tuple:
@@ -263,3 +281,82 @@ def fault_text(f: SensorFault) -> str:
     extra = "".join(f",{k}={v!r}" for k, v in f.params
                     if v != FAULT_PARAMETERS[f.kind][k])
     return f"{f.kind}:{f.sensor}@{times}{extra}"
+
+
+def check_faults_for_run(faults, *, duration_s: float, period_s: float,
+                         open_loop: bool = False, name: str = "sensor.faults") -> None:
+    """Refuse a fault table the run cannot act on (one error naming the field).
+
+    Parameters
+    ----------
+    faults : sequence of SensorFault
+    duration_s : float
+        The run's length, s.
+    period_s : float
+        The servo period, s.
+    open_loop : bool
+        The run drives the coil with a set current (``windup``): no ADCS feed to fault.
+    name : str
+        The table's name in the message.
+
+    Raises
+    ------
+    ScenarioError
+        ``sensor.faults`` on an open-loop run; ``sensor.faults[i].start_s`` for a fault
+        starting at or after the run's last servo sample (it would never act);
+        ``sensor.faults[i].rate_hz`` beyond the servo rate (``rate_hz T`` is a chance
+        per sample).
+    """
+    if not faults:
+        return
+    how = " (--fault KIND:SENSOR@START)"
+    if open_loop:
+        raise ScenarioError(name, fault_text(faults[0]),
+                            "no fault on an open-loop run (windup drives the coil with a "
+                            "set current: there is no ADCS feed to fault)" + how)
+    n = int(round(duration_s / period_s))
+    for i, f in enumerate(faults):
+        k0, _ = f.active_samples(period_s)
+        if k0 >= n:
+            raise ScenarioError(f"{name}[{i}].start_s", f.start_s,
+                                f"a time before the end of the run ({duration_s:g} s; the "
+                                f"last servo sample is at {(n - 1) * period_s:g} s), or the "
+                                "fault never acts" + how)
+        if f.kind == "intermittent" and not f.param("rate_hz") * period_s <= 1.0:
+            raise ScenarioError(f"{name}[{i}].rate_hz", f.param("rate_hz"),
+                                f"a dropout rate at most the servo rate ({1 / period_s:g} Hz: "
+                                "rate_hz T is a chance per sample)")
+
+
+def fault_divergence_cause(faults, gain: float, supervised: bool, t_s: float) -> str | None:
+    """Why a run with a railed accelerometer diverged, if it is that: ``None`` otherwise.
+
+    A rail fault active before the divergence, the feed on (``gain != 0``) and no
+    supervisor: the railed reading went through the ADCS gain into the coil.
+    """
+    if supervised or gain == 0.0:
+        return None
+    for i, f in enumerate(faults):
+        if f.kind == "rail" and f.start_s <= t_s and (f.end_s is None or f.end_s > f.start_s):
+            return (f"the railed accelerometer of sensor.faults[{i}] ({fault_text(f)}) drove "
+                    "the coil through the ADCS feed (adcs.supervisor = 'off'; --supervisor on "
+                    "fades a failing sensor's feed out)")
+    return None
+
+
+def add_fault_arguments(parser, default=None) -> None:
+    """``--supervisor`` and ``--fault`` (repeatable) on an :mod:`argparse` parser.
+
+    The flags of ``simulate``, ``render`` and ``seek-stats``: configuration fields
+    (``adcs.supervisor``, ``sensor.faults``) set from the command line, read by
+    :func:`adcs_mj.cli.simulate.config_overrides`.
+    """
+    parser.add_argument("--supervisor", dest="supervisor", choices=["off", "on"],
+                        default=default,
+                        help="the ADCS supervisor that fades a failing sensor's feed out "
+                             "(default: the configuration's adcs.supervisor)")
+    # repeatable: each is one scheduled accelerometer fault
+    parser.add_argument("--fault", dest="fault", action="append", default=default,
+                        metavar="KIND:SENSOR@START[-END][,PARAM=VALUE]",
+                        help="inject an accelerometer fault (repeatable; replaces the "
+                             "configuration's [[sensor.faults]]), e.g. stuck:a@0.02-0.03")

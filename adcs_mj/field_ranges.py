@@ -179,18 +179,26 @@ def cross_checks() -> list[tuple[str, tuple[str, ...], str]]:
 
 def fault_rows() -> list[tuple[str, str]]:
     """``(field, allowed)`` of one ``[[sensor.faults]]`` table (:mod:`adcs_mj.fault_table`)."""
-    from adcs_mj.fault_table import FAULT_KINDS, FAULT_PARAMETERS, FAULT_SENSORS
+    from adcs_mj.fault_table import (
+        FAULT_KINDS,
+        FAULT_PARAMETERS,
+        FAULT_SENSORS,
+        PARAMETER_BOUNDS,
+    )
 
     rows = [("sensor", _choices(FAULT_SENSORS)), ("kind", _choices(FAULT_KINDS)),
-            ("start_s", ">= 0 s"), ("end_s", "> start_s (left out: never ends)")]
-    rule = {"factor": "> 0 and not 1", "rms_g": "> 0", "length_s": "> 0", "rate_hz": "> 0",
+            ("start_s", ">= 0 s, at most the time of the run's last servo sample"),
+            ("end_s", "> start_s (left out: never ends)")]
+    rule = {"factor": "> 0 and not 1", "rms_g": "> 0", "length_s": "> 0",
+            "rate_hz": "> 0, at most the servo rate",
             "level_g": ">= 0 (0: the sensor's range)", "sign": "1 or -1"}
     params: dict[str, list[str]] = {}
     for kind, ps in FAULT_PARAMETERS.items():
         for p in ps:
             params.setdefault(p, []).append(kind)
     for p, kinds in params.items():
-        rows.append((p, f"finite{'; ' + rule[p] if p in rule else ''} (of "
+        bound = f"; size <= {PARAMETER_BOUNDS[p][0]:g}" if p in PARAMETER_BOUNDS else ""
+        rows.append((p, f"finite{'; ' + rule[p] if p in rule else ''}{bound} (of "
                         f"{', '.join(f'`{k}`' for k in kinds)})"))
     return rows
 

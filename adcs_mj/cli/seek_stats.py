@@ -34,6 +34,9 @@ def add_arguments(p) -> None:
     p.add_argument("--sample-rate", type=float, default=None, metavar="HZ")
     p.add_argument("--timestep", type=float, default=None, metavar="S")
     p.add_argument("--settle-tracks", type=float, default=0.1, metavar="TRACKS")
+    from adcs_mj.fault_table import add_fault_arguments
+
+    add_fault_arguments(p)  # each seek of the mix with the faults (docs/faults.md)
 
 
 def run(args, cfg: DriveConfig) -> dict:

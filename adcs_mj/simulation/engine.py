@@ -47,6 +47,7 @@ from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
+from adcs_mj.fault_table import check_faults_for_run, fault_divergence_cause
 from adcs_mj.physics.model import physics_model, snubber_sensor_adr
 from adcs_mj.physics.plant import DrivePlant, hammer_direction
 from adcs_mj.physics.sensors import AccelerometerChannel, angular_acceleration, delay_split
@@ -366,6 +367,8 @@ def prepare(index: int, world: World, plants: _PlantCache) -> _Prepared:
     filt = cfg.sensor.filter if world.filter is None else world.filter
     n = sample_count(cfg, scn)
     t_s = np.arange(n) * cfg.servo.sample_period_s
+    check_faults_for_run(cfg.sensor.faults, duration_s=scn.duration_s,  # never silent
+                         period_s=cfg.servo.sample_period_s, open_loop=scn.open_loop is not None)
     hammer = _hammer_forces(cfg, scn, n)  # checked before any work
     impulses = _ideal_impulses(cfg, scn, n)
     # the hammer motors only when a tap needs them (they cost ~5-10 % per step)
@@ -1084,8 +1087,10 @@ class Engine:
             if what is None:
                 continue
             p = preps[j]
-            cause = likely_divergence_cause(p.cfg, p.gain, p.filter,
-                                            saturated=bool(self._saturated[j]))
+            cause = (fault_divergence_cause(p.cfg.sensor.faults, p.gain,
+                                            p.cfg.adcs.supervisor == "on", t)
+                     or likely_divergence_cause(p.cfg, p.gain, p.filter,
+                                                saturated=bool(self._saturated[j])))
             err = SimulationDiverged(t, f"{what}; {cause}")
             self._diverged(j, err, errors, alive)
 

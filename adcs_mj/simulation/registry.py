@@ -478,15 +478,9 @@ def add_run_options(p: argparse.ArgumentParser) -> None:
         _add(p, o, o.help)
     # the sensor faults and the supervisor (docs/faults.md): configuration fields, set
     # from the command line like --adcs-path (adcs_mj.cli.simulate.config_overrides)
-    p.add_argument("--supervisor", dest="supervisor", choices=["off", "on"],
-                   default=argparse.SUPPRESS,
-                   help="the ADCS supervisor that fades a failing sensor's feed out "
-                        "(default: the configuration's adcs.supervisor)")
-    # repeatable: each is one scheduled accelerometer fault
-    p.add_argument("--fault", dest="fault", action="append", default=argparse.SUPPRESS,
-                   metavar="KIND:SENSOR@START[-END][,PARAM=VALUE]",
-                   help="inject an accelerometer fault (repeatable; replaces the "
-                        "configuration's [[sensor.faults]]), e.g. stuck:a@0.02-0.03")
+    from adcs_mj.fault_table import add_fault_arguments
+
+    add_fault_arguments(p, default=argparse.SUPPRESS)
 
 
 def add_leading_cli_options(p: argparse.ArgumentParser) -> None:

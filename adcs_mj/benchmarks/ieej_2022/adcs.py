@@ -92,6 +92,10 @@ def sensor_from_file(drive, path):
                           "--adcs ideal)")
     table = config_to_dict(load_config(path))["sensor"]
     table.pop("filter", None)  # the benchmark's ADCS path has no analog filter
+    if table.get("faults"):  # a score is of healthy sensors, comparable with the paper's
+        raise OptionError("--sensor-config", str(path), "a [sensor] without "
+                          "[[sensor.faults]] (the benchmark scores healthy sensors; faults "
+                          "run in simulate and sweep, docs/faults.md)")
     return sensor_config(drive, {f"sensor.{k}": v for k, v in table.items()})
 
 
