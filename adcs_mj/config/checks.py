@@ -59,6 +59,7 @@ _POSITIVE = {
     "adcs.supervisor_settle_s",
     "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
     "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
+    "adcs.supervisor_reaction_error", "adcs.supervisor_reaction_floor_rad_s2",
 }
 
 #: Fields that are ratios in the open interval (0, 1).

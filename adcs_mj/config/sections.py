@@ -420,6 +420,8 @@ class AdcsConfig:
     supervisor_hold_s: float = 5e-3
     supervisor_fade_out_s: float = 5e-4
     supervisor_fade_in_s: float = 2e-3
+    supervisor_reaction_error: float = 0.25
+    supervisor_reaction_floor_rad_s2: float = 30.0
 
     @property
     def has_compensator(self) -> bool:
