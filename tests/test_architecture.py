@@ -31,8 +31,6 @@ KNOWN_UPWARD = {
 }
 KNOWN_CYCLES = [
     {"adcs_mj.config", "adcs_mj.analytic.hda"},
-    {"adcs_mj.simulation.scenarios", "adcs_mj.simulation.random_vibration",
-     "adcs_mj.simulation.registry", "adcs_mj.simulation.results"},
 ]
 
 

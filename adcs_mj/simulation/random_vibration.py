@@ -54,7 +54,15 @@ from scipy.signal import welch
 
 from adcs_mj.config import ServoConfig
 from adcs_mj.errors import ScenarioError
-from adcs_mj.simulation.scenarios import AXES, MAX_FRAME_AMP, STANDARD_GRAVITY_M_S2, Scenario
+from adcs_mj.simulation.scenario_data import (
+    AXES,
+    DURATION,
+    MAX_FRAME_AMP,
+    STANDARD_GRAVITY_M_S2,
+    Scenario,
+    ScenarioDef,
+)
+from adcs_mj.simulation.schema import Metric, Option
 
 __all__ = [
     "RandomProfile",
@@ -622,12 +630,9 @@ def random_metrics(signals: dict, discard_s: float = DEFAULT_DISCARD_S,
 SEEDED_OPTION = "disturbance_seed"
 
 
-def _register() -> None:
-    """``random`` in the scenario registry: its options, factory and metrics, here."""
+def _definition() -> ScenarioDef:
+    """``random`` for the scenario registry: its options, factory and metrics, here."""
     from dataclasses import replace
-
-    from adcs_mj.simulation.registry import Metric, Option, ScenarioDef, register
-    from adcs_mj.simulation.scenarios import AXES, DURATION
 
     profile = Option("profile", str, None, choices=tuple(PROFILES), sweep=False,
                      help="built-in PSD profile (default rv-enterprise unless --psd is given)")
@@ -677,11 +682,13 @@ def _register() -> None:
     keys = ("pes_psd_freq_hz", "pes_psd_tracks2_per_hz", "pes_sigma_tracks", "pes_mean_tracks",
             "pes_3sigma_tracks", "input_rms", "input_axis", "offtrack_fraction",
             "write_fault_tracks", "discard_s", "record_s")
-    register(ScenarioDef(
+    return ScenarioDef(
         "random", "stationary Gaussian frame acceleration of a given PSD",
         options=(profile, psd, axis, replace(DURATION, default=None,
                                              default_text="required"), discard, fault, seed),
-        build=build, metrics=(Metric(keys, metrics),), sweep_metric="pes_sigma_tracks"))
+        build=build, metrics=(Metric(keys, metrics),), sweep_metric="pes_sigma_tracks")
 
 
-_register()
+#: The scenarios this module defines (the registry registers them after
+#: :data:`adcs_mj.simulation.scenarios.SCENARIOS`).
+SCENARIOS = (_definition(),)

@@ -20,10 +20,18 @@ Library code raises :class:`~adcs_mj.errors.ScenarioError` naming the *parameter
 (``freq_hz``); the command line shows the flag the user typed (``--freq``) through the
 one mapping :func:`cli_error`.
 
+The data types (:class:`~adcs_mj.simulation.scenario_data.Scenario`,
+:class:`ScenarioDef`) and the schema (:class:`Option`, :class:`Metric`) sit below this
+module and are re-exported here; the built-in scenarios are defined in modules that
+import only those (``SCENARIOS`` of :mod:`adcs_mj.simulation.scenarios` and of
+:mod:`adcs_mj.simulation.random_vibration`), and the registry registers them on first
+use, so the registry and its scenarios form no import cycle.
+
 Adding a scenario
 -----------------
 Touch one file, :mod:`adcs_mj.simulation.scenarios`, plus its test. Write the factory
-(keyword arguments named like the parameters of the schema), then register it::
+(keyword arguments named like the parameters of the schema), then add its definition
+to ``SCENARIOS`` there (a scenario of another package calls :func:`register`)::
 
     RAMP_RATE = Option("rate", float, 1.0, param="rate_g_per_s", unit="g/s",
                        low=0.0, allowed="a ramp rate > 0 g/s", help="ramp rate")
@@ -34,11 +42,14 @@ Touch one file, :mod:`adcs_mj.simulation.scenarios`, plus its test. Write the fa
         return Scenario("ramp", duration_s, frame="mounted", frame_motion=(...,),
                         options={"rate_g_per_s": rate})
 
-    register(ScenarioDef(
-        "ramp", "a frame acceleration ramp",
-        options=(RAMP_RATE, DURATION),
-        build=lambda o, cfg: ramp(o["rate"], duration_s=o["duration"]),
-        metrics=(), sweep_metric="pes_peak_tracks"))
+    SCENARIOS = (
+        ...,
+        ScenarioDef(
+            "ramp", "a frame acceleration ramp",
+            options=(RAMP_RATE, DURATION),
+            build=lambda o, cfg: ramp(o["rate"], duration_s=o["duration"]),
+            metrics=(), sweep_metric="pes_peak_tracks"),
+    )
 
 ``adcs-mj simulate ramp --rate 2`` and ``adcs-mj sweep --scenario ramp --grid
 rate=1,2`` then exist; a metric only this scenario reports is a :class:`Metric` in
@@ -49,12 +60,12 @@ physics, its defaults and a bad value of each option (see ``tests/test_registry.
 from __future__ import annotations
 
 import argparse
-import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
 from adcs_mj.errors import ScenarioError
+from adcs_mj.simulation.scenario_data import ScenarioDef
+from adcs_mj.simulation.schema import Metric, Option, with_default  # noqa: F401 (re-exported)
 
 __all__ = [
     "Option",
@@ -80,230 +91,19 @@ __all__ = [
 #: Metrics every run reports (:func:`adcs_mj.simulation.results.compute_metrics`).
 COMMON_METRICS = ("pes_peak_tracks", "pes_rms_tracks", "hda_theta_peak_rad", "current_peak_a")
 
-
-def _is_number(value) -> bool:
-    return (not isinstance(value, bool) and isinstance(value, (int, float))
-            and math.isfinite(value))
-
-
-@dataclass(frozen=True)
-class Option:
-    """One option of a scenario: the same object drives the factory's check, the
-    command-line option and the sweep factor.
-
-    Attributes
-    ----------
-    name : str
-        The option's name as a sweep factor and argparse destination (``"freq"``).
-    type : type or str
-        ``float``, ``int``, ``str``, ``"point"`` (an ``(x, y)`` pair, ``--at X,Y`` on
-        the command line and the factors ``at_x``, ``at_y`` in sweeps) or a callable
-        that parses the command-line text (command line only).
-    default : object
-        Default value, in ``unit``; ``None``: the factory decides (``default_text``
-        says how).
-    param : str
-        The factory's keyword and the name library errors carry (``"freq_hz"``).
-    unit : str
-        Unit of the value (``"Hz"``, ``"g"``, ``"ms"``); empty for words.
-    help : str
-        One line for ``--help``.
-    choices : tuple of str
-        Allowed words of a ``str`` option.
-    low, high : float or None
-        Allowed range of a number; ``low_open``/``high_open`` exclude the end.
-    nonzero : bool
-        Zero is not allowed.
-    allowed : str
-        The allowed range in words, for the error message (default generated).
-    default_text : str
-        What ``None`` means as a default (``"the seek plus 30 ms"``).
-    flag : str
-        Command-line flag; default ``--`` plus ``name`` with dashes.
-    metavar : str or None
-        Placeholder in ``--help``.
-    cli, sweep : bool
-        Whether the command line / sweeps offer the option.
-    leading : bool
-        Also accepted before the scenario name (``simulate --duration 0.1 seek``), as
-        the command line always allowed for ``--duration`` and ``--settle-tracks``.
-    """
-
-    name: str
-    type: Any
-    default: Any
-    param: str = ""
-    unit: str = ""
-    help: str = ""
-    choices: tuple = ()
-    low: float | None = None
-    high: float | None = None
-    low_open: bool = True
-    high_open: bool = False
-    nonzero: bool = False
-    allowed: str = ""
-    default_text: str = ""
-    flag: str = ""
-    metavar: str | None = None
-    cli: bool = True
-    sweep: bool = True
-    leading: bool = False
-
-    def __post_init__(self):
-        if not self.param:
-            object.__setattr__(self, "param", self.name)
-        if not self.flag:
-            object.__setattr__(self, "flag", "--" + self.name.replace("_", "-"))
-
-    # -- checking ------------------------------------------------------------------
-    def allowed_text(self) -> str:
-        """What the option allows, in words."""
-        if self.allowed:
-            return self.allowed
-        if self.choices:
-            return f"one of {list(self.choices)}"
-        parts = []
-        if self.low is not None:
-            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
-        if self.high is not None:
-            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
-        unit = f" {self.unit}" if self.unit else ""
-        what = "a finite number" + (" " + " and ".join(parts) if parts else "")
-        return what + (unit if parts else "") + (", not 0" if self.nonzero else "")
-
-    def validate(self, value):
-        """The value, checked against type and range and normalised (``float``, tuple).
-
-        Raises
-        ------
-        ScenarioError
-            Naming :attr:`param`, the value and :meth:`allowed_text`.
-        """
-        if self.type == "point":
-            try:
-                x, y = value
-            except (TypeError, ValueError):
-                raise ScenarioError(self.param, value, "a point (x, y) in metres") from None
-            if not (_is_number(x) and _is_number(y)):
-                raise ScenarioError(self.param, value, "a finite point (x, y) in metres")
-            if self.high is not None and math.hypot(x, y) > self.high:  # a radius
-                raise ScenarioError(self.param, value, self.allowed_text())
-            return (float(x), float(y))
-        if self.type is str:
-            if self.choices and value not in self.choices:
-                raise ScenarioError(self.param, value, self.allowed_text())
-            return value
-        if self.type not in (float, int):  # a command-line-only composite: its factory checks
-            return value
-        if not _is_number(value):
-            raise ScenarioError(self.param, value, self.allowed_text() if self.allowed
-                                and "finite" in self.allowed else "a finite number")
-        v = float(value)
-        if (self.low is not None and (v < self.low or (self.low_open and v == self.low))) \
-                or (self.high is not None
-                    and (v > self.high or (self.high_open and v == self.high))) \
-                or (self.nonzero and v == 0):
-            raise ScenarioError(self.param, value, self.allowed_text())
-        return int(v) if self.type is int else v
-
-    def described(self) -> str:
-        """Help text with unit and default."""
-        if self.default is None:
-            dflt = self.default_text or "chosen by the scenario"
-        elif self.type == "point":
-            dflt = ",".join(f"{v:g}" for v in self.default)
-        else:
-            dflt = f"{self.default:g}" if isinstance(self.default, float) else str(self.default)
-        unit = f", {self.unit}" if self.unit and self.unit not in self.help else ""
-        return f"{self.help}{unit} (default {dflt})"
-
-
-@dataclass(frozen=True)
-class Metric:
-    """Metrics one scenario adds to the common ones.
-
-    Attributes
-    ----------
-    keys : tuple of str
-        The keys ``fn`` may return (``fn`` returns ``{}`` when the run's data do not
-        call for them, e.g. a steady amplitude during a seek).
-    fn : callable
-        ``fn(signals, scenario, window) -> dict``; ``window`` is the boolean mask of
-        the samples the common metrics use (the steady part of periodic scenarios).
-    """
-
-    keys: tuple
-    fn: Callable
-
-
-@dataclass(frozen=True)
-class ScenarioDef:
-    """Everything about one scenario.
-
-    Attributes
-    ----------
-    name : str
-        ``adcs-mj simulate NAME``, ``sweep --scenario NAME``, ``Scenario.name``.
-    help : str
-        One line for ``--help``.
-    options : tuple of Option
-        The schema, in the order ``--help`` and sweep option lists show it.
-    build : callable
-        ``build(values, cfg) -> Scenario`` with ``values`` the option values by
-        :attr:`Option.name` (defaults filled in, not yet checked: the factory checks).
-    closed_loop : bool
-        Whether the servo (and so ``gain``, ``filter``, ``seed``) runs at all.
-    metrics : tuple of Metric
-        Scenario-specific metrics, beyond :data:`COMMON_METRICS`.
-    sweep_metric : str or None
-        The error measure of a sweep's improvement factor; ``None``: not sweepable.
-    """
-
-    name: str
-    help: str
-    options: tuple
-    build: Callable
-    closed_loop: bool = True
-    metrics: tuple = ()
-    sweep_metric: str | None = None
-
-    def option(self, name: str) -> Option:
-        for o in self.options:
-            if o.name == name:
-                return o
-        raise KeyError(name)
-
-    def defaults(self) -> dict:
-        """Default value of every option, by name."""
-        return {o.name: o.default for o in self.options}
-
-    def make(self, values: Mapping | None = None, cfg=None):
-        """The scenario for these option values (defaults for the rest), checked
-        against the drive ``cfg`` if given (:func:`~adcs_mj.simulation.scenarios.check_for_drive`).
-
-        Raises
-        ------
-        ScenarioError
-            Naming the parameter; also for a name that is no option of this scenario.
-        """
-        from adcs_mj.simulation.scenarios import check_for_drive
-
-        o = self.defaults()
-        for k, v in (values or {}).items():
-            if k not in o:
-                raise ScenarioError(k, v, f"an option of {self.name}: {list(o)}")
-            o[k] = v
-        scn = self.build(o, cfg)
-        if cfg is not None:
-            check_for_drive(scn, cfg)
-        return scn
-
-
 _REGISTRY: dict[str, ScenarioDef] = {}
 
 
+
+
 def register(sdef: ScenarioDef, *, replace_existing: bool = False) -> ScenarioDef:
-    """Add a scenario; every command line built and sweep planned afterwards offers it."""
+    """Add a scenario; every command line built and sweep planned afterwards offers it
+    (after the built-ins, which are registered first)."""
+    _loaded()
+    return _add_def(sdef, replace_existing)
+
+
+def _add_def(sdef: ScenarioDef, replace_existing: bool = False) -> ScenarioDef:
     if sdef.name in _REGISTRY and not replace_existing:
         raise ValueError(f"scenario {sdef.name!r} is already registered")
     seen = [o.name for o in sdef.options]
@@ -318,10 +118,22 @@ def unregister(name: str) -> None:
     _REGISTRY.pop(name, None)
 
 
-def _loaded() -> dict[str, ScenarioDef]:
-    # the built-ins register themselves when their module is imported
-    import adcs_mj.simulation.scenarios  # noqa: F401
+_BUILTINS_LOADED = False
 
+
+def _loaded() -> dict[str, ScenarioDef]:
+    """The registry, with the built-in scenarios registered first (once, on first use).
+
+    The registry imports the modules that define them; those modules import the data
+    types below it (:mod:`~adcs_mj.simulation.scenario_data`,
+    :mod:`~adcs_mj.simulation.schema`), never the registry, so there is no cycle."""
+    global _BUILTINS_LOADED
+    if not _BUILTINS_LOADED:
+        _BUILTINS_LOADED = True
+        from adcs_mj.simulation import random_vibration, scenarios
+
+        for sdef in scenarios.SCENARIOS + random_vibration.SCENARIOS:
+            _add_def(sdef)
     return _REGISTRY
 
 
@@ -563,9 +375,3 @@ def cli_error(exc: ScenarioError) -> ScenarioError:
     if flag is None:
         return exc
     return ScenarioError(flag, exc.value, exc.allowed)
-
-
-def with_default(option: Option, default, **kw) -> Option:
-    """A copy of ``option`` with another default (e.g. the impulse's 0.1 s run)."""
-    return replace(option, default=default, **kw)
-

@@ -23,34 +23,12 @@ import numpy as np
 from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.jsonio import to_jsonable
 from adcs_mj.provenance import package_versions
-from adcs_mj.simulation.scenarios import ARRIVAL_BAND_TRACKS, Scenario
+from adcs_mj.simulation.scenarios import ARRIVAL_BAND_TRACKS, Scenario, steady_amplitude
 
 __all__ = ["SimulationResult", "compute_metrics", "steady_amplitude", "atomic_write"]
 
-__all__ += ["ARRIVAL_BAND_TRACKS"]  # defined with the seek, kept importable here
-
-
-def steady_amplitude(t_s: np.ndarray, x: np.ndarray, freq_hz: float) -> float:
-    """Amplitude of the component of ``x`` at ``freq_hz`` by least squares (with a mean term).
-
-    Parameters
-    ----------
-    t_s : ndarray
-        Sample times, s.
-    x : ndarray
-        Signal at those times.
-    freq_hz : float
-        Frequency of the fundamental, Hz.
-
-    Returns
-    -------
-    float
-        ``sqrt(a^2 + b^2)`` of the fit ``x ~ a sin(w t) + b cos(w t) + c``.
-    """
-    w = 2 * np.pi * freq_hz
-    basis = np.column_stack([np.sin(w * t_s), np.cos(w * t_s), np.ones_like(t_s)])
-    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
-    return float(np.hypot(coef[0], coef[1]))
+# defined with the seek and the vibration metric, kept importable here
+__all__ += ["ARRIVAL_BAND_TRACKS"]
 
 
 def _scenario_metrics(scenario: Scenario) -> list:
