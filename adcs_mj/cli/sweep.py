@@ -72,23 +72,27 @@ examples:
 
 def scenario_options_text() -> str:
     """The epilog's list of scenario options, from the registry's schema."""
-    from adcs_mj.scale.spec import RACK, RACK_OPTIONS
+    import textwrap
+
     from adcs_mj.simulation import registry
 
     lines = []
-    for name in registry.sweep_names():
-        lines.append(f"                {name}: {', '.join(registry.sweep_options(name))}")
+    for name in registry.sweep_scenarios():
+        sdef = registry.get(name)
+        # a long list (the rack's) goes on continuation lines under its first option
+        lines += textwrap.wrap(", ".join(registry.sweep_options(name)), width=95,
+                               initial_indent=f"                {name}: ",
+                               subsequent_indent=" " * (18 + len(name)),
+                               break_long_words=False, break_on_hyphens=False)
         if name == "impulse":
-            contact = registry.get(name).option("contact_ms").default
+            contact = sdef.option("contact_ms").default
             lines.append(f"                (hammer contact, ms; default {contact:g}, "
                          "0 = the ideal impulse)")
-    names = list(RACK_OPTIONS)
-    lines.append(f"                {RACK}: {', '.join(names[:6])},")
-    lines.append(f"                      {', '.join(names[6:10])},")
-    lines.append(f"                      {', '.join(names[10:13])},")
-    lines.append(f"                      {', '.join(names[13:])}")
-    lines.append("                (aliases drives, cage; a --config file's [rack] table is "
-                 "the base rack)")
+        table = getattr(sdef.stepper, "table", None)
+        if sdef.aliases or table:
+            notes = ([f"aliases {', '.join(sdef.aliases)}"] if sdef.aliases else []) + \
+                ([f"a --config file's [{table}] table is the base {table}"] if table else [])
+            lines.append(f"                ({'; '.join(notes)})")
     return "\n".join(lines)
 
 
@@ -240,9 +244,9 @@ def _check_plain_options(args) -> None:
 
 def _check_budget(args, spec, rows) -> None:
     """Refuse a sweep whose chunks cannot fit in memory; announce a long one."""
-    from adcs_mj.budget import US_PER_RACK_DRIVE_SAMPLE, check_runs
+    from adcs_mj.budget import check_runs
     from adcs_mj.config import with_overrides
-    from adcs_mj.scale.spec import build_scenario, row_settings
+    from adcs_mj.scale.spec import build_scenario, row_settings, stepper_of
 
     base = spec.base_config()
     longest, rate, samples, seen, most = 0.0, base.servo.sample_rate_hz, 0.0, {}, 1
@@ -255,22 +259,21 @@ def _check_budget(args, spec, rows) -> None:
                          cfg.servo.sample_rate_hz)
         dur, fs = seen[key]
         n = 1
-        if spec.scenario == "rack":  # a rack row is N drives in one world, rows one by one
-            from adcs_mj.scale.spec import spec_rack
-
-            n = opts.get("rack.drives")
-            n = spec_rack(spec).drives if n is None else int(n)
+        own = stepper_of(spec.scenario)
+        if own is not None:  # a rack row is N drives in one world, rows one by one
+            n = own.drives(spec, opts)
             most = max(most, n)
         samples += dur * fs * n
         if dur * fs > longest * rate:
             longest, rate = dur, fs
     runs = len(rows) * (2 if spec.reference else 1)
     chunk = args.chunk_size or min(64, max(1, len(rows)))
-    if spec.scenario == "rack":
+    own = stepper_of(spec.scenario)
+    if own is not None:
         chunk = most  # in memory at once: one row's drives
     workers = args.workers or (os.cpu_count() or 1)
     # a rack's samples above count each drive: its own cost per drive-sample
-    cost = US_PER_RACK_DRIVE_SAMPLE if spec.scenario == "rack" else None
+    cost = None if own is None else own.us_per_drive_sample
     # the option that sets the longest row's length, as the user gave it
     grid = dict(spec.grid)
     if "duration" in grid:

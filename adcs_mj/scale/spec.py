@@ -17,8 +17,9 @@ A factor is named like an option of ``adcs-mj simulate``:
   ``L_opt`` and calibrates L online, ``docs/adaptive.md``; not for the rack);
 - ``filter`` -- the sensor filter: ``none``, ``lp200``, ``lp400`` or a corner in Hz.
 
-The ``rack`` scenario (``adcs-mj rack``: N drives on one cage, one MuJoCo world per row)
-takes :data:`RACK_OPTIONS`: ``workload``, ``victim``, ``seek_rate``, ``max_tracks``,
+The ``rack`` scenario (``adcs-mj rack``: N drives on one cage, one MuJoCo world per row;
+registered like the others, :mod:`adcs_mj.simulation.rack_scenario`) takes
+:data:`RACK_OPTIONS`: ``workload``, ``victim``, ``seek_rate``, ``max_tracks``,
 ``duration``, ``write_fault``, and the scalar ``[rack]`` fields as ``rack.drives``,
 ``rack.cage``, ``rack.rotation_freq_hz``, ... (aliases ``drives``, ``cage``); a row's
 workload stream is seeded from its seed.
@@ -58,21 +59,51 @@ one sample, j = 0. So a row's parameters depend on the sweep seed and its own in
 only -- never on chunking, executor or order of execution.
 """
 
+
 from __future__ import annotations
 
 import hashlib
 import itertools
 import json
 import math
-from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from adcs_mj.config import DriveConfig, config_fields, config_from_dict, with_overrides
+from adcs_mj.config import DriveConfig, config_from_dict, with_overrides
 from adcs_mj.errors import ConfigError, ScenarioError
+from adcs_mj.scale.factors import (  # noqa: F401 (the factors' names, re-exported)
+    _SPECIAL,
+    _WORD_GAINS,
+    ALIASES,
+    DEFAULT_METRIC,
+    NO_FAULT,
+    SCENARIO_OPTIONS,
+    SWEEP_SCENARIOS,
+    Distribution,
+    _allowed_names,
+    _is_word,
+    _kind,
+    _number,
+    _truncated_normal,
+    _value,
+    canonical_name,
+    parse_assignment,
+    parse_grid,
+    parse_set,
+    parse_vary,
+    stepper_of,
+)
 from adcs_mj.simulation import registry, scenarios
+from adcs_mj.simulation.rack_scenario import (  # noqa: F401 (kept importable here)
+    RACK,
+    RACK_ALIASES,
+    RACK_METRIC,
+    RACK_OPTIONS,
+    rack_row_setup,
+    spec_rack,
+)
 
 __all__ = [
     "ALIASES",
@@ -97,328 +128,6 @@ __all__ = [
     "resolve_row_gain",
     "validate_rows",
 ]
-
-#: Short names accepted for frequently swept configuration fields.
-ALIASES = {
-    "I_act": "actuator.inertia_kg_m2",
-    "K_t": "actuator.torque_constant_n_m_per_a",
-    "gain_error": "sensor.gain_error",
-    "sample_rate": "servo.sample_rate_hz",
-    "timestep": "simulation.timestep_s",
-}
-
-#: The rack of drives (:mod:`adcs_mj.simulation.rack`): a sweep scenario, not a
-#: registered single-drive one; a row is one rack run.
-RACK = "rack"
-#: The rack's sweep factors: name -> (type, default). ``None``: the base rack's value
-#: (the ``[rack]`` table of ``--config``, else :class:`~adcs_mj.physics.rack.RackConfig`'s).
-RACK_OPTIONS: dict[str, tuple[type, Any]] = {
-    "workload": (str, "idle-victim"),
-    "victim": (float, 0.0),
-    "seek_rate": (float, 100.0),
-    "max_tracks": (float, 1000.0),
-    "duration": (float, 0.5),
-    "write_fault": (float, 0.15),
-    "rack.drives": (float, None),
-    "rack.cage": (str, None),
-    "rack.hda_mounting": (str, None),
-    "rack.cage_mass_kg": (float, None),
-    "rack.cage_inertia_kg_m2": (float, None),
-    "rack.translation_freq_hz": (float, None),
-    "rack.rotation_freq_hz": (float, None),
-    "rack.translation_damping_ratio": (float, None),
-    "rack.rotation_damping_ratio": (float, None),
-}
-#: Short names of the rack's factors.
-RACK_ALIASES = {"drives": "rack.drives", "cage": "rack.cage"}
-#: The rack's error measure: the victim's PES sigma while track following.
-RACK_METRIC = "pes_sigma_tracks"
-
-
-class _WithRack(Mapping):
-    """A live registry view with the rack added last."""
-
-    def __init__(self, view, rack_value):
-        self._view, self._rack = view, rack_value
-
-    def __getitem__(self, name):
-        return self._rack if name == RACK else self._view[name]
-
-    def __iter__(self):
-        yield from self._view
-        yield RACK
-
-    def __len__(self) -> int:
-        return len(self._view) + 1
-
-
-class _NamesWithRack(Sequence):
-    def __getitem__(self, i):
-        return (*registry.sweep_names(), RACK)[i]
-
-    def __len__(self) -> int:
-        return len(registry.sweep_names()) + 1
-
-    def __repr__(self) -> str:
-        return repr((*registry.sweep_names(), RACK))
-
-
-#: Scenario options per sweepable scenario: name -> (type, default), generated from the
-#: registry's schema (:func:`adcs_mj.simulation.registry.sweep_options`; read live, so a
-#: newly registered scenario appears), and the rack's. ``None`` defaults mean the
-#: scenario factory's own choice (e.g. the run length).
-SCENARIO_OPTIONS: Mapping[str, dict[str, tuple[type, Any]]] = _WithRack(
-    registry.SweepOptionsView(), RACK_OPTIONS)
-#: Scenarios a sweep can run: those with a sweep metric (not the open-loop wind-up,
-#: which has no ADCS to judge), and the rack.
-SWEEP_SCENARIOS: Sequence[str] = _NamesWithRack()
-
-#: The error measure of each scenario (the numerator and denominator of the
-#: improvement factor), from the registry. ``pes_rms_post_arrival_tracks`` is defined
-#: in :mod:`adcs_mj.scale.sweep`.
-DEFAULT_METRIC: Mapping[str, str] = _WithRack(registry.SweepMetricView(), RACK_METRIC)
-
-_SPECIAL = ("gain", "filter", "fault")
-#: The ``fault`` factor: one accelerometer fault in the ``--fault`` form (parameters
-#: joined by ``+``, since commas separate a grid's values), or ``none``.
-NO_FAULT = "none"
-_WORD_GAINS = ("opt", "nominal", "adaptive")
-
-
-def canonical_name(name: str, scenario: str, option: str) -> str:
-    """The factor's canonical name (aliases resolved), or ScenarioError naming ``option``."""
-    name = name.strip()
-    name = ALIASES.get(name, name)
-    if scenario == RACK:
-        name = RACK_ALIASES.get(name, name)
-    if name in _SPECIAL or name in SCENARIO_OPTIONS[scenario] or name in config_fields():
-        if config_fields().get(name) is tuple:
-            raise ScenarioError(option, name, "a scalar field (list-valued fields such as "
-                                "the lead coefficients cannot be swept)")
-        return name
-    raise ScenarioError(option, name, _allowed_names(scenario))
-
-
-def _allowed_names(scenario: str) -> str:
-    opts = ", ".join(SCENARIO_OPTIONS[scenario])
-    aliases = ", ".join(f"{k} ({v})" for k, v in ALIASES.items())
-    fields = ", ".join(k for k, t in config_fields().items() if t is not tuple)
-    return (f"gain, filter, a {scenario} option ({opts}), an alias ({aliases}) or a "
-            f"configuration field ({fields})")
-
-
-def _kind(name: str, scenario: str) -> str:
-    if name in _SPECIAL:
-        return name
-    if scenario == RACK and name.startswith("rack."):
-        return "rack"
-    if name in SCENARIO_OPTIONS[scenario]:
-        return "scenario"
-    return "config"
-
-
-def _is_word(name: str, scenario: str) -> bool:
-    """Whether a factor takes words (axis, frame, sensor.filter, ...) rather than numbers."""
-    if name in SCENARIO_OPTIONS[scenario]:
-        return SCENARIO_OPTIONS[scenario][name][0] is str
-    return config_fields().get(name) is str
-
-
-def _number(text: str, option: str, allowed: str) -> float:
-    """A finite number, possibly written as a fraction ``A/B``."""
-    t = text.strip()
-    try:
-        if "/" in t:
-            a, b = t.split("/")
-            value = float(a) / float(b)
-        else:
-            value = float(t)
-    except (ValueError, ZeroDivisionError):
-        raise ScenarioError(option, text, allowed) from None
-    if not math.isfinite(value):
-        raise ScenarioError(option, text, allowed)
-    return value
-
-
-def _value(name: str, text: str, scenario: str, option: str):
-    """One value of factor ``name`` parsed from text: a number, a word, or a gain word."""
-    t = text.strip()
-    if not t:
-        raise ScenarioError(option, text, f"a value for {name}")
-    if name == "gain":
-        if t in _WORD_GAINS:
-            return t
-        return _number(t, option, "a gain: 'opt', 'nominal', 'adaptive' or a number >= 0")
-    if name == "filter":
-        try:
-            return _number(t, option, "")
-        except ScenarioError:
-            return t
-    if name == "fault":
-        if t != NO_FAULT:
-            from adcs_mj.physics.faults import parse_fault
-
-            try:
-                parse_fault(t)
-            except ScenarioError as exc:
-                raise ScenarioError(option, f"fault={t}", f"'none' or {exc.allowed}") from None
-        return t
-    if _is_word(name, scenario):
-        return t
-    if name == "actuator.current_loop_bandwidth_hz":
-        # inf (the ideal current source) is the field's default, not a sweep value
-        return _number(t, option, f"a finite bandwidth in Hz for {name} (inf, the ideal "
-                       "current source, is the default: leave the factor out for it)")
-    return _number(t, option, f"a number for {name} (fractions such as 0.05/3 allowed)")
-
-
-def parse_assignment(text: str, option: str) -> tuple[str, str]:
-    """Split ``NAME=SPEC`` (ScenarioError naming ``option`` if there is no '=')."""
-    name, sep, rest = text.partition("=")
-    if not sep or not name.strip() or not rest.strip():
-        raise ScenarioError(option, text, "NAME=VALUE..., e.g. freq=40,80 or gain=0,opt")
-    return name.strip(), rest.strip()
-
-
-def parse_grid(text: str, scenario: str) -> tuple[str, tuple]:
-    """``NAME=V1,V2,...`` or ``NAME=START:STOP:N`` -> (canonical name, values)."""
-    name, rest = parse_assignment(text, "--grid")
-    name = canonical_name(name, scenario, "--grid")
-    if ":" in rest and "," not in rest and name != "fault":  # a fault's text has colons
-        parts = rest.split(":")
-        allowed = "START:STOP:N with numbers START, STOP and a whole N >= 2"
-        if len(parts) != 3 or _is_word(name, scenario):
-            raise ScenarioError("--grid", text, allowed)
-        lo, hi = (_number(p, "--grid", allowed) for p in parts[:2])
-        count = _number(parts[2], "--grid", allowed)
-        if count != int(count) or count < 2:
-            raise ScenarioError("--grid", text, allowed)
-        from adcs_mj.budget import MAX_SWEEP_ROWS
-
-        if count > MAX_SWEEP_ROWS:  # before np.linspace materialises it
-            raise ScenarioError("--grid", text, f"START:STOP:N with N <= {MAX_SWEEP_ROWS} "
-                                f"(the most rows a sweep plans; N = {count:.3g})")
-        return name, tuple(float(v) for v in np.linspace(lo, hi, int(count)))
-    try:
-        values = tuple(_value(name, v, scenario, "--grid") for v in rest.split(","))
-    except ScenarioError as exc:
-        raise ScenarioError("--grid", text, f"{exc.allowed} ({exc.value!r} is not)") from None
-    if len(set(map(repr, values))) != len(values):
-        raise ScenarioError("--grid", text, "distinct values")
-    return name, values
-
-
-def parse_set(text: str, scenario: str) -> tuple[str, Any]:
-    """``NAME=VALUE`` -> (canonical name, value): a fixed setting, not a factor."""
-    name, rest = parse_assignment(text, "--set")
-    name = canonical_name(name, scenario, "--set")
-    try:
-        return name, _value(name, rest, scenario, "--set")
-    except ScenarioError as exc:
-        raise ScenarioError("--set", text, exc.allowed) from None
-
-
-@dataclass(frozen=True)
-class Distribution:
-    """A Monte Carlo distribution of one factor (see the module docstring).
-
-    Attributes
-    ----------
-    kind : str
-        ``"normal"``, ``"uniform"``, ``"tol-normal"``, ``"tol-uniform"`` or ``"choice"``.
-    params : tuple
-        normal: (mean, sd[, lo, hi]); uniform: (lo, hi); tol-*: (T,); choice: values.
-    text : str
-        The specification as written.
-    """
-
-    kind: str
-    params: tuple
-    text: str
-
-    def draw(self, rng: np.random.Generator, nominal):
-        """One value. ``nominal`` is the factor's un-varied value (for ``tol``)."""
-        k, p = self.kind, self.params
-        if k == "choice":
-            return p[int(rng.integers(len(p)))]
-        if k == "uniform":
-            return float(rng.uniform(p[0], p[1]))
-        if k in ("tol-normal", "tol-uniform"):
-            t = p[0]
-            e = (float(rng.uniform(-t, t)) if k == "tol-uniform"
-                 else _truncated_normal(rng, 0.0, t / 3.0, -t, t, self.text))
-            return float(nominal) * (1.0 + e)
-        lo, hi = (p[2], p[3]) if len(p) == 4 else (-math.inf, math.inf)
-        return _truncated_normal(rng, p[0], p[1], lo, hi, self.text)
-
-    def describe(self) -> str:
-        """The distribution in words (for records and plots)."""
-        k, p = self.kind, self.params
-        if k == "normal":
-            tail = f", truncated to [{p[2]:g}, {p[3]:g}]" if len(p) == 4 else ""
-            return f"normal(mean {p[0]:g}, sd {p[1]:g}){tail}"
-        if k == "uniform":
-            return f"uniform[{p[0]:g}, {p[1]:g}]"
-        if k == "tol-normal":
-            return (f"nominal x (1 + e), e ~ normal(0, {p[0] / 3:g}) truncated to "
-                    f"+-{p[0]:g} (3 sigma = tolerance)")
-        if k == "tol-uniform":
-            return f"nominal x (1 + e), e ~ uniform[-{p[0]:g}, {p[0]:g}]"
-        return f"one of {list(p)}, equally likely"
-
-
-def _truncated_normal(rng, mean, sd, lo, hi, text) -> float:
-    for _ in range(10000):
-        x = float(rng.normal(mean, sd))
-        if lo <= x <= hi:
-            return x
-    raise ScenarioError("--vary", text, "a truncation interval holding some probability")
-
-
-_DIST_ALLOWED = ("normal:MEAN:SD[:LO:HI], uniform:LO:HI, tol:T[:normal|:uniform] or "
-                 "choice:V1,V2,... (numbers may be fractions such as 0.05/3)")
-
-
-def parse_vary(text: str, scenario: str) -> tuple[str, Distribution]:
-    """``NAME=DIST`` -> (canonical name, distribution); see the module docstring."""
-    name, rest = parse_assignment(text, "--vary")
-    name = canonical_name(name, scenario, "--vary")
-    kind, _, args = rest.partition(":")
-    if kind == "choice":
-        if not args:
-            raise ScenarioError("--vary", text, _DIST_ALLOWED)
-        values = tuple(_value(name, v, scenario, "--vary") for v in args.split(","))
-        return name, Distribution("choice", values, rest)
-    if _is_word(name, scenario) or name == "filter":
-        raise ScenarioError("--vary", text, "choice:V1,V2,... (a word-valued factor)")
-    parts = args.split(":") if args else []
-
-    def numbers(items):
-        try:
-            return tuple(_number(v, "--vary", _DIST_ALLOWED) for v in items)
-        except ScenarioError:
-            raise ScenarioError("--vary", text, _DIST_ALLOWED) from None
-
-    if kind == "normal" and len(parts) in (2, 4):
-        nums = numbers(parts)
-        if nums[1] <= 0 or (len(nums) == 4 and not nums[2] < nums[3]):
-            raise ScenarioError("--vary", text, "SD > 0 and LO < HI")
-        return name, Distribution("normal", nums, rest)
-    if kind == "uniform" and len(parts) == 2:
-        nums = numbers(parts)
-        if not nums[0] < nums[1]:
-            raise ScenarioError("--vary", text, "LO < HI")
-        return name, Distribution("uniform", nums, rest)
-    if kind == "tol" and len(parts) in (1, 2):
-        allowed = "tol:T or tol:T:uniform with a relative tolerance 0 < T < 1"
-        shape = parts[1] if len(parts) == 2 else "normal"
-        if shape not in ("normal", "uniform"):
-            raise ScenarioError("--vary", text, allowed)
-        (t,) = numbers(parts[:1])
-        if not 0 < t < 1:
-            raise ScenarioError("--vary", text, allowed)
-        return name, Distribution(f"tol-{shape}", (t,), rest)
-    raise ScenarioError("--vary", text, _DIST_ALLOWED)
 
 
 @dataclass(frozen=True)
@@ -484,8 +193,10 @@ class SweepSpec:
     label : str
         Free text for records (the study's case name).
     rack : dict or None
-        The rack scenario's base ``[rack]`` table (``None``: the default rack); recorded
-        (and fingerprinted) for the rack only.
+        The base table of a scenario on its own stepper that declares one
+        (:attr:`~adcs_mj.simulation.scenario_data.OwnStepper.table`: the rack's
+        ``[rack]``; ``None``: the default rack); recorded (and fingerprinted) for such a
+        scenario only.
     """
 
     scenario: str
@@ -548,7 +259,7 @@ class SweepSpec:
             "reference_timestep_s": self.reference_timestep_s, "metric": self.metric,
             "post_arrival_skip_ms": self.post_arrival_skip_ms,
             "post_arrival_window_ms": self.post_arrival_window_ms, "label": self.label,
-        } | ({"rack": self.rack} if self.scenario == RACK else {})
+        } | ({"rack": self.rack} if _has_table(self.scenario) else {})
 
     @classmethod
     def from_json(cls, d: dict) -> SweepSpec:
@@ -571,6 +282,12 @@ class SweepSpec:
         return {n: d.describe() for n, d in self.vary}
 
 
+def _has_table(scenario: str) -> bool:
+    """Whether the scenario takes a base table (``SweepSpec.rack``)."""
+    own = stepper_of(scenario)
+    return own is not None and own.table == "rack"
+
+
 def _nominal(spec: SweepSpec, cfg: DriveConfig, name: str):
     """The un-varied value of a factor (for ``tol``)."""
     kind = _kind(name, spec.scenario)
@@ -579,12 +296,12 @@ def _nominal(spec: SweepSpec, cfg: DriveConfig, name: str):
         return getattr(getattr(cfg, sec), key)
     if kind == "scenario":
         default = SCENARIO_OPTIONS[spec.scenario][name][1]
-        return spec.fixed.get(name, default)
+        value = spec.fixed.get(name, default)
+        own = stepper_of(spec.scenario)
+        return value if own is None else own.nominal(spec, name, value)
     if kind == "gain":
         g = spec.fixed.get("gain", "opt")
         return cfg.l_opt if g in _WORD_GAINS else g
-    if kind == "rack":
-        return getattr(spec_rack(spec), name.partition(".")[2])
     return None
 
 
@@ -649,7 +366,7 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
         kind = _kind(name, spec.scenario)
         if kind == "config":
             cfg_over[name] = value
-        elif kind in ("scenario", "rack"):
+        elif kind == "scenario":
             opts[name] = value
         elif kind == "gain":
             gain = value
@@ -666,91 +383,10 @@ def row_settings(spec: SweepSpec, row: Row) -> tuple[dict, dict, Any, Any]:
 def build_scenario(name: str, opts: dict, cfg: DriveConfig) -> scenarios.Scenario:
     """The scenario of a row from its options (defaults of :data:`SCENARIO_OPTIONS`),
     checked against the row's drive (e.g. a hammer contact the servo rate resolves), so
-    a bad value fails before any run. The rack's is a bare ``Scenario("rack")`` of its
-    duration (its workload is :func:`rack_row_setup`'s)."""
-    if name == RACK:
-        dur = float(opts.get("duration", RACK_OPTIONS["duration"][1]))
-        if not (math.isfinite(dur) and dur > 0):
-            raise ScenarioError("duration", dur, "a simulated time > 0 s")
-        return scenarios.Scenario(name=RACK, duration_s=dur)
+    a bad value fails before any run. A scenario on its own stepper makes its own
+    (the rack's is a bare ``Scenario("rack")`` of its duration; its workload is its
+    stepper's ``setup``)."""
     return registry.get(name, "--scenario").make(registry.sweep_values(name, opts), cfg)
-
-
-def spec_rack(spec: SweepSpec):
-    """The base rack of a rack sweep (its ``rack`` table, else the default rack)."""
-    from adcs_mj.physics.rack import RackConfig, rack_from_dict
-
-    return RackConfig() if spec.rack is None else rack_from_dict(spec.rack)
-
-
-def _whole(name: str, value, low: int, high: int | None = None) -> int:
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and \
-        math.isfinite(value) and value == int(value) and value >= low and \
-        (high is None or value <= high)
-    if not ok:
-        raise ScenarioError(name, value, f"an integer from {low}"
-                            + (f" to {high}" if high is not None else " up"))
-    return int(value)
-
-
-def rack_row_setup(spec: SweepSpec, opts: dict, cfg: DriveConfig, seed: int):
-    """A rack row's rack, request streams and settings, checked.
-
-    Parameters
-    ----------
-    spec : SweepSpec
-        A rack sweep (its base rack).
-    opts : dict
-        The row's rack factors (:data:`RACK_OPTIONS` names).
-    cfg : DriveConfig
-        The row's drive (every drive of the rack).
-    seed : int
-        The row's seed: the workload's streams (and the sensors' noise).
-
-    Returns
-    -------
-    rack : RackConfig
-    schedules : list
-        :func:`~adcs_mj.simulation.rack.workload_targets`.
-    settings : dict
-        ``workload``, ``victim``, ``seek_rate_hz``, ``max_tracks``, ``duration_s``,
-        ``write_fault_tracks``.
-
-    Raises
-    ------
-    ScenarioError, ConfigError
-        Naming the factor and the value.
-    """
-    from dataclasses import replace
-
-    from adcs_mj.physics.rack import MAX_DRIVES
-    from adcs_mj.simulation.rack import check_rack_targets, workload_targets
-
-    val = {k: opts.get(k, d) for k, (_, d) in RACK_OPTIONS.items()}
-    rack = spec_rack(spec)
-    over = {k.partition(".")[2]: v for k, v in val.items()
-            if k.startswith("rack.") and v is not None}
-    if "drives" in over:
-        n = _whole("rack.drives", over.pop("drives"), 1, MAX_DRIVES)
-        if n != rack.drives:
-            rack = rack.with_drives(n)  # the default layout for that many
-    rack = replace(rack, **over) if over else rack
-    duration = build_scenario(RACK, opts, cfg).duration_s
-    wf = float(val["write_fault"])
-    if not (math.isfinite(wf) and wf > 0):
-        raise ScenarioError("write_fault", wf, "a threshold > 0 tracks")
-    settings = {"workload": str(val["workload"]),
-                "victim": _whole("victim", val["victim"], 0, rack.drives - 1),
-                "seek_rate_hz": float(val["seek_rate"]),
-                "max_tracks": _whole("max_tracks", val["max_tracks"], 1),
-                "duration_s": duration, "write_fault_tracks": wf}
-    sched = workload_targets(settings["workload"], rack.drives,
-                             seek_rate_hz=settings["seek_rate_hz"],
-                             max_tracks=settings["max_tracks"], duration_s=duration,
-                             sample_rate_hz=cfg.servo.sample_rate_hz, seed=seed,
-                             victim=settings["victim"])
-    check_rack_targets(cfg, sched)  # here, not in a worker
-    return rack, sched, settings
 
 
 def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):
@@ -791,13 +427,11 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
                 with_overrides(cfg, {"simulation.timestep_s": spec.reference_timestep_s})
             build_scenario(spec.scenario, opts, cfg)
             g = resolve_row_gain(gain, cfg, base)
-            if spec.scenario == RACK:
-                rack_row_setup(spec, opts, cfg, row.seed)
-                if g == "adaptive":
-                    raise ScenarioError("gain", g, "0, opt, nominal or a number for the rack "
-                                        "(its drives run the static ADCS gain)")
-            if cfg.adcs.path == "analog":
-                check_analog_run(rack=spec.scenario == RACK, adaptive=g == "adaptive")
+            own = stepper_of(spec.scenario)
+            if own is not None:
+                own.check(spec, opts, cfg, row.seed, g)
+            if cfg.adcs.path == "analog":  # the analog path runs on the engine's steppers only
+                check_analog_run(rack=own is not None, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
             resolve_filter_corners(cfg, filt)
         except ConfigError as exc:

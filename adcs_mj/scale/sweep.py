@@ -23,7 +23,9 @@ Error measures (``metric``; the improvement factor is error without / error with
   is one rack run (:func:`adcs_mj.simulation.rack.run_rack`, every drive at the row's
   gain) and its reference the same rack and requests at ``gain = 0``. Its columns
   (:data:`RACK_COLUMNS`) are the victim's, the throughput over every drive and the
-  cage's peak acceleration.
+  cage's peak acceleration. The rack is a registered scenario on its own stepper
+  (:mod:`adcs_mj.simulation.rack_scenario`), run by the same chunk runner
+  (:func:`adcs_mj.scale.chunks.run_chunk`) as every other.
 
 With ``gain = adaptive`` (``docs/adaptive.md``) ``gain_L`` is the gain the adaptation
 starts from and :data:`ADAPTIVE_COLUMNS` are added.
@@ -54,30 +56,36 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 import time
-import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from adcs_mj.config import config_to_dict, with_overrides
+from adcs_mj.config import config_to_dict
 from adcs_mj.constants import YIELD_THRESHOLDS
 from adcs_mj.errors import OptionError, ScenarioError
 from adcs_mj.jsonio import to_jsonable
 from adcs_mj.progress import Progress
 from adcs_mj.provenance import machine_info, package_versions
+from adcs_mj.scale.chunks import (  # noqa: F401 (the chunk runner's names, re-exported)
+    ADAPTIVE_COLUMNS,
+    _chunk_path,
+    _read_chunk,
+    _write_chunk,
+    metric_columns,
+    post_arrival_rms,
+    run_chunk,
+    spec_columns,
+)
 from adcs_mj.scale.spec import (
     Row,
     SweepSpec,
-    build_scenario,
     parse_vary,
     plan_rows,
-    resolve_row_gain,
-    row_settings,
     validate_rows,
 )
+from adcs_mj.simulation.rack_scenario import RACK_COLUMNS  # noqa: F401 (kept importable here)
 from adcs_mj.simulation.results import atomic_write
 
 __all__ = [
@@ -94,316 +102,6 @@ __all__ = [
 ]
 
 _STATUS = ("ok", "diverged", "failed")
-
-
-def post_arrival_rms(t_s: np.ndarray, pes_tracks: np.ndarray, arrival_ms: float | None,
-                     skip_ms: float, window_ms: float) -> float:
-    """RMS track error over ``[arrival + skip, arrival + skip + window)``, tracks.
-
-    Parameters
-    ----------
-    t_s, pes_tracks : ndarray
-        Sample times (s) and track error (tracks).
-    arrival_ms : float or None
-        Arrival time (first ``|PES| <= 0.5`` track), ms.
-    skip_ms, window_ms : float
-        Start of the window after the arrival and its length, ms.
-
-    Returns
-    -------
-    float
-        NaN if the heads never arrived or the run ends before the window starts; a
-        window cut short by the end of the run uses the samples it has.
-    """
-    if arrival_ms is None:
-        return math.nan
-    t_ms = t_s * 1e3
-    start = arrival_ms + skip_ms
-    w = (t_ms >= start - 1e-9) & (t_ms < start + window_ms - 1e-9)
-    if not w.any():
-        return math.nan
-    return float(np.sqrt(np.mean(pes_tracks[w] ** 2)))
-
-
-#: A rack row's metrics: the victim's PES sigma, 3 sigma, peak and offtrack fraction
-#: while track following (``victim_*`` copies them under the victim's name), the
-#: throughput (seeks requested, completed, mean latency over every drive with a
-#: completed seek, s) and the cage's peak accelerations at any drive's frame.
-RACK_COLUMNS = ("pes_sigma_tracks", "pes_3sigma_tracks", "pes_peak_tracks",
-                "offtrack_fraction", "seeks_commanded", "seeks_completed",
-                "mean_latency_s", "cage_angacc_peak_rad_s2", "cage_acc_peak_g")
-#: The adaptive gain's metrics (``docs/adaptive.md``), columns when a row adapts.
-ADAPTIVE_COLUMNS = ("adcs_gain_initial", "adcs_gain_final", "adcs_gain_optimum",
-                    "adaptation_settle_s")
-
-
-def metric_columns(scenario: str, adaptive: bool = False) -> tuple[str, ...]:
-    """The metrics a scenario's rows carry (with and, prefixed ``without_``, without):
-    the registry's numeric metric keys, a seek's post-arrival RMS (the sweep's own), the
-    rack's :data:`RACK_COLUMNS`; with ``adaptive`` the :data:`ADAPTIVE_COLUMNS`."""
-    from adcs_mj.scale.spec import RACK
-    from adcs_mj.simulation import registry
-
-    if scenario == RACK:
-        return RACK_COLUMNS
-    keys = tuple(k for k in registry.metric_keys(scenario)
-                 if k not in _NON_NUMERIC_METRICS)
-    if scenario == "seek":
-        keys += ("pes_rms_post_arrival_tracks",)
-    if adaptive:
-        keys += ADAPTIVE_COLUMNS
-    return keys
-
-
-def _adaptive(spec: SweepSpec) -> bool:
-    """Whether any row of the sweep runs the adaptive gain."""
-    values = [spec.fixed.get("gain")]
-    values += [v for n, vs in spec.grid if n == "gain" for v in vs]
-    values += [v for n, d in spec.vary if n == "gain" and d.kind == "choice" for v in d.params]
-    return "adaptive" in values
-
-
-def spec_columns(spec: SweepSpec) -> tuple[str, ...]:
-    """The metric columns of this sweep's rows."""
-    return metric_columns(spec.scenario, _adaptive(spec))
-
-
-#: Metric keys that are no numbers (a table column needs numbers) or are arrays.
-_NON_NUMERIC_METRICS = ("input_axis", "pes_psd_freq_hz", "pes_psd_tracks2_per_hz")
-
-
-def _metrics(spec: SweepSpec, res) -> dict[str, float]:
-    """The row's metric values (NaN where absent: a diverged run, a seek that never
-    settles within the run)."""
-    cols = spec_columns(spec)
-    if res is None:
-        return dict.fromkeys(cols, math.nan)
-    m = dict(res.metrics)
-    if "pes_rms_post_arrival_tracks" in cols:
-        m["pes_rms_post_arrival_tracks"] = post_arrival_rms(
-            res.signals["time_s"], res.signals["pes_tracks"], m.get("arrival_ms"),
-            spec.post_arrival_skip_ms, spec.post_arrival_window_ms)
-    return {c: (math.nan if m.get(c) is None else float(m[c])) for c in cols}
-
-
-def run_chunk(spec_json: dict, rows_json: list[dict], threads: int = 1) -> dict:
-    """Simulate one chunk of rows (the unit of work of every executor).
-
-    Parameters
-    ----------
-    spec_json : dict
-        :meth:`SweepSpec.to_json`.
-    rows_json : list of dict
-        :meth:`Row.to_json` of the chunk's rows.
-    threads : int
-        Rollout threads of the batch.
-
-    Returns
-    -------
-    dict
-        ``{"rows": [index, ...], "columns": {name: [value per row]}}`` (plain data).
-    """
-    from adcs_mj.scale.batch import BatchSimulator, World
-    from adcs_mj.scale.spec import RACK
-    from adcs_mj.simulation.engine import resolve_gain
-
-    spec = SweepSpec.from_json(spec_json)
-    rows = [Row.from_json(r) for r in rows_json]
-    if spec.scenario == RACK:
-        return _run_rack_chunk(spec, rows)
-    base = spec.base_config()
-    worlds, ref_worlds, ref_of, refs = [], [], [], {}
-    for row in rows:
-        cfg_over, opts, gain, filt = row_settings(spec, row)
-        cfg = with_overrides(base, cfg_over) if cfg_over else base
-        from adcs_mj.simulation import registry
-        from adcs_mj.simulation.random_vibration import SEEDED_OPTION
-
-        if any(o.name == SEEDED_OPTION for o in registry.get(spec.scenario).options):
-            opts = {**opts, SEEDED_OPTION: row.seed}  # a seeded disturbance: one per world
-        scn = build_scenario(spec.scenario, opts, cfg)
-        filt = cfg.sensor.filter if filt is None else filt
-        worlds.append(World(cfg, scn, resolve_row_gain(gain, cfg, base), filt, row.seed))
-        if spec.reference:
-            rcfg = cfg
-            if spec.reference_timestep_s is not None:
-                rcfg = with_overrides(cfg, {"simulation.timestep_s": spec.reference_timestep_s})
-            # at L = 0 the ADCS path outputs exact zeros whatever its filter and sensor
-            # gain error: drives differing only in those share one reference run
-            rcfg = with_overrides(rcfg, {"sensor.gain_error": 0.0, "sensor.filter": "none"})
-            key = (rcfg, json.dumps(opts, sort_keys=True), row.seed)
-            if key not in refs:
-                refs[key] = len(ref_worlds)
-                ref_worlds.append(World(rcfg, scn, 0.0, "none", row.seed))
-            ref_of.append(refs[key])
-    ref_of = [len(worlds) + j for j in ref_of]
-    # a shock's travel and contact impulses are computed from the HDA's motion and the
-    # stops' forces, which only the full signal set holds (short runs: affordable)
-    signals = "all" if spec.scenario == "shock" else "metrics"
-    out = BatchSimulator(worlds + ref_worlds, threads=threads, signals=signals,
-                         on_diverge="record").run()
-    cols: dict[str, list] = {"status": [], "cause": [], "gain_L": [], "error": [],
-                             "error_without": [], "improvement": []}
-    names = spec_columns(spec)
-    for c in names:
-        cols[c] = []
-    if spec.reference:
-        for c in names:
-            cols[f"without_{c}"] = []
-    for j in range(len(rows)):
-        res, err = out.results[j], out.errors[j]
-        m = _metrics(spec, res)
-        ref = out.results[ref_of[j]] if spec.reference else None
-        ref_err = out.errors[ref_of[j]] if spec.reference else None
-        mw = _metrics(spec, ref) if spec.reference else {}
-        status = "ok" if err is None and ref_err is None else "diverged"
-        cause = ""
-        if err is not None:
-            cause = f"with ADCS: {err}"
-        elif ref_err is not None:
-            cause = f"without ADCS: {ref_err}"
-        e_with = m[spec.metric]
-        e_without = mw.get(spec.metric, math.nan)
-        if math.isnan(e_with) or math.isnan(e_without):
-            imp = math.nan
-        else:
-            imp = math.inf if e_with == 0 else e_without / e_with
-        cols["status"].append(status)
-        cols["cause"].append(cause)
-        # "adaptive": the gain the adaptation starts from
-        cols["gain_L"].append(float(resolve_gain(worlds[j].cfg, worlds[j].gain)))
-        cols["error"].append(e_with)
-        cols["error_without"].append(e_without)
-        cols["improvement"].append(imp)
-        for c in names:
-            cols[c].append(m[c])
-            if spec.reference:
-                cols[f"without_{c}"].append(mw[c])
-    return {"rows": [r.index for r in rows], "columns": cols}
-
-
-def _rack_columns(res: list | None, sched, settings: dict) -> dict[str, float]:
-    """One rack run's :data:`RACK_COLUMNS` (NaN for a diverged run)."""
-    from adcs_mj.simulation.rack import rack_metrics
-
-    if res is None:
-        return dict.fromkeys(RACK_COLUMNS, math.nan)
-    ms = [rack_metrics(r, s, write_fault_tracks=settings["write_fault_tracks"])
-          for r, s in zip(res, sched, strict=True)]
-    v = ms[settings["victim"]]
-    lat = [m["mean_latency_s"] for m in ms if m["mean_latency_s"] is not None]
-
-    def num(x):
-        return math.nan if x is None else float(x)
-
-    return {"pes_sigma_tracks": num(v["pes_sigma_tracks"]),
-            "pes_3sigma_tracks": num(v["pes_3sigma_tracks"]),
-            "pes_peak_tracks": num(v["pes_peak_tracks"]),
-            "offtrack_fraction": num(v["offtrack_fraction"]),
-            "seeks_commanded": float(sum(m["seeks_commanded"] for m in ms)),
-            "seeks_completed": float(sum(m["seeks_completed"] for m in ms)),
-            "mean_latency_s": float(np.mean(lat)) if lat else math.nan,
-            "cage_angacc_peak_rad_s2": max(m.get("cage_angacc_peak_rad_s2", 0.0) for m in ms),
-            "cage_acc_peak_g": max(m.get("cage_acc_peak_g", 0.0) for m in ms)}
-
-
-def _run_rack_chunk(spec: SweepSpec, rows: list[Row]) -> dict:
-    """A chunk of a rack sweep: each row one rack run (and its ``gain = 0`` reference)."""
-    from adcs_mj.errors import SimulationDiverged
-    from adcs_mj.scale.spec import rack_row_setup
-    from adcs_mj.simulation.engine import resolve_gain
-    from adcs_mj.simulation.rack import run_rack
-
-    base = spec.base_config()
-    cols: dict[str, list] = {"status": [], "cause": [], "gain_L": [], "error": [],
-                             "error_without": [], "improvement": []}
-    for c in RACK_COLUMNS:
-        cols[c] = []
-        if spec.reference:
-            cols[f"without_{c}"] = []
-
-    def one(cfg, rack, sched, settings, gain, filt, seed):
-        try:
-            return run_rack(cfg, rack, duration_s=settings["duration_s"], targets=sched,
-                            gain=gain, filter=filt, seed=seed), ""
-        except SimulationDiverged as exc:
-            return None, str(exc)
-
-    for row in rows:
-        cfg_over, opts, gain, filt = row_settings(spec, row)
-        cfg = with_overrides(base, cfg_over) if cfg_over else base
-        rack, sched, settings = rack_row_setup(spec, opts, cfg, row.seed)
-        g = float(resolve_gain(cfg, resolve_row_gain(gain, cfg, base)))
-        res, err = one(cfg, rack, sched, settings, g, filt, row.seed)
-        m = _rack_columns(res, sched, settings)
-        mw, ref_err = {}, ""
-        if spec.reference:  # a row at gain 0 is its own reference
-            ref, ref_err = (res, err) if g == 0.0 else one(cfg, rack, sched, settings, 0.0,
-                                                           filt, row.seed)
-            mw = _rack_columns(ref, sched, settings)
-        cols["status"].append("ok" if not err and not ref_err else "diverged")
-        cols["cause"].append(f"with ADCS: {err}" if err else
-                             (f"without ADCS: {ref_err}" if ref_err else ""))
-        cols["gain_L"].append(g)
-        e_with, e_without = m[spec.metric], mw.get(spec.metric, math.nan)
-        cols["error"].append(e_with)
-        cols["error_without"].append(e_without)
-        if math.isnan(e_with) or math.isnan(e_without) or e_without == 0:
-            # 0 without ADCS (a rigid cage's victim): nothing to improve, no factor (it
-            # was inf, and a rigid row passed every yield threshold)
-            cols["improvement"].append(math.nan)
-        else:
-            cols["improvement"].append(math.inf if e_with == 0 else e_without / e_with)
-        for c in RACK_COLUMNS:
-            cols[c].append(m[c])
-            if spec.reference:
-                cols[f"without_{c}"].append(mw[c])
-    return {"rows": [r.index for r in rows], "columns": cols}
-
-
-# -- chunk files ---------------------------------------------------------------------
-def _chunk_path(out: Path, first: int, last: int) -> Path:
-    return out / "chunks" / f"chunk-{first:06d}-{last:06d}.npz"
-
-
-def _write_chunk(path: Path, fingerprint: str, result: dict) -> None:
-    meta = json.dumps({"fingerprint": fingerprint, "rows": result["rows"]})
-    arrays = {}
-    for name, values in result["columns"].items():
-        arrays[f"col_{name}"] = (np.array(values, dtype=str) if name in ("status", "cause")
-                                 else np.array(values, dtype=float))
-
-    def write(tmp):
-        with open(tmp, "wb") as fh:
-            np.savez(fh, metadata=np.array(meta), rows=np.array(result["rows"]), **arrays)
-
-    atomic_write(path, write)
-
-
-def _read_chunk(path: Path, fingerprint: str) -> dict | None:
-    """A chunk file's rows and columns, or None if it belongs to another sweep, is
-    unreadable or is not whole (it is then recomputed).
-
-    Verified before reuse: the archive opens and every member reads (a truncated chunk
-    was a ``BadZipFile`` that ended the resumed sweep), its rows are the ones its name
-    says, and every column has one value per row.
-    """
-    m = re.fullmatch(r"chunk-(\d+)-(\d+)\.npz", path.name)
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            meta = json.loads(str(z["metadata"]))
-            if meta.get("fingerprint") != fingerprint:
-                return None
-            rows = [int(r) for r in z["rows"]]
-            cols = {k[4:]: z[k].tolist() for k in z.files if k.startswith("col_")}
-    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
-        return None
-    if m is not None and (not rows or rows[0] != int(m.group(1))
-                          or rows[-1] != int(m.group(2)) or rows != sorted(set(rows))):
-        return None  # a resumed sweep's chunk may skip rows, never reorder them
-    if meta.get("rows") != rows or any(len(v) != len(rows) for v in cols.values()):
-        return None
-    return {"rows": rows, "columns": cols}
 
 
 # -- the sweep -------------------------------------------------------------------------

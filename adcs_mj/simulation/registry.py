@@ -77,6 +77,7 @@ __all__ = [
     "get",
     "names",
     "sweep_names",
+    "sweep_scenarios",
     "all_defs",
     "sweep_options",
     "metric_keys",
@@ -130,9 +131,9 @@ def _loaded() -> dict[str, ScenarioDef]:
     global _BUILTINS_LOADED
     if not _BUILTINS_LOADED:
         _BUILTINS_LOADED = True
-        from adcs_mj.simulation import random_vibration, scenarios
+        from adcs_mj.simulation import rack_scenario, random_vibration, scenarios
 
-        for sdef in scenarios.SCENARIOS + random_vibration.SCENARIOS:
+        for sdef in scenarios.SCENARIOS + random_vibration.SCENARIOS + rack_scenario.SCENARIOS:
             _add_def(sdef)
     return _REGISTRY
 
@@ -145,18 +146,33 @@ def get(name: str, option: str = "scenario") -> ScenarioDef:
     return reg[name]
 
 
+def _played(sdef: ScenarioDef) -> bool:
+    # the engine plays it as one drive (a scenario on its own stepper is swept only)
+    return sdef.stepper is None
+
+
 def names() -> tuple[str, ...]:
-    """Every registered scenario, in registration order."""
-    return tuple(_loaded())
+    """Every registered scenario the simulator plays (``adcs-mj simulate NAME``), in
+    registration order; a scenario on its own stepper (the rack) is in
+    :func:`sweep_scenarios` only."""
+    return tuple(n for n, d in _loaded().items() if _played(d))
 
 
 def sweep_names() -> tuple[str, ...]:
-    """Scenarios a sweep can run (those with a ``sweep_metric``)."""
+    """Scenarios of :func:`names` a sweep can run too (those with a ``sweep_metric``):
+    the ones ``simulate`` and ``sweep`` share."""
+    return tuple(n for n, d in _loaded().items() if d.sweep_metric and _played(d))
+
+
+def sweep_scenarios() -> tuple[str, ...]:
+    """Every scenario a sweep can run, in registration order: :func:`sweep_names` and
+    the sweepable scenarios on their own stepper (the rack, registered last)."""
     return tuple(n for n, d in _loaded().items() if d.sweep_metric)
 
 
 def all_defs() -> tuple[ScenarioDef, ...]:
-    return tuple(_loaded().values())
+    """The definitions of :func:`names`, in order."""
+    return tuple(d for d in _loaded().values() if _played(d))
 
 
 # -- sweeps ----------------------------------------------------------------------------
@@ -201,43 +217,43 @@ class SweepOptionsView(Mapping):
     from the registry (so a scenario registered later appears too)."""
 
     def __getitem__(self, name):
-        if name not in sweep_names():
+        if name not in sweep_scenarios():
             raise KeyError(name)
         return sweep_options(name)
 
     def __iter__(self) -> Iterator[str]:
-        return iter(sweep_names())
+        return iter(sweep_scenarios())
 
     def __len__(self) -> int:
-        return len(sweep_names())
+        return len(sweep_scenarios())
 
 
 class SweepNamesView(Sequence):
-    """:func:`sweep_names`, read live."""
+    """:func:`sweep_scenarios`, read live."""
 
     def __getitem__(self, i):
-        return sweep_names()[i]
+        return sweep_scenarios()[i]
 
     def __len__(self) -> int:
-        return len(sweep_names())
+        return len(sweep_scenarios())
 
     def __repr__(self) -> str:
-        return repr(sweep_names())
+        return repr(sweep_scenarios())
 
 
 class SweepMetricView(Mapping):
     """``{scenario: its sweep_metric}``, read live."""
 
     def __getitem__(self, name):
-        if name not in sweep_names():
+        if name not in sweep_scenarios():
             raise KeyError(name)
         return get(name).sweep_metric
 
     def __iter__(self):
-        return iter(sweep_names())
+        return iter(sweep_scenarios())
 
     def __len__(self) -> int:
-        return len(sweep_names())
+        return len(sweep_scenarios())
 
 
 # -- the command line ------------------------------------------------------------------

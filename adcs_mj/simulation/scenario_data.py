@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, replace
+from typing import Protocol
 
 import numpy as np
 
@@ -38,6 +39,7 @@ __all__ = [
     "BangBangCurrent",
     "Scenario",
     "ScenarioDef",
+    "OwnStepper",
     "compose",
     "frame_acceleration",
     "check_for_drive",
@@ -430,6 +432,49 @@ def compose(*scenarios: Scenario, duration_s: float | None = None) -> Scenario:
 
 
 
+class OwnStepper(Protocol):
+    """What a scenario that runs on its own stepper (not as one drive of the batched
+    engine) declares, so that a sweep runs it through its one chunk runner
+    (:func:`adcs_mj.scale.sweep.run_chunk`). ``spec`` is the sweep's
+    :class:`~adcs_mj.scale.spec.SweepSpec`, ``opts`` a row's scenario factors.
+
+    Attributes
+    ----------
+    table : str or None
+        The configuration-file table of the scenario's base (``"rack"``: the sweep's
+        ``SweepSpec.rack``, recorded with the spec); ``None``: none.
+    columns : tuple of str
+        The metric columns of its rows (each also as ``without_NAME``).
+    us_per_drive_sample : float
+        What a sweep's budget charges per drive and servo sample of one run, us.
+    """
+
+    table: str | None
+    columns: tuple
+    us_per_drive_sample: float
+
+    def nominal(self, spec, name: str, fallback):
+        """The un-varied value of factor ``name`` (``fallback``: the sweep's own)."""
+
+    def drives(self, spec, opts: dict) -> int:
+        """Drives simulated together in one run (what a row holds in memory)."""
+
+    def setup(self, spec, opts: dict, cfg, seed: int):
+        """The row's run, checked (raises ScenarioError / ConfigError)."""
+
+    def check(self, spec, opts: dict, cfg, seed: int, gain) -> None:
+        """Refuse a bad row before any work (``gain``: the row's, unresolved words)."""
+
+    def run(self, cfg, setup, gain: float, filt, seed: int):
+        """``(result, "")`` or ``(None, why)`` for a run that diverged."""
+
+    def metrics(self, result, setup) -> dict:
+        """The run's :attr:`columns` (NaN for ``result is None``)."""
+
+    def improvement(self, e_with: float, e_without: float) -> float:
+        """The improvement factor of one row."""
+
+
 @dataclass(frozen=True)
 class ScenarioDef:
     """Everything about one scenario.
@@ -451,6 +496,13 @@ class ScenarioDef:
         Scenario-specific metrics, beyond :data:`COMMON_METRICS`.
     sweep_metric : str or None
         The error measure of a sweep's improvement factor; ``None``: not sweepable.
+    aliases : dict
+        Short names of sweep factors (``drives`` -> ``rack.drives``).
+    stepper : OwnStepper or None
+        ``None``: one drive the engine plays (``adcs-mj simulate NAME``, one world of a
+        sweep's batch). Else the scenario runs on its own stepper (the rack: N drives
+        in one world) and this object says how a sweep makes, checks, runs and measures
+        one of its rows; such a scenario is swept, not offered by ``simulate``.
     """
 
     name: str
@@ -460,6 +512,8 @@ class ScenarioDef:
     closed_loop: bool = True
     metrics: tuple = ()
     sweep_metric: str | None = None
+    aliases: Mapping = field(default_factory=dict)
+    stepper: OwnStepper | None = None
 
     def option(self, name: str) -> Option:
         for o in self.options:
