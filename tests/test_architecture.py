@@ -27,10 +27,7 @@ ROOT_PACKAGE = "adcs_mj"
 
 #: docs/architecture.md, "Still out of order": (importer, imported)
 KNOWN_UPWARD: set[tuple[str, str]] = set()
-KNOWN_CYCLES = [
-    {"adcs_mj.simulation.scenarios", "adcs_mj.simulation.random_vibration",
-     "adcs_mj.simulation.registry", "adcs_mj.simulation.results"},
-]
+KNOWN_CYCLES: list[set[str]] = []
 
 
 def declared_layers() -> list[tuple[int, str, list[str]]]:
