@@ -21,6 +21,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from adcs_mj import config_servo  # servo.kind and servo.controller_file
 from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor filters
 from adcs_mj.errors import ConfigError
 
@@ -352,6 +353,11 @@ class ServoConfig:
         Cap of the velocity profile (coast), rad/s of arm-to-HDA angle.
     detent_switch_tracks : float
         Distance to go below which the servo switches from seek to detent, tracks.
+    kind : {"source", "state_space"}
+        The servo: the source's seek/detent servo, or a state-space track follower
+        read from ``controller_file`` (``docs/servo_kinds.md``, :mod:`adcs_mj.config_servo`).
+    controller_file : str
+        The state-space controller's ``.npz`` (``""`` with ``kind = "source"``).
     """
 
     sample_rate_hz: float = 20000.0
@@ -364,6 +370,8 @@ class ServoConfig:
     seek_decel_fraction: float = 0.7
     coast_velocity_rad_s: float = 6.0
     detent_switch_tracks: float = 0.5
+    kind: str = "source"
+    controller_file: str = ""
 
     @property
     def sample_period_s(self) -> float:
@@ -733,8 +741,8 @@ def config_fields() -> dict[str, type]:
     out = {}
     for sec, cls in _SECTIONS.items():
         for f in fields(cls):
-            if f"{sec}.{f.name}" == _FLEX:
-                continue  # the nested table: see flexible_fields()
+            if f"{sec}.{f.name}" == _FLEX or f"{sec}.{f.name}" in config_servo.FIELDS:
+                continue  # the nested table: see flexible_fields(); config_servo's own
             out[f"{sec}.{f.name}"] = type(getattr(cls(), f.name))
     return out
 
@@ -774,6 +782,8 @@ _FAULTS = "sensor.faults"
 
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if name in config_servo.FIELDS:
+        return config_servo.coerce(name, value)
     if name == _FAULTS:
         from adcs_mj.fault_table import faults_from_value
 
@@ -811,8 +821,8 @@ def _validate(cfg: DriveConfig) -> None:
         for f in fields(part):
             name = f"{sec}.{f.name}"
             v = getattr(part, f.name)
-            if name == _FLEX:
-                continue  # checked as its own table
+            if name == _FLEX or name in config_servo.FIELDS:
+                continue  # checked as its own table; by config_servo.validate
             if name == _FAULTS:
                 if v != ():
                     _coerce(name, (), v)  # each row, naming sensor.faults[i].field
@@ -902,6 +912,7 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     _validate_compensator(cfg.adcs)
     _validate_analog(cfg)
+    config_servo.validate(cfg)
     from adcs_mj import physical_ranges
 
     physical_ranges.check(cfg)  # beyond any real part, or beyond what h integrates
@@ -1209,6 +1220,7 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
         del out["hda"]["flexible"]
     if cfg.actuator.current_loop_bandwidth_hz == math.inf:
         del out["actuator"]["current_loop_bandwidth_hz"]
+    config_servo.drop_defaults(out["servo"])
     return out
 
 
@@ -1256,6 +1268,7 @@ def load_config(path: str | Path | None = None,
         require("overrides", overrides, Mapping, "a mapping such as {'adcs.path': 'analog'}")
     # checked as a file first: a FIFO, /dev/zero, a huge or 2000-deep file is refused
     data = load_toml(_shipped_toml() if path is None else path, "--config")
+    config_servo.resolve_files(data, path)
     for name, value in (overrides or {}).items():
         *sections, key = name.split(".")
         node = data

@@ -209,7 +209,7 @@ def _target(value, n_worlds):
 class DriveServo:
     """The thesis drive's servo (seek, detent, bumpless switch) with ADCS.
 
-    Follows :class:`~adcs_mj.controllers.protocol.Controller`.
+    Follows :class:`~adcs_mj.controllers.servo_interface.Servo` (kind ``"source"``).
 
     Parameters
     ----------
@@ -257,6 +257,10 @@ class DriveServo:
     """
 
     telemetry = ("adcs_v", "velocity_ref_rad_s")
+    #: The servo interface's members (controllers/servo_interface.py): the source's servo,
+    #: which seeks.
+    kind = "source"
+    can_seek = True
 
     __slots__ = (
         "cfg", "adcs", "seek_profile", "lead_coefficients", "start", "target_tracks",

@@ -179,7 +179,8 @@ def _group_key(p: _Prepared):
     return (p.world.scenario.frame, p.hammer is not None, p.cfg.servo.sample_rate_hz,
             p.cfg.steps_per_sample, p.n_samples, p.world.scenario.open_loop is not None,
             s.delay_s, s.gain_v_per_rad_s2, s.separation_m, s.filter_damping_ratio,
-            p.cfg.adcs.path, bool(p.extra.get("adaptive")), p.cfg.adcs.supervisor)
+            p.cfg.adcs.path, bool(p.extra.get("adaptive")), p.cfg.adcs.supervisor,
+            p.cfg.servo.kind, p.cfg.servo.controller_file)  # one servo strategy a batch
 
 
 def _group(prepared: list[_Prepared]) -> list[list[_Prepared]]:

@@ -425,6 +425,13 @@ def _default_controller(preps: list[_Prepared], *, vector: bool = False):
     if len(adaptive) > 1:
         raise ScenarioError("gain", [p.world.gain for p in preps],
                             "one kind of gain per batch group: all adaptive or none")
+    if any(p.cfg.servo.kind != "source" for p in preps):  # another servo strategy
+        from adcs_mj.controllers.servo_interface import make_servo
+
+        return make_servo([p.cfg for p in preps], gains=[p.gain for p in preps],
+                          filters=[p.filter for p in preps], batched=vector,
+                          targets=[p.world.scenario.target_tracks for p in preps],
+                          adaptive=adaptive.pop())
     cls = AdaptiveDriveServo if adaptive.pop() else DriveServo
     supervised = {p.cfg.adcs.supervisor for p in preps}
     if len(supervised) > 1:
