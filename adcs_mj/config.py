@@ -21,7 +21,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from adcs_mj import config_servo  # servo.kind and servo.controller_file
+from adcs_mj import config_sections, config_servo  # issue 18's sections; servo.kind
 from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor filters
 from adcs_mj.errors import ConfigError
 
@@ -628,6 +628,9 @@ class DriveConfig:
     adcs: AdcsConfig = field(default_factory=AdcsConfig)
     snubber: SnubberConfig = field(default_factory=SnubberConfig)
     hardening: HardeningConfig = field(default_factory=HardeningConfig)
+    #: Issue 18's sections of the file ([[actuator.modes]], [microactuator], the
+    #: multirate servo fields, [benchmark]), or None (adcs_mj.config_sections)
+    sections: config_sections.DriveSections | None = field(default=None, hash=False)
 
     def __post_init__(self):
         _validate(self)
@@ -1109,6 +1112,7 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
     changed: dict[str, Any] = {}  # what the data changes from base: what the user set
     for sec, table in data.items():
         if sec not in _SECTIONS:
+            config_sections.refuse_unparsed(sec, table)
             raise ConfigError(sec, table, f"a known section, one of {list(_SECTIONS)}")
         if not isinstance(table, Mapping):
             raise ConfigError(sec, table, "a table of fields")
@@ -1128,6 +1132,7 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
                                                                             f.name)})
                 continue
             if key not in known:
+                config_sections.refuse_unparsed(name, value)
                 raise ConfigError(name, value, f"a known field of [{sec}], one of {sorted(known)}")
             updates[key] = _coerce(name, getattr(current, key), value)
             if updates[key] != getattr(current, key):
@@ -1269,6 +1274,12 @@ def load_config(path: str | Path | None = None,
     # checked as a file first: a FIFO, /dev/zero, a huge or 2000-deep file is refused
     data = load_toml(_shipped_toml() if path is None else path, "--config")
     config_servo.resolve_files(data, path)
+    issue18 = config_sections.split_sections(data, path, ServoConfig.sample_rate_hz)
+    if issue18 is not None and issue18.plant_substeps is not None:  # h = Ts / Mr_p
+        rate = data.get("servo", {}).get("sample_rate_hz", ServoConfig.sample_rate_hz)
+        if isinstance(rate, (int, float)) and not isinstance(rate, bool) and rate > 0:
+            data.setdefault("simulation", {}).setdefault(
+                "timestep_s", 1.0 / (rate * issue18.plant_substeps))
     for name, value in (overrides or {}).items():
         *sections, key = name.split(".")
         node = data
@@ -1280,7 +1291,8 @@ def load_config(path: str | Path | None = None,
             if key in node:  # the file's own value is checked too, on the shipped drive
                 with_overrides(default_config(), {name: node[key]})
             node[key] = value
-    return config_from_dict(data)
+    cfg = config_from_dict(data)
+    return cfg if issue18 is None else replace(cfg, sections=issue18)
 
 
 def require_config(name: str, value: Any) -> DriveConfig:

@@ -112,6 +112,15 @@ def config_document(cfg) -> dict[str, dict[str, Any]]:
     """
     out = {}
     for f in dataclasses.fields(cfg):
+        if f.name == "sections":  # issue 18's (adcs_mj.config_sections): not thesis fields
+            if cfg.sections is not None:
+                from adcs_mj.errors import ConfigError
+
+                raise ConfigError(cfg.sections.present()[0], "<its table>",
+                                  "a drive without it for a dump of the thesis drive's fields "
+                                  "(the drive file itself holds it; a modal dual-stage drive "
+                                  "runs on adcs-mj score ieej-2022 --config FILE)")
+            continue
         section = dataclasses.asdict(getattr(cfg, f.name))
         out[f.name] = _plain(section)
     return out

@@ -6,12 +6,17 @@ command now runs, with its cheapest options, on each ``models/*.toml``: it must 
 with its documented status, print one strict JSON object, and every configuration it
 records must carry the model file's HDA (not the shipped drive's).
 
-Two explicit exceptions, both named here:
+Three explicit exceptions, all named here:
 
-- a file listed in :data:`PENDING` is not in the matrix while the loader refuses it
-  (the IEEJ 2022 benchmark drive's ``[[actuator.modes]]`` are not yet wired into the
-  thesis loader): a test checks that it is refused in one short line, and fails once it
-  loads, so that its rows join the others;
+- a file listed in :data:`PENDING` is not in the matrix while the loader refuses it:
+  a test checks that it is refused in one short line, and fails once it loads, so that
+  its rows join the others (none today);
+- a file listed in :data:`BENCHMARK_DRIVES` loads (issue 18's sections, parsed by
+  ``adcs_mj.config_sections``) but describes a drive the thesis commands do not model
+  (the IEEJ 2022 benchmark drive: a modal dual-stage actuator and a multirate
+  state-space servo; ``adcs-mj score ieej-2022`` runs it): each command has its
+  documented status there, a refusal in one line naming a field and what to use,
+  before any work;
 - ``thesis_drive.toml`` is the file ``default_config()`` reads, the drive every
   command's own test module already runs: its rows are marked ``slow`` (``pytest -m
   slow`` runs them), except ``config --dump``, so the default run pays for the other
@@ -35,8 +40,22 @@ from adcs_mj.config import ConfigError, config_to_dict, load_config
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*.toml"))
 #: model files the loader may not accept yet, and why (skipped only while refused)
-PENDING = {"ieej_2022.toml": "issue 18 wires [[actuator.modes]] and [microactuator] "
-                             "into the loader"}
+PENDING: dict[str, str] = {}
+#: model files the thesis loader reads whose drive the thesis commands refuse, with the
+#: expected (status, word of the one-line refusal) per command (``*``: the others). The
+#: benchmark drive's arm is modal with two actuators: the MuJoCo and analytic models of
+#: the thesis drive and the dump of its fields refuse its sections naming the first,
+#: ``actuator.modes``, and ``adcs-mj score ieej-2022``; the state-space servo kind runs
+#: on the digital ADCS path only (``--adcs-path``, and ``design``, which tries the
+#: decoupled path); a sweep records each point's refusal (of the dual-stage
+#: ``servo.controller_file``) and exits 1.
+BENCHMARK_DRIVES = {"ieej_2022.toml": {
+    "*": (2, "adcs-mj score ieej-2022"),
+    "simulate vibration --adcs-path decoupled": (2, "--adcs-path = 'decoupled'"),
+    "simulate vibration --adcs-path analog": (2, "--adcs-path = 'analog'"),
+    "design": (2, "adcs.path = 'decoupled'"),
+    "sweep": (1, "adcs-mj score ieej-2022"),
+}}
 
 #: the README's commands with their cheapest options (``--json --quiet`` added)
 CASES = [
@@ -94,6 +113,37 @@ def test_pending_files_are_refused_in_one_short_line(name, capsys):
     assert len(err.strip().splitlines()) == 1 and err.startswith("adcs-mj analyze: error:")
 
 
+def _benchmark_expected(name: str, case: str) -> tuple[int, str]:
+    table = BENCHMARK_DRIVES[name]
+    keys = [k for k in table if k != "*" and case.startswith(k)]
+    return table[max(keys, key=len)] if keys else table["*"]
+
+
+@pytest.mark.parametrize("name,case", [(n, c) for n in sorted(BENCHMARK_DRIVES)
+                                       for c in CASES], ids=lambda v: str(v))
+def test_benchmark_drive_status_per_command(name, case, tmp_path, monkeypatch, capsys):
+    """The benchmark drive loads, and each thesis command gives its documented status:
+    a refusal in one line naming the field and what to use, nothing written; a sweep
+    records every point's refusal."""
+    model = ROOT / "models" / name
+    assert load_config(model).sections is not None
+    monkeypatch.chdir(tmp_path)
+    status = main(shlex.split(case) + ["--config", str(model), "--json", "--quiet"])
+    out, err = capsys.readouterr()
+    expected, word = _benchmark_expected(name, case)
+    assert status == expected, err
+    if expected == 2:
+        lines = err.strip().splitlines()
+        assert out == "" and len(lines) == 1, err
+        assert lines[0].startswith(f"adcs-mj {case.split()[0]}: error:") and word in lines[0]
+        assert len(lines[0]) < 400
+        assert list(tmp_path.iterdir()) == [], "a refused command wrote nothing"
+    else:
+        result = json.loads(out)
+        assert result["ok"] == 0 and result["failed_chunks"]
+        assert all(word in c["error"] for c in result["failed_chunks"])
+
+
 def test_every_readme_command_has_a_case():
     covered = {c.split()[0] for c in CASES + OWN_INPUT_CASES}
     missing = _readme_commands() - covered
@@ -103,6 +153,8 @@ def test_every_readme_command_has_a_case():
 def _params():
     for model in MODELS:
         if model.name in PENDING:  # refused in one line: test_pending_files_are_refused
+            continue
+        if model.name in BENCHMARK_DRIVES:  # test_benchmark_drive_status_per_command
             continue
         for case in CASES:
             marks = []
@@ -174,6 +226,7 @@ def test_score_runs_on_its_benchmark_drive(capsys):
 
 
 @pytest.mark.parametrize("model", [m for m in MODELS if m.name not in PENDING
+                                   and m.name not in BENCHMARK_DRIVES
                                    and not load_config(m).hda.flexible.enabled],
                          ids=lambda m: m.stem)
 def test_identify_runs_on_measurements_of_a_model(model, tmp_path, monkeypatch, capsys):

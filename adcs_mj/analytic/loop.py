@@ -28,6 +28,7 @@ import control
 import numpy as np
 from scipy import signal
 
+from adcs_mj import config_sections
 from adcs_mj.analytic.hda import (
     FRAME_STATE_SLICE,
     HDA_INPUTS,
@@ -247,6 +248,7 @@ def plant_matrices(cfg: DriveConfig) -> LoopPlant:
         With ``hda.flexible`` enabled: 20 states (the 18 of the flexible HDA, then
         ``phi``, ``phi_d``; see :func:`_flexible_plant`).
     """
+    config_sections.refuse_sections(cfg, "the analytic loop")  # issue 18's: not modelled
     if cfg.hda.flexible.enabled:
         return _flexible_plant(cfg)
     Ah, Bh, Ch, Dh = hda_matrices(cfg)

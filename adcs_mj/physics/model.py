@@ -29,6 +29,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from adcs_mj import config_sections
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import FRAME_MODES
 from adcs_mj.errors import ConfigError, ScenarioError
@@ -287,6 +288,7 @@ def build_spec(cfg: DriveConfig, *, frame: str = "rigid", scene: bool = True,
     ConfigError
         If the configuration cannot be realised (see :func:`hda_body_inertial`).
     """
+    config_sections.refuse_sections(cfg, "the MuJoCo model")  # issue 18's: not modelled
     if frame not in FRAME_MODES:
         raise ScenarioError("frame", frame, f"one of {list(FRAME_MODES)}")
     fx = cfg.hda.flexible

@@ -27,9 +27,15 @@ from typing import Any
 
 import numpy as np
 
+from adcs_mj.config_sections import (
+    CASE_FIELDS,
+    MAX_DURATION_S,  # noqa: F401 - re-exported
+    file_field,
+    parse_sections,
+)
+from adcs_mj.config_sections import RV_FIELDS as _RV_FIELDS
 from adcs_mj.controllers.state_space import StateSpaceServo, load_state_space_servo
 from adcs_mj.errors import ConfigError
-from adcs_mj.modal_tables import check_int, check_keys, check_number, parse_modes
 
 from .disturbances import RotationalVibration
 from .plants import Mode
@@ -42,17 +48,8 @@ else:  # pragma: no cover - Python 3.10
 __all__ = ["Case", "BenchmarkDrive", "load_benchmark_drive", "drive_from_dict",
            "default_drive_path", "CASE_FIELDS"]
 
-#: Longest run a benchmark drive file may ask for, s (memory: ~0.25 GB per second a case).
-MAX_DURATION_S = 10.0
-
-#: Fields of one ``[[benchmark.cases]]`` row besides ``case``.
-CASE_FIELDS = ("actuator_freq_factor", "actuator_damping_factor",
-               "microactuator_freq_factor", "microactuator_damping_factor",
-               "microactuator_gain")
-
-_RV_FIELDS = ("gain", "lead_hz", "lag_hz", "zero_hz", "zero_damping", "pole_hz",
-              "pole_damping", "seed")
-_SEED_MAX = 2**32 - 1  # MT19937's seed range
+#: MAX_DURATION_S, CASE_FIELDS: re-exported from adcs_mj.config_sections, where the
+#: sections are validated for every loader.
 
 
 @dataclass(frozen=True)
@@ -217,22 +214,12 @@ def load_benchmark_drive(path: str | Path | None = None) -> BenchmarkDrive:
     return drive_from_dict(data, base_dir=path.parent, source=str(path))
 
 
-def _positive(field: str, table, key: str) -> float:
-    return check_number(f"{field}.{key}", table[key], low=0.0, low_open=True)
-
-
-def _file(field: str, value: Any, base_dir: Path) -> Path:
-    if not isinstance(value, str) or not value:
-        raise ConfigError(field, value, "a file name (relative to the drive file)")
-    p = Path(value)
-    p = p if p.is_absolute() else base_dir / p
-    if not p.is_file():
-        raise ConfigError(field, value, f"an existing file (looked for {p})")
-    return p
-
-
 def drive_from_dict(data: dict, *, base_dir: Path, source: str = "") -> BenchmarkDrive:
-    """Validate the parsed TOML ``data`` (files relative to ``base_dir``)."""
+    """Validate the parsed TOML ``data`` (files relative to ``base_dir``).
+
+    The sections are checked by :func:`adcs_mj.config_sections.parse_sections`, the
+    validation the thesis loader runs on the same sections.
+    """
     sections = ("actuator", "microactuator", "servo", "benchmark")
     for key in data:  # name the section, not its (long) contents
         if key not in sections:
@@ -243,124 +230,26 @@ def drive_from_dict(data: dict, *, base_dir: Path, source: str = "") -> Benchmar
         if key not in data:
             raise ConfigError(key, None, f"a [{key}] section (required in a benchmark "
                               "drive file, see models/ieej_2022.toml)")
-    act = check_keys("actuator", data["actuator"], ("modes",), ("modes",))
-    actuator_modes = parse_modes("actuator.modes", act["modes"], rigid_body=True)
-    if actuator_modes[0].residue <= 0:
-        raise ConfigError("actuator.modes[0].residue", actuator_modes[0].residue,
-                          "a number > 0 (the rigid-body gain Kp: a positive input "
-                          "accelerates the head outward)")
-    micro = check_keys("microactuator", data["microactuator"],
-                       ("static_gain", "stroke_limit_m", "modes"),
-                       ("static_gain", "stroke_limit_m", "modes"))
-    micro_modes = parse_modes("microactuator.modes", micro["modes"], rigid_body=False)
-    if sum(m.residue / (2 * np.pi * m.freq_hz) ** 2 for m in micro_modes) == 0.0:
-        raise ConfigError("microactuator.modes", "P(0) = 0",
-                          "a table of non-zero static gain (it is normalised by |P(0)|)")
-    servo = check_keys("servo", data["servo"],
-                       ("kind", "controller_file", "sample_rate_hz", "multirate_factor",
-                        "plant_substeps", "track_pitch_m"),
-                       ("kind", "controller_file", "sample_rate_hz", "multirate_factor",
-                        "plant_substeps", "track_pitch_m"))
-    if servo["kind"] != "state_space":
-        raise ConfigError("servo.kind", servo["kind"], "'state_space' (the benchmark's "
-                          "servo: controllers and multirate filters from a file)")
-    mr_f = check_int("servo.multirate_factor", servo["multirate_factor"], low=1)
-    mr_p = check_int("servo.plant_substeps", servo["plant_substeps"], low=1)
-    if mr_p % mr_f:
-        raise ConfigError("servo.plant_substeps", mr_p,
-                          f"a multiple of servo.multirate_factor = {mr_f}")
-    bench = check_keys("benchmark", data["benchmark"],
-                       ("duration_s", "score_start_s", "score_revolutions",
-                        "sectors_per_revolution", "rotational_vibration", "fan", "run_out",
-                        "cases"),
-                       ("duration_s", "score_start_s", "score_revolutions",
-                        "sectors_per_revolution", "rotational_vibration", "fan", "run_out",
-                        "cases"))
-    duration = _positive("benchmark", bench, "duration_s")
-    if duration > MAX_DURATION_S:  # every fast sample of every disturbance is held at once
-        raise ConfigError("benchmark.duration_s", duration,
-                          f"a run of at most {MAX_DURATION_S:g} s (the benchmark's is 1.1 s; "
-                          "a case holds every fast sample of each disturbance in memory, "
-                          "some 0.25 GB per simulated second)")
-    start = check_number("benchmark.score_start_s", bench["score_start_s"], low=0.0)
-    if start >= duration:
-        raise ConfigError("benchmark.score_start_s", start,
-                          f"a time before benchmark.duration_s = {duration:g} s")
-    sectors = check_int("benchmark.sectors_per_revolution", bench["sectors_per_revolution"],
-                        low=1)
-    revs = check_int("benchmark.score_revolutions", bench["score_revolutions"], low=1)
-    rate = _positive("servo", servo, "sample_rate_hz")
-    if start + revs * sectors / rate > duration + 1.0 / rate:
-        raise ConfigError("benchmark.score_revolutions", revs,
-                          f"at most {int((duration - start) * rate // sectors)} revolutions "
-                          f"(they must fit between score_start_s and duration_s)")
-    rv_t = check_keys("benchmark.rotational_vibration", bench["rotational_vibration"],
-                      _RV_FIELDS, _RV_FIELDS)
-    rv_vals = {}
-    for key in _RV_FIELDS:
-        name = f"benchmark.rotational_vibration.{key}"
-        if key == "seed":
-            rv_vals[key] = check_int(name, rv_t[key], low=0, high=_SEED_MAX)
-        elif key == "gain":
-            rv_vals[key] = check_number(name, rv_t[key])
-        elif key == "zero_damping":
-            rv_vals[key] = check_number(name, rv_t[key], low=0.0)
-        else:
-            rv_vals[key] = check_number(name, rv_t[key], low=0.0, low_open=True)
-    fan_t = check_keys("benchmark.fan", bench["fan"], ("modes",), ("modes",))
-    if not isinstance(fan_t["modes"], list):
-        raise ConfigError("benchmark.fan.modes", fan_t["modes"], "an array of tables")
-    fan_modes, fan_seeds = [], []
-    for i, row in enumerate(fan_t["modes"]):
-        name = f"benchmark.fan.modes[{i}]"
-        keys = ("freq_hz", "damping_ratio", "gain", "seed")
-        check_keys(name, row, keys, keys)
-        fan_modes.append(Mode(_positive(name, row, "freq_hz"),
-                              _positive(name, row, "damping_ratio"),
-                              check_number(f"{name}.gain", row["gain"])))
-        fan_seeds.append(check_int(f"{name}.seed", row["seed"], low=0, high=_SEED_MAX))
-    ro = check_keys("benchmark.run_out", bench["run_out"], ("file", "scale_m"),
-                    ("file", "scale_m"))
-    ro_file = _file("benchmark.run_out.file", ro["file"], base_dir)
-    try:
-        sectors_raw = np.loadtxt(ro_file, delimiter=",", comments="#", ndmin=1)
-    except ValueError as exc:
-        raise ConfigError("benchmark.run_out.file", ro["file"],
-                          f"comma-separated numbers ({exc})") from None
-    if sectors_raw.size != sectors or not np.all(np.isfinite(sectors_raw)):
-        raise ConfigError("benchmark.run_out.file", ro["file"],
-                          f"{sectors} finite values (benchmark.sectors_per_revolution), "
-                          f"found {sectors_raw.size}")
-    scale = check_number("benchmark.run_out.scale_m", ro["scale_m"])
-    if not isinstance(bench["cases"], list) or not bench["cases"]:
-        raise ConfigError("benchmark.cases", bench["cases"], "a non-empty array of tables")
-    cases, seen = [], set()
-    for i, row in enumerate(bench["cases"]):
-        name = f"benchmark.cases[{i}]"
-        check_keys(name, row, ("case", *CASE_FIELDS), ("case", *CASE_FIELDS))
-        number = check_int(f"{name}.case", row["case"], low=1)
-        if number in seen:
-            raise ConfigError(f"{name}.case", number, "a case number not used before")
-        seen.add(number)
-        cases.append(Case(number, *(_positive(name, row, k) for k in CASE_FIELDS)))
+    s = parse_sections(data, base_dir=base_dir, required=True)
+    servo = data["servo"]
     return BenchmarkDrive(
-        actuator_modes=actuator_modes,
-        microactuator_modes=micro_modes,
-        microactuator_static_gain=_positive("microactuator", micro, "static_gain"),
-        stroke_limit_m=_positive("microactuator", micro, "stroke_limit_m"),
-        controller_file=_file("servo.controller_file", servo["controller_file"], base_dir),
-        sample_rate_hz=rate,
-        multirate_factor=mr_f,
-        plant_substeps=mr_p,
-        track_pitch_m=_positive("servo", servo, "track_pitch_m"),
-        duration_s=duration,
-        score_start_s=start,
-        score_revolutions=revs,
-        sectors_per_revolution=sectors,
-        rotational_vibration=RotationalVibration(**rv_vals),
-        fan_modes=tuple(fan_modes),
-        fan_seeds=tuple(fan_seeds),
-        run_out_m=sectors_raw.astype(float) * scale,
-        cases=tuple(cases),
+        actuator_modes=s.actuator_modes,
+        microactuator_modes=s.microactuator_modes,
+        microactuator_static_gain=s.microactuator_static_gain,
+        stroke_limit_m=s.stroke_limit_m,
+        controller_file=file_field("servo.controller_file", servo["controller_file"], base_dir),
+        sample_rate_hz=float(servo["sample_rate_hz"]),
+        multirate_factor=s.multirate_factor,
+        plant_substeps=s.plant_substeps,
+        track_pitch_m=s.track_pitch_m,
+        duration_s=s.duration_s,
+        score_start_s=s.score_start_s,
+        score_revolutions=s.score_revolutions,
+        sectors_per_revolution=s.sectors_per_revolution,
+        rotational_vibration=RotationalVibration(**s.rotational_vibration),
+        fan_modes=s.fan_modes,
+        fan_seeds=s.fan_seeds,
+        run_out_m=np.array(s.run_out_m, dtype=float),
+        cases=tuple(Case(**c) for c in s.cases),
         source=source,
     )
