@@ -15,6 +15,7 @@ from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
 from adcs_mj.constants import FILTER_CORNERS_HZ
+from adcs_mj import config_servo  # servo.kind, servo.controller_file
 from adcs_mj.errors import ConfigError
 
 if TYPE_CHECKING:
@@ -100,6 +101,8 @@ _FAULTS = "sensor.faults"
 
 def _coerce(name: str, default: Any, value: Any) -> Any:
     """Convert a TOML value to the type of the field's default, or raise ConfigError."""
+    if name in config_servo.FIELDS:
+        return config_servo.coerce(name, value)
     if name == _FAULTS:
         from adcs_mj.fault_table import faults_from_value
 
@@ -138,8 +141,8 @@ def _validate(cfg: DriveConfig) -> None:
         for f in fields(part):
             name = f"{sec}.{f.name}"
             v = getattr(part, f.name)
-            if name == _FLEX:
-                continue  # checked as its own table
+            if name == _FLEX or name in config_servo.FIELDS:
+                continue  # checked as its own table; by config_servo.validate
             if name == _FAULTS:
                 if v != ():
                     _coerce(name, (), v)  # each row, naming sensor.faults[i].field
@@ -229,6 +232,7 @@ def _validate(cfg: DriveConfig) -> None:
         raise ConfigError("adcs.coupling_error", cfg.adcs.coupling_error, "a relative error > -1")
     _validate_compensator(cfg.adcs)
     _validate_analog(cfg)
+    config_servo.validate(cfg)
     from adcs_mj import physical_ranges
 
     physical_ranges.check(cfg)  # beyond any real part, or beyond what h integrates

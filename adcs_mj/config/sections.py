@@ -12,6 +12,7 @@ import functools
 import math
 from dataclasses import dataclass, field, fields
 
+from adcs_mj import config_sections, config_servo  # issue 18's sections; servo.kind
 from adcs_mj.config.checks import _FLEX, _validate
 
 __all__ = [
@@ -255,6 +256,11 @@ class ServoConfig:
         Cap of the velocity profile (coast), rad/s of arm-to-HDA angle.
     detent_switch_tracks : float
         Distance to go below which the servo switches from seek to detent, tracks.
+    kind : {"source", "state_space"}
+        The servo: the source's seek/detent servo, or a state-space track follower
+        read from ``controller_file`` (``docs/servo_kinds.md``, :mod:`adcs_mj.config_servo`).
+    controller_file : str
+        The state-space controller's ``.npz`` (``""`` with ``kind = "source"``).
     """
 
     sample_rate_hz: float = 20000.0
@@ -267,6 +273,8 @@ class ServoConfig:
     seek_decel_fraction: float = 0.7
     coast_velocity_rad_s: float = 6.0
     detent_switch_tracks: float = 0.5
+    kind: str = "source"
+    controller_file: str = ""
 
     @property
     def sample_period_s(self) -> float:
@@ -525,6 +533,9 @@ class DriveConfig:
     adcs: AdcsConfig = field(default_factory=AdcsConfig)
     snubber: SnubberConfig = field(default_factory=SnubberConfig)
     hardening: HardeningConfig = field(default_factory=HardeningConfig)
+    #: Issue 18's sections of the file ([[actuator.modes]], [microactuator], the
+    #: multirate servo fields, [benchmark]), or None (adcs_mj.config_sections)
+    sections: config_sections.DriveSections | None = field(default=None, hash=False)
 
     def __post_init__(self):
         _validate(self)
@@ -580,8 +591,8 @@ def config_fields() -> dict[str, type]:
     out = {}
     for sec, cls in _SECTIONS.items():
         for f in fields(cls):
-            if f"{sec}.{f.name}" == _FLEX:
-                continue  # the nested table: see flexible_fields()
+            if f"{sec}.{f.name}" == _FLEX or f"{sec}.{f.name}" in config_servo.FIELDS:
+                continue  # the nested table: see flexible_fields(); config_servo's own
             out[f"{sec}.{f.name}"] = type(getattr(cls(), f.name))
     return out
 
