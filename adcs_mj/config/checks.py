@@ -134,7 +134,9 @@ def _coerce(name: str, default: Any, value: Any) -> Any:
 def _validate(cfg: DriveConfig) -> None:
     """Check every range and cross-field constraint; raise ConfigError on the first failure."""
     # the sections in DriveConfig's order (the order of adcs_mj.config.sections._SECTIONS)
-    parts = [(f.name, getattr(cfg, f.name)) for f in fields(cfg)] + [(_FLEX, cfg.hda.flexible)]
+    parts = [(f.name, getattr(cfg, f.name)) for f in fields(cfg)
+             if f.name != "sections"]  # issue 18's parsed tables: config_sections
+    parts += [(_FLEX, cfg.hda.flexible)]
     for sec, part in parts:
         if not dataclasses.is_dataclass(part):
             raise ConfigError(sec, part, "a table of fields")
