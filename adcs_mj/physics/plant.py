@@ -47,6 +47,7 @@ __all__ = [
     "hammer_direction",
     "linearize",
     "modes_from_linearization",
+    "warning_counts",
 ]
 
 #: Axes accepted by :meth:`DrivePlant.apply_hda_impulse`.
@@ -88,6 +89,12 @@ def hammer_direction(axis: str, at: Sequence[float] = (0.0, 0.0)) -> tuple[float
     if axis == "y":
         return (0.0, 1.0, x)
     return (0.0, 0.0, 1.0)
+
+
+def warning_counts(d: mujoco.MjData) -> list[tuple[str, int]]:
+    """MuJoCo's warnings ``d`` has counted: ``[(name, count), ...]`` (empty when healthy)."""
+    return [(mujoco.mjtWarning(i).name, int(w.number))
+            for i, w in enumerate(d.warning) if w.number > 0]
 
 
 def _id(model: mujoco.MjModel, obj: mujoco.mjtObj, name: str) -> int:
@@ -369,8 +376,7 @@ class DrivePlant:
     # ------------------------------------------------------------------ health
     def warnings(self) -> list[tuple[str, int]]:
         """MuJoCo warnings raised so far: ``[(name, count), ...]`` (empty when healthy)."""
-        return [(mujoco.mjtWarning(i).name, int(w.number))
-                for i, w in enumerate(self.data.warning) if w.number > 0]
+        return warning_counts(self.data)
 
     def check_warnings(self) -> None:
         """Raise if MuJoCo raised any warning.

@@ -29,10 +29,11 @@ unit time: the results converge to the hybrid loop as ``h -> 0`` (tested). A ste
 change of the frame drive or the hammer force at a sample instant does not enter the
 slope: the slope is taken with the previous inputs, the value with the new ones.
 
-The stepper has the batched interface (``(N,)`` measurements, ``n_worlds = N`` even for
-one drive) and advances each world with Python floats on its own ``MjData``, in the
-same operations whether it runs alone or in a batch: world i of a batch equals its
-single run bit for bit.
+The steppers have the batched interface (``(N,)`` measurements, ``n_worlds = N`` even
+for one drive). One world advances with Python floats on its own ``MjData``
+(:class:`AnalogWorld`); several advance together on a :class:`mujoco.batch.Batch`, their
+analog states as ``(N,)`` arrays (:class:`AnalogBatch`), in the same floating-point
+operations: world i of a batch equals its single run bit for bit.
 """
 
 from __future__ import annotations
@@ -45,13 +46,18 @@ from scipy.linalg import expm
 
 from adcs_mj.analytic.loop import resolve_filter
 from adcs_mj.errors import ScenarioError
+from adcs_mj.simulation.stepper import (
+    FULLPHYSICS,
+    NO_SENSORS,
+    DriveIO,
+    step_from_forward,
+    warning_text,
+)
+from adcs_mj.simulation.worlds import BatchWorlds
 
-__all__ = ["AnalogWorlds", "ScalarAsVector", "analog_step_coefficients", "analog_stepper",
-           "check_analog_run", "measured_coupling"]
+__all__ = ["AnalogWorld", "AnalogBatch", "ScalarAsVector", "analog_step_coefficients",
+           "analog_stepper", "check_analog_run", "measured_coupling"]
 
-_FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
-_STAGE_VEL = int(mujoco.mjtStage.mjSTAGE_VEL)  # an int: pybind converts an enum per call
-_NO_SENSORS = int(mujoco.mjtDisableBit.mjDSBL_SENSOR)
 
 
 def analog_step_coefficients(cfg, gain: float, filter, coupling: float, h: float):
@@ -147,8 +153,9 @@ def analog_step_coefficients(cfg, gain: float, filter, coupling: float, h: float
     return [[float(x) for x in row] for row in P], [float(x) for x in K], C0
 
 
-def _reading(sens, sa: int, sb: int, scale: float) -> float:
-    """The pair's measured angular acceleration, rad/s^2 (``scale = (1 + e) / s``)."""
+def _reading(sens, sa: int, sb: int, scale):
+    """The pair's measured angular acceleration, rad/s^2 (``scale = (1 + e) / s``);
+    ``sens[sa]`` a float or a row of worlds."""
     return (sens[sa] - sens[sb]) * scale
 
 
@@ -163,7 +170,7 @@ def measured_coupling(plant, state0, ctrl0) -> float:
     """
     m = plant.model
     d = mujoco.MjData(m)
-    mujoco.mj_setState(m, d, state0, _FULLPHYSICS)
+    mujoco.mj_setState(m, d, state0, FULLPHYSICS)
     d.ctrl[:] = ctrl0
     sa, sb, sep = plant.accel_a_adr, plant.accel_b_adr, plant.separation_m
     step = 0.5 * float(m.actuator_ctrlrange[plant.vcm_ctrl_adr, 1]) \
@@ -179,20 +186,21 @@ def measured_coupling(plant, state0, ctrl0) -> float:
 class _AnalogDrive:
     """One world: its ``MjData``, the analog states as floats, the step's coefficients."""
 
-    def __init__(self, p, models: dict):
+    def __init__(self, p, models: dict, *, data: bool = True):
         plant = p.plant
         m = plant.model
         ms = models.get(id(m))
         if ms is None:
             ms = m.__copy__()
-            ms.opt.disableflags |= _NO_SENSORS
+            ms.opt.disableflags |= NO_SENSORS
             models[id(m)] = ms
         self.m, self.ms = m, ms
-        self.d = mujoco.MjData(m)
         self.plant = plant
-        mujoco.mj_setState(m, self.d, p.state0, _FULLPHYSICS)
-        self.d.ctrl[:] = p.ctrl0
-        mujoco.mj_forward(m, self.d)
+        if data:  # its own MjData (a batch holds the state rows of its worlds instead)
+            self.d = mujoco.MjData(m)
+            mujoco.mj_setState(m, self.d, p.state0, FULLPHYSICS)
+            self.d.ctrl[:] = p.ctrl0
+            mujoco.mj_forward(m, self.d)
         cfg = p.cfg
         self.h = cfg.simulation.timestep_s
         self.nstep = cfg.steps_per_sample
@@ -207,7 +215,7 @@ class _AnalogDrive:
         self.z = [0.0] * self.nz
         self.lim = cfg.servo.current_limit_a
         self.ivcm = plant.vcm_ctrl_adr
-        self.i = float(self.d.ctrl[self.ivcm])   # the coil current held now
+        self.i = float(p.ctrl0[self.ivcm])       # the coil current held now
         self.a_prev = None                         # a at the previous step's start
         self.s = 0.0                               # the servo's command
         self.changed = False                       # inputs or velocity changed at t_k
@@ -218,168 +226,250 @@ class _AnalogDrive:
         d, m, ms, h = self.d, self.m, self.ms, self.h
         P, K, c, scale = self.P, self.K, self.c, self.scale
         sa, sb, ivcm, lim, s = self.sa, self.sb, self.ivcm, self.lim, self.s
-        sens, ctrl = d.sensordata, d.ctrl
+        # memoryviews: Python floats out and in, no numpy scalar per physics step
+        sens, ctrl = memoryview(d.sensordata), memoryview(d.ctrl)
+        C0, forward = self.C0, mujoco.mj_forward
         i = self.i
         a = _reading(sens, sa, sb, scale) + c * i
         sigma = 0.0 if self.a_prev is None else (a - self.a_prev) / h
         if self.changed:  # new frame drive, hammer force or an impulse: the value anew
-            mujoco.mj_forward(m, d)
+            forward(m, d)
             a = _reading(sens, sa, sb, scale) + c * i
             self.changed = False
         z = self.z
         for step in range(self.nstep):
             if step:
-                mujoco.mj_forward(m, d)
+                forward(m, d)
                 a_new = _reading(sens, sa, sb, scale) + c * i
                 sigma = (a_new - a) / h
                 a = a_new
             w = z + [a, sigma, s]
             if not step:  # the coil current at the sample instant, for the record
                 i0 = 0.0
-                for kc, wv in zip(self.C0, w, strict=True):
+                for kc, wv in zip(C0, w, strict=True):
                     i0 += kc * wv
                 self.i_first = min(max(i0, -lim), lim)
             i = 0.0
             for kc, wv in zip(K, w, strict=True):
                 i += kc * wv
-            z = [sum(pc * wv for pc, wv in zip(row, w, strict=True)) for row in P]
+            # each new state summed from 0.0 in column order (as the batch does)
+            zn = []
+            for row in P:
+                acc = 0.0
+                for pc, wv in zip(row, w, strict=True):
+                    acc += pc * wv
+                zn.append(acc)
+            z = zn
             if i > lim:
                 i = lim
             elif i < -lim:
                 i = -lim
             ctrl[ivcm] = i
-            mujoco.mj_forwardSkip(ms, d, _STAGE_VEL, 1)
-            mujoco.mj_RungeKutta(ms, d, 4)
+            step_from_forward(ms, d)
         self.z, self.i, self.a_prev = z, i, a
         # the readings at the next sample instant, this period's inputs still held
         mujoco.mj_forward(m, d)
 
 
-class AnalogWorlds:
-    """N >= 1 worlds with the analog ADCS path, for :class:`~adcs_mj.simulation.engine.Engine`.
+class AnalogWorld(DriveIO):
+    """One world with the analog ADCS path, for :class:`~adcs_mj.simulation.engine.Engine`.
 
-    Follows the batched stepper's interface (see the engine's ``stepper`` parameter):
-    ``n_worlds = N``, ``(N,)`` measurements, ``state()``, ``sens``, ``time`` (each
-    world's clock, s), ``command``, ``impulse``, ``advance``, ``warned``.
+    A :class:`~adcs_mj.simulation.stepper.DriveIO` stepper with ``n_worlds = 1``
+    (``(1,)`` measurements): the analog states as Python floats, the world on its own
+    ``MjData`` (:class:`_AnalogDrive`).
 
     Parameters
     ----------
     preps : list of _Prepared
-        Worlds of one group (same time base, frame mode, control layout).
+        The one world.
     channel : AccelerometerChannel
         The servo's channel (the position loop's readings; the analog path reads the
         pair itself).
     """
 
     def __init__(self, preps, channel):
-        models: dict = {}
+        self.n_worlds = 1
         self.group = preps
-        self.worlds = [_AnalogDrive(p, models) for p in preps]
-        first = preps[0]
-        plant0 = first.plant
-        nw = len(preps)
-        self.n_worlds = nw
-        self.nstep = first.cfg.steps_per_sample
-        m0 = plant0.model
-        self.qpos = np.empty((nw, m0.nq))
-        self.qvel = np.empty((nw, m0.nv))
-        self.sens = np.empty((nw, m0.nsensordata))
-        self.time = np.zeros(nw)
-        self.alive = np.ones(nw, bool)
-        self.ia, self.iv = plant0.arm_qpos_adr, plant0.arm_dof_adr
-        self.sa, self.sb = plant0.accel_a_adr, plant0.accel_b_adr
-        self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
-        self.target = np.array([float(p.world.scenario.target_tracks) for p in preps])
-        self._copy_out()
-        self.channel = channel
-        self.pass_through = channel.passthrough
-        sa, sb = self.sa, self.sb
-        channel.reset(*(self.sens[:, i].copy() for i in (sa, sb, sa + 1, sb + 1)))
-        self.drive = [p.drive for p in preps]
-        self.hammer = [p.hammer for p in preps]
-        self._warned = np.zeros(nw, bool)
+        self.world = w = _AnalogDrive(preps[0], {})
+        self.qpos, self.qvel = w.d.qpos[None, :], w.d.qvel[None, :]
+        self.sens = w.d.sensordata[None, :]
+        self.time = np.zeros(1)
+        self.alive = np.ones(1, bool)
+        # the pair is read at the period's end (the delay line is the channel's)
+        self.bind_io(preps, channel, pass_through=channel.passthrough)
+        self.drive, self.hammer = preps[0].drive, preps[0].hammer
         self._coil: list = []
 
     def world_signals(self, j: int) -> dict:
         """World j's own signals: ``coil_current_a``, the coil current (A) at each sample
         instant with the sample's command applied (the analog states' current at
         ``t_k``; the signal ``current_a`` is the servo's command ``s_k``)."""
-        return {"coil_current_a": np.array([row[j] for row in self._coil])}
-
-    def _copy_out(self) -> None:
-        for j, w in enumerate(self.worlds):
-            d = w.d
-            self.qpos[j] = d.qpos
-            self.qvel[j] = d.qvel
-            self.sens[j] = d.sensordata
-            self.time[j] = d.time
-
-    def state(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.qpos, self.qvel
-
-    def measure(self):
-        pes = self.ktpd * self.qpos[:, self.ia] - self.target
-        if self.pass_through:
-            return pes, self.qvel[:, self.iv].copy(), self.sens[:, self.sa].copy(), \
-                self.sens[:, self.sb].copy()
-        a, b = self.channel.measure()
-        return pes, self.qvel[:, self.iv].copy(), a, b
+        return {"coil_current_a": np.array(self._coil)}
 
     def impulse(self, j: int, imp) -> None:
-        """A hammer tap on world j: the plant's own impulse, on a scratch copy of the state."""
-        w = self.worlds[j]
+        """A hammer tap: the plant's own impulse, on a scratch copy of the state."""
+        w = self.world
         plant = w.plant
         m, d = plant.model, plant.data
-        size = mujoco.mj_stateSize(m, _FULLPHYSICS)
+        size = mujoco.mj_stateSize(m, FULLPHYSICS)
         buf = np.empty(size)
-        mujoco.mj_getState(m, w.d, buf, _FULLPHYSICS)
-        mujoco.mj_setState(m, d, buf, _FULLPHYSICS)
+        mujoco.mj_getState(m, w.d, buf, FULLPHYSICS)
+        mujoco.mj_setState(m, d, buf, FULLPHYSICS)
         plant.apply_hda_impulse(imp.amp, imp.axis, imp.at_m)
-        mujoco.mj_getState(m, d, buf, _FULLPHYSICS)
+        mujoco.mj_getState(m, d, buf, FULLPHYSICS)
         # the readings in w.d stay those before the tap (the slope's), as no sensor saw it
-        mujoco.mj_setState(m, w.d, buf, _FULLPHYSICS)
+        mujoco.mj_setState(m, w.d, buf, FULLPHYSICS)
         w.changed = True
 
     def command(self, k: int, current_a) -> None:
-        cur = np.broadcast_to(np.asarray(current_a, dtype=float), (self.n_worlds,))
-        for j, w in enumerate(self.worlds):
-            w.s = float(cur[j])
-            ctrl = w.d.ctrl
-            drive, hammer = self.drive[j], self.hammer[j]
-            if drive is not None:
-                f = w.plant.frame_ctrl_adr
-                ctrl[list(f)] = drive[k]
-                w.changed = True
-            if hammer is not None:
-                ctrl[list(w.plant.hammer_ctrl_adr)] = hammer[k]
-                w.changed = True
+        w = self.world
+        w.s = float(np.asarray(current_a, dtype=float).reshape(-1)[0])
+        ctrl = w.d.ctrl
+        if self.drive is not None:
+            ctrl[list(w.plant.frame_ctrl_adr)] = self.drive[k]
+            w.changed = True
+        if self.hammer is not None:
+            ctrl[list(w.plant.hammer_ctrl_adr)] = self.hammer[k]
+            w.changed = True
 
     def advance(self) -> None:
-        for j, w in enumerate(self.worlds):
-            if self.alive[j]:
-                w.period()
-                if w.d.warning.number.any():
-                    self._warned[j] = True
-        self._coil.append([w.i_first for w in self.worlds])
-        self._copy_out()
-        # a world MuJoCo warned about shows as a clock behind (the engine's reset check)
-        if self.n_worlds > 1 and self._warned.any():
-            self.time[self._warned] = -1.0
+        w = self.world
+        if self.alive[0]:
+            w.period()
+        self._coil.append(w.i_first)
+        self.time[0] = w.d.time
         if not self.pass_through:
-            sa, sb = self.sa, self.sb
-            self.channel.push(*(self.sens[:, i].copy() for i in (sa, sb, sa + 1, sb + 1)))
+            self.push_channel()
 
     def warned(self) -> str | None:
-        if self.n_worlds == 1 and self._warned[0]:
-            w = self.worlds[0]
-            counts = [(mujoco.mjtWarning(i).name, int(x.number))
-                      for i, x in enumerate(w.d.warning) if x.number]
-            return "MuJoCo warned " + ", ".join(f"{n} x{c}" for n, c in counts)
-        return None
+        return warning_text(self.world.d)
 
 
-def analog_stepper(preps, *, stepper=None):
+class AnalogBatch(BatchWorlds):
+    """N worlds with the analog ADCS path on a :class:`mujoco.batch.Batch`, advanced
+    together: per physics step one ``forward`` (the readings) and one ``step`` call
+    over all worlds, the analog states as ``(N,)`` arrays.
+
+    The same floating-point operations as :class:`_AnalogDrive`'s per world, in the
+    same order (a state a world does not have is an exact zero that adds nothing):
+    world i equals its single run bit for bit (tested). MuJoCo's reset of a world
+    after a warning shows as its clock falling behind, as in the digital batch.
+    """
+
+    def __init__(self, preps, n_threads: int, channel):
+        super().__init__(preps, n_threads, channel, pass_through=channel.passthrough)
+        nw = len(preps)
+        models: dict = {}
+        drives = [_AnalogDrive(p, models, data=False) for p in preps]
+        nz = max(len(w.P) for w in drives)
+        # the coefficients per column of [z (padded to nz), a, sigma, s], (N,) each
+        self.nz = nz
+
+        def pad(row, n):  # a world's [z, a, sigma, s] coefficients on the padded columns
+            return list(row[:n]) + [0.0] * (nz - n) + list(row[n:])
+
+        self.K = np.array([pad(w.K, len(w.P)) for w in drives]).T.copy()
+        self.C0 = np.array([pad(w.C0, len(w.P)) for w in drives]).T.copy()
+        P = np.zeros((nz, nz + 3, nw))
+        for j, w in enumerate(drives):
+            for r, row in enumerate(w.P):
+                P[r, :, j] = pad(row, len(w.P))
+        self.P = P
+        self.z = [np.zeros(nw) for _ in range(nz)]
+        self.h = np.array([w.h for w in drives])
+        self.scale = np.array([w.scale for w in drives])
+        self.c = np.array([w.c for w in drives])
+        self.lim = np.array([w.lim for w in drives])
+        self.i = self.ctrl[:, self.ivcm].copy()  # the coil current held now, A
+        self.a_prev = None
+        self.s = np.zeros(nw)  # the servo's command, A
+        self.changed = np.zeros(nw, bool)
+        self.driven = np.array([p.drive is not None or p.hammer is not None for p in preps])
+        self._coil: list = []
+
+    def world_signals(self, j: int) -> dict:
+        """As :meth:`AnalogWorld.world_signals`."""
+        return {"coil_current_a": np.array([row[j] for row in self._coil])}
+
+    def impulse(self, j: int, imp) -> None:
+        super().impulse(j, imp)  # the readings stay those before the tap (the slope's)
+        self.changed[j] = True
+
+    def command(self, k: int, current_a) -> None:
+        self.s = np.broadcast_to(np.asarray(current_a, dtype=float), self.s.shape).copy()
+        ctrl = self.ctrl
+        if self.drive is not None:
+            ctrl[:, self.f0:self.f0 + self.nf] = self.drive[k]
+        if self.hammer is not None:
+            ctrl[:, self.h0:self.h0 + 3] = self.hammer[k]
+        self.changed |= self.driven
+
+    def _reading(self, i):
+        """The pair's reading without the coil's share, ``(N,)`` rad/s^2."""
+        return _reading(self.sens.T, self.sa, self.sb, self.scale) + self.c * i
+
+    def _forward(self, ids) -> None:
+        self.sensors(True)
+        self.batch.forward(ids)
+
+    def _step(self, ids) -> None:
+        self.sensors(False)
+        self.batch.step(ids, nstep=1)
+
+    def advance(self) -> None:
+        ids = self.live_ids()
+        nz, K, C0, P, h, lim = self.nz, self.K, self.C0, self.P, self.h, self.lim
+        i, s, ctrl, ivcm = self.i, self.s, self.ctrl, self.ivcm
+        with np.errstate(invalid="ignore", over="ignore"):  # a diverging world's NaN
+            a = self._reading(i)
+            sigma = np.zeros_like(a) if self.a_prev is None else (a - self.a_prev) / h
+            if self.changed.any():  # new inputs or velocity: the value anew
+                redo = self.changed if ids is None else self.changed & self.alive
+                if redo.any():
+                    self._forward(np.flatnonzero(redo))
+                a = self._reading(i)
+                self.changed[:] = False
+            z = self.z
+            for step in range(self.nstep):
+                if step:
+                    self._forward(ids)
+                    a_new = self._reading(i)
+                    sigma = (a_new - a) / h
+                    a = a_new
+                w = z + [a, sigma, s]
+                if not step:  # the coil current at the sample instant, for the record
+                    i0 = 0.0
+                    for col, wv in enumerate(w):
+                        i0 = i0 + C0[col] * wv
+                    self._coil.append(np.minimum(np.maximum(i0, -lim), lim))
+                i = 0.0
+                for col, wv in enumerate(w):
+                    i = i + K[col] * wv
+                znew = []
+                for r in range(nz):
+                    acc = 0.0
+                    for col, wv in enumerate(w):
+                        acc = acc + P[r, col] * wv
+                    znew.append(acc)
+                z = znew
+                i = np.where(i > lim, lim, np.where(i < -lim, -lim, i))
+                ctrl[:, ivcm] = i
+                self._step(ids)
+        self.z, self.i, self.a_prev = z, i, a
+        # the readings at the next sample instant, this period's inputs still held
+        self._forward(ids)
+        if not self.pass_through:
+            self.push_channel()
+
+
+def analog_stepper(preps, *, stepper=None, n_threads: int = 1):
     """The engine's stepper for a group of worlds with ``adcs.path = "analog"``.
+
+    Returns
+    -------
+    callable
+        ``stepper(preps, channel)``: one world on its ``MjData`` (:class:`AnalogWorld`),
+        several on a batch of ``n_threads`` threads (:class:`AnalogBatch`).
 
     Raises
     ------
@@ -388,7 +478,9 @@ def analog_stepper(preps, *, stepper=None):
     """
     check_analog_run(rack=stepper is not None,
                      adaptive=any(p.extra.get("adaptive") for p in preps))
-    return AnalogWorlds
+    if len(preps) == 1:
+        return AnalogWorld
+    return lambda group, channel: AnalogBatch(group, max(1, n_threads), channel)
 
 
 def check_analog_run(*, rack: bool = False, adaptive: bool = False) -> None:

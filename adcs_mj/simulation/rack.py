@@ -39,9 +39,9 @@ from adcs_mj.simulation.engine import (
     is_adaptive,
     resolve_gain,
     sample_count,
-    step_period,
 )
 from adcs_mj.simulation.scenarios import Scenario
+from adcs_mj.simulation.stepper import DriveIO, step_period, warning_text
 
 __all__ = ["WORKLOADS", "RackStepper", "workload_targets", "drive_seed", "run_rack",
            "check_rack_memory", "check_rack_targets", "rack_gain",
@@ -243,8 +243,11 @@ def rack_gain(cfg: DriveConfig, gain) -> float:
         raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
 
 
-class RackStepper:
-    """N drives in one ``MjData``: the engine's batched stepper interface.
+class RackStepper(DriveIO):
+    """N drives in one ``MjData``: a :class:`~adcs_mj.simulation.stepper.DriveIO` stepper.
+
+    Its state rows are gathered out of the rack's ``MjData`` into the single-drive
+    layout after every period; the channel is always used (``pass_through`` off).
 
     Parameters
     ----------
@@ -277,8 +280,6 @@ class RackStepper:
                     delay_split(p.cfg) != delay_split(cfg0):
                 raise ScenarioError("servo.sample_rate_hz", p.cfg.servo.sample_rate_hz,
                                     "one servo rate and sensor delay for every drive of a rack")
-        self.nstep = cfg0.steps_per_sample
-        self.read_after = self.nstep - delay_split(cfg0)[1]
         self.qidx, self.vidx = self._joint_maps(ref, nw)
         self.sidx = self._sensor_maps(ref, nw)
         self._q = np.zeros(m.nq + 1)  # the last slot is the zero of a missing joint
@@ -288,14 +289,13 @@ class RackStepper:
         self.qvel = np.empty(self.vidx.shape)
         self.sens = np.empty(self.sidx.shape)
         self.time = np.zeros(nw)  # s (a reset world's clock falls behind)
-        self.ktpd = np.array([p.cfg.servo.tracks_per_rad for p in preps])
-        self.target = np.array([float(p.world.scenario.target_tracks) for p in preps])
         self.alive = np.ones(nw, bool)
-        self.ia, self.iv, self.ivcm = rm.arm_qpos_adr, rm.arm_dof_adr, rm.vcm_ctrl_adr
-        self.sa, self.sb = rm.accel_a_adr, rm.accel_b_adr
-        self.channel = channel
-        sd = d.sensordata
-        channel.reset(sd[self.sa], sd[self.sb], sd[self.sa + 1], sd[self.sb + 1])
+        self.rack_ivcm = rm.vcm_ctrl_adr  # the coils' controls in the rack's MjData
+        # the pair's sensing and transverse axes in the rack's sensordata, (4, N)
+        self._pair_adr = np.stack([rm.accel_a_adr, rm.accel_b_adr, rm.accel_a_adr + 1,
+                                   rm.accel_b_adr + 1])
+        self._gather()
+        self.bind_io(preps, channel, pass_through=False)
         self.fresh = True
         self.rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
         # the request queues: the head's arrival sample per drive (inf: none left)
@@ -305,7 +305,6 @@ class RackStepper:
         self.busy = np.zeros(nw, bool)
         self.inband = np.zeros(nw, int)  # samples in a row within the settle band
         self.band, self.hold = float(settle_tracks), int(hold)
-        self._gather()
 
     def _resolve_joint(self, name: str, i: int) -> str:
         return {"frame_x": "cage_x", "frame_y": "cage_y",
@@ -344,15 +343,10 @@ class RackStepper:
         np.take(self._s, self.sidx, out=self.sens)
         self.time[:] = d.time
 
-    def state(self):
-        return self.qpos, self.qvel
-
     def measure(self):
-        d = self.d
-        pes = self.ktpd * d.qpos[self.ia] - self.target
-        self.inband = np.where(np.abs(pes) < self.band, self.inband + 1, 0)
-        a, b = self.channel.measure()
-        return pes, d.qvel[self.iv], a, b
+        out = super().measure()
+        self.inband = np.where(np.abs(out[0]) < self.band, self.inband + 1, 0)
+        return out
 
     def due_targets(self, k: int) -> list | None:
         """The queued requests that start at sample k, ``[(drive, target), ...]``.
@@ -381,7 +375,7 @@ class RackStepper:
         raise ScenarioError("impulses", imp, "none in a rack run")
 
     def command(self, k: int, current_a) -> None:
-        self.d.ctrl[self.ivcm] = np.where(self.alive, current_a, 0.0)
+        self.d.ctrl[self.rack_ivcm] = np.where(self.alive, current_a, 0.0)
 
     def advance(self) -> None:
         step_period(self.m, self.m, self.d, self.nstep, self.read_after,
@@ -391,15 +385,11 @@ class RackStepper:
         self._gather()
 
     def _push(self) -> None:
-        sd, sa, sb = self.d.sensordata, self.sa, self.sb
-        self.channel.push(sd[sa], sd[sb], sd[sa + 1], sd[sb + 1])
+        # mid-period too: the rack's own buffer, not the rows gathered at the sample
+        self.channel.push(*self.d.sensordata[self._pair_adr])
 
     def warned(self) -> str | None:
-        if self.d.warning.number.any():
-            found = [(mujoco.mjtWarning(i).name, int(w.number))
-                     for i, w in enumerate(self.d.warning) if w.number > 0]
-            return "MuJoCo warned " + ", ".join(f"{n} x{c}" for n, c in found)
-        return None
+        return warning_text(self.d)
 
 
 def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
