@@ -3,6 +3,7 @@ the rules the drive I/O base owns are written once."""
 
 import ast
 import re
+import statistics
 import warnings
 from pathlib import Path
 
@@ -152,3 +153,20 @@ def test_a_batched_analog_world_that_diverges_leaves_the_others_bit_for_bit():
         for key in ("pes_tracks", "current_a", "coil_current_a", "qpos"):
             assert_array_equal(out.results[i].signals[key], one.signals[key], err_msg=key)
 
+
+def test_bench_reports_the_analog_ratios():
+    from adcs_mj.scale.bench import BENCH_KEYS, run_bench
+
+    rec = run_bench(duration_s=0.004, worlds=3, threads=2, repeats=2, batched_repeats=2,
+                    render_frames=0, score=False)
+    for key in ("analog_step_us", "analog_ratio", "analog_batched_world_step_us",
+                "analog_batched_ratio"):
+        assert key in BENCH_KEYS and rec[key] > 0, key
+    assert rec["analog_step_us"] == statistics.median(rec["analog_samples_us"])
+    assert rec["analog_ratio"] == rec["analog_step_us"] / rec["raw_step_us"]
+    assert rec["analog_batched_world_step_us"] == statistics.median(
+        rec["analog_batched_samples_us"])
+    assert rec["analog_batched_ratio"] == rec["analog_batched_world_step_us"] / rec["raw_step_us"]
+    assert rec["analog_batched_ratio_paired"] == statistics.median(
+        a / r for a, r in zip(rec["analog_batched_samples_us"],
+                              rec["raw_beside_analog_batched_samples_us"], strict=True))

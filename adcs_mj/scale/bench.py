@@ -25,6 +25,16 @@ frame drive all active), each as wall-clock microseconds per physics step:
     The controlled Simulator under ``rv-enterprise`` random rotational vibration of
     the same length (``random_ratio`` against ``raw_step_us``): a random drive costs
     what a sine does.
+``analog_step_us``
+    The controlled Simulator with ``adcs.path = "analog"`` (the ADCS in the amplifier,
+    read and integrated every physics step, :mod:`adcs_mj.simulation.analog`) over the
+    same simulated time, interleaved with the raw loop; ``analog_ratio`` against
+    ``raw_step_us`` (target <= 1.3) and ``analog_ratio_paired``.
+``analog_batched_world_step_us``
+    ``BatchSimulator`` with ``worlds`` analog drives (gains as the batched run's) on
+    ``threads`` threads, wall time per world per physics step, its worlds advanced
+    together; ``analog_batched_ratio`` against ``raw_step_us`` (target <= 0.65) and
+    ``analog_batched_ratio_paired`` against a raw run taken beside each repeat.
 ``batched_world_step_us``
     ``BatchSimulator`` with ``worlds`` drives (the gain swept from 0 to ``L_opt``, so
     no two worlds are alike) on ``threads`` threads, wall time per world per
@@ -72,7 +82,7 @@ import time
 import mujoco
 import numpy as np
 
-from adcs_mj.config import DriveConfig, default_config
+from adcs_mj.config import DriveConfig, default_config, with_overrides
 from adcs_mj.errors import OptionError
 from adcs_mj.provenance import machine_info, package_versions
 from adcs_mj.simulation import scenarios
@@ -90,7 +100,9 @@ BENCH_KEYS = ("raw_step_us", "controlled_step_us", "controlled_ratio",
               "batched_world_step_us", "batched_ratio", "raw_parallel_world_step_us",
               "raw_parallel_ratio", "batched_vs_raw_parallel", "worlds", "threads",
               "duration_s", "timestep_s", "steps_per_sample", "sample_rate_hz", "repeats",
-              "batched_repeats", "scenario", "machine", "versions", "bench_wall_s")
+              "batched_repeats", "scenario", "machine", "versions", "bench_wall_s",
+              "analog_step_us", "analog_ratio", "analog_batched_world_step_us",
+              "analog_batched_ratio")
 
 
 def bench_scenario(duration_s: float) -> scenarios.Scenario:
@@ -237,8 +249,10 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
     # ETA counted them as equals and was 15x off once the batched repeats began
     # (+ the raw run and the bare loops on every thread beside each batched repeat)
     w_raw, w_bat = 3 * 0.95, 0.6 * worlds / threads + 0.95 * 2
-    progress = Progress("bench", total=repeats * (w_raw + 1.0) + batched_repeats * w_bat,
-                        quiet=quiet, min_interval_s=0.0)
+    # the analog path: ~2.5 controlled runs a drive, its batch ~0.7 x worlds / threads
+    w_ana, w_abat = 2.5, 0.7 * worlds / threads + 0.95
+    progress = Progress("bench", total=repeats * (w_raw + 1.0 + w_ana)
+                        + batched_repeats * (w_bat + w_abat), quiet=quiet, min_interval_s=0.0)
     sim = Simulator(cfg, scn, gain="opt")
     _controlled_once(sim)  # warm caches and imports outside the timings
     # MuJoCo's step costs ~5 % less with all controls at zero than with the motors
@@ -254,7 +268,11 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
                                           discard_s=0.0,
                                           sample_rate_hz=cfg.servo.sample_rate_hz), gain="opt")
     _controlled_once(rnd)
-    raw, raw0, rawp, ctl, rnd_us = [], [], [], [], []
+    # the analog ADCS path on the same drive and scenario (its own physics-rate loop)
+    acfg = with_overrides(cfg, {"adcs.path": "analog"})
+    ana = Simulator(acfg, scn, gain="opt")
+    _controlled_once(ana)
+    raw, raw0, rawp, ctl, rnd_us, ana_us = [], [], [], [], [], []
     for _ in range(repeats):
         raw.append(_raw_once(sim, held) / steps * 1e6)
         raw0.append(_raw_once(sim, zero) / steps * 1e6)
@@ -262,11 +280,14 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         progress.advance(w_raw, note="raw")
         ctl.append(_controlled_once(sim) / steps * 1e6)
         rnd_us.append(_controlled_once(rnd) / (rnd.n_samples * cfg.steps_per_sample) * 1e6)
-        progress.advance(note="controlled")
+        ana_us.append(_controlled_once(ana) / steps * 1e6)
+        progress.advance(1.0 + w_ana, note="controlled")
 
     gains = np.linspace(0.0, cfg.l_opt, worlds) if worlds > 1 else np.array([cfg.l_opt])
     batch = BatchSimulator([World(cfg, scn, gain=float(g)) for g in gains], threads=threads,
                            signals="metrics")
+    abatch = BatchSimulator([World(acfg, scn, gain=float(g)) for g in gains],
+                            threads=threads, signals="metrics")
     bat = []
     # a rack of 8 drives in one world (issue 11's scale figure), per drive and physics step
     from adcs_mj.physics.rack import RackConfig
@@ -289,6 +310,13 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         out = batch.run()
         bat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
         progress.advance(w_bat, note=f"batched, {worlds} worlds")
+    abat, raw_a = [], []  # the analog batch, and a raw run beside each repeat
+    for _ in range(batched_repeats):
+        raw_a.append(_raw_once(sim, held) / steps * 1e6)
+        t0 = time.perf_counter()
+        out = abatch.run()
+        abat.append((time.perf_counter() - t0) / out.physics_steps * 1e6)
+        progress.advance(w_abat, note=f"analog batched, {worlds} worlds")
     progress.finish()
 
     raw_us, ctl_us, bat_us = (statistics.median(x) for x in (raw, ctl, bat))
@@ -321,6 +349,17 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
         "random_samples_us": rnd_us,
         "batched_world_step_us": bat_us,
         "batched_ratio": bat_us / raw_us,
+        "analog_step_us": statistics.median(ana_us),
+        "analog_ratio": statistics.median(ana_us) / raw_us,
+        "analog_ratio_paired": statistics.median(a / r for a, r in zip(ana_us, raw,
+                                                                        strict=True)),
+        "analog_samples_us": ana_us,
+        "analog_batched_world_step_us": statistics.median(abat),
+        "analog_batched_ratio": statistics.median(abat) / raw_us,
+        "analog_batched_ratio_paired": statistics.median(
+            a / r for a, r in zip(abat, raw_a, strict=True)),
+        "analog_batched_samples_us": abat,
+        "raw_beside_analog_batched_samples_us": raw_a,
         "worlds": worlds,
         "threads": threads,
         "duration_s": scn.duration_s,
