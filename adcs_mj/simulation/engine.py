@@ -394,10 +394,10 @@ class Engine(RunChecks, RunSignals):
     stepper : callable, optional
         ``stepper(preps, channel)`` returns the stepper to use instead of one world on
         its ``MjData`` or many on a batch (a rack: N drives in one ``MjData``,
-        :mod:`adcs_mj.simulation.rack`). It follows the batched stepper's interface
+        :mod:`adcs_mj.simulation.rack`). It is a
+        :class:`~adcs_mj.simulation.stepper.Stepper` with the batched interface
         (``(N,)`` measurements, ``n_worlds = N`` even for one drive, ``time``: each
-        world's clock, s), and so do the
-        channel and the default servo it is given.
+        world's clock, s), and so are the channel and the default servo it is given.
 
     Notes
     -----
