@@ -14,8 +14,8 @@ import math
 from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
-from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj import config_servo  # servo.kind, servo.controller_file
+from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj.errors import ConfigError
 
 if TYPE_CHECKING:
