@@ -21,6 +21,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from adcs_mj.adcs_paths import PATH_NAMES  # the registered ADCS paths (a live view)
 from adcs_mj.constants import FILTER_CORNERS_HZ  # re-exported: the named sensor filters
 from adcs_mj.errors import ConfigError
 
@@ -678,7 +679,7 @@ _CHOICES = {
     "hda.flexible.carries": ("arm", "sensors"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
-    "adcs.path": ("digital", "decoupled", "analog"),
+    "adcs.path": PATH_NAMES,
     "adcs.supervisor": ("off", "on"),
     "snubber.mode": ("off", "on"),
 }

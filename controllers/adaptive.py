@@ -46,6 +46,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.linalg import solve_discrete_lyapunov
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ScenarioError
 
@@ -346,9 +347,10 @@ class AdaptiveDriveServo(DriveServo):
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None, profile: str = "ptos",
                  start: str = "seek", settings: AdaptationSettings | None = None):
-        if cfg.adcs.path == "analog":
+        if path_strategy(cfg.adcs.path).runs_in_amplifier:
             raise ScenarioError("gain", "adaptive", "'opt' or a number with adcs.path = "
-                                "'analog' (the self-calibrating gain adapts a digital path)")
+                                f"{cfg.adcs.path!r} (the self-calibrating gain adapts a "
+                                "digital path)")
         self.secondary = None
         self.settings = AdaptationSettings() if settings is None else settings
         super().__init__(cfg, gain=gain, filter=filter, profile=profile, start=start)

@@ -45,6 +45,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
 from adcs_mj.errors import ScenarioError
 
@@ -286,11 +287,50 @@ class AdcsPath:
 
     __slots__ = (
         "cfg", "gain", "corner_hz", "filter_b", "filter_a", "decoupled", "coupling",
-        "n_worlds", "_per_world", "_who", "_impl", "_gq", "_sep",
+        "n_worlds", "_per_world", "_who", "sample", "scaled_gain", "separation_m",
         "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
         "_c", "_i_prev", "_theta", "_q",
         "comp_b", "comp_a", "_cb", "_ca", "_cs", "_cn", "_cb0", "_stage",
     )
+
+    # -- the path's strategy: what the servo, the engine, the analytic model and the
+    # comparison study read of it (docs/architecture.md, "The ADCS path") ---------
+    #: The ``adcs.path`` value this class runs (:mod:`adcs_mj.adcs_paths`).
+    name = "digital"
+    #: Whether the servo solves the sample's algebraic loop (:meth:`free`, :meth:`commit`).
+    solves_algebraic_loop = False
+    #: Whether the ADCS runs in the amplifier (the engine's analog stepper and the
+    #: analytic model's hybrid loop), the servo adding none.
+    runs_in_amplifier = False
+
+    @classmethod
+    def analytic_stage(cls, cfg: DriveConfig):
+        """An extra stage the path runs after the filter and ``C(z)``, for the sampled
+        analytic loop (:mod:`adcs_mj.analytic.discrete`).
+
+        Returns
+        -------
+        (num, den) or None
+            Coefficients in descending powers of z (``den[0] != 0``), or ``None`` when
+            the path computes exactly ``C(z) F(z) [L Q theta_dd_meas]``.
+        """
+        return None
+
+    @classmethod
+    def comparison_rows(cls, base: DriveConfig) -> dict:
+        """The rows of the compensator comparison (report section 12) on this path.
+
+        Parameters
+        ----------
+        base : DriveConfig
+            The drive with a digital path, ideal current source and no ``C(z)``.
+
+        Returns
+        -------
+        dict
+            Row label -> the drive of that row (none: the path is not compared).
+        """
+        return {}
 
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
         self.cfg = cfg
@@ -308,7 +348,9 @@ class AdcsPath:
             self.filter_b = self.filter_a = None
         else:
             self.filter_b, self.filter_a = sensor_filter_coefficients(cfg, self.corner_hz)
-        self.decoupled = cfg.adcs.path == "decoupled"
+        # a subclass is its own path; the base class runs the configuration's
+        kind = path_strategy(cfg.adcs.path) if type(self) is AdcsPath else type(self)
+        self.decoupled = kind.solves_algebraic_loop
         self.coupling = 0.0
         if self.decoupled:
             from adcs_mj.analytic.loop import coil_coupling
@@ -341,6 +383,14 @@ class AdcsPath:
         self.reset(n_worlds=len(coefficients))
 
     @property
+    def direct_feedthrough(self) -> float | np.ndarray:
+        """The filter's times the compensator's direct feedthrough, ``b0 cb0`` (V/V):
+        the share of this sample's input in this sample's output, which the decoupled
+        path's algebraic loop needs (after :meth:`reset`)."""
+        b0 = 1.0 if self.filter_b is None else self._b0
+        return b0 * self._cb0
+
+    @property
     def filtered(self) -> bool:
         """Whether a low-pass runs on the sensor signal (in any world)."""
         return self.filter_b is not None
@@ -361,11 +411,11 @@ class AdcsPath:
         n = _check_n_worlds(n_worlds, self._per_world, self._who)
         self.n_worlds = n
         # numpy multiplies element by element with the same rounding as floats
-        self._gq = self.gain * self.cfg.sensor.gain_v_per_rad_s2
+        self.scaled_gain = self.gain * self.cfg.sensor.gain_v_per_rad_s2
         self._q = self.cfg.sensor.gain_v_per_rad_s2
         zero = 0.0 if n is None else np.zeros(n)
         self._zero = zero
-        self._sep = self.cfg.sensor.separation_m
+        self.separation_m = self.cfg.sensor.separation_m
         if self.filter_b is not None:
             b, a = self.filter_b, self.filter_a
             if b.ndim == 1:
@@ -376,7 +426,7 @@ class AdcsPath:
                 self._a1, self._a2 = a[:, 1].copy(), a[:, 2].copy()
             self._s1 = zero
             self._s2 = zero
-        self._impl = self._plain if self.filter_b is None else self._filtered
+        self.sample = self._plain if self.filter_b is None else self._filtered
         self._stage = self.comp_b is not None
         self._cb0 = 1.0
         if self._stage:
@@ -390,7 +440,7 @@ class AdcsPath:
                 self._ca = [a[:, i].copy() for i in range(a.shape[1])]
             self._cb0 = self._cb[0]
             self._cs = [zero] * self._cn
-            self._impl = self._plain_comp if self.filter_b is None else self._filtered_comp
+            self.sample = self._plain_comp if self.filter_b is None else self._filtered_comp
         # the decoupled path: its coefficient, the previous current, this sample's estimate
         self._c = self.coupling
         self._i_prev = zero
@@ -410,7 +460,7 @@ class AdcsPath:
         float or ndarray
             ``F[L Q theta_dd_meas]``, V.
         """
-        return self._impl(accel_a_m_s2, accel_b_m_s2)
+        return self.sample(accel_a_m_s2, accel_b_m_s2)
 
     def free(self, accel_a_m_s2, accel_b_m_s2):
         """Decoupled path, first half: the filter's output for this sample's estimate, V.
@@ -418,9 +468,9 @@ class AdcsPath:
         ``theta_est = (a_A - a_B) / s + c i_(k-1)``; no state changes until
         :meth:`commit` hands in the current the servo settled on.
         """
-        theta = (accel_a_m_s2 - accel_b_m_s2) / self._sep + self._c * self._i_prev
+        theta = (accel_a_m_s2 - accel_b_m_s2) / self.separation_m + self._c * self._i_prev
         self._theta = theta
-        x = self._gq * theta
+        x = self.scaled_gain * theta
         if self.filter_b is not None:
             x = self._s1 + self._b0 * x
         if self._stage:
@@ -433,7 +483,7 @@ class AdcsPath:
         Returns the ADCS voltage the sample actually applied.
         """
         self._i_prev = current_a
-        x = self._low_pass(self._gq * (self._theta - self._c * current_a))
+        x = self._low_pass(self.scaled_gain * (self._theta - self._c * current_a))
         return self._compensate(x) if self._stage else x
 
     # -- unit gain, for a gain applied after the path (controllers/adaptive.py) -----
@@ -443,7 +493,7 @@ class AdcsPath:
         A time-varying gain multiplies this output (``v = L_k F[Q theta]``), so that
         the adaptation's regressor is the filter's output itself.
         """
-        return self._low_pass(self._q * ((accel_a_m_s2 - accel_b_m_s2) / self._sep))
+        return self._low_pass(self._q * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m))
 
     def unit_free(self, accel_a_m_s2, accel_b_m_s2):
         """Decoupled path at unit gain, first half: ``s1 + b0 Q theta_est``, V.
@@ -451,7 +501,7 @@ class AdcsPath:
         As :meth:`free` without the gain; the servo solves
         ``i = amp (u + L r_free) / (1 + amp b0 L Q c')``.
         """
-        theta = (accel_a_m_s2 - accel_b_m_s2) / self._sep + self._c * self._i_prev
+        theta = (accel_a_m_s2 - accel_b_m_s2) / self.separation_m + self._c * self._i_prev
         self._theta = theta
         x = self._q * theta
         if self.filter_b is None:
@@ -479,10 +529,10 @@ class AdcsPath:
     # -- the two per-sample variants (chosen in reset) --------------------------
     # (a_A - a_B) / s is sensors.angular_acceleration, inlined: this is the hot path
     def _plain(self, accel_a_m_s2, accel_b_m_s2):
-        return self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
+        return self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m)
 
     def _filtered(self, accel_a_m_s2, accel_b_m_s2):
-        x = self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep)
+        x = self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m)
         # direct form II transposed, in scipy.signal.lfilter's order of operations
         y = self._s1 + self._b0 * x
         self._s1 = (self._s2 + x * self._b1) - y * self._a1
@@ -502,7 +552,8 @@ class AdcsPath:
         return y
 
     def _plain_comp(self, accel_a_m_s2, accel_b_m_s2):
-        return self._compensate(self._gq * ((accel_a_m_s2 - accel_b_m_s2) / self._sep))
+        return self._compensate(
+            self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m))
 
     def _filtered_comp(self, accel_a_m_s2, accel_b_m_s2):
         return self._compensate(self._filtered(accel_a_m_s2, accel_b_m_s2))

@@ -61,10 +61,11 @@ from numbers import Real
 
 import numpy as np
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ConfigError, ScenarioError
 
-from .adcs import AdcsPath, resolve_filter_corners, resolve_gain
+from .adcs import AdcsPath
 from .discretize import tustin
 from .protocol import MODE_DETENT, MODE_SEEK
 
@@ -273,13 +274,8 @@ class DriveServo:
         self.cfg = cfg
         self.start = start
         self.seek_profile = SeekProfile(cfg, profile)
-        if cfg.adcs.path == "analog":
-            # the ADCS runs in the amplifier (adcs_mj.simulation.analog): none in the servo
-            g = np.asarray(resolve_gain(cfg, gain), dtype=float)
-            gain = 0.0 if g.ndim == 0 else np.zeros(g.shape)
-            corners = resolve_filter_corners(cfg, filter)
-            filter = ["none"] * len(corners) if isinstance(corners, list) else "none"
-        self.adcs = AdcsPath(cfg, gain=gain, filter=filter)
+        # the registered path of cfg.adcs.path (the analog one adds none in the servo)
+        self.adcs = path_strategy(cfg.adcs.path)(cfg, gain=gain, filter=filter)
         self.lead_coefficients = detent_lead_coefficients(cfg)
         s = cfg.servo
         b, a = self.lead_coefficients
@@ -389,14 +385,14 @@ class DriveServo:
         n = self.adcs.n_worlds
         self.n_worlds = n
         self.target_tracks = _target(target_tracks, n)
-        self._adcs = self.adcs._impl
+        self._adcs = self.adcs.sample
         self._batched = n is not None
         # decoupled ADCS: the sample's algebraic loop, i = amp (u + v_free) * inv
         ad = self.adcs
         self._dec = ad.decoupled
-        b0 = 1.0 if ad.filter_b is None else ad._b0
         # the total direct feedthrough: filter's times the compensator's
-        self._inv = 1.0 / (1.0 + self._amp * (b0 * ad._cb0) * ad._gq * ad._c)
+        self._inv = 1.0 / (1.0 + self._amp * ad.direct_feedthrough * ad.scaled_gain
+                           * ad.coupling)
         detent = self.start == "detent"
         if n is None:
             self._detent = detent
@@ -466,7 +462,7 @@ class DriveServo:
         :meth:`per_sample_update`): ``adcs._plain`` or ``adcs._filtered`` and the detent
         lead of :meth:`_servo_voltage` inlined."""
         ad = self.adcs
-        adcs = ad._gq * ((accel_a_m_s2 - accel_b_m_s2) / ad._sep)
+        adcs = ad.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / ad.separation_m)
         if ad.filter_b is not None:
             # direct form II transposed, in scipy.signal.lfilter's order of operations
             x = adcs

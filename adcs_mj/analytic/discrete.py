@@ -31,6 +31,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.analytic.analyses import first_unstable_gain
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.hybrid import HybridBuilder
@@ -114,6 +115,17 @@ def _compensator_ss(cfg: DriveConfig):
     return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
 
 
+def _tf_ss(num, den):
+    """A transfer function in z (descending powers) as single-input ``A, B, C, D``."""
+    num = np.atleast_1d(np.asarray(num, dtype=float))
+    den = np.atleast_1d(np.asarray(den, dtype=float))
+    if len(den) == 1:
+        return np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[num[-1] / den[0]]])
+    A, B, C, D = tf2ss(num, den)
+    n = A.shape[0]
+    return A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n), D.reshape(1, 1)
+
+
 def _sensor_chain_ss(cfg: DriveConfig):
     """The accelerometers' resonance then AC coupling at the servo rate, as ``A, B, C, D``.
 
@@ -148,7 +160,7 @@ def _series(first, second):
 def _builder(cfg: DriveConfig, filter):
     """The sampled loop's builder for ``cfg``'s ADCS path: the analog path's hybrid loop
     (:class:`adcs_mj.analytic.hybrid.HybridBuilder`) or the digital paths' own."""
-    if cfg.adcs.path == "analog":
+    if path_strategy(cfg.adcs.path).runs_in_amplifier:
         return HybridBuilder(cfg, filter)
     return _SampledBuilder(cfg, filter)
 
@@ -157,8 +169,9 @@ class _SampledBuilder:
     """The gain-independent pieces of the sampled loop (the digital ADCS paths)."""
 
     def __init__(self, cfg: DriveConfig, filter):
-        if cfg.adcs.path == "analog":  # its loop is adcs_mj.analytic.hybrid's
-            raise ScenarioError("adcs.path", "analog",
+        path = path_strategy(cfg.adcs.path)
+        if path.runs_in_amplifier:  # its loop is adcs_mj.analytic.hybrid's
+            raise ScenarioError("adcs.path", cfg.adcs.path,
                                 "'digital' or 'decoupled' (this analysis breaks or designs "
                                 "the digital ADCS path; the analog path has none)")
         self.cfg = cfg
@@ -187,6 +200,9 @@ class _SampledBuilder:
         self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
         filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
         self.comp = _compensator_ss(cfg)
+        stage = path.analytic_stage(cfg)  # a path's own stage after C(z), if any
+        if stage is not None:
+            self.comp = _series(self.comp, _tf_ss(*stage))
         nc = self.comp[0].shape[0]
         # the compensator runs after the filter: one series system, whose direct
         # feedthrough (the filter's times C's) the decoupled path's algebraic loop uses
@@ -195,7 +211,7 @@ class _SampledBuilder:
         self.chain = _sensor_chain_ss(cfg)
         nl, nf = self.lead[0].shape[0], self.filt[0].shape[0]
         nd = self.delay_periods
-        self.decoupled = cfg.adcs.path == "decoupled"
+        self.decoupled = path.solves_algebraic_loop
         self.coupling = (coil_coupling(cfg) * (1.0 + cfg.adcs.coupling_error)
                          if self.decoupled else 0.0)
         self.states = p.states + ("theta_dd_meas",) + tuple(

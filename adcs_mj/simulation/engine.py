@@ -43,6 +43,7 @@ import mujoco
 import mujoco.batch
 import numpy as np
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
 from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
@@ -765,7 +766,7 @@ class Engine:
         self.on_diverge = on_diverge
         self.progress = progress
         seeds = [int(p.world.seed) for p in preps]
-        analog = preps[0].cfg.adcs.path == "analog"
+        analog = path_strategy(preps[0].cfg.adcs.path).runs_in_amplifier
         if analog:  # the ADCS in the amplifier, per physics step (docs/compensators.md)
             from adcs_mj.simulation.analog import ScalarAsVector, analog_stepper
 

@@ -54,6 +54,7 @@ from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
+from adcs_mj.adcs_paths import PATH_NAMES
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
@@ -442,7 +443,7 @@ RUN_OPTIONS = (
     (Option("timestep", float, None, metavar="S",
             help="physics timestep, s (default 1e-5)"), False),
     (Option("seed", int, 0, metavar="N", help="random seed (of the sensor noise)"), True),
-    (Option("adcs_path", str, None, choices=("digital", "decoupled", "analog"),
+    (Option("adcs_path", str, None, choices=PATH_NAMES,
             help="how the ADCS signal reaches the coil (default: the configuration's "
                  "adcs.path; see docs/compensators.md)"), True),
 )

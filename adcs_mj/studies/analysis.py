@@ -166,10 +166,11 @@ def adcs_path_limits(cfg: DriveConfig, coupling_errors=COUPLING_ERRORS) -> dict:
     """
     from adcs_mj.analytic.hybrid import digital_config
     from adcs_mj.config import with_overrides
+    from adcs_mj.controllers.paths import sampled_path_names
 
     lopt = cfg.l_opt
     out: dict = {}
-    for path in ("digital", "decoupled"):
+    for path in sampled_path_names():
         c = digital_config(cfg, path, **{"adcs.coupling_error": 0.0})
         out[path] = {}
         for name in FILTER_NAMES:

@@ -17,13 +17,12 @@ from __future__ import annotations
 import numpy as np
 
 from adcs_mj.config import DriveConfig, with_overrides
+from adcs_mj.controllers.paths.analog import ANALOG_BANDWIDTH_HZ  # noqa: F401 (defined there)
 
 __all__ = ["COMPARE_FREQS_HZ", "compare_compensators"]
 
 #: Frame-vibration frequencies of the comparison, Hz.
 COMPARE_FREQS_HZ = (20.0, 40.0, 80.0, 150.0, 300.0)
-#: The analog path's current-loop bandwidth in the comparison, Hz.
-ANALOG_BANDWIDTH_HZ = 10000.0
 #: The sensor-gain error of the sensitivity column.
 SENSITIVITY_ERROR = 0.10
 #: No C(z): the static gain (the rows other than a designed or configured C(z)).
@@ -31,19 +30,16 @@ _NO_CZ = {"adcs.compensator_num": [1.0], "adcs.compensator_den": [1.0]}
 
 
 def _variants(cfg: DriveConfig) -> dict[str, DriveConfig]:
-    from adcs_mj.analytic.design import design_compensator
-    from adcs_mj.analytic.hybrid import analog_config, digital_config
+    """The rows: each registered ADCS path's (its ``comparison_rows``, in the registry's
+    order), then the drive's own C(z) when it has one."""
+    from adcs_mj.analytic.hybrid import digital_config
+    from adcs_mj.controllers.paths import path_names, path_strategy
 
     # every row is its compensator on the drive: a C(z) of cfg's is not under the others
     base = digital_config(cfg, **_NO_CZ)
-    out = {f"static L, {f}": with_overrides(base, {"sensor.filter": f})
-           for f in ("none", "lp200", "lp400")}
-    out["decoupled, none"] = with_overrides(base, {"adcs.path": "decoupled",
-                                                    "sensor.filter": "none"})
-    out["designed C(z), lp400"] = design_compensator(base, filter="lp400").cfg
-    # the accelerometer signal in the amplifier, continuously, behind a real current loop
-    out[f"analog, {ANALOG_BANDWIDTH_HZ / 1e3:g} kHz amplifier, none"] = analog_config(
-        with_overrides(base, {"sensor.filter": "none"}), ANALOG_BANDWIDTH_HZ)
+    out: dict[str, DriveConfig] = {}
+    for name in path_names():
+        out.update(path_strategy(name).comparison_rows(base))
     if cfg.adcs.has_compensator:  # the drive's own C(z), on its own path and filter
         out[f"configured C(z), {cfg.sensor.filter}"] = digital_config(cfg, path=cfg.adcs.path)
     return out
