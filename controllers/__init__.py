@@ -5,6 +5,8 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
 
 - :mod:`~adcs_mj.controllers.protocol` -- the controller protocol.
 - :mod:`~adcs_mj.controllers.adcs` -- the ADCS path (sensor, gain, filter, noise).
+- :mod:`~adcs_mj.controllers.paths` -- one module per ADCS path, and their registry.
+- :mod:`~adcs_mj.controllers.gain` -- the ADCS gain as a typed value, resolved once.
 - :mod:`~adcs_mj.controllers.servo` -- the drive's seek/detent servo with ADCS.
 - :mod:`~adcs_mj.controllers.reference_plant` -- the bare arm as a test plant.
 - :mod:`~adcs_mj.controllers.discretize` -- Tustin discretisation shared with the
@@ -23,6 +25,7 @@ if __name__ != "adcs_mj.controllers":  # a source checkout's top-level ``control
 
 from .adcs import AdcsPath, resolve_filter_corners, resolve_gain  # noqa: E402
 from .discretize import tustin
+from .gain import Gain
 from .protocol import (
     MODE_DETENT,
     MODE_OPEN_LOOP,
@@ -35,7 +38,7 @@ from .servo import DriveServo, SeekProfile, detent_lead_coefficients
 
 __all__ = [
     "Controller", "check_controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP",
-    "AdcsPath", "resolve_gain", "resolve_filter_corners",
+    "AdcsPath", "Gain", "resolve_gain", "resolve_filter_corners",
     "DriveServo", "SeekProfile", "detent_lead_coefficients",
     "PureInertiaArm", "ReferenceRun", "run_reference",
     "tustin",

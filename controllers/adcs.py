@@ -50,6 +50,7 @@ from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
 from adcs_mj.errors import ScenarioError
 
 from .discretize import tustin
+from .gain import Gain
 
 __all__ = [
     "AdcsPath",
@@ -59,26 +60,16 @@ __all__ = [
     "compensator_coefficients",
 ]
 
-_GAIN_ALLOWED = "'opt', a finite number >= 0, or a 1-D sequence of them (one per world)"
-
-
-def _per_world_array(option: str, value, allowed: str) -> np.ndarray:
-    arr = np.asarray(value, dtype=float)
-    if arr.ndim != 1 or arr.size == 0:
-        raise ScenarioError(option, value, f"{allowed}; got an array of shape {arr.shape}")
-    return arr
-
-
 def resolve_gain(cfg: DriveConfig, gain) -> float | np.ndarray:
-    """The ADCS gain L as a number (or one per world).
+    """The ADCS gain L as a number (or one per world): :meth:`Gain.resolve`'s value.
 
     Parameters
     ----------
     cfg : DriveConfig
         The drive (for ``L_opt``).
-    gain : "opt", float, or sequence
+    gain : Gain, "opt", float, or sequence
         ``"opt"`` is ``cfg.l_opt``; ``0`` turns ADCS off; a 1-D sequence gives one gain
-        per world.
+        per world; a :class:`~adcs_mj.controllers.gain.Gain` is read as resolved.
 
     Returns
     -------
@@ -90,26 +81,7 @@ def resolve_gain(cfg: DriveConfig, gain) -> float | np.ndarray:
     ScenarioError
         If ``gain`` is another string, not finite, negative, or not 1-D.
     """
-    if isinstance(gain, str):
-        if gain == "opt":
-            return cfg.l_opt
-        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
-    if isinstance(gain, bool):
-        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
-    if isinstance(gain, Real):
-        g = float(gain)
-        if not (math.isfinite(g) and g >= 0):
-            raise ScenarioError("gain", gain, _GAIN_ALLOWED)
-        return g
-    try:
-        arr = _per_world_array("gain", gain, _GAIN_ALLOWED)
-    except (TypeError, ValueError) as exc:
-        if isinstance(exc, ScenarioError):
-            raise
-        raise ScenarioError("gain", gain, _GAIN_ALLOWED) from None
-    if not (np.all(np.isfinite(arr)) and np.all(arr >= 0)):
-        raise ScenarioError("gain", gain, _GAIN_ALLOWED)
-    return arr
+    return Gain.resolve(cfg, gain).value
 
 
 def _filter_allowed(cfg: DriveConfig) -> str:

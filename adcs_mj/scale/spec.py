@@ -754,12 +754,15 @@ def rack_row_setup(spec: SweepSpec, opts: dict, cfg: DriveConfig, seed: int):
 
 
 def resolve_row_gain(gain, cfg: DriveConfig, nominal_cfg: DriveConfig):
-    """``opt`` -> this drive's ``L_opt``; ``nominal`` -> the base drive's; else as given."""
-    if gain == "opt":
-        return cfg.l_opt
-    if gain == "nominal":
-        return nominal_cfg.l_opt
-    return gain
+    """``opt`` -> this drive's ``L_opt``; ``nominal`` -> the base drive's; else as given
+    (numbers, ``"adaptive"``; a bad value is refused later, with its row named)."""
+    from adcs_mj.controllers.gain import Gain
+
+    try:
+        resolved = Gain.resolve(cfg, gain, text=True, adaptive=True, nominal_cfg=nominal_cfg)
+    except ScenarioError:
+        return gain
+    return resolved.value if resolved.kind in ("opt", "nominal") else gain
 
 
 def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:

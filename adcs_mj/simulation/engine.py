@@ -46,7 +46,7 @@ import numpy as np
 from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.constants import MODE_DETENT, SATURATION_FRACTION
-from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
+from adcs_mj.controllers.gain import Gain
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.model import physics_model, snubber_sensor_adr
 from adcs_mj.physics.plant import DrivePlant, hammer_direction
@@ -198,20 +198,12 @@ def resolve_gain(cfg: DriveConfig, gain) -> float:
     ScenarioError
         Naming ``gain`` if it is neither ``"opt"``, ``"adaptive"`` nor a finite number >= 0.
     """
-    if is_adaptive(gain):
-        gain = "opt"
-    if isinstance(gain, str) and gain != "opt":
-        try:
-            gain = float(gain)
-        except ValueError:
-            raise ScenarioError("--gain", gain,
-                                "'opt', 'adaptive', 0 or a finite number >= 0") from None
-    return _resolve_gain(cfg, gain)
+    return Gain.resolve(cfg, gain, text=True, adaptive=True).value
 
 
 def is_adaptive(gain) -> bool:
     """Whether a gain option asks for the self-calibrating gain (``"adaptive"``)."""
-    return isinstance(gain, str) and gain == "adaptive"
+    return Gain.asks_adaptive(gain)
 
 
 def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:

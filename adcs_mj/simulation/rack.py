@@ -26,6 +26,7 @@ import numpy as np
 
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import MODE_DETENT, STANDARD_GRAVITY_M_S2
+from adcs_mj.controllers.gain import Gain
 from adcs_mj.errors import ScenarioError
 from adcs_mj.physics.model import physics_model
 from adcs_mj.physics.plant import DrivePlant
@@ -36,8 +37,6 @@ from adcs_mj.simulation.engine import (
     World,
     _check_seed,
     _Prepared,
-    is_adaptive,
-    resolve_gain,
     sample_count,
     step_period,
 )
@@ -234,13 +233,14 @@ def rack_gain(cfg: DriveConfig, gain) -> float:
         rack's drives run the static gain (the engine would run ``L_opt`` unadapted and
         the record would say ``adaptive``).
     """
-    if is_adaptive(gain):
-        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
-                            "drives run the static ADCS gain; 'adaptive' is for one drive)")
     try:
-        return resolve_gain(cfg, gain)
+        resolved = Gain.resolve(cfg, gain, text=True, adaptive=True)
     except ScenarioError:
         raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
+    if resolved.adaptive:
+        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
+                            "drives run the static ADCS gain; 'adaptive' is for one drive)")
+    return resolved.value
 
 
 class RackStepper:
