@@ -45,6 +45,7 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
 from adcs_mj.errors import ScenarioError
@@ -440,7 +441,8 @@ class AdcsPath:
         ``theta_est = (a_A - a_B) / s + c i_(k-1)``; no state changes until
         :meth:`commit` hands in the current the servo settled on.
         """
-        theta = (accel_a_m_s2 - accel_b_m_s2) / self.separation_m + self._c * self._i_prev
+        theta = (angular_acceleration(accel_a_m_s2, accel_b_m_s2, self.separation_m)
+                 + self._c * self._i_prev)
         self._theta = theta
         x = self.scaled_gain * theta
         if self.filter_b is not None:
@@ -465,7 +467,8 @@ class AdcsPath:
         A time-varying gain multiplies this output (``v = L_k F[Q theta]``), so that
         the adaptation's regressor is the filter's output itself.
         """
-        return self._low_pass(self._q * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m))
+        return self._low_pass(
+            self._q * angular_acceleration(accel_a_m_s2, accel_b_m_s2, self.separation_m))
 
     def unit_free(self, accel_a_m_s2, accel_b_m_s2):
         """Decoupled path at unit gain, first half: ``s1 + b0 Q theta_est``, V.
@@ -473,7 +476,8 @@ class AdcsPath:
         As :meth:`free` without the gain; the servo solves
         ``i = amp (u + L r_free) / (1 + amp b0 L Q c')``.
         """
-        theta = (accel_a_m_s2 - accel_b_m_s2) / self.separation_m + self._c * self._i_prev
+        theta = (angular_acceleration(accel_a_m_s2, accel_b_m_s2, self.separation_m)
+                 + self._c * self._i_prev)
         self._theta = theta
         x = self._q * theta
         if self.filter_b is None:
@@ -499,7 +503,8 @@ class AdcsPath:
         return y
 
     # -- the two per-sample variants (chosen in reset) --------------------------
-    # (a_A - a_B) / s is sensors.angular_acceleration, inlined: this is the hot path
+    # (a_A - a_B) / s is adcs_mj.accel_pair.angular_acceleration, inlined: the hot path
+    # (tests/test_gain.py checks the two agree bit for bit)
     def _plain(self, accel_a_m_s2, accel_b_m_s2):
         return self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m)
 
@@ -525,7 +530,8 @@ class AdcsPath:
 
     def _plain_comp(self, accel_a_m_s2, accel_b_m_s2):
         return self._compensate(
-            self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m))
+            self.scaled_gain * angular_acceleration(accel_a_m_s2, accel_b_m_s2,
+                                                    self.separation_m))
 
     def _filtered_comp(self, accel_a_m_s2, accel_b_m_s2):
         return self._compensate(self._filtered(accel_a_m_s2, accel_b_m_s2))

@@ -66,6 +66,7 @@ import math
 
 import numpy as np
 
+from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 from adcs_mj.errors import ScenarioError
@@ -233,7 +234,7 @@ class AdcsSupervisor:
             return _R["rail"]
         if not abs(0.5 * (a + b)) <= self._common:
             return _R["common_bound"]
-        if not abs((a - b) / self._sep) <= self._angular:
+        if not abs(angular_acceleration(a, b, self._sep)) <= self._angular:
             return _R["angular_bound"]
         last = self._last
         self._last = (a, b)
@@ -256,7 +257,8 @@ class AdcsSupervisor:
         # with the HDA accelerating hard enough to be at its stops, a lone jump may be
         # a contact, not a fault (the jump rule rests until the pair reads less)
         contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
-                   or max(abs(last[0] - last[1]), abs(a - b)) / self._sep >= self._gate_ang)
+                   or max(abs(angular_acceleration(*last, self._sep)),
+                          abs(angular_acceleration(a, b, self._sep))) >= self._gate_ang)
         if not contact:
             # beyond the absolute jump, or an outlier among its own recent changes
             big_a = not da <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_a) + reaction

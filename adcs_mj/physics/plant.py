@@ -29,6 +29,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
+from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError, SimulationDiverged
 from adcs_mj.physics.model import (
@@ -141,7 +142,9 @@ class DrivePlant:
     arm_angle_sensor_adr, arm_velocity_sensor_adr : int
         ``sensordata`` indices of the arm angle (rad) and velocity (rad/s) sensors.
     separation_m : float
-        Distance between the two accelerometer sites, m (from the model).
+        Distance between the two accelerometer sites, m: ``cfg.sensor.separation_m``
+        (the model's sites are checked to be that far apart; the sites' distance for a
+        plant :meth:`from_model` without a configuration).
     hda_body_id, rest_key_id : int
         Id of the body ``hda`` and of the keyframe ``rest``.
     """
@@ -151,10 +154,13 @@ class DrivePlant:
         self._bind(build_model(cfg, frame=frame, scene=scene, hammer=hammer), cfg)
 
     @classmethod
-    def from_model(cls, model: mujoco.MjModel) -> DrivePlant:
-        """Wrap an already built drive model; the frame mode is read from its joints."""
+    def from_model(cls, model: mujoco.MjModel, cfg: DriveConfig | None = None) -> DrivePlant:
+        """Wrap an already built drive model; the frame mode is read from its joints.
+
+        ``cfg``, the configuration the model was built from, gives the accelerometers'
+        separation (without it, the sites' distance in the model)."""
         plant = cls.__new__(cls)
-        plant._bind(model, None)
+        plant._bind(model, cfg)
         return plant
 
     def _bind(self, model: mujoco.MjModel, cfg: DriveConfig | None) -> None:
@@ -192,7 +198,12 @@ class DrivePlant:
 
         site_a = _id(model, mujoco.mjtObj.mjOBJ_SITE, "accel_a")
         site_b = _id(model, mujoco.mjtObj.mjOBJ_SITE, "accel_b")
-        self.separation_m = float(np.linalg.norm(model.site_pos[site_a] - model.site_pos[site_b]))
+        # one source, the configuration's; the model must place the sites that far apart
+        geometric = float(np.linalg.norm(model.site_pos[site_a] - model.site_pos[site_b]))
+        self.separation_m = geometric if cfg is None else float(cfg.sensor.separation_m)
+        if not math.isclose(geometric, self.separation_m, rel_tol=1e-9):
+            raise ScenarioError("sensor.separation_m", self.separation_m,
+                                f"the model's accelerometer sites' distance ({geometric:g} m)")
         self.hda_body_id = _id(model, B, "hda")
         self.rest_key_id = _id(model, mujoco.mjtObj.mjOBJ_KEY, "rest")
         self._jacp = np.zeros((3, model.nv))
@@ -275,7 +286,8 @@ class DrivePlant:
         ``(a_A - a_B) / separation``; positive for counter-clockwise acceleration about +z.
         """
         sd = self.data.sensordata
-        return float((sd[self.accel_a_adr] - sd[self.accel_b_adr]) / self.separation_m)
+        return float(angular_acceleration(sd[self.accel_a_adr], sd[self.accel_b_adr],
+                                          self.separation_m))
 
     def frame_accel_sensed(self) -> np.ndarray:
         """Frame acceleration ``(xs_dd, ys_dd, thetas_dd)`` from the frame sensors.

@@ -31,6 +31,7 @@ from collections import deque
 
 import numpy as np
 
+from adcs_mj.accel_pair import angular_acceleration  # noqa: F401 (defined there)
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import STANDARD_GRAVITY_M_S2
 from adcs_mj.physics.faults import FaultInjector
@@ -46,21 +47,6 @@ __all__ = [
 
 #: Noise samples drawn per refill (per accelerometer and world).
 _NOISE_BLOCK = 1024
-
-
-def angular_acceleration(accel_a_m_s2, accel_b_m_s2, separation_m: float):
-    """The HDA's angular acceleration from the accelerometer pair, rad/s^2.
-
-    ``(a_A - a_B) / separation``: the two tangential readings differ by the angular
-    acceleration times the distance between the sensors; a common linear
-    acceleration cancels.
-
-    Examples
-    --------
-    >>> angular_acceleration(0.05, 0.0, 0.05)
-    1.0
-    """
-    return (accel_a_m_s2 - accel_b_m_s2) / separation_m
 
 
 def delay_split(cfg: DriveConfig) -> tuple[int, int]:

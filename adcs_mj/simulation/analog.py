@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 from scipy.linalg import expm
 
+from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.analytic.loop import resolve_filter
 from adcs_mj.errors import ScenarioError
 
@@ -172,7 +173,7 @@ def measured_coupling(plant, state0, ctrl0) -> float:
     for i in (0.0, step):
         d.ctrl[plant.vcm_ctrl_adr] = i
         mujoco.mj_forward(m, d)
-        out.append((d.sensordata[sa] - d.sensordata[sb]) / sep)
+        out.append(angular_acceleration(d.sensordata[sa], d.sensordata[sb], sep))
     return -(out[1] - out[0]) / step
 
 

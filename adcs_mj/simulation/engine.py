@@ -335,8 +335,7 @@ class _PlantCache:
         key = (cfg, frame, hammer)
         plant = self._plants.get(key)
         if plant is None:
-            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer))
-            plant.cfg = cfg
+            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer), cfg)
             self._plants[key] = plant
         return plant
 

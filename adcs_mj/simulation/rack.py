@@ -455,8 +455,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
     for i, c in enumerate(cfgs):
         ref = refs.get(c)
         if ref is None:
-            ref = DrivePlant.from_model(physics_model(c, "mounted", hammer=False))
-            ref.cfg = c
+            ref = DrivePlant.from_model(physics_model(c, "mounted", hammer=False), c)
             refs[c] = ref
         scn = Scenario(name="rack", duration_s=duration_s)
         ns = sample_count(c, scn)

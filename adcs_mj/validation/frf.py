@@ -256,7 +256,7 @@ def frame_frf(cfg: DriveConfig, freqs_hz=DEFAULT_FRF_FREQS_HZ, *, axis: str = "x
         raise ScenarioError("settle_s", settle_s, "a finite time >= 0 s")
 
     model = _frf_model(cfg)
-    plant = DrivePlant.from_model(model)
+    plant = DrivePlant.from_model(model, cfg)
     h = float(model.opt.timestep)
     freqs, steps = snap_frequencies(freqs_hz, h)
     j_axis = FRF_AXES.index(axis)

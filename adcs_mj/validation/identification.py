@@ -49,6 +49,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
+from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.analytic import hda_modes
 from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
@@ -316,7 +317,8 @@ def impact_test(plant: DrivePlant, axis: str, impulse: float, signal_name: str, 
     t, qpos, sens = _free_decay(plant, axis, impulse, at_m, duration_s)
     hx, hy, ht = plant.hda_qpos_adr
     if signal_name == "theta_dd":
-        sig = (sens[:, plant.accel_a_adr] - sens[:, plant.accel_b_adr]) / plant.separation_m
+        sig = angular_acceleration(sens[:, plant.accel_a_adr], sens[:, plant.accel_b_adr],
+                                   plant.separation_m)
     else:
         cols = {"x": qpos[:, hx], "y": qpos[:, hy], "theta": qpos[:, ht]}
         cols["x+y"], cols["x-y"] = cols["x"] + cols["y"], cols["x"] - cols["y"]
