@@ -504,7 +504,7 @@ class AdcsPath:
 
     # -- the two per-sample variants (chosen in reset) --------------------------
     # (a_A - a_B) / s is adcs_mj.accel_pair.angular_acceleration, inlined: the hot path
-    # (tests/test_gain.py checks the two agree bit for bit)
+    # (tests/test_accel_pair.py checks the two agree bit for bit)
     def _plain(self, accel_a_m_s2, accel_b_m_s2):
         return self.scaled_gain * ((accel_a_m_s2 - accel_b_m_s2) / self.separation_m)
 

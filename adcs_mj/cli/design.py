@@ -15,6 +15,7 @@ from pathlib import Path
 from adcs_mj.analytic.design import METHOD, DesignTargets, design_compensator
 from adcs_mj.config import DriveConfig, config_to_dict
 from adcs_mj.constants import FILTER_CORNERS_HZ
+from adcs_mj.controllers.paths import sampled_path_names
 from adcs_mj.errors import OptionError
 from adcs_mj.provenance import package_versions
 from adcs_mj.simulation.results import atomic_write
@@ -50,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the 5x target runs from the band's top to here, Hz (default 300)")
     p.add_argument("--order", type=int, default=2, metavar="N",
                    help="poles of C(z), 1-8 (default 2, a biquad)")
-    p.add_argument("--adcs-path", default="decoupled", choices=("decoupled", "digital"),
+    p.add_argument("--adcs-path", default="decoupled", choices=sampled_path_names(),
                    help="ADCS path the design assumes and DESIGN.toml sets (default "
                         "decoupled)")
     p.add_argument("--out", required=True, metavar="DESIGN.toml",
