@@ -15,6 +15,7 @@ from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
 from adcs_mj import config_servo  # servo.kind, servo.controller_file
+from adcs_mj.adcs_paths import PATH_NAMES  # the registered ADCS paths (a live view)
 from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj.errors import ConfigError
 
@@ -37,7 +38,7 @@ _CHOICES = {
     "hda.flexible.carries": ("arm", "sensors"),
     "sensor.filter": tuple(FILTER_CORNERS_HZ),
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
-    "adcs.path": ("digital", "decoupled", "analog"),
+    "adcs.path": PATH_NAMES,
     "adcs.supervisor": ("off", "on"),
     "snubber.mode": ("off", "on"),
 }

@@ -34,8 +34,9 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig, with_overrides
-from adcs_mj.controllers.adcs import resolve_gain as _resolve_gain
+from adcs_mj.controllers.gain import Gain
 from adcs_mj.errors import ScenarioError
 from adcs_mj.fault_table import check_faults_for_run
 from adcs_mj.physics.model import physics_model
@@ -135,20 +136,12 @@ def resolve_gain(cfg: DriveConfig, gain) -> float:
     ScenarioError
         Naming ``gain`` if it is neither ``"opt"``, ``"adaptive"`` nor a finite number >= 0.
     """
-    if is_adaptive(gain):
-        gain = "opt"
-    if isinstance(gain, str) and gain != "opt":
-        try:
-            gain = float(gain)
-        except ValueError:
-            raise ScenarioError("--gain", gain,
-                                "'opt', 'adaptive', 0 or a finite number >= 0") from None
-    return _resolve_gain(cfg, gain)
+    return Gain.resolve(cfg, gain, text=True, adaptive=True).value
 
 
 def is_adaptive(gain) -> bool:
     """Whether a gain option asks for the self-calibrating gain (``"adaptive"``)."""
-    return isinstance(gain, str) and gain == "adaptive"
+    return Gain.asks_adaptive(gain)
 
 
 def run_config(cfg: DriveConfig, scenario: Scenario) -> DriveConfig:
@@ -272,8 +265,7 @@ class _PlantCache:
         key = (cfg, frame, hammer)
         plant = self._plants.get(key)
         if plant is None:
-            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer))
-            plant.cfg = cfg
+            plant = DrivePlant.from_model(physics_model(cfg, frame, hammer=hammer), cfg)
             self._plants[key] = plant
         return plant
 
@@ -429,7 +421,7 @@ class Engine(RunChecks, RunSignals):
         self.on_diverge = on_diverge
         self.progress = progress
         seeds = [int(p.world.seed) for p in preps]
-        analog = preps[0].cfg.adcs.path == "analog"
+        analog = path_strategy(preps[0].cfg.adcs.path).runs_in_amplifier
         if analog:  # the ADCS in the amplifier, per physics step (docs/compensators.md)
             from adcs_mj.simulation.analog import ScalarAsVector, analog_stepper
 

@@ -63,6 +63,7 @@ import argparse
 from collections.abc import Iterator, Mapping, Sequence
 from typing import Any
 
+from adcs_mj.adcs_paths import PATH_NAMES
 from adcs_mj.errors import ScenarioError
 from adcs_mj.simulation.scenario_data import ScenarioDef
 from adcs_mj.simulation.schema import Metric, Option, with_default  # noqa: F401 (re-exported)
@@ -270,7 +271,7 @@ RUN_OPTIONS = (
     (Option("timestep", float, None, metavar="S",
             help="physics timestep, s (default 1e-5)"), False),
     (Option("seed", int, 0, metavar="N", help="random seed (of the sensor noise)"), True),
-    (Option("adcs_path", str, None, choices=("digital", "decoupled", "analog"),
+    (Option("adcs_path", str, None, choices=PATH_NAMES,
             help="how the ADCS signal reaches the coil (default: the configuration's "
                  "adcs.path; see docs/compensators.md)"), True),
 )
