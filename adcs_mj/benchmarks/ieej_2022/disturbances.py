@@ -9,19 +9,29 @@ filters that way, so a biproper filter's direct term (the RV filter's) never rea
 the output. The filters are simulated in their eigen-coordinates, one first-order
 recursion per pole (``scipy.signal.lfilter``), which is exact and never forms a
 high-order polynomial.
+
+Each disturbance is a registered term (:class:`DisturbanceTerm`, :data:`TERMS`): its
+name, where it enters the loop (:data:`ENTRY_POINTS`: the RV at the VCM input, the fan
+vibration at the head, the sector run-out in the measurement) and how its sequence is
+made from the drive file, with its noise seed(s). The scorer composes the registered
+terms (:func:`~adcs_mj.benchmarks.ieej_2022.score.disturbances`, ``run_case``): one
+run per term, the total their sum in registration order, a ``NAME_only`` score each.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import signal
 
+from .engine import Excitation
 from .plants import Mode, modal_state_space, zoh
 
 __all__ = ["uniform_noise", "filter_held", "RotationalVibration", "fan_vibration",
-           "rotational_vibration", "run_out"]
+           "rotational_vibration", "run_out", "ENTRY_POINTS", "DisturbanceTerm", "TERMS",
+           "register_term"]
 
 
 def uniform_noise(seed: int, n: int) -> np.ndarray:
@@ -120,3 +130,72 @@ def fan_vibration(modes: tuple[Mode, ...], seeds: tuple[int, ...], n: int,
 def run_out(sectors_m: np.ndarray, n_samples: int) -> np.ndarray:
     """The repeatable run-out at each servo sample, m: sector k mod N in turn."""
     return np.resize(np.asarray(sectors_m, dtype=float), n_samples)
+
+
+# ------------------------------------------------------------------ the registered terms
+#: Where a term enters the loop: added to the VCM's input (per fast step, its units), to
+#: the head position (per fast step, m), or to the measured position error only (per
+#: servo sample, m: e = d_RRO - y).
+ENTRY_POINTS = ("vcm_input", "head", "measurement")
+
+
+@dataclass(frozen=True)
+class DisturbanceTerm:
+    """One of the benchmark's disturbances, as a scenario term.
+
+    Attributes
+    ----------
+    key : str
+        Its name in the runs, the spectra and the scores (``"rv"`` gives
+        ``rv_only_three_sigma_percent_track``).
+    enters : str
+        One of :data:`ENTRY_POINTS`.
+    sequence : callable
+        ``sequence(drive, n_fast, n_samples) -> ndarray``: per fast step (``vcm_input``,
+        ``head``) or per servo sample (``measurement``), from the drive file.
+    seeds : callable
+        ``seeds(drive) -> tuple of int``: the noise seed(s) the drive file gives it
+        (``()`` for a deterministic term).
+    """
+
+    key: str
+    enters: str
+    sequence: Callable
+    seeds: Callable
+
+    def excitation(self, seq: np.ndarray, feedforward: dict | None = None) -> Excitation:
+        """The loop's input for a run of this term alone (``feedforward``: the ADCS
+        input held at the VCM, for a term at the VCM input)."""
+        if self.enters == "vcm_input":
+            return Excitation(plant_input={"vcm": seq}, feedforward=feedforward or {})
+        if self.enters == "head":
+            return Excitation(head_m=seq)
+        return Excitation(rro_m=seq)
+
+
+#: The registered terms, in the order the scores list them and the total sums them.
+TERMS: dict[str, DisturbanceTerm] = {}
+
+
+def register_term(term: DisturbanceTerm) -> DisturbanceTerm:
+    """Add a term; every case scored afterwards composes it."""
+    if term.enters not in ENTRY_POINTS:
+        raise ValueError(f"term {term.key!r}: enters = {term.enters!r} is not allowed: "
+                         f"expected one of {list(ENTRY_POINTS)}")
+    if term.key in TERMS or term.key == "total":
+        raise ValueError(f"term {term.key!r} is already registered (or reserved)")
+    TERMS[term.key] = term
+    return term
+
+
+register_term(DisturbanceTerm(
+    "rv", "vcm_input",
+    lambda drive, n, k: rotational_vibration(drive.rotational_vibration, n,
+                                             drive.fast_period_s),
+    lambda drive: (drive.rotational_vibration.seed,)))
+register_term(DisturbanceTerm(
+    "fan", "head",
+    lambda drive, n, k: fan_vibration(drive.fan_modes, drive.fan_seeds, n, drive.fast_period_s),
+    lambda drive: tuple(drive.fan_seeds)))
+register_term(DisturbanceTerm(
+    "rro", "measurement", lambda drive, n, k: run_out(drive.run_out_m, k), lambda drive: ()))

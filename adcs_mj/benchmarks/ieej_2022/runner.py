@@ -29,13 +29,16 @@ def case_spectra(result, drive) -> dict:
     """Amplitude spectral densities of the head position, per disturbance, m/sqrt(Hz).
 
     Welch's method (Hann window, segments of ``SPECTRUM_SEGMENT`` fast samples) on the
-    scored window; keys ``freq_hz``, ``total``, ``rv``, ``fan``, ``rro``.
+    scored window; keys ``freq_hz``, ``total`` and each registered disturbance term's
+    (:data:`~adcs_mj.benchmarks.ieej_2022.disturbances.TERMS`: ``rv``, ``fan``, ``rro``).
     """
     from scipy import signal
 
+    from .disturbances import TERMS
+
     fs = 1.0 / drive.fast_period_s
     out = {}
-    for key in ("total", "rv", "fan", "rro"):
+    for key in ("total", *TERMS):
         f, p = signal.welch(result.runs[key].y_m[result.window], fs=fs,
                             nperseg=SPECTRUM_SEGMENT)
         keep = (f > 0) & (f <= 0.5 * drive.sample_rate_hz)

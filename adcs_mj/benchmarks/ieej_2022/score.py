@@ -18,9 +18,9 @@ import numpy as np
 
 from adcs_mj.errors import OptionError
 
-from .disturbances import fan_vibration, rotational_vibration, run_out
+from .disturbances import TERMS
 from .drive import BenchmarkDrive, Case
-from .engine import ClosedLoop, Excitation, LinearRun, simulate_linear
+from .engine import ClosedLoop, LinearRun, simulate_linear
 from .plants import FastPlant, scaled_modes, static_gain
 
 __all__ = ["ADCS_MODES", "PUBLISHED", "case_plants", "Disturbances", "disturbances",
@@ -63,43 +63,51 @@ def case_loop(drive: BenchmarkDrive, case: Case, servo) -> ClosedLoop:
 
 @dataclass(frozen=True)
 class Disturbances:
-    """The benchmark's disturbance sequences.
+    """The benchmark's disturbance sequences, one per registered term
+    (:data:`~adcs_mj.benchmarks.ieej_2022.disturbances.TERMS`).
 
     Attributes
     ----------
     n_fast : int
         Fast samples of the run (round(duration / Tsc) + 1, the benchmark's count).
-    rv : ndarray
-        d_f at the VCM input, every fast step.
-    fan_m : ndarray
-        d_p at the head, m, every fast step.
-    rro_m : ndarray
-        d_RRO at every servo sample, m.
+    sequences : dict of str to ndarray
+        Each term's sequence, in registration order.
+    rv, fan_m, rro_m : ndarray
+        The built-in terms': d_f at the VCM input and d_p at the head (m), every fast
+        step; d_RRO at every servo sample, m.
     """
 
     n_fast: int
-    rv: np.ndarray
-    fan_m: np.ndarray
-    rro_m: np.ndarray
+    sequences: dict
+
+    @property
+    def rv(self) -> np.ndarray:
+        return self.sequences["rv"]
+
+    @property
+    def fan_m(self) -> np.ndarray:
+        return self.sequences["fan"]
+
+    @property
+    def rro_m(self) -> np.ndarray:
+        return self.sequences["rro"]
 
 
 _CACHE: dict = {}
 
 
 def disturbances(drive: BenchmarkDrive) -> Disturbances:
-    """The drive's disturbances (computed once per process for the same parameters)."""
+    """The drive's disturbances, every registered term's (computed once per process
+    for the same parameters and terms)."""
     rv = drive.rotational_vibration
     key = (drive.fast_period_s, drive.duration_s, drive.plant_substeps, rv,
-           drive.fan_modes, drive.fan_seeds, drive.run_out_m.tobytes())
+           drive.fan_modes, drive.fan_seeds, drive.run_out_m.tobytes(), tuple(TERMS.values()))
     if key not in _CACHE:
         _CACHE.clear()  # one drive's at a time: a worker scores one file
-        dt = drive.fast_period_s
-        n = round(drive.duration_s / dt) + 1
+        n = round(drive.duration_s / drive.fast_period_s) + 1
         k = -(-n // drive.plant_substeps)
         _CACHE[key] = Disturbances(
-            n, rotational_vibration(drive.rotational_vibration, n, dt),
-            fan_vibration(drive.fan_modes, drive.fan_seeds, n, dt),
-            run_out(drive.run_out_m, k))
+            n, {name: term.sequence(drive, n, k) for name, term in TERMS.items()})
     return _CACHE[key]
 
 
@@ -165,14 +173,16 @@ def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off
     if radius >= 1.0:
         return unstable_result(drive, case.case, radius)
     dist = disturbances(drive)
-    excitations = {
-        "rv": Excitation(plant_input={"vcm": dist.rv},
-                         feedforward=_feedforward(drive, dist, adcs, sensor)),
-        "fan": Excitation(head_m=dist.fan_m),
-        "rro": Excitation(rro_m=dist.rro_m),
-    }
+    # the ADCS input cancels what enters at the VCM input (the RV it measures)
+    ff = _feedforward(drive, dist, adcs, sensor)
+    excitations = {name: term.excitation(dist.sequences[name],
+                                         ff if term.enters == "vcm_input" else None)
+                   for name, term in TERMS.items()}
     runs = simulate_linear(loop, dist.n_fast, excitations)
-    total: LinearRun = runs["rv"] + runs["fan"] + runs["rro"]
+    parts = [runs[name] for name in TERMS]
+    total: LinearRun = parts[0]
+    for part in parts[1:]:  # in registration order: ((rv + fan) + rro)
+        total = total + part
     runs["total"] = total
     w = score_window(drive, dist.n_fast)
 
@@ -184,9 +194,8 @@ def run_case(drive: BenchmarkDrive, case_number: int, servo, *, adcs: str = "off
     summary = {
         "case": case.case,
         "three_sigma_percent_track": three_sigma(total),
-        "rv_only_three_sigma_percent_track": three_sigma(runs["rv"]),
-        "fan_only_three_sigma_percent_track": three_sigma(runs["fan"]),
-        "rro_only_three_sigma_percent_track": three_sigma(runs["rro"]),
+        **{f"{name}_only_three_sigma_percent_track": three_sigma(runs[name])
+           for name in TERMS},
         "pzt_stroke_max_nm": stroke_nm,
         "pzt_stroke_ok": bool(stroke_nm < drive.stroke_limit_m * 1e9),
         "stable": bool(radius < 1.0),
