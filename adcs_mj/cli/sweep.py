@@ -162,12 +162,12 @@ def add_arguments(p) -> None:
 def build_spec(args, cfg: DriveConfig):
     """The :class:`~adcs_mj.scale.spec.SweepSpec` of a ``--scenario`` command line."""
     from adcs_mj.scale.spec import (
-        RACK,
         SWEEP_SCENARIOS,
         SweepSpec,
         parse_grid,
         parse_set,
         parse_vary,
+        stepper_of,
     )
     from adcs_mj.scale.sweep import metric_columns
 
@@ -182,13 +182,9 @@ def build_spec(args, cfg: DriveConfig):
         raise ScenarioError("--metric", metric, f"one of {list(metric_columns(scn))}")
     fixed = dict(parse_set(t, scn) for t in args.set)
     rack = None
-    if scn == RACK and getattr(args, "config", None):
-        import dataclasses
-
-        from adcs_mj.jsonio import to_jsonable
-        from adcs_mj.physics.rack import load_rack
-
-        rack = to_jsonable(dataclasses.asdict(load_rack(args.config)[1]))
+    own = stepper_of(scn)
+    if own is not None and own.table and getattr(args, "config", None):
+        rack = own.read_table(args.config)  # the base of its runs (the rack's [rack])
     return SweepSpec(
         scn, config_to_dict(cfg), fixed=fixed,
         grid=tuple(parse_grid(t, scn) for t in args.grid),

@@ -184,6 +184,15 @@ class RackRuns:
     #: What a sweep's budget charges per drive and servo sample of a rack run, us.
     us_per_drive_sample = US_PER_RACK_DRIVE_SAMPLE
 
+    def read_table(self, path) -> dict:
+        """The ``[rack]`` table of a rack file, as plain data (``SweepSpec.rack``)."""
+        import dataclasses
+
+        from adcs_mj.jsonio import to_jsonable
+        from adcs_mj.physics.rack import load_rack
+
+        return to_jsonable(dataclasses.asdict(load_rack(path)[1]))
+
     def nominal(self, spec, name: str, fallback):
         """The un-varied value of factor ``name``: a ``rack.*`` field's is the base
         rack's, any other the sweep's ``fallback``."""

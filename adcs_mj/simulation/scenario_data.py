@@ -453,6 +453,9 @@ class OwnStepper(Protocol):
     columns: tuple
     us_per_drive_sample: float
 
+    def read_table(self, path) -> dict:
+        """Its :attr:`table` of a configuration file, as plain data (when it has one)."""
+
     def nominal(self, spec, name: str, fallback):
         """The un-varied value of factor ``name`` (``fallback``: the sweep's own)."""
 
