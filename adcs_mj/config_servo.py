@@ -143,3 +143,24 @@ def resolve_files(data: Mapping[str, Any], path) -> None:
     file = servo.get("controller_file")
     if isinstance(file, str) and file and not Path(file).is_absolute():
         servo["controller_file"] = str(Path(path).resolve().parent / file)
+
+
+def require_source(cfg, what: str) -> None:
+    """Refuse a servo of another kind where ``what`` closes the source's detent loop.
+
+    Parameters
+    ----------
+    cfg : DriveConfig
+    what : str
+        The analysis, for the message (``"the analytic detent loop"``).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``servo.kind`` when it is not ``"source"``: the analytic models close the
+        source's lead (``servo.detent_lead_*``), not a controller file.
+    """
+    if cfg.servo.kind != "source":
+        raise ConfigError("servo.kind", cfg.servo.kind, f"'source' for {what} (it closes the "
+                          "source's lead, servo.detent_lead_*; a state-space servo is "
+                          "simulated: adcs-mj simulate vibration|shock|random|impulse)")

@@ -5,7 +5,10 @@ following :class:`Controller` can drive the simulated drive. See ``controllers/R
 
 - :mod:`~adcs_mj.controllers.protocol` -- the controller protocol.
 - :mod:`~adcs_mj.controllers.adcs` -- the ADCS path (sensor, gain, filter, noise).
+- :mod:`~adcs_mj.controllers.servo_interface` -- the servo interface ``Servo``.
 - :mod:`~adcs_mj.controllers.servo` -- the drive's seek/detent servo with ADCS.
+- :mod:`~adcs_mj.controllers.servo_state_space` -- the thesis drive's state-space
+  track follower (``servo.kind = "state_space"``).
 - :mod:`~adcs_mj.controllers.reference_plant` -- the bare arm as a test plant.
 - :mod:`~adcs_mj.controllers.discretize` -- Tustin discretisation shared with the
   sampled analytic model.
@@ -32,11 +35,12 @@ from .protocol import (
 )
 from .reference_plant import PureInertiaArm, ReferenceRun, run_reference
 from .servo import DriveServo, SeekProfile, detent_lead_coefficients
+from .servo_interface import Servo
 
 __all__ = [
     "Controller", "check_controller", "MODE_SEEK", "MODE_DETENT", "MODE_OPEN_LOOP",
     "AdcsPath", "resolve_gain", "resolve_filter_corners",
-    "DriveServo", "SeekProfile", "detent_lead_coefficients",
+    "DriveServo", "SeekProfile", "detent_lead_coefficients", "Servo",
     "PureInertiaArm", "ReferenceRun", "run_reference",
     "tustin",
 ]

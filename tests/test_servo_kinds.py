@@ -256,3 +256,18 @@ def test_simulate_seek_with_a_state_space_drive_exits_2_in_one_line(tmp_path, ss
     err = capsys.readouterr().err
     assert code == 2 and len(err.strip().splitlines()) == 1 and "cannot seek" in err
     assert not out.exists()
+
+
+def test_the_analytic_detent_loop_refuses_a_state_space_servo(tmp_path, ss_file, ss_cfg, capsys):
+    """The analytic models close the source's lead: with another kind they refuse, naming
+    servo.kind, rather than analyse a servo the drive does not run."""
+    from adcs_mj.analytic import closed_loop
+    from adcs_mj.analytic.discrete import sampled_closed_loop
+
+    for build in (closed_loop, sampled_closed_loop):
+        with pytest.raises(ConfigError) as info:
+            build(ss_cfg, 0.0)
+        assert info.value.field == "servo.kind" and "'source'" in str(info.value)
+    assert main(["analyze", "--config", _toml(tmp_path, ss_file), "--json", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "servo.kind" in err

@@ -31,6 +31,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
+from adcs_mj import config_servo
 from adcs_mj.analytic.analyses import first_unstable_gain
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.hybrid import HybridBuilder
@@ -184,6 +185,7 @@ class _SampledBuilder:
         # the reading taken N - r sub-steps into the period, inputs w_k held
         self.Cm = Ca @ powers[N - r]
         self.Dm = Ca @ sums[N - r] + Da
+        config_servo.require_source(cfg, "the analytic detent loop")
         self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
         filt = _discrete_ss(self.filter.num, self.filter.den, self.T)
         self.comp = _compensator_ss(cfg)

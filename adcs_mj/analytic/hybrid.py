@@ -31,6 +31,7 @@ import math
 
 import numpy as np
 
+from adcs_mj import config_servo
 from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.loop import PLANT_OUTPUTS, plant_matrices, resolve_filter
 from adcs_mj.analytic.sampling import SAMPLED_OUTPUTS, _discrete_ss
@@ -185,6 +186,7 @@ class HybridBuilder:
         self.filter = resolve_filter(cfg.sensor.filter if filter is None else filter,
                                      damping_ratio=cfg.sensor.filter_damping_ratio)
         self.T = cfg.servo.sample_period_s
+        config_servo.require_source(cfg, "the analytic detent loop")
         self.lead = _discrete_ss(cfg.servo.detent_lead_num, cfg.servo.detent_lead_den, self.T)
         p = plant_matrices(cfg)
         nl = self.lead[0].shape[0]

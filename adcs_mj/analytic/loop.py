@@ -28,7 +28,7 @@ import control
 import numpy as np
 from scipy import signal
 
-from adcs_mj import config_sections
+from adcs_mj import config_sections, config_servo
 from adcs_mj.analytic.hda import (
     FRAME_STATE_SLICE,
     HDA_INPUTS,
@@ -399,6 +399,7 @@ class _LoopBuilder:
         self.filter = resolve_filter(cfg.sensor.filter if filter is None else filter,
                                      damping_ratio=cfg.sensor.filter_damping_ratio)
         self.plant = plant_matrices(cfg)
+        config_servo.require_source(cfg, "the analytic detent loop")
         self.lead = _lead_ss(cfg)
         nl, nf = self.lead[0].shape[0], self.filter.nstates
         self.states = self.plant.states + tuple(f"lead_{i + 1}" for i in range(nl)) + tuple(
