@@ -248,6 +248,15 @@ class AdcsPath:
         The compensator's coefficients (:func:`compensator_coefficients`), shape
         (n + 1,) or (N, n + 1) (per world, see :meth:`set_compensators`); ``None``
         without one.
+    sample : callable
+        ``sample(a_A, a_B)``: this run's per-sample voltage, V (chosen in
+        :meth:`reset`; :meth:`voltage` calls it; a path may wrap it).
+    scaled_gain : float or ndarray
+        ``L Q``, V per rad/s^2 (after :meth:`reset`).
+    separation_m : float
+        The pair's separation ``sensor.separation_m``, m.
+    coupling : float or ndarray
+        The decoupled path's coefficient ``c'``, rad/s^2 per A (0 on the others).
 
     Examples
     --------

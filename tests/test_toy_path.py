@@ -38,6 +38,7 @@ from adcs_mj.scale.spec import SweepSpec, parse_grid, parse_set, plan_rows
 from adcs_mj.scale.sweep import Sweep, read_table
 from adcs_mj.simulation import scenarios
 from adcs_mj.simulation.simulator import Simulator
+from adcs_mj.studies.analysis import adcs_path_limits
 
 DUR = 0.02
 CFG = default_config()
@@ -147,6 +148,13 @@ def test_analytic_limit_is_the_delayed_digital_loop(filter):
     # and the stage is in the loop: not the digital path's limit
     dig = sampled_stability_limit(with_overrides(CFG, {"adcs.path": "digital"}), filter)
     assert abs(toy / dig - 1.0) > 1e-3
+
+
+def test_analyze_lists_its_limits():
+    limits = adcs_path_limits(CFG, coupling_errors=())
+    assert list(limits)[:3] == ["digital", "decoupled", "toy_delayed"]
+    assert_allclose(limits["toy_delayed"]["none"]["limit"],
+                    sampled_stability_limit(_reference(), "none"), rtol=1e-9)
 
 
 def test_cli_takes_it_as_a_choice(capsys):
