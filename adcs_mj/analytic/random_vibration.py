@@ -183,7 +183,7 @@ def pes_sigma_prediction(cfg: DriveConfig, gain, filter, profile, axis: str | No
     axis = profile.axis_for(axis) if hasattr(profile, "axis_for") else (
         axis or profile.axis or "x")
     if axis not in AXIS_INPUTS:
-        raise ScenarioError("--axis", axis, f"one of {list(AXIS_INPUTS)}")
+        raise ScenarioError("axis", axis, f"one of {list(AXIS_INPUTS)}")
     if isinstance(points_per_decade, bool) or not isinstance(points_per_decade, int) \
             or points_per_decade < 10:
         raise ScenarioError("points_per_decade", points_per_decade, "an integer >= 10")

@@ -27,7 +27,7 @@ import re
 import sys
 import warnings
 
-from adcs_mj.cli._flags import in_flag_terms
+from adcs_mj.cli._flags import FlagParser, in_flag_terms
 from adcs_mj.errors import (
     ConfigError,
     OptionError,
@@ -66,8 +66,9 @@ _NEGATIVE_NUMBER = re.compile(
     r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse that reports usage errors as one line and exit status 2."""
+class _Parser(FlagParser):
+    """argparse that reports usage errors as one line and exit status 2 (and records its
+    flags, :class:`~adcs_mj.cli._flags.FlagParser`)."""
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
@@ -101,6 +102,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
                 continue
             raise
         p = sub.add_parser(mod.NAME, help=mod.HELP, description=mod.HELP)
+        parser.commands[mod.NAME] = p  # whose flags name its errors (cli/_flags.py)
         _add_common(p, getattr(mod, "CONFIG_HELP", None))  # a command's own kind of drive
         mod.add_arguments(p)
         modules[mod.NAME] = mod
@@ -193,11 +195,7 @@ def _run(parser, mod, args) -> int:
                 getattr(mod, "summary", strict_json)(result))
         ok = True
     except (ConfigError, ScenarioError, OptionError) as exc:
-        if isinstance(exc, ScenarioError):  # the library names parameters, users typed flags
-            from adcs_mj.simulation.registry import cli_error
-
-            exc = cli_error(exc)
-        exc = in_flag_terms(exc, parser, args.command)  # the flag the user typed
+        exc = in_flag_terms(exc, parser, args.command)  # the library names parameters
         sys.stderr.write(f"adcs-mj {args.command}: error: {exc}\n")
         return 2
     except SimulationDiverged as exc:

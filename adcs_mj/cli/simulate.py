@@ -8,8 +8,12 @@ from __future__ import annotations
 
 import argparse
 
+from adcs_mj.cli._flags import (  # noqa: F401 - RUN_FLAG_FIELDS: importable from here
+    RUN_FLAG_FIELDS,
+    config_in_flag_terms,
+)
 from adcs_mj.config import DriveConfig, with_overrides
-from adcs_mj.errors import ConfigError, ScenarioError
+from adcs_mj.errors import ScenarioError
 from adcs_mj.simulation import registry, scenarios
 from adcs_mj.simulation.random_vibration import SEEDED_OPTION
 from adcs_mj.simulation.scenarios import parse_vibration
@@ -59,12 +63,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         registry.add_cli_options(sp, sdef)
 
 
-#: The configuration fields the run flags set, and the flag of each.
-RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
-                   "simulation.timestep_s": "--timestep",
-                   "adcs.path": "--adcs-path",
-                   "sensor.faults": "--fault",
-                   "adcs.supervisor": "--supervisor"}
 
 
 def config_overrides(args) -> dict:
@@ -100,39 +98,14 @@ def load_run_config(args, load=None) -> DriveConfig:
 
     over = config_overrides(args)
     load = load or load_config
-    return _in_flag_terms(args, over, lambda: load(args.config, overrides=over))
+    return config_in_flag_terms(lambda: load(args.config, overrides=over), over)
 
 
 def config_for_run(cfg: DriveConfig, args) -> DriveConfig:
     """Apply ``--sample-rate``/``--timestep``/``--adcs-path`` to the configuration,
     naming the option on error."""
     over = config_overrides(args)
-    return _in_flag_terms(args, over, lambda: with_overrides(cfg, over) if over else cfg)
-
-
-def _in_flag_terms(args, over: dict, build) -> DriveConfig:
-    """``build()``, its error naming the flag that set the field (a field no flag set is
-    the file's own fault, named as the file has it)."""
-    try:
-        return build()
-    except ConfigError as exc:
-        option = RUN_FLAG_FIELDS.get(exc.field)
-        if option == "--timestep" and "simulation.timestep_s" not in over \
-                and "servo.sample_rate_hz" in over:
-            # the configured timestep no longer fits the sample rate the user gave
-            steps = 1.0 / (args.sample_rate * exc.value)
-            raise ScenarioError("--sample-rate", args.sample_rate,
-                                f"a rate whose sample period is a whole number of physics "
-                                f"steps of {exc.value:g} s (it is {steps:.6g} steps), or "
-                                "a --timestep dividing it") from None
-        by = exc.set_by  # a check between fields that a flag's field broke
-        if by is not None and by[0] in RUN_FLAG_FIELDS and by[0] in over:
-            raise ScenarioError(RUN_FLAG_FIELDS[by[0]], over[by[0]],
-                                f"a value for which {exc.field} = {exc.value!r} is "
-                                f"{exc.allowed}") from None
-        if option is None or exc.field not in over or exc.value != over[exc.field]:
-            raise  # not the flag's value: the file's own
-        raise ScenarioError(option, exc.value, exc.allowed) from None
+    return config_in_flag_terms(lambda: with_overrides(cfg, over) if over else cfg, over)
 
 
 def outputs(args) -> list:

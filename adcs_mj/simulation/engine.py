@@ -240,7 +240,7 @@ def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
     """
     n = int(round(scenario.duration_s * cfg.servo.sample_rate_hz))
     if n < 1:
-        raise ScenarioError("--duration", scenario.duration_s,
+        raise ScenarioError("duration_s", scenario.duration_s,
                             f"at least one servo period ({cfg.servo.sample_period_s:g} s)")
     # the library refuses what cannot fit, as the command line does (adcs_mj.budget)
     from adcs_mj.budget import (
@@ -253,7 +253,7 @@ def sample_count(cfg: DriveConfig, scenario: Scenario) -> int:
     need, avail = n * BYTES_PER_SAMPLE, available_memory_bytes()
     if need > MEMORY_SHARE * avail:
         fits = MEMORY_SHARE * avail / BYTES_PER_SAMPLE / cfg.servo.sample_rate_hz
-        raise ScenarioError("--duration", scenario.duration_s,
+        raise ScenarioError("duration_s", scenario.duration_s,
                             f"a run that fits in memory: {human_bytes(need)} needed, "
                             f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
                             "simulated time)")

@@ -106,7 +106,7 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
     """
     if workload not in WORKLOADS:
         raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
-    seed = _check_seed("--seed", seed)
+    seed = _check_seed("seed", seed)
     check_rack_memory(n_drives, duration_s, sample_rate_hz)  # before drawing the streams
     if not (math.isfinite(seek_rate_hz) and 0 < seek_rate_hz <= sample_rate_hz):
         # beyond one request per servo sample the queue only grows (and 1e12 Hz asked
@@ -182,13 +182,13 @@ def check_rack_memory(n_drives: int, duration_s: float, sample_rate_hz: float, *
 
     if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) or \
             not (math.isfinite(duration_s) and duration_s > 0):
-        raise ScenarioError("--duration", duration_s, "a finite simulated time > 0 s")
+        raise ScenarioError("duration_s", duration_s, "a finite simulated time > 0 s")
     n = int(round(duration_s * sample_rate_hz))
     worlds = max(1, int(n_drives)) * max(1, int(held))
     need, avail = n * BYTES_PER_SAMPLE * worlds, available_memory_bytes()
     if need > MEMORY_SHARE * avail:
         fits = MEMORY_SHARE * avail / (BYTES_PER_SAMPLE * worlds * sample_rate_hz)
-        raise ScenarioError("--duration", duration_s,
+        raise ScenarioError("duration_s", duration_s,
                             f"a rack run that fits in memory: {worlds} drive runs of "
                             f"{n:.3g} samples need {human_bytes(need)}, "
                             f"{human_bytes(avail)} available (at most ~{fits:.3g} s of "
@@ -235,12 +235,12 @@ def rack_gain(cfg: DriveConfig, gain) -> float:
         the record would say ``adaptive``).
     """
     if is_adaptive(gain):
-        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
+        raise ScenarioError("gain", gain, "'opt', 0 or a finite number >= 0 (a rack's "
                             "drives run the static ADCS gain; 'adaptive' is for one drive)")
     try:
         return resolve_gain(cfg, gain)
     except ScenarioError:
-        raise ScenarioError("--gain", gain, "'opt', 0 or a finite number >= 0") from None
+        raise ScenarioError("gain", gain, "'opt', 0 or a finite number >= 0") from None
 
 
 class RackStepper:
@@ -437,7 +437,7 @@ def run_rack(cfg: DriveConfig, rack: RackConfig, *, duration_s: float,
         One per drive; its signals carry ``target_tracks``, the target in effect at
         each sample (its changes are the requests' starts).
     """
-    seed = _check_seed("--seed", seed)
+    seed = _check_seed("seed", seed)
     n = rack.drives
     c0 = cfg if isinstance(cfg, DriveConfig) else next(iter(cfg), None)
     if c0 is not None:  # every drive at once: N times what one drive's check counts

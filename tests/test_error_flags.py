@@ -1,0 +1,217 @@
+"""The library names parameters, the command line names flags, in one place (cli/_flags.py).
+
+Three tables:
+
+- ``LIBRARY_ERRORS``: a library call that refuses a value names the *parameter*
+  (``gain``, ``duration_s``), and that parameter maps to a flag of every command that
+  passes it (:func:`adcs_mj.cli._flags.flag_for`);
+- ``CLI_MESSAGES``: the command line's one-line errors for those values, word for word
+  as they were when the library still wrote the flags itself;
+- ``STILL_FLAGS``: the library modules that still raise naming a flag (a new one fails,
+  and one that is gone must leave the table).
+"""
+
+from __future__ import annotations
+
+import ast
+import shlex
+from pathlib import Path
+
+import pytest
+
+from adcs_mj.cli import build_parser, main
+from adcs_mj.cli._flags import flag_for
+from adcs_mj.config import default_config
+from adcs_mj.errors import ScenarioError
+from adcs_mj.simulation import registry
+
+ROOT = Path(__file__).resolve().parents[1]
+CFG = default_config()
+
+
+def _engine_duration():
+    from adcs_mj.simulation.engine import sample_count
+    from adcs_mj.simulation.scenarios import shock
+
+    sample_count(CFG, shock("x", 5.0, 2.0, duration_s=1e-5))
+
+
+def _rack_gain():
+    from adcs_mj.simulation.rack import rack_gain
+
+    rack_gain(CFG, "adaptive")
+
+
+def _rack_duration():
+    from adcs_mj.simulation.rack import check_rack_memory
+
+    check_rack_memory(4, float("inf"), 20000.0)
+
+
+def _rack_seed():
+    from adcs_mj.simulation.rack import WORKLOADS, workload_targets
+
+    workload_targets(WORKLOADS[0], 2, seek_rate_hz=100.0, max_tracks=10, duration_s=0.01,
+                     sample_rate_hz=20000.0, seed=-1)
+
+
+def _predicted_axis():
+    from adcs_mj.analytic.random_vibration import pes_sigma_prediction
+
+    pes_sigma_prediction(CFG, 0.0, "none", "rv-enterprise", "z")
+
+
+#: (library call that raises, the parameter it names, commands passing it, their flag)
+LIBRARY_ERRORS = [
+    (_engine_duration, "duration_s", ("simulate", "render", "bench", "rack"), "--duration"),
+    (_rack_gain, "gain", ("rack", "render"), "--gain"),
+    (_rack_duration, "duration_s", ("rack", "render"), "--duration"),
+    (_rack_seed, "seed", ("rack",), "--seed"),
+    (_predicted_axis, "axis", ("simulate",), "--axis"),
+]
+
+
+@pytest.fixture(scope="module")
+def parser():
+    return build_parser()[0]
+
+
+@pytest.mark.parametrize(("call", "param", "commands", "flag"), LIBRARY_ERRORS,
+                         ids=[f"{r[0].__name__}" for r in LIBRARY_ERRORS])
+def test_library_errors_name_parameters_that_map_to_flags(parser, call, param, commands, flag):
+    with pytest.raises(ScenarioError) as info:
+        call()
+    assert info.value.option == param  # the parameter, never a flag
+    assert not info.value.option.startswith("-")
+    assert str(info.value).startswith(f"{param} = ")
+    for command in commands:
+        assert flag_for(parser, command, param) == flag, command
+        own = set(parser.commands[command].flags.values())  # the flag is one it has
+        if command in ("simulate", "sweep"):  # and the scenarios' own flags
+            own |= {o.flag for d in registry.all_defs() for o in d.options if o.cli}
+        assert flag in own, (command, flag)
+
+
+def test_a_name_no_flag_sets_stays_as_it_is(parser):
+    assert flag_for(parser, "simulate", "labels") is None
+    assert flag_for(parser, "sweep", "gain") is None  # a sweep factor: the user typed gain=
+    assert flag_for(parser, "simulate", "gain") == "--gain"
+    assert flag_for(parser, "simulate", "freq_hz") == "--freq"  # a scenario's own parameter
+
+
+#: (command line, its error line): as written before the library stopped naming flags
+CLI_MESSAGES = [
+    ("simulate vibration --gain abc",
+     "--gain = 'abc' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
+    ("simulate shock --duration 0.00001",
+     "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+    ("simulate seek --duration 0.00001",
+     "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+    ("simulate random --psd 10:0.01,100:0.01",
+     "--duration = None is not allowed: expected a simulated time > 0 s (the record's "
+     "length; random vibration has no default)"),
+    ("simulate random --duration 0.1 --discard 0.2",
+     "--discard = 0.2 is not allowed: expected a start-up time >= 0 s and below --duration "
+     "(0.1 s)"),
+    ("simulate random --duration 0.1 --psd abc",
+     "--psd = 'abc' is not allowed: expected breakpoints 'F1:S1,F2:S2,...' (Hz:level); "
+     "breakpoint 1, 'abc', is not two numbers F:S"),
+    ("simulate random --duration 0.1 --psd 10:0.01,100:0.01 --profile rv-enterprise",
+     "--psd = '10:0.01,100:0.01' is not allowed: expected either --profile or --psd, not both"),
+    ("simulate random --duration 0.3 --write-fault-tracks 0",
+     "--write-fault-tracks = 0.0 is not allowed: expected a number > 0 tracks"),
+    ("simulate random --duration 0.1 --seed -1",
+     "--seed = -1 is not allowed: expected an integer >= 0"),
+    ("simulate vibration --seed -1", "--seed = -1 is not allowed: expected an integer >= 0"),
+    ("simulate impulse --contact-ms 50 --duration 0.02",
+     "--contact-ms = 50.0 is not allowed: expected a contact that ends within the run (the "
+     "tap at 0.002 s, run length 0.02 s)"),
+    ("rack --gain abc",
+     "--gain = 'abc' is not allowed: expected 'opt', 0 or a finite number >= 0"),
+    ("rack --gain adaptive",
+     "--gain = 'adaptive' is not allowed: expected 'opt', 0 or a finite number >= 0 (a "
+     "rack's drives run the static ADCS gain; 'adaptive' is for one drive)"),
+    ("rack --duration inf",
+     "--duration = inf is not allowed: expected a finite simulated time > 0 s"),
+    ("rack --duration 0",
+     "--duration = 0.0 is not allowed: expected a finite simulated time > 0 s"),
+    ("rack --seed -1", "--seed = -1 is not allowed: expected an integer >= 0"),
+    ("render vibration --gain abc --out v.mp4",
+     "--gain = 'abc' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
+    ("render rack --gain adaptive --out v.mp4",
+     "--gain = 'adaptive' is not allowed: expected 'opt', 0 or a finite number >= 0 (a "
+     "rack's drives run the static ADCS gain; 'adaptive' is for one drive)"),
+    ("render rack --gain abc --out v.mp4",
+     "--gain = 'abc' is not allowed: expected 'opt', 0 or a finite number >= 0"),
+    ("render rack --duration inf --out v.mp4",
+     "--duration = inf is not allowed: expected a finite simulated time > 0 s"),
+    ("seek-stats --gain abc",
+     "--gain = 'abc' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
+    ("sweep --scenario rack --grid duration=0 --out sw",
+     "--duration = 0.0 is not allowed: expected a simulated time > 0 s (row 0: "
+     "{'duration': 0.0})"),
+    ("sweep --scenario rack --grid gain=adaptive --out sw",
+     "gain = 'adaptive' is not allowed: expected 0, opt, nominal or a number for the rack "
+     "(its drives run the static ADCS gain) (row 0: {'gain': 'adaptive'})"),
+    ("sweep --scenario random --grid discard=5 --set duration=0.1 --out sw",
+     "--discard = 5.0 is not allowed: expected a start-up time >= 0 s and below --duration "
+     "(0.1 s) (row 0: {'discard': 5.0}; fixed: {'duration': 0.1})"),
+    ("bench --duration 0.00001",
+     "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+]
+
+
+@pytest.mark.parametrize(("line", "message"), CLI_MESSAGES, ids=[r[0] for r in CLI_MESSAGES])
+def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    argv = shlex.split(line)
+    argv.insert(1, "--quiet")
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()[-1]
+    assert err == f"adcs-mj {argv[0]}: error: {message}"
+    assert list(tmp_path.iterdir()) == []  # nothing written
+
+
+#: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
+#: raise sites do; the flags they name are the command line's, passed through as they are.
+STILL_FLAGS = {
+    "adcs_mj/benchmarks/ieej_2022/adcs.py": 1,
+    # resolve_gain's "--gain" and a tap's "--contact-ms": pinned by tests/test_simulator.py
+    # (Simulator(gain="best")) and tests/test_hammer.py
+    "adcs_mj/simulation/engine.py": 2,
+    "adcs_mj/fault_table.py": 8,
+    "adcs_mj/identify/actuator.py": 2,
+    "adcs_mj/identify/measurements.py": 1,
+    "adcs_mj/identify/mounts.py": 2,
+    "adcs_mj/scale/spec.py": 20,
+    "adcs_mj/scale/sweep.py": 6,
+    "adcs_mj/simulation/rack.py": 4,
+    # its tests pin them (tests/test_random_vibration.py: err.value.option == "--psd")
+    "adcs_mj/simulation/random_vibration.py": 15,
+}
+_ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
+
+
+def _flag_raises() -> dict[str, int]:
+    found: dict[str, int] = {}
+    files = sorted([*(ROOT / "adcs_mj").rglob("*.py"), *(ROOT / "controllers").rglob("*.py")])
+    for path in files:
+        rel = path.relative_to(ROOT).as_posix()
+        if rel.startswith("adcs_mj/cli/"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text(), rel)):
+            if not isinstance(node, ast.Call) or not node.args:
+                continue
+            f = node.func
+            name = f.id if isinstance(f, ast.Name) else getattr(f, "attr", None)
+            first = node.args[0]
+            if name in _ERRORS and isinstance(first, ast.Constant) \
+                    and isinstance(first.value, str) and first.value.startswith("--"):
+                found[rel] = found.get(rel, 0) + 1
+    return found
+
+
+def test_the_library_raises_naming_no_new_flag():
+    found = _flag_raises()
+    assert found == STILL_FLAGS, "a library error names a flag: name the parameter " \
+        "(cli/_flags.py maps it), or update STILL_FLAGS when one is converted"
