@@ -215,3 +215,17 @@ def test_the_library_raises_naming_no_new_flag():
     found = _flag_raises()
     assert found == STILL_FLAGS, "a library error names a flag: name the parameter " \
         "(cli/_flags.py maps it), or update STILL_FLAGS when one is converted"
+
+
+def test_recorded_flags_are_argparse_own(parser):
+    """What FlagParser recorded is what argparse holds (read here, in a test, from its
+    private list, as the command line itself no longer does)."""
+    assert set(parser.commands) == set(build_parser()[1])
+    for command, sub in parser.commands.items():
+        own: dict[str, str] = {}
+        for action in sub._actions:
+            longs = [s for s in action.option_strings if s.startswith("--")]
+            if longs:
+                own.setdefault(action.dest, max(longs, key=len))
+        assert sub.flags == own, command
+        assert own["config"] == "--config" and own["json"] == "--json", command
