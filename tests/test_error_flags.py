@@ -17,12 +17,13 @@ import ast
 import shlex
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from adcs_mj.cli import build_parser, main
 from adcs_mj.cli._flags import flag_for
 from adcs_mj.config import default_config
-from adcs_mj.errors import ScenarioError
+from adcs_mj.errors import OptionError, ScenarioError
 from adcs_mj.simulation import registry
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -61,6 +62,20 @@ def _predicted_axis():
     pes_sigma_prediction(CFG, 0.0, "none", "rv-enterprise", "z")
 
 
+def _actuator_modes():
+    from adcs_mj.identify.actuator import fit_actuator
+
+    f = 100.0 + 10.0 * np.arange(8)
+    fit_actuator(f, np.ones(8, dtype=complex), 3)  # 4 points per mode: at most 2
+
+
+def _welch_nperseg():
+    from adcs_mj.identify.measurements import frf_from_time
+
+    t = np.arange(64) / 1e3
+    frf_from_time(t, np.sin(300 * t), {"hda_x_dd": np.cos(300 * t)}, "x", nperseg=4096)
+
+
 #: (library call that raises, the parameter it names, commands passing it, their flag)
 LIBRARY_ERRORS = [
     (_engine_duration, "duration_s", ("simulate", "render", "bench", "rack"), "--duration"),
@@ -68,6 +83,8 @@ LIBRARY_ERRORS = [
     (_rack_duration, "duration_s", ("rack", "render"), "--duration"),
     (_rack_seed, "seed", ("rack",), "--seed"),
     (_predicted_axis, "axis", ("simulate",), "--axis"),
+    (_actuator_modes, "modes", ("identify",), "--modes"),
+    (_welch_nperseg, "nperseg", ("identify",), "--nperseg"),
 ]
 
 
@@ -79,13 +96,14 @@ def parser():
 @pytest.mark.parametrize(("call", "param", "commands", "flag"), LIBRARY_ERRORS,
                          ids=[f"{r[0].__name__}" for r in LIBRARY_ERRORS])
 def test_library_errors_name_parameters_that_map_to_flags(parser, call, param, commands, flag):
-    with pytest.raises(ScenarioError) as info:
+    with pytest.raises((ScenarioError, OptionError)) as info:
         call()
     assert info.value.option == param  # the parameter, never a flag
     assert not info.value.option.startswith("-")
     assert str(info.value).startswith(f"{param} = ")
     for command in commands:
-        assert flag_for(parser, command, param) == flag, command
+        scenario = isinstance(info.value, ScenarioError)  # as in_flag_terms asks
+        assert flag_for(parser, command, param, scenario=scenario) == flag, command
         own = set(parser.commands[command].flags.values())  # the flag is one it has
         if command in ("simulate", "sweep"):  # and the scenarios' own flags
             own |= {o.flag for d in registry.all_defs() for o in d.options if o.cli}
@@ -156,6 +174,8 @@ CLI_MESSAGES = [
     ("sweep --scenario random --grid discard=5 --set duration=0.1 --out sw",
      "--discard = 5.0 is not allowed: expected a start-up time >= 0 s and below --duration "
      "(0.1 s) (row 0: {'discard': 5.0}; fixed: {'duration': 0.1})"),
+    ("identify --actuator-frf act.csv --modes 3 --out FIT.toml",
+     "--modes = 3 is not allowed: expected at most 2 for 8 frequencies (four per mode)"),
     ("bench --duration 0.00001",
      "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
 ]
@@ -164,12 +184,15 @@ CLI_MESSAGES = [
 @pytest.mark.parametrize(("line", "message"), CLI_MESSAGES, ids=[r[0] for r in CLI_MESSAGES])
 def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
+    if "act.csv" in line:  # eight points of an actuator response
+        rows = "".join(f"{100 + 10 * k},1,0\n" for k in range(8))
+        (tmp_path / "act.csv").write_text("freq_hz,head_position_re,head_position_im\n" + rows)
     argv = shlex.split(line)
     argv.insert(1, "--quiet")
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()[-1]
     assert err == f"adcs-mj {argv[0]}: error: {message}"
-    assert list(tmp_path.iterdir()) == []  # nothing written
+    assert [p.name for p in tmp_path.iterdir()] in ([], ["act.csv"])  # nothing written
 
 
 #: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
@@ -180,8 +203,6 @@ STILL_FLAGS = {
     # (Simulator(gain="best")) and tests/test_hammer.py
     "adcs_mj/simulation/engine.py": 2,
     "adcs_mj/fault_table.py": 8,
-    "adcs_mj/identify/actuator.py": 2,
-    "adcs_mj/identify/measurements.py": 1,
     "adcs_mj/identify/mounts.py": 2,
     "adcs_mj/scale/spec.py": 20,
     "adcs_mj/scale/sweep.py": 6,

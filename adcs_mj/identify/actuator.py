@@ -268,7 +268,7 @@ def fit_actuator(freqs_hz, P, modes="auto", *, max_modes: int = 30,
     max_modes = max(1, min(int(max_modes), f.size // 4))
     n_ask = modes if modes == "auto" else int(modes)
     if n_ask != "auto" and 4 * n_ask > f.size:
-        raise OptionError("--modes", modes, f"at most {f.size // 4} for {f.size} frequencies "
+        raise OptionError("modes", modes, f"at most {f.size // 4} for {f.size} frequencies "
                           "(four per mode)")
     diagram = None
     try:
@@ -282,7 +282,7 @@ def fit_actuator(freqs_hz, P, modes="auto", *, max_modes: int = 30,
                           "repeated points?)") from None
     if modes != "auto":
         if len(fz) < int(modes):
-            raise OptionError("--modes", modes, f"at most {len(fz)}: vector fitting with "
+            raise OptionError("modes", modes, f"at most {len(fz)}: vector fitting with "
                               f"{modes} pole pairs finds only {len(fz)} lightly damped "
                               "modes in the measured band")
         fz = fz[:int(modes)]

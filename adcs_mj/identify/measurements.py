@@ -285,7 +285,7 @@ def frf_from_time(t_s, frame_acc, outputs: dict, axis: str, *, source: str = "",
                    "uniformly spaced, increasing sample times")
     fs = 1.0 / h
     if nperseg is not None and nperseg > t.size // 2:
-        raise OptionError("--nperseg", nperseg,
+        raise OptionError("nperseg", nperseg,
                           f"at most half the {t.size} samples of {source} (two segments)")
     if nperseg is None:
         nperseg = int(2 ** math.floor(math.log2(max(t.size / 8.5, 16))))
