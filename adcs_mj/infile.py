@@ -164,7 +164,8 @@ def load_toml(path: str | os.PathLike, option: str = "--config", *,
     shown = os.fsdecode(os.fspath(path))
     data = read_input(path, option, max_bytes=max_bytes)
     try:
-        doc = tomllib.loads(data.decode("utf-8"))
+        # utf-8-sig: an editor's byte-order mark is not a TOML statement
+        doc = tomllib.loads(data.decode("utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(option, shown, f"valid TOML ({exc})") from None
     except RecursionError:

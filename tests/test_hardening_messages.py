@@ -55,10 +55,32 @@ MESSAGES = [
      r"^adcs-mj identify: error: --shaker-time = 'x=zerotime\.csv: hda_theta_dd' .*zero"),
 ]
 
+#: the second tour's findings (scripts/tour_bad_inputs_2.py), now refusals
+TOUR = [
+    # an empty item in a list option was dropped and the rest ran
+    ("seek-stats --lengths 10,,20", r"^adcs-mj seek-stats: error: --lengths = '10,,20'"),
+    ("reproduce --out rep --only 1,,2", r"^adcs-mj reproduce: error: --only = '1,,2'"),
+    # score's drive file is named --config (it was 'config'), and checked as every file is
+    ("score ieej-2022 --config dup.toml",
+     r"^adcs-mj score: error: --config = 'dup\.toml' .*valid TOML"),
+    ("score ieej-2022 --config adir.npz", r"^adcs-mj score: error: --config = 'adir\.npz' "
+                                          r".*\(it is a folder\)"),
+    # bench names the option that makes the work long, and bounds its threads
+    ("bench --batched-repeats 100000000",
+     r"^adcs-mj bench: error: --batched-repeats = 100000000 .*within 7 days"),
+    ("bench --repeats 100000000", r"^adcs-mj bench: error: --repeats = 100000000 "),
+    ("bench --threads 100000",
+     r"^adcs-mj bench: error: --threads = 100000 .*an integer from 1 to 1024"),
+    # design quotes the band as typed (it showed '20,1e+09')
+    ("design --band 20,1e9 --out d.toml",
+     r"^adcs-mj design: error: --band = '20,1e9' .*Nyquist"),
+]
+
 
 @pytest.fixture
 def files(workdir):  # noqa: F811 - the fixture of test_bad_inputs, plus this module's
     np.savez(workdir / "badctl.npz", a=np.ones(3))
+    (workdir / "dup.toml").write_text("[hda]\nmass_kg = 1.0\nmass_kg = 2.0\n")
     (workdir / "zero.csv").write_text(_csv(
         "freq_hz,hda_x_dd_re,hda_x_dd_im,hda_theta_dd_re,hda_theta_dd_im",
         [_F, _H.real, _H.imag, 0 * _F, 0 * _F]))
@@ -69,7 +91,7 @@ def files(workdir):  # noqa: F811 - the fixture of test_bad_inputs, plus this mo
     return workdir
 
 
-@pytest.mark.parametrize("line,pattern", MESSAGES, ids=[c[0] for c in MESSAGES])
+@pytest.mark.parametrize("line,pattern", MESSAGES + TOUR, ids=[c[0] for c in MESSAGES + TOUR])
 def test_refused_naming_what_the_user_gave(line, pattern, files, capsys):
     before = _tree(files)
     code, out, err = _run(shlex.split(line) + ["--quiet"], capsys)
@@ -135,3 +157,58 @@ def test_auto_modes_on_noisy_data_are_unchanged():
                                              + 1j * rng.standard_normal(f.size)))
     _, diagram = stabilisation(f, p, 12)
     assert max(d["order"] for d in diagram) == 12
+
+
+def test_no_invented_project_address():
+    """The repository records no public address: the metadata say none, and the docs say so."""
+    from pathlib import Path
+
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    assert "urls" not in project
+    cff = (root / "CITATION.cff").read_text()
+    assert not re.search(r"^(url|repository-code|repository):", cff, flags=re.M)
+    assert "no public address" in (root / "docs" / "commands.md").read_text()
+
+
+def test_a_toml_file_with_a_byte_order_mark_reads_as_without(tmp_path):
+    """Notepad's "UTF-8" writes U+FEFF first: the same drive, not "Invalid statement"."""
+    from adcs_mj.config import load_config
+
+    text = "[hda]\nmass_kg = 2.5\n"
+    (tmp_path / "plain.toml").write_text(text, encoding="utf-8")
+    (tmp_path / "bom.toml").write_text(text, encoding="utf-8-sig")
+    assert load_config(tmp_path / "bom.toml") == load_config(tmp_path / "plain.toml")
+    assert load_config(tmp_path / "bom.toml").hda.mass_kg == 2.5
+
+
+def test_a_list_starting_with_a_negative_number_is_a_value():
+    """``--lengths -5,10`` was "expected one argument" (argparse took it for a flag)."""
+    from adcs_mj.cli import build_parser
+
+    parser, _ = build_parser()
+    args = parser.parse_args(["seek-stats", "--lengths", "-5,10"])
+    assert args.lengths == "-5,10"
+
+
+@pytest.mark.parametrize("call,pattern", [
+    (lambda p, c: p.plot_frf("models/thesis_drive.toml"),
+     r"^cfg = 'models/thesis_drive\.toml' .*a DriveConfig \(adcs_mj\.load_config"),
+    (lambda p, c: p.plot_flexible_modes(c, {"hda": {}}, [10.0]), r"^flexible = .*config_from_dict"),
+    (lambda p, c: p.actuator_margins(None), r"^cfg = None .*default_config"),
+    (lambda p, c: p.plot_gain_error([], []), r"^errors = \[\] .*at least one"),
+    (lambda p, c: p.plot_runs([]), r"^runs = \[\] .*at least one"),
+    (lambda p, c: p.plot_seeks(()), r"^pairs = \[\] .*at least one"),
+    (lambda p, c: p.plot_impact_decay([]), r"^decays = \[\] .*at least one"),
+])
+def test_plot_api_misuse_names_the_parameter(call, pattern):
+    """A path for a drive was an AttributeError from inside; nothing to draw, an empty
+    figure or numpy's "zero-size array"."""
+    from adcs_mj.config import DriveConfig
+    from adcs_mj.viz import plots
+
+    with pytest.raises((TypeError, ValueError)) as info:
+        call(plots, DriveConfig())
+    assert re.search(pattern, str(info.value)), str(info.value)

@@ -61,9 +61,11 @@ def _add_common(p: argparse.ArgumentParser, config_help: str | None = None) -> N
 
 #: What argparse must take as a (negative) number, not an option: ``-1e-5``, ``-.5``,
 #: ``-inf`` (its own pattern misses exponents, so ``--timestep -1e-5`` was "expected one
-#: argument" instead of a message about the value).
+#: argument" instead of a message about the value); a list that starts with one,
+#: ``--lengths -5,10``, is a value too.
 _NEGATIVE_NUMBER = re.compile(
-    r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+    r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?(,[^,]*)*$|^-(inf|infinity|nan)(,[^,]*)*$",
+    re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from adcs_mj.config import DriveConfig
+from adcs_mj.errors import OptionError
 
 NAME = "bench"
 HELP = ("benchmark: microseconds per physics step of bare mj_step, the controlled "
@@ -24,15 +25,27 @@ def add_arguments(p) -> None:
                    help="repeats of the batched run (default 3)")
 
 
+#: Most threads the batched run may start: beyond the cores they only queue, and 1e5
+#: threads ran out of the machine's process limit before any number came out.
+MAX_THREADS = 1024
+
+
 def run(args, cfg: DriveConfig) -> dict:
     from adcs_mj.budget import check_runs
     from adcs_mj.scale.bench import bench_scenario, run_bench
+
+    if args.threads is not None and args.threads > MAX_THREADS:
+        raise OptionError("--threads", args.threads, f"an integer from 1 to {MAX_THREADS}")
 
     if args.duration > 0 and args.worlds > 0 and args.repeats > 0:  # else run_bench says why
         # the option that makes the work long: --worlds when the batched runs dominate
         batched = args.batched_repeats * args.worlds // 4
         option, value = (("--worlds", args.worlds) if batched > 4 * args.repeats
-                         and args.worlds > 256 else ("--duration", args.duration))
+                         and args.worlds > 256 else
+                         ("--batched-repeats", args.batched_repeats)
+                         if batched > 4 * args.repeats and args.batched_repeats > 3 else
+                         ("--repeats", args.repeats) if args.repeats > 5 and batched
+                         <= 4 * args.repeats else ("--duration", args.duration))
         check_runs(NAME, option, value, bench_scenario(args.duration).duration_s,
                    cfg.servo.sample_rate_hz, quiet=args.quiet,
                    runs=4 * args.repeats + args.batched_repeats * args.worlds // 4)

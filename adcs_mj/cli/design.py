@@ -84,8 +84,13 @@ def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
         raise OptionError("filter", args.filter, f"one of {list(FILTER_CORNERS_HZ)}")
     targets = DesignTargets(band_hz=band, extend_to_hz=args.extend_to)
     out = Path(args.out)  # checked by outputs() before any work
-    d = design_compensator(cfg, filter=args.filter, path=args.adcs_path, targets=targets,
-                           order=args.order)
+    try:
+        d = design_compensator(cfg, filter=args.filter, path=args.adcs_path, targets=targets,
+                               order=args.order)
+    except OptionError as exc:  # the band as the user typed it, not as re-formatted
+        if exc.option != "band":
+            raise
+        raise OptionError("band", args.band, exc.allowed) from None
     m = d.margins
     pm = m["phase_margin_deg"]
     header = [

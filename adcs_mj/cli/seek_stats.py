@@ -14,8 +14,8 @@ __all__ = ["NAME", "HELP", "add_arguments", "run", "summary"]
 
 
 def _lengths(text: str) -> list[int]:
-    try:
-        return [int(v) for v in text.split(",") if v.strip()]
+    try:  # an empty item ("10,,20") is a typo, not a length to drop
+        return [int(v) for v in text.split(",")]
     except ValueError:
         raise ScenarioError("--lengths", text,
                             "a comma-separated list of whole track counts") from None

@@ -20,7 +20,6 @@ field, the value and what is allowed):
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,11 +32,6 @@ from adcs_mj.modal_tables import check_int, check_keys, check_number, parse_mode
 
 from .disturbances import RotationalVibration
 from .plants import Mode
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - Python 3.10
-    import tomli as tomllib
 
 __all__ = ["Case", "BenchmarkDrive", "load_benchmark_drive", "drive_from_dict",
            "default_drive_path", "CASE_FIELDS"]
@@ -208,15 +202,12 @@ def load_benchmark_drive(path: str | Path | None = None) -> BenchmarkDrive:
     ConfigError
         An unreadable file, or any field out of range (see the module).
     """
+    from adcs_mj.infile import load_toml
+
     path = default_drive_path() if path is None else Path(path)
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except OSError as exc:
-        raise ConfigError("config", str(path), f"a readable TOML file ({exc.strerror})") \
-            from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError("config", str(path), f"valid TOML ({exc})") from None
+    # checked as every input file is (a FIFO, a folder, a huge or deep file), named as
+    # the option it comes with
+    data = load_toml(path, "--config")
     return drive_from_dict(data, base_dir=path.parent, source=str(path))
 
 

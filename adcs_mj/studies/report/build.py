@@ -47,7 +47,7 @@ def parse_only(text: str | None, sections: Mapping[int, Section] | None = None) 
     if text is None:
         return sorted(known)  # an empty --only '' is refused below: it ran everything
     try:
-        nums = sorted({int(v) for v in str(text).split(",") if v.strip()})
+        nums = sorted({int(v) for v in str(text).split(",")})  # "1,,2" is a typo: refused
     except ValueError:
         nums = []
     if not nums or any(n not in known for n in nums):

@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.colors import LogNorm
 from scipy.optimize import brentq
 
-from adcs_mj.config import DriveConfig
+from adcs_mj.config import DriveConfig, require_config
 
 from .style import COLORS, _figure, _filter_label, _styled, finish
 
@@ -43,6 +43,7 @@ def actuator_open_loop_response(cfg: DriveConfig, freqs_hz) -> tuple[np.ndarray,
         ``P(jw) = K_amp K_t K_tpd / (I_act (jw)^2)`` (tracks per V of amplifier input)
         and ``P(jw) K_p,det C_det(jw)`` (dimensionless loop gain).
     """
+    cfg = require_config("cfg", cfg)
     from adcs_mj.analytic import check_freqs
 
     f = check_freqs(freqs_hz)
@@ -74,6 +75,7 @@ def actuator_margins(cfg: DriveConfig) -> dict:
     band, so the crossover is the single root of ``log|L| = 0`` bracketed in
     1 Hz - 100 kHz (solved with ``scipy.optimize.brentq``).
     """
+    cfg = require_config("cfg", cfg)
     def logmag(f, lead=True):
         plant, loop = actuator_open_loop_response(cfg, [f])
         g = loop[0] if lead else plant[0] * cfg.servo.detent_gain
@@ -108,6 +110,7 @@ def error_surface(cfg: DriveConfig, filter, gains, freqs_hz, *, input="xs_dd") -
         ``|Xe / input|``, tracks per (m/s^2) for the default input, of the
         continuous loop (:func:`adcs_mj.analytic.track_error_response`).
     """
+    cfg = require_config("cfg", cfg)
     from adcs_mj.analytic import track_error_response
 
     return np.array([np.abs(track_error_response(cfg, float(g), filter, freqs_hz, input))
@@ -140,6 +143,7 @@ def plot_frf(cfg: DriveConfig, freqs_hz=None, *, mujoco: Mapping | None = None,
         Magnitude (log) on top, phase (deg) below; the mount modes' damped
         frequencies as dotted lines.
     """
+    cfg = require_config("cfg", cfg)
     from adcs_mj.analytic import hda_modes, hda_transfer_matrix
 
     f = np.linspace(10.0, 200.0, 400) if freqs_hz is None else np.asarray(freqs_hz, float)
@@ -206,6 +210,7 @@ def plot_root_locus(cfg: DriveConfig, filters: Sequence[str] = ("none", "lp200",
         Top row the whole locus, bottom row zoomed on the crossing; poles at
         ``L = 0`` (x), ``L = L_opt`` (o) and at the stability limit (star).
     """
+    cfg = require_config("cfg", cfg)
     from adcs_mj.analytic import closed_loop_poles, root_locus, stability_limit
 
     lopt = cfg.l_opt
@@ -279,6 +284,7 @@ def plot_error_surface(cfg: DriveConfig, filters: Sequence[str] = ("none", "lp20
     -------
     Figure or Path
     """
+    cfg = require_config("cfg", cfg)
     g = np.linspace(0.0, 1e-3, 101) if gains is None else np.asarray(gains, float)
     f = np.arange(10.0, 201.0, 2.0) if freqs_hz is None else np.asarray(freqs_hz, float)
     data = {name: (np.asarray(surfaces[name]) if surfaces and name in surfaces
@@ -331,6 +337,7 @@ def adcs_path_gain(cfg: DriveConfig, gain: float, filter, freqs_hz) -> np.ndarra
     -------
     ndarray of float, shape (n,)
     """
+    cfg = require_config("cfg", cfg)
     from adcs_mj.analytic import PLANT_OUTPUTS, freqresp, plant_matrices, resolve_filter
 
     p = plant_matrices(cfg)
@@ -363,6 +370,8 @@ def plot_flexible_modes(rigid: DriveConfig, flexible: DriveConfig, freqs_hz, *,
     -------
     Figure or Path
     """
+    rigid = require_config("rigid", rigid)
+    flexible = require_config("flexible", flexible)
     from adcs_mj.analytic import hda_modes, hda_transfer_matrix
 
     f = np.asarray(freqs_hz, float)
@@ -414,6 +423,7 @@ def plot_actuator_open_loop(cfg: DriveConfig, freqs_hz=None, *, margins: Mapping
         Magnitude (log-log) and phase of ``K_p,det P(jw)`` (gain only) and
         ``K_p,det C_det(jw) P(jw)`` with the crossover and phase margin marked.
     """
+    cfg = require_config("cfg", cfg)
     f = np.geomspace(75.0, 2000.0, 400) if freqs_hz is None else np.asarray(freqs_hz, float)
     plant, loop = actuator_open_loop_response(cfg, f)
     kp = cfg.servo.detent_gain

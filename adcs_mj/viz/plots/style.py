@@ -89,5 +89,15 @@ def finish(fig: Figure, out: str | Path | None):
     return fig if out is None else save_figure(fig, out)
 
 
+def _nonempty(name: str, items) -> list:
+    """``items`` as a list, or an OptionError naming ``name`` when there is nothing to draw."""
+    from adcs_mj.errors import OptionError
+
+    out = list(items)
+    if not out:
+        raise OptionError(name, out, "at least one item to draw")
+    return out
+
+
 def _filter_label(name: str) -> str:
     return FILTER_LABELS.get(name, str(name))

@@ -7,7 +7,7 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .style import COLORS, _figure, _styled, finish, save_figure
+from .style import COLORS, _figure, _nonempty, _styled, finish, save_figure
 
 __all__ = ["plot_gain_error", "plot_chain_improvements", "plot_rack_scaling"]
 
@@ -35,7 +35,7 @@ def plot_gain_error(errors, factors, *, reference: bool = True, points: Mapping 
     -------
     Figure or Path
     """
-    e = np.asarray(errors, float)
+    e = np.asarray(_nonempty("errors", errors), float)
     fac = np.array([np.nan if v is None else float(v) for v in factors])
     fac[~np.isfinite(fac)] = np.nan
     with _styled():

@@ -8,7 +8,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from .style import COLORS, _figure, _filter_label, _styled, finish
+from .style import COLORS, _figure, _filter_label, _nonempty, _styled, finish
 
 __all__ = ["plot_runs", "plot_seeks", "plot_vibration", "plot_windup", "plot_impact_decay"]
 
@@ -55,6 +55,7 @@ def plot_runs(runs: Sequence, *, labels: Sequence[str] | None = None,
     -------
     Figure or Path
     """
+    runs = _nonempty("runs", runs)
     names = {"pes_tracks": "track error, tracks", "current_a": "coil current, A",
              "hda_theta_rad": "HDA angle, \u00b5rad", "frame_accel_cmd": "frame accel., m/s$^2$"}
     scale = {"hda_theta_rad": 1e6}
@@ -104,6 +105,7 @@ def plot_seeks(pairs: Sequence, *, band_tracks: float = 0.1, error_window_tracks
         Row 1: track error (tracks) with the settle band and the settle times; row 2:
         coil current (A).
     """
+    pairs = _nonempty("pairs", pairs)
     with _styled():
         fig, ax = _figure(2, len(pairs), size=(max(3.7 * len(pairs), 7.0), 5.4), sharex="col")
         for c, (title, *runs) in enumerate(pairs):
@@ -147,6 +149,7 @@ def plot_vibration(runs: Sequence, *, window_ms: float = 50.0, analytic: Mapping
     -------
     Figure or Path
     """
+    runs = _nonempty("runs", runs)
     with _styled():
         fig, ax = _figure(2, 1, size=(7.5, 5.0), sharex=True)
         t_end = max(r.signals["time_s"][-1] for r in runs) * 1e3
@@ -240,6 +243,7 @@ def plot_impact_decay(decays: Sequence[Mapping], *, out=None):
     -------
     Figure or Path
     """
+    decays = _nonempty("decays", decays)
     with _styled():
         fig, ax = _figure(len(decays), 1, size=(7.5, 2.6 * len(decays) + 0.5))
         for r, d in enumerate(decays):
