@@ -3,8 +3,8 @@
     PYTHONPATH=. python scripts/tour_bad_inputs.py [--json FILE] [--only REGEX]
 
 Each case runs ``adcs-mj`` in-process in a fresh folder holding a few fixtures (a
-FIFO, a deep TOML, a huge file, ...), under a wall-time alarm and an address-space
-limit, and gets one verdict:
+FIFO, a deep TOML, a huge file, ...), under a CPU-time and a wall-time alarm and an
+address-space limit, and gets one verdict:
 
 - ``clean``: a refusal with exit 2 and one error line naming what the case expects (or,
   for an input that is fine, exit 0), nothing left behind;
@@ -12,13 +12,15 @@ limit, and gets one verdict:
   several lines);
 - ``traceback``: an exception escaped, or a traceback reached stderr;
 - ``silently accepted``: a bad input that ran and exited 0;
-- ``unbounded``: the case hit the time or memory limit;
+- ``unbounded``: the case hit the time (60 s of CPU, 300 s of wall) or memory limit;
 - ``left files``: refused, but the folder changed.
 
 The counts go to stdout (one line per verdict), the misfits with their message; the
 exit status is 0 when every case is clean, else 1. The cases are the tour of issue 21
 (none of them is a row of ``tests/test_bad_inputs.py``); ``tests/test_hardening.py``
-keeps the ones fixed there as test rows.
+keeps the ones fixed there as test rows. ``scripts/tour_bad_inputs_2.py`` is a second
+tour on this harness (its own cases and fixtures, and Python API calls written
+``py: CODE``); ``tests/test_hardening_messages.py`` keeps its fixes.
 """
 
 from __future__ import annotations
@@ -37,7 +39,10 @@ import sys
 import tempfile
 from pathlib import Path
 
+#: CPU seconds a case may use (the process's, all threads): unbounded work, however
+#: loaded the machine is; and wall seconds, for a case that blocks (a FIFO) instead
 TIME_LIMIT_S = 60
+WALL_LIMIT_S = 300
 MEMORY_LIMIT_BYTES = 8 << 30
 
 OK = None  # the input is fine: exit 0 expected
@@ -223,9 +228,16 @@ FIXTURES = {
 }
 
 
-def _setup(folder: Path, repo: Path) -> None:
-    for name, text in FIXTURES.items():
-        (folder / name).write_text(text)
+def _setup(folder: Path, repo: Path, fixtures=None) -> None:
+    for name, text in {**FIXTURES, **(fixtures or {})}.items():
+        path = folder / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if callable(text):  # a fixture made by code (a folder, an archive, bytes)
+            text(path)
+        elif isinstance(text, bytes):
+            path.write_bytes(text)
+        else:
+            path.write_text(text)
     (folder / "latin1.toml").write_bytes("[hda]\n# caf\xe9\n".encode("latin-1"))
     (folder / "big.toml").write_text(" " * 2_000_000)
     os.mkfifo(folder / "fifo.toml")
@@ -246,15 +258,52 @@ def _on_alarm(signum, frame):
     raise _Alarm()
 
 
+def _start_limits() -> None:
+    for sig in (signal.SIGALRM, signal.SIGPROF):
+        signal.signal(sig, _on_alarm)
+    signal.setitimer(signal.ITIMER_PROF, TIME_LIMIT_S)
+    signal.alarm(WALL_LIMIT_S)
+
+
+def _stop_limits() -> None:
+    signal.setitimer(signal.ITIMER_PROF, 0)
+    signal.alarm(0)
+
+
+def run_api_case(code: str, expect, folder: Path) -> tuple[str, str]:
+    """The verdict of a Python API call: a TypeError or ValueError matching ``expect``."""
+    before = _tree(folder)
+    _start_limits()
+    try:
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            exec(compile(code, "<tour>", "exec"), {"__name__": "__tour__"})  # noqa: S102
+    except (_Alarm, MemoryError) as exc:
+        return "unbounded", type(exc).__name__
+    except (TypeError, ValueError) as exc:
+        msg = f"{type(exc).__name__}: {str(exc)[:300]}"
+        if _tree(folder) != before:
+            return "left files", str(sorted(_tree(folder) - before))
+        if expect is OK or "\n" in str(exc) or not re.search(expect, str(exc)):
+            return "misleading", msg
+        return "clean", msg
+    except Exception as exc:  # noqa: BLE001 - an error from inside, not the API's own
+        return "traceback", f"{type(exc).__name__}: {str(exc)[:300]}"
+    finally:
+        _stop_limits()
+        gc.collect()
+    return ("clean", "") if expect is OK else ("silently accepted", "no error")
+
+
 def run_case(line: str, expect, folder: Path) -> tuple[str, str]:
     """The verdict of one case and the message it gave."""
     from adcs_mj.cli import main
 
+    if line.startswith("py:"):
+        return run_api_case(line[3:].strip(), expect, folder)
     before = _tree(folder)
     out, err = io.StringIO(), io.StringIO()
     code, escaped = None, None
-    signal.signal(signal.SIGALRM, _on_alarm)
-    signal.alarm(TIME_LIMIT_S)
+    _start_limits()
     try:
         with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
             try:
@@ -267,7 +316,7 @@ def run_case(line: str, expect, folder: Path) -> tuple[str, str]:
         exc.__traceback__ = None
         del exc
     finally:
-        signal.alarm(0)
+        _stop_limits()
         gc.collect()
     text = err.getvalue()
     lines = [ln for ln in text.splitlines() if ln.strip() and ": warning: " not in ln
@@ -291,14 +340,16 @@ def run_case(line: str, expect, folder: Path) -> tuple[str, str]:
     return "clean", msg
 
 
-def main(argv=None) -> int:
+def main(argv=None, cases=None, fixtures=None) -> int:
+    """Run ``cases`` (default :data:`CASES`) with ``fixtures`` beside the shared ones."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--json", metavar="FILE", help="write every case's verdict here")
     p.add_argument("--only", metavar="REGEX", help="run only the matching cases")
     args = p.parse_args(argv)
     resource.setrlimit(resource.RLIMIT_AS, (MEMORY_LIMIT_BYTES, MEMORY_LIMIT_BYTES))
     repo = Path(__file__).resolve().parents[1]
-    cases = [c for c in CASES if not args.only or re.search(args.only, c[0])]
+    cases = [c for c in (CASES if cases is None else cases)
+             if not args.only or re.search(args.only, c[0])]
     counts: dict[str, int] = {}
     record = []
     cwd = os.getcwd()
@@ -306,7 +357,7 @@ def main(argv=None) -> int:
         with tempfile.TemporaryDirectory(prefix="adcs-tour.",
                                          ignore_cleanup_errors=True) as tmp:
             folder = Path(tmp)
-            _setup(folder, repo)
+            _setup(folder, repo, fixtures)
             os.chdir(folder)
             try:
                 verdict, msg = run_case(line, expect, folder)
