@@ -212,3 +212,24 @@ def test_plot_api_misuse_names_the_parameter(call, pattern):
     with pytest.raises((TypeError, ValueError)) as info:
         call(plots, DriveConfig())
     assert re.search(pattern, str(info.value)), str(info.value)
+
+
+def test_a_chosen_exaggeration_keeps_the_hda_under_a_quarter_turn():
+    """``render --exaggerate 1e12`` wrote a video of an HDA spun by 5e8 rad; the bound is
+    the run's own peak rotation: G at the limit passes, just above it is refused."""
+    import math
+
+    from adcs_mj.config import DriveConfig
+    from adcs_mj.errors import OptionError
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+    from adcs_mj.viz.plan import MAX_ROTATION_RAD, auto_exaggeration
+
+    res = Simulator(DriveConfig(), scenarios.windup(14.0, duration_s=0.02), gain=0.0).run()
+    theta = float(np.max(np.abs(res.signals["hda_theta_rad"])))
+    assert MAX_ROTATION_RAD == math.pi / 2 and theta > 0
+    g_max = MAX_ROTATION_RAD / theta
+    assert auto_exaggeration([res], exaggerate=0.999 * g_max).hda == 0.999 * g_max
+    with pytest.raises(OptionError,
+                       match=r"^exaggerate = 1000000000000\.0 .*at most .* for this run"):
+        auto_exaggeration([res], exaggerate=1e12)

@@ -38,6 +38,9 @@ TARGET_ROTATION_RAD = 0.1
 TARGET_DISPLACEMENT_M = 4e-3
 #: Head offset on screen for the reference PES with automatic exaggeration, m.
 TARGET_HEAD_OFFSET_M = 6e-3
+#: Largest HDA rotation on screen a chosen exaggeration may give, rad: past a quarter turn
+#: the picture no longer shows a small motion magnified (``--exaggerate 1e12`` spun it).
+MAX_ROTATION_RAD = math.pi / 2
 #: Video length aimed at by the automatic slow motion, s (the result is 2.4-6 s).
 TARGET_VIDEO_S = 6.0
 
@@ -119,6 +122,10 @@ def auto_exaggeration(results: Sequence[SimulationResult], *, exaggerate: float 
     theta = max(float(np.max(np.abs(r.signals["hda_theta_rad"]))) for r in results)
     disp = max(float(np.max(np.hypot(r.signals["hda_x_m"], r.signals["hda_y_m"])))
                for r in results)
+    if exaggerate is not None and theta * exaggerate > MAX_ROTATION_RAD:
+        raise OptionError("exaggerate", exaggerate, f"at most {MAX_ROTATION_RAD / theta:.3g} "
+                          f"for this run: its peak HDA rotation {theta:.3g} rad would turn "
+                          f"{theta * exaggerate:.3g} rad on screen (a quarter turn at most)")
     if exaggerate is None:
         cands = [TARGET_ROTATION_RAD / theta if theta > 0 else math.inf,
                  TARGET_DISPLACEMENT_M / disp if disp > 0 else math.inf]
