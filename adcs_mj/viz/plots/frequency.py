@@ -248,7 +248,7 @@ def plot_root_locus(cfg: DriveConfig, filters: Sequence[str] = ("none", "lp200",
             ax[1, c].set_xlim(zoom[0], zoom[1])
             ax[1, c].set_ylim(0.0, zoom[2])
             ratio = f" = {lim / lopt:.1f} L_opt" if math.isfinite(lim) else ""
-            ax[0, c].set_title(f"{_filter_label(name)}\nstability limit L = {lim:.4g} V/V{ratio}")
+            ax[0, c].set_title(f"{_filter_label(name)}, stability limit\nL = {lim:.4g} V/V{ratio}")
             ax[1, c].set_title("zoom on the crossing")
             fig.colorbar(sc, ax=ax[:, c], location="bottom", shrink=0.8, pad=0.02,
                          label="ADCS gain L, V/V")
