@@ -519,6 +519,7 @@ class AdcsConfig:
     supervisor_fade_in_s: float = 2e-3
     supervisor_reaction_error: float = 0.25
     supervisor_reaction_floor_rad_s2: float = 30.0
+    supervisor_fade_out_slow_s: float = 3e-3
 
     @property
     def has_compensator(self) -> bool:
@@ -704,6 +705,7 @@ _POSITIVE = {
     "adcs.supervisor_better_ratio", "adcs.supervisor_pes_floor_tracks",
     "adcs.supervisor_hold_s", "adcs.supervisor_fade_out_s", "adcs.supervisor_fade_in_s",
     "adcs.supervisor_reaction_error", "adcs.supervisor_reaction_floor_rad_s2",
+    "adcs.supervisor_fade_out_slow_s",
 }
 
 #: Fields that are ratios in the open interval (0, 1).

@@ -21,7 +21,9 @@ and reasoning in ``docs/faults.md``):
    own recent changes (a knock on the rigid HDA moves both). With snubbers, the rule
    rests while the pair reads half the acceleration that puts the HDA at its stops
    (``w^2 gap`` along x/y, ``w_r^2 gap / lever`` in rotation): a stop's contact can
-   jump one reading alone.
+   jump one reading alone. Both readings, less rule 7's predicted reaction, changing by
+   more than ``supervisor_jump_g`` two samples running: noise on the pair
+   (``jump_both``).
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
@@ -53,11 +55,13 @@ switch and cannot see the feeds of the seek before).
 
 A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
 the coil) -- after rules 1-4 and 7 the last trusted feed, so that no suspect reading is
-passed on; once rules 1-4 are clear and rule
-5 judges the full feed not worse than off (rule 6 clear) for ``supervisor_hold_s``, it
-fades back in over ``supervisor_fade_in_s``; a rule that fires while fading in fades it
-out again. With healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v``
-itself and the run equals the unsupervised one bit for bit.
+passed on (after rule 6 with the full feed not worse than none, over
+``supervisor_fade_out_slow_s``: a feed up to twice the right one errs less as it
+falls); once rules 1-4 are clear and rule 5 judges the full feed not worse than off
+(rule 6 clear) for ``supervisor_hold_s``, it fades back in over
+``supervisor_fade_in_s``; a rule that fires while fading in fades it out again. With
+healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v`` itself and the
+run equals the unsupervised one bit for bit.
 
 States (telemetry ``supervisor_state``): 0 trusted, 1 fading out, 2 off, 3 fading in;
 ``supervisor_reason`` the code of :data:`REASONS` behind the latest change.
@@ -111,13 +115,13 @@ CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
-           "healthy", "reaction", "reaction_a", "reaction_b")
+           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both")
 _R = {name: i for i, name in enumerate(REASONS)}
 #: The rules on the readings (1-4): after them the last trusted feed fades out.
 _READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
                                           "frozen_a", "frozen_b", "frozen_both",
                                           "jump_a", "jump_b", "reaction", "reaction_a",
-                                          "reaction_b"))
+                                          "reaction_b", "jump_both"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -237,7 +241,9 @@ class AdcsSupervisor:
         self._better2 = ad.supervisor_better_ratio ** 2
         self._floor2 = ad.supervisor_pes_floor_tracks ** 2
         self._hold = _samples(ad.supervisor_hold_s, period)
-        self._n_out = _samples(ad.supervisor_fade_out_s, period)
+        self._n_fast = _samples(ad.supervisor_fade_out_s, period)
+        self._n_slow = _samples(ad.supervisor_fade_out_slow_s, period)
+        self._n_out = self._n_fast
         self._n_in = _samples(ad.supervisor_fade_in_s, period)
         # the sampled detent loop without ADCS, from an amplifier-input voltage to Xe
         self._A, self._B, self._C, self._k_reaction, coupling = _loop_model(cfg)
@@ -268,6 +274,8 @@ class AdcsSupervisor:
         self._healthy = 0    # consecutive samples fit to fade back in
         self._last = None    # previous readings
         self._frozen = [0, 0]
+        self._both_jumps = 0  # consecutive samples with both readings jumping
+        self._p_now = self._p_last = (0.0, 0.0)  # rule 7's predicted readings, m/s^2
         self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
         self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
         self._iref = [0.0, 0.0]  # the servo's current then
@@ -309,12 +317,24 @@ class AdcsSupervisor:
         # a contact, not a fault (the jump rule rests until the pair reads less)
         contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
                    or max(abs(last[0] - last[1]), abs(a - b)) / self._sep >= self._gate_ang)
-        if not contact:
+        if contact:
+            self._both_jumps = 0
+        else:
             # beyond the absolute jump, or an outlier among its own recent changes
             big_a = not da <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_a) + reaction
                                   + self._quiet)
             big_b = not db <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_b) + reaction
                                   + self._quiet)
+            # both beyond the absolute jump two samples running: noise on the pair (a
+            # knock jumps both once; the HDA's acceleration is smooth between knocks)
+            # (less the predicted reaction of the current, rule 7's model: a noisy feed
+            # moves the current, whose reaction moves both)
+            (pa, pb), (qa, qb) = self._p_now, self._p_last
+            ra, rb = abs(a - pa - last[0] + qa), abs(b - pb - last[1] + qb)
+            self._both_jumps = self._both_jumps + 1 if (ra > self._jump and rb > self._jump) \
+                else 0
+            if self._both_jumps >= 2:
+                return _R["jump_both"]
             if big_a and quiet_b:
                 return _R["jump_a"]
             if big_b and quiet_a:
@@ -355,9 +375,10 @@ class AdcsSupervisor:
         i_prev = self._i[0]
         x = self._Ar @ self._xr + self._Br * i_prev
         self._xr = x
+        p = self._Cr @ x + self._Dr * i_prev
+        self._p_last, self._p_now = self._p_now, (float(p[1]), float(p[2]))
         if not self._react:
             return 0
-        p = self._Cr @ x + self._Dr * i_prev
         r = np.array(((a - b) / self._sep, a, b)) - p
         al = self._alpha
         m_pp, m_rp, m_rr = self._m_pp, self._m_rp, self._m_rr
@@ -407,7 +428,7 @@ class AdcsSupervisor:
             fading in, 0 while off (``fade`` holds ``f``).
         """
         x = self._x
-        worse, better, correlated = False, False, False
+        worse, better, correlated, over = False, False, False, False
         # the loop is linear in the feed only while the current is within its limit
         linear = abs(self._i[0]) < self._i_sat
         if detent and linear:
@@ -431,14 +452,18 @@ class AdcsSupervisor:
                     correlated = (m_py * m_py > self._rho2 * m_yy * ms_on
                                   and abs(m_py) > self._beta * m_yy)
                     better = better and not correlated
+                    # a feed k times the right one leaves (f k - 1) of the error
+                    # without it as f falls: no more than now while the full feed is
+                    # not worse than none (k <= 2); fading slowly spares the loop a step
+                    over = ms_on <= ms_off
         else:  # seeking or saturated: the model does not apply; start it afresh after
             self._detent_samples = 0
             if not detent:
                 self._warm = self._settle_n
             self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
             x[:] = 0.0
-        rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
         react = self._reaction_rule(accel_a_m_s2, accel_b_m_s2, bool(detent))
+        rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
         rule = rule or react
         better = better and not self._reaction_bad
         if rule:  # readings known bad: the shadow of the full feed restarts from reality
@@ -449,12 +474,14 @@ class AdcsSupervisor:
         elif rule == 0 and correlated:
             rule = _R["feed_correlation"]
         state = self.state
+        # a feed that overcompensates fades out over supervisor_fade_out_slow_s
+        slow = rule == _R["feed_correlation"] and over
         if state == TRUSTED:
             if rule:
-                self._go(FADING_OUT, rule)
+                self._go(FADING_OUT, rule, slow=slow)
         elif state == FADING_IN:
             if rule:
-                self._go(FADING_OUT, rule, keep=True)
+                self._go(FADING_OUT, rule, keep=True, slow=slow)
         elif state == OFF:
             self._healthy = self._healthy + 1 if (rule == 0 and better) else 0
             if self._healthy >= self._hold:
@@ -476,7 +503,9 @@ class AdcsSupervisor:
         self._i[1] = self._i[0]
         self._i[0] = current_a
 
-    def _go(self, state: int, reason: int, keep: bool = False) -> None:
+    def _go(self, state: int, reason: int, keep: bool = False, slow: bool = False) -> None:
+        if state == FADING_OUT:
+            self._n_out = self._n_slow if slow else self._n_fast
         if keep:  # fading in, then out again: from the factor reached, not from 1
             f = min(1.0, max(0.0, self.fade))
             self._phase = int(round(self._n_out * math.acos(2.0 * f - 1.0) / math.pi))
