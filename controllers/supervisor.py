@@ -23,7 +23,8 @@ and reasoning in ``docs/faults.md``):
    (``w^2 gap`` along x/y, ``w_r^2 gap / lever`` in rotation): a stop's contact can
    jump one reading alone. Both readings, less rule 7's predicted reaction, changing by
    more than ``supervisor_jump_g`` two samples running: noise on the pair
-   (``jump_both``).
+   (``jump_both``); one reading's second difference an outlier while the other's is
+   not: a step in its sensitivity (``kink_a``, ``kink_b``, :meth:`AdcsSupervisor._kink_rule`).
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
@@ -109,19 +110,22 @@ BOTH_FROZEN_G = 1e-3
 #: :data:`QUIET_FLOOR_G`) is a jump too, if smaller than ``supervisor_jump_g``: a step in
 #: the sensitivity of a sensor reading a few hundredths of a g.
 OUTLIER_SIGMAS = 10.0
+#: The kink test allows this share of the coil's last current steps' reaction (the
+#: model's error with a sheet's gain errors of a few %).
+KINK_MODEL_SHARE = 0.1
 #: With snubbers, the jump rule rests while the pair reads at least this share of the
 #: acceleration that puts the HDA at its stops (``w^2 gap``, ``w_r^2 gap / lever``).
 CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
-           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both")
+           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both", "kink_a", "kink_b")
 _R = {name: i for i, name in enumerate(REASONS)}
 #: The rules on the readings (1-4): after them the last trusted feed fades out.
 _READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
                                           "frozen_a", "frozen_b", "frozen_both",
                                           "jump_a", "jump_b", "reaction", "reaction_a",
-                                          "reaction_b", "jump_both"))
+                                          "reaction_b", "jump_both", "kink_a", "kink_b"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -276,6 +280,10 @@ class AdcsSupervisor:
         self._frozen = [0, 0]
         self._both_jumps = 0  # consecutive samples with both readings jumping
         self._p_now = self._p_last = (0.0, 0.0)  # rule 7's predicted readings, m/s^2
+        self._r_hist = [None, None]  # the readings less them, at the last two samples
+        self._m_d2 = [0.0, 0.0]  # mean squares of their second differences
+        self._last_reaction = 0.0  # the coil's share of the last jump allowance, m/s^2
+        self._kink_n = 0  # second differences seen
         self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
         self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
         self._iref = [0.0, 0.0]  # the servo's current then
@@ -317,6 +325,12 @@ class AdcsSupervisor:
         # a contact, not a fault (the jump rule rests until the pair reads less)
         contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
                    or max(abs(last[0] - last[1]), abs(a - b)) / self._sep >= self._gate_ang)
+        (pa, pb), (qa, qb) = self._p_now, self._p_last
+        # every sample, so that its history stays whole; the model's error is a share of
+        # the reaction's own steps (a sheet's gain errors: a few %)
+        slack = KINK_MODEL_SHARE * max(reaction, self._last_reaction)
+        self._last_reaction = reaction
+        kink = self._kink_rule(a - pa, b - pb, slack)
         if contact:
             self._both_jumps = 0
         else:
@@ -329,7 +343,6 @@ class AdcsSupervisor:
             # knock jumps both once; the HDA's acceleration is smooth between knocks)
             # (less the predicted reaction of the current, rule 7's model: a noisy feed
             # moves the current, whose reaction moves both)
-            (pa, pb), (qa, qb) = self._p_now, self._p_last
             ra, rb = abs(a - pa - last[0] + qa), abs(b - pb - last[1] + qb)
             self._both_jumps = self._both_jumps + 1 if (ra > self._jump and rb > self._jump) \
                 else 0
@@ -339,6 +352,8 @@ class AdcsSupervisor:
                 return _R["jump_a"]
             if big_b and quiet_a:
                 return _R["jump_b"]
+            if kink:
+                return kink
         code = 0
         for i, (now, before, partner) in enumerate(((a, last[0], b), (b, last[1], a))):
             if now == before:
@@ -404,6 +419,39 @@ class AdcsSupervisor:
             if abs(m_rp[j]) <= 0.5 * e * m_pp[j]:
                 self._reaction_bad = 0
         return code
+
+    def _kink_rule(self, ra: float, rb: float, slack: float = 0.0) -> int:
+        """A kink in one reading alone: its second difference an outlier.
+
+        ``ra``, ``rb``: the readings less the predicted reaction of the current (rule
+        7's model), m/s^2. The HDA's acceleration is smooth (the mounts filter the
+        frame's motion), so its second difference is small; a step in one sensor's
+        sensitivity ``k`` puts ``(k - 1) a`` in it at once. Fires when one is beyond
+        ``OUTLIER_SIGMAS`` rms of its own recent second differences plus
+        :data:`QUIET_FLOOR_G` while the other stays within ``QUIET_SIGMAS`` rms plus
+        the floor and a tenth of the kink (a knock kinks both); ``slack`` (m/s^2) adds
+        the model's error at a step of the current to both bounds.
+        """
+        h = self._r_hist
+        self._r_hist = [(ra, rb), h[0]]
+        if h[1] is None:
+            return 0
+        d2a = abs(ra - 2.0 * h[0][0] + h[1][0])
+        d2b = abs(rb - 2.0 * h[0][1] + h[1][1])
+        s_a, s_b = math.sqrt(self._m_d2[0]), math.sqrt(self._m_d2[1])
+        al, fl = self._alpha, self._quiet + slack
+        self._m_d2[0] += al * (d2a * d2a - self._m_d2[0])
+        self._m_d2[1] += al * (d2b * d2b - self._m_d2[1])
+        self._kink_n += 1
+        if self._kink_n <= self._window_n:
+            return 0  # the rms of the second differences not yet known (a noisy part)
+        if (d2a > OUTLIER_SIGMAS * s_a + fl and d2b <= QUIET_SIGMAS * s_b + fl
+                and d2b <= JUMP_ALONE * d2a):
+            return _R["kink_a"]
+        if (d2b > OUTLIER_SIGMAS * s_b + fl and d2a <= QUIET_SIGMAS * s_a + fl
+                and d2a <= JUMP_ALONE * d2b):
+            return _R["kink_b"]
+        return 0
 
     def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,
              feed_v: float, detent: bool) -> float:

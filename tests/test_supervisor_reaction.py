@@ -96,4 +96,5 @@ def test_healthy_seeks_are_bit_for_bit_the_unsupervised_run(sheet):
 def test_the_reasons_keep_their_codes():
     """Codes are stored in npz files: the rule's reasons come after the old ones."""
     assert REASONS.index("healthy") == 11
-    assert REASONS[12:] == ("reaction", "reaction_a", "reaction_b", "jump_both")
+    assert REASONS[12:] == ("reaction", "reaction_a", "reaction_b", "jump_both", "kink_a",
+                            "kink_b")

@@ -53,3 +53,38 @@ def test_a_noise_burst_on_both_is_seen_in_the_readings_at_once():
     assert m["supervisor_events"][0]["reason"] == "jump_both"
     assert m["fault_detected_s"] - START <= 0.5e-3
     assert _peak_after(sup) <= 1.1 * _peak_after(off)
+
+
+def _kinks(scale_a, scale_b, k0=400, n=500):
+    """Rule 3's kink test on smooth 80 Hz readings whose sensitivities step at k0."""
+    from adcs_mj.controllers.supervisor import REASONS, AdcsSupervisor
+
+    sup = AdcsSupervisor(CFG)
+    t = np.arange(n) * CFG.servo.sample_period_s
+    g = 9.80665
+    a, b = 0.05 * g * np.sin(2 * np.pi * 80 * t + 1.0), 0.25 * g * np.sin(2 * np.pi * 80 * t)
+    a[k0:] *= scale_a
+    b[k0:] *= scale_b
+    return [(k, REASONS[c]) for k in range(n) if (c := sup._kink_rule(a[k], b[k]))]
+
+
+def test_a_sensitivity_step_on_one_sensor_is_a_kink_at_its_sample():
+    """The second difference of a smooth reading is (w T)^2 ~ 6e-4 of it; the step puts
+    (k - 1) a(t_k0) = 0.042 g in it at once, beyond ten rms plus the 0.005 g floor."""
+    assert _kinks(2.0, 1.0) == [(400, "kink_a")]
+    assert _kinks(1.0, 2.0) == [(400, "kink_b")]
+
+
+def test_a_step_on_both_kinks_both_and_is_not_one_sensors():
+    """As a knock does: the rule leaves it to the others (rule 6 sees it in the PES)."""
+    assert _kinks(2.0, 2.0) == []
+
+
+@pytest.mark.parametrize("scene, sensor", [("vibration", "a"), ("rv-enterprise", "b")])
+def test_a_2x_gain_step_in_track_following_is_seen_at_once(scene, sensor):
+    scn = (scenarios.vibration("x", 80.0, 0.5, duration_s=0.08) if scene == "vibration"
+           else random_vibration("rv-enterprise", duration_s=0.08, discard_s=0.01))
+    m = Simulator(_with(SUP, "gain_step", sensor=sensor), scn).run().metrics
+    # a reading in its sensor's range: the step jumps it (rule 3), or kinks it
+    assert m["supervisor_events"][0]["reason"] in (f"kink_{sensor}", f"jump_{sensor}")
+    assert m["fault_detected_s"] - START <= 2e-3
