@@ -24,7 +24,9 @@ and reasoning in ``docs/faults.md``):
    jump one reading alone. Both readings, less rule 7's predicted reaction, changing by
    more than ``supervisor_jump_g`` two samples running: noise on the pair
    (``jump_both``); one reading's second difference an outlier while the other's is
-   not: a step in its sensitivity (``kink_a``, ``kink_b``, :meth:`AdcsSupervisor._kink_rule`).
+   not: a step in its sensitivity (``kink_a``, ``kink_b``); both kinking by the same
+   share of their own readings: a step in both (``kink_both``,
+   :meth:`AdcsSupervisor._kink_rule`).
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
@@ -113,19 +115,27 @@ OUTLIER_SIGMAS = 10.0
 #: The kink test allows this share of the coil's last current steps' reaction (the
 #: model's error with a sheet's gain errors of a few %).
 KINK_MODEL_SHARE = 0.1
+#: Both kink: each reading at least this many kink floors, the share of it that kinked
+#: within these bounds (a step of 1.25x to 5x: (k - 1) / k) and the two shares within
+#: this fraction of each other.
+KINK_READING = 4.0
+KINK_SHARES = (0.2, 0.8)
+KINK_AGREE = 0.1
 #: With snubbers, the jump rule rests while the pair reads at least this share of the
 #: acceleration that puts the HDA at its stops (``w^2 gap``, ``w_r^2 gap / lever``).
 CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
-           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both", "kink_a", "kink_b")
+           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both", "kink_a", "kink_b",
+           "kink_both")
 _R = {name: i for i, name in enumerate(REASONS)}
 #: The rules on the readings (1-4): after them the last trusted feed fades out.
 _READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
                                           "frozen_a", "frozen_b", "frozen_both",
                                           "jump_a", "jump_b", "reaction", "reaction_a",
-                                          "reaction_b", "jump_both", "kink_a", "kink_b"))
+                                          "reaction_b", "jump_both", "kink_a", "kink_b",
+                                          "kink_both"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -436,8 +446,8 @@ class AdcsSupervisor:
         self._r_hist = [(ra, rb), h[0]]
         if h[1] is None:
             return 0
-        d2a = abs(ra - 2.0 * h[0][0] + h[1][0])
-        d2b = abs(rb - 2.0 * h[0][1] + h[1][1])
+        k2a, k2b = ra - 2.0 * h[0][0] + h[1][0], rb - 2.0 * h[0][1] + h[1][1]
+        d2a, d2b = abs(k2a), abs(k2b)
         s_a, s_b = math.sqrt(self._m_d2[0]), math.sqrt(self._m_d2[1])
         al, fl = self._alpha, self._quiet + slack
         self._m_d2[0] += al * (d2a * d2a - self._m_d2[0])
@@ -451,6 +461,15 @@ class AdcsSupervisor:
         if (d2b > OUTLIER_SIGMAS * s_b + fl and d2a <= QUIET_SIGMAS * s_a + fl
                 and d2a <= JUMP_ALONE * d2b):
             return _R["kink_b"]
+        # both kink by the same share of their own new readings: a step k in both
+        # sensitivities leaves (k - 1) / k of each (a knock from rest leaves all of it,
+        # a knock in motion a share that differs between the two)
+        if (d2a > OUTLIER_SIGMAS * s_a + fl and d2b > OUTLIER_SIGMAS * s_b + fl
+                and abs(ra) > KINK_READING * fl and abs(rb) > KINK_READING * fl):
+            ba, bb = k2a / ra, k2b / rb
+            if (KINK_SHARES[0] <= ba <= KINK_SHARES[1] and KINK_SHARES[0] <= bb
+                    <= KINK_SHARES[1] and abs(ba - bb) <= KINK_AGREE * max(ba, bb)):
+                return _R["kink_both"]
         return 0
 
     def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,

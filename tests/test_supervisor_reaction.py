@@ -97,4 +97,4 @@ def test_the_reasons_keep_their_codes():
     """Codes are stored in npz files: the rule's reasons come after the old ones."""
     assert REASONS.index("healthy") == 11
     assert REASONS[12:] == ("reaction", "reaction_a", "reaction_b", "jump_both", "kink_a",
-                            "kink_b")
+                            "kink_b", "kink_both")

@@ -1,6 +1,8 @@
 """The supervisor's fixes for issue 20's last track-following misses (docs/faults.md):
 a 2x gain step on both sensors under 80 Hz vibration fades out slowly (no overshoot
-beyond ADCS off), a noise burst on both is seen in the readings at once (jump_both)."""
+beyond ADCS off) and kinks both readings by the same share of themselves (kink_both), a
+gain step on one kinks it alone (kink_a, kink_b), a noise burst on both is seen in the
+readings at once (jump_both)."""
 
 from __future__ import annotations
 
@@ -28,9 +30,13 @@ def _peak_after(res):
 
 
 @pytest.mark.parametrize("slow_s, within", [(3e-3, True), (5e-4, False)])
-def test_an_overcompensating_feed_fades_out_without_overshoot(slow_s, within):
+def test_an_overcompensating_feed_fades_out_without_overshoot(slow_s, within, monkeypatch):
     """2x on both: the feed is twice the right one, the PES mirrors ADCS off's; a 0.5 ms
-    fade steps the loop (1.15x ADCS off's peak), the 3 ms default does not."""
+    fade steps the loop (1.15x ADCS off's peak), the 3 ms default does not. The kink
+    rule, which sees this step at once, is held off: the fade after rule 6 alone."""
+    from adcs_mj.controllers.supervisor import AdcsSupervisor
+
+    monkeypatch.setattr(AdcsSupervisor, "_kink_rule", lambda self, ra, rb, slack=0.0: 0)
     scn = scenarios.vibration("x", 80.0, 0.5, duration_s=0.12)
     faulty = with_overrides(_with(SUP, "gain_step"), {"adcs.supervisor_fade_out_slow_s":
                                                       slow_s})
@@ -75,9 +81,27 @@ def test_a_sensitivity_step_on_one_sensor_is_a_kink_at_its_sample():
     assert _kinks(1.0, 2.0) == [(400, "kink_b")]
 
 
-def test_a_step_on_both_kinks_both_and_is_not_one_sensors():
-    """As a knock does: the rule leaves it to the others (rule 6 sees it in the PES)."""
-    assert _kinks(2.0, 2.0) == []
+def test_a_step_on_both_kinks_both_by_the_same_share_of_their_readings():
+    """2x on both: each second difference is (k - 1) / k = 1/2 of its new reading."""
+    assert _kinks(2.0, 2.0) == [(400, "kink_both")]
+    assert _kinks(3.0, 3.0) == [(400, "kink_both")]  # 2/3 of each
+
+
+def test_a_knock_is_not_a_step_on_both():
+    """A knock from rest kinks all of each reading (share 1); one in motion kinks the
+    two by shares that differ (here 0.2 g on both over 80 Hz readings of 0.05/0.25 g)."""
+    from adcs_mj.controllers.supervisor import REASONS, AdcsSupervisor
+
+    g, n, k0 = 9.80665, 500, 400
+    t = np.arange(n) * CFG.servo.sample_period_s
+    for moving in (False, True):
+        a = 0.05 * g * np.sin(2 * np.pi * 80 * t + 1.0) * moving
+        b = 0.25 * g * np.sin(2 * np.pi * 80 * t) * moving
+        a[k0:] += 0.2 * g
+        b[k0:] += 0.3 * g
+        sup = AdcsSupervisor(CFG)
+        codes = [REASONS[c] for k in range(n) if (c := sup._kink_rule(a[k], b[k]))]
+        assert "kink_both" not in codes
 
 
 @pytest.mark.parametrize("scene, sensor", [("vibration", "a"), ("rv-enterprise", "b")])
