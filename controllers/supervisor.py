@@ -21,7 +21,12 @@ and reasoning in ``docs/faults.md``):
    own recent changes (a knock on the rigid HDA moves both). With snubbers, the rule
    rests while the pair reads half the acceleration that puts the HDA at its stops
    (``w^2 gap`` along x/y, ``w_r^2 gap / lever`` in rotation): a stop's contact can
-   jump one reading alone.
+   jump one reading alone. Both readings, less rule 7's predicted reaction, changing by
+   more than ``supervisor_jump_g`` two samples running: noise on the pair
+   (``jump_both``); one reading's second difference an outlier while the other's is
+   not: a step in its sensitivity (``kink_a``, ``kink_b``); both kinking by the same
+   share of their own readings: a step in both (``kink_both``,
+   :meth:`AdcsSupervisor._kink_rule`).
 4. **Frozen**: one reading exactly constant for ``supervisor_frozen_s`` while the other
    moved by more than ``supervisor_motion_g`` since it froze (a stuck, dropped-out or
    railed sensor; a healthy one always moves with its partner, noise or not); three
@@ -53,11 +58,13 @@ switch and cannot see the feeds of the seek before).
 
 A trip fades the feed out over ``supervisor_fade_out_s`` (raised cosine: no step into
 the coil) -- after rules 1-4 and 7 the last trusted feed, so that no suspect reading is
-passed on; once rules 1-4 are clear and rule
-5 judges the full feed not worse than off (rule 6 clear) for ``supervisor_hold_s``, it
-fades back in over ``supervisor_fade_in_s``; a rule that fires while fading in fades it
-out again. With healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v``
-itself and the run equals the unsupervised one bit for bit.
+passed on (after rule 6 with the full feed not worse than none, over
+``supervisor_fade_out_slow_s``: a feed up to twice the right one errs less as it
+falls); once rules 1-4 are clear and rule 5 judges the full feed not worse than off
+(rule 6 clear) for ``supervisor_hold_s``, it fades back in over
+``supervisor_fade_in_s``; a rule that fires while fading in fades it out again. With
+healthy sensors ``f`` stays exactly 1.0, so the applied feed is ``v`` itself and the
+run equals the unsupervised one bit for bit.
 
 States (telemetry ``supervisor_state``): 0 trusted, 1 fading out, 2 off, 3 fading in;
 ``supervisor_reason`` the code of :data:`REASONS` behind the latest change.
@@ -106,19 +113,30 @@ BOTH_FROZEN_G = 1e-3
 #: :data:`QUIET_FLOOR_G`) is a jump too, if smaller than ``supervisor_jump_g``: a step in
 #: the sensitivity of a sensor reading a few hundredths of a g.
 OUTLIER_SIGMAS = 10.0
+#: The kink test allows this share of the coil's last current steps' reaction (the
+#: model's error with a sheet's gain errors of a few %).
+KINK_MODEL_SHARE = 0.1
+#: Both kink: each reading at least this many kink floors, the share of it that kinked
+#: within these bounds (a step of 1.25x to 5x: (k - 1) / k) and the two shares within
+#: this fraction of each other.
+KINK_READING = 4.0
+KINK_SHARES = (0.2, 0.8)
+KINK_AGREE = 0.1
 #: With snubbers, the jump rule rests while the pair reads at least this share of the
 #: acceleration that puts the HDA at its stops (``w^2 gap``, ``w_r^2 gap / lever``).
 CONTACT_GATE = 0.5
 #: Reasons by code: why the latest state change happened.
 REASONS = ("none", "rail", "common_bound", "angular_bound", "frozen_a", "frozen_b",
            "frozen_both", "jump_a", "jump_b", "worse_than_off", "feed_correlation",
-           "healthy", "reaction", "reaction_a", "reaction_b")
+           "healthy", "reaction", "reaction_a", "reaction_b", "jump_both", "kink_a", "kink_b",
+           "kink_both")
 _R = {name: i for i, name in enumerate(REASONS)}
 #: The rules on the readings (1-4): after them the last trusted feed fades out.
 _READING_RULES = frozenset(_R[n] for n in ("rail", "common_bound", "angular_bound",
                                           "frozen_a", "frozen_b", "frozen_both",
                                           "jump_a", "jump_b", "reaction", "reaction_a",
-                                          "reaction_b"))
+                                          "reaction_b", "jump_both", "kink_a", "kink_b",
+                                          "kink_both"))
 
 
 def rail_m_s2(cfg: DriveConfig) -> float:
@@ -238,7 +256,9 @@ class AdcsSupervisor:
         self._better2 = ad.supervisor_better_ratio ** 2
         self._floor2 = ad.supervisor_pes_floor_tracks ** 2
         self._hold = _samples(ad.supervisor_hold_s, period)
-        self._n_out = _samples(ad.supervisor_fade_out_s, period)
+        self._n_fast = _samples(ad.supervisor_fade_out_s, period)
+        self._n_slow = _samples(ad.supervisor_fade_out_slow_s, period)
+        self._n_out = self._n_fast
         self._n_in = _samples(ad.supervisor_fade_in_s, period)
         # the sampled detent loop without ADCS, from an amplifier-input voltage to Xe
         self._A, self._B, self._C, self._k_reaction, coupling = _loop_model(cfg)
@@ -269,6 +289,12 @@ class AdcsSupervisor:
         self._healthy = 0    # consecutive samples fit to fade back in
         self._last = None    # previous readings
         self._frozen = [0, 0]
+        self._both_jumps = 0  # consecutive samples with both readings jumping
+        self._p_now = self._p_last = (0.0, 0.0)  # rule 7's predicted readings, m/s^2
+        self._r_hist = [None, None]  # the readings less them, at the last two samples
+        self._m_d2 = [0.0, 0.0]  # mean squares of their second differences
+        self._last_reaction = 0.0  # the coil's share of the last jump allowance, m/s^2
+        self._kink_n = 0  # second differences seen
         self._m_d = [0.0, 0.0]   # mean squares of each reading's sample-to-sample change
         self._ref = [0.0, 0.0]   # the partner's reading when each sensor froze
         self._iref = [0.0, 0.0]  # the servo's current then
@@ -311,16 +337,35 @@ class AdcsSupervisor:
         contact = (max(abs(0.5 * (last[0] + last[1])), abs(0.5 * (a + b))) >= self._gate_lin
                    or max(abs(angular_acceleration(*last, self._sep)),
                           abs(angular_acceleration(a, b, self._sep))) >= self._gate_ang)
-        if not contact:
+        (pa, pb), (qa, qb) = self._p_now, self._p_last
+        # every sample, so that its history stays whole; the model's error is a share of
+        # the reaction's own steps (a sheet's gain errors: a few %)
+        slack = KINK_MODEL_SHARE * max(reaction, self._last_reaction)
+        self._last_reaction = reaction
+        kink = self._kink_rule(a - pa, b - pb, slack)
+        if contact:
+            self._both_jumps = 0
+        else:
             # beyond the absolute jump, or an outlier among its own recent changes
             big_a = not da <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_a) + reaction
                                   + self._quiet)
             big_b = not db <= min(allow, OUTLIER_SIGMAS * math.sqrt(m_b) + reaction
                                   + self._quiet)
+            # both beyond the absolute jump two samples running: noise on the pair (a
+            # knock jumps both once; the HDA's acceleration is smooth between knocks)
+            # (less the predicted reaction of the current, rule 7's model: a noisy feed
+            # moves the current, whose reaction moves both)
+            ra, rb = abs(a - pa - last[0] + qa), abs(b - pb - last[1] + qb)
+            self._both_jumps = self._both_jumps + 1 if (ra > self._jump and rb > self._jump) \
+                else 0
+            if self._both_jumps >= 2:
+                return _R["jump_both"]
             if big_a and quiet_b:
                 return _R["jump_a"]
             if big_b and quiet_a:
                 return _R["jump_b"]
+            if kink:
+                return kink
         code = 0
         for i, (now, before, partner) in enumerate(((a, last[0], b), (b, last[1], a))):
             if now == before:
@@ -357,9 +402,10 @@ class AdcsSupervisor:
         i_prev = self._i[0]
         x = self._Ar @ self._xr + self._Br * i_prev
         self._xr = x
+        p = self._Cr @ x + self._Dr * i_prev
+        self._p_last, self._p_now = self._p_now, (float(p[1]), float(p[2]))
         if not self._react:
             return 0
-        p = self._Cr @ x + self._Dr * i_prev
         r = np.array(((a - b) / self._sep, a, b)) - p
         al = self._alpha
         m_pp, m_rp, m_rr = self._m_pp, self._m_rp, self._m_rr
@@ -386,6 +432,48 @@ class AdcsSupervisor:
                 self._reaction_bad = 0
         return code
 
+    def _kink_rule(self, ra: float, rb: float, slack: float = 0.0) -> int:
+        """A kink in one reading alone: its second difference an outlier.
+
+        ``ra``, ``rb``: the readings less the predicted reaction of the current (rule
+        7's model), m/s^2. The HDA's acceleration is smooth (the mounts filter the
+        frame's motion), so its second difference is small; a step in one sensor's
+        sensitivity ``k`` puts ``(k - 1) a`` in it at once. Fires when one is beyond
+        ``OUTLIER_SIGMAS`` rms of its own recent second differences plus
+        :data:`QUIET_FLOOR_G` while the other stays within ``QUIET_SIGMAS`` rms plus
+        the floor and a tenth of the kink (a knock kinks both); ``slack`` (m/s^2) adds
+        the model's error at a step of the current to both bounds.
+        """
+        h = self._r_hist
+        self._r_hist = [(ra, rb), h[0]]
+        if h[1] is None:
+            return 0
+        k2a, k2b = ra - 2.0 * h[0][0] + h[1][0], rb - 2.0 * h[0][1] + h[1][1]
+        d2a, d2b = abs(k2a), abs(k2b)
+        s_a, s_b = math.sqrt(self._m_d2[0]), math.sqrt(self._m_d2[1])
+        al, fl = self._alpha, self._quiet + slack
+        self._m_d2[0] += al * (d2a * d2a - self._m_d2[0])
+        self._m_d2[1] += al * (d2b * d2b - self._m_d2[1])
+        self._kink_n += 1
+        if self._kink_n <= self._window_n:
+            return 0  # the rms of the second differences not yet known (a noisy part)
+        if (d2a > OUTLIER_SIGMAS * s_a + fl and d2b <= QUIET_SIGMAS * s_b + fl
+                and d2b <= JUMP_ALONE * d2a):
+            return _R["kink_a"]
+        if (d2b > OUTLIER_SIGMAS * s_b + fl and d2a <= QUIET_SIGMAS * s_a + fl
+                and d2a <= JUMP_ALONE * d2b):
+            return _R["kink_b"]
+        # both kink by the same share of their own new readings: a step k in both
+        # sensitivities leaves (k - 1) / k of each (a knock from rest leaves all of it,
+        # a knock in motion a share that differs between the two)
+        if (d2a > OUTLIER_SIGMAS * s_a + fl and d2b > OUTLIER_SIGMAS * s_b + fl
+                and abs(ra) > KINK_READING * fl and abs(rb) > KINK_READING * fl):
+            ba, bb = k2a / ra, k2b / rb
+            if (KINK_SHARES[0] <= ba <= KINK_SHARES[1] and KINK_SHARES[0] <= bb
+                    <= KINK_SHARES[1] and abs(ba - bb) <= KINK_AGREE * max(ba, bb)):
+                return _R["kink_both"]
+        return 0
+
     def step(self, pes_tracks: float, accel_a_m_s2: float, accel_b_m_s2: float,
              feed_v: float, detent: bool) -> float:
         """The fade factor for this sample's feed (advances the supervisor).
@@ -409,7 +497,7 @@ class AdcsSupervisor:
             fading in, 0 while off (``fade`` holds ``f``).
         """
         x = self._x
-        worse, better, correlated = False, False, False
+        worse, better, correlated, over = False, False, False, False
         # the loop is linear in the feed only while the current is within its limit
         linear = abs(self._i[0]) < self._i_sat
         if detent and linear:
@@ -433,14 +521,18 @@ class AdcsSupervisor:
                     correlated = (m_py * m_py > self._rho2 * m_yy * ms_on
                                   and abs(m_py) > self._beta * m_yy)
                     better = better and not correlated
+                    # a feed k times the right one leaves (f k - 1) of the error
+                    # without it as f falls: no more than now while the full feed is
+                    # not worse than none (k <= 2); fading slowly spares the loop a step
+                    over = ms_on <= ms_off
         else:  # seeking or saturated: the model does not apply; start it afresh after
             self._detent_samples = 0
             if not detent:
                 self._warm = self._settle_n
             self._ms_off = self._ms_on = self._m_py = self._m_yy = 0.0
             x[:] = 0.0
-        rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
         react = self._reaction_rule(accel_a_m_s2, accel_b_m_s2, bool(detent))
+        rule = self._sensor_rule(accel_a_m_s2, accel_b_m_s2)
         rule = rule or react
         better = better and not self._reaction_bad
         if rule:  # readings known bad: the shadow of the full feed restarts from reality
@@ -451,12 +543,14 @@ class AdcsSupervisor:
         elif rule == 0 and correlated:
             rule = _R["feed_correlation"]
         state = self.state
+        # a feed that overcompensates fades out over supervisor_fade_out_slow_s
+        slow = rule == _R["feed_correlation"] and over
         if state == TRUSTED:
             if rule:
-                self._go(FADING_OUT, rule)
+                self._go(FADING_OUT, rule, slow=slow)
         elif state == FADING_IN:
             if rule:
-                self._go(FADING_OUT, rule, keep=True)
+                self._go(FADING_OUT, rule, keep=True, slow=slow)
         elif state == OFF:
             self._healthy = self._healthy + 1 if (rule == 0 and better) else 0
             if self._healthy >= self._hold:
@@ -478,7 +572,9 @@ class AdcsSupervisor:
         self._i[1] = self._i[0]
         self._i[0] = current_a
 
-    def _go(self, state: int, reason: int, keep: bool = False) -> None:
+    def _go(self, state: int, reason: int, keep: bool = False, slow: bool = False) -> None:
+        if state == FADING_OUT:
+            self._n_out = self._n_slow if slow else self._n_fast
         if keep:  # fading in, then out again: from the factor reached, not from 1
             f = min(1.0, max(0.0, self.fade))
             self._phase = int(round(self._n_out * math.acos(2.0 * f - 1.0) / math.pi))

@@ -430,6 +430,7 @@ class AdcsConfig:
     supervisor_fade_in_s: float = 2e-3
     supervisor_reaction_error: float = 0.25
     supervisor_reaction_floor_rad_s2: float = 30.0
+    supervisor_fade_out_slow_s: float = 3e-3
 
     @property
     def has_compensator(self) -> bool:
