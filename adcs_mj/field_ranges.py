@@ -247,6 +247,12 @@ def markdown() -> str:
     lines += ["", "### `[rack]`", "", "A rack file ([rack.md](rack.md)); its `[hda]`, "
               "`[servo]`, ... sections are one drive's, checked as above.", ""]
     lines += _table(("field", "allowed"), [(f"`{n}`", a) for n, a in rack_rows()])
+    from adcs_mj.sensor_terms import range_rows
+
+    if range_rows():  # the plug-in terms registered when the page is made (none shipped)
+        lines += ["", "### `[sensor.<term>]`", "", "The registered sensor-chain terms "
+                  "([sensors.md](sensors.md)).", ""]
+        lines += _table(("field", "allowed"), [(f"`{n}`", a) for n, a in range_rows()])
     lines += ["", END]
     return "\n".join(lines)
 

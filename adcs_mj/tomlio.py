@@ -121,8 +121,13 @@ def config_document(cfg) -> dict[str, dict[str, Any]]:
                                   "(the drive file itself holds it; a modal dual-stage drive "
                                   "runs on adcs-mj score ieej-2022 --config FILE)")
             continue
+        if f.name == "sensor_terms":  # [sensor.<term>]: every registered term's fields
+            continue
         section = dataclasses.asdict(getattr(cfg, f.name))
         out[f.name] = _plain(section)
+    from adcs_mj import sensor_terms
+
+    out["sensor"].update(sensor_terms.document_tables(cfg))
     return out
 
 

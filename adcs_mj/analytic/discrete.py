@@ -130,12 +130,17 @@ def _sensor_chain_ss(cfg: DriveConfig):
     """The accelerometers' resonance then AC coupling at the servo rate, as ``A, B, C, D``.
 
     The same Tustin filters :class:`adcs_mj.physics.sensors.AccelerometerChannel` runs
-    on each reading (identity when both are off).
+    on each reading (identity when both are off), with the plug-in terms the drive sets
+    that give a transfer (:meth:`adcs_mj.sensor_terms.SensorTerm.discrete_tf`): the
+    ``"input"`` ones before the resonance, the ``"filter"`` ones after the AC coupling.
     """
     from adcs_mj.physics.sensors import _hp_coefficients, _resonance_coefficients
+    from adcs_mj.sensor_terms import transfers
 
     se, T = cfg.sensor, cfg.servo.sample_period_s
     out = (np.zeros((0, 0)), np.zeros((0, 1)), np.zeros((1, 0)), np.array([[1.0]]))
+    for tf in transfers(cfg, "input"):
+        out = _series(out, _tf_ss(*tf))
     if se.resonance_hz > 0.0:
         b0, b1, b2, a1, a2 = _resonance_coefficients(se.resonance_hz,
                                                      se.resonance_damping_ratio, T)
@@ -145,6 +150,8 @@ def _sensor_chain_ss(cfg: DriveConfig):
         b0, b1, a1 = _hp_coefficients(se.discharge_time_s, T)
         A, B, C, D = tf2ss([b0, b1], [1.0, a1])
         out = _series(out, (A.reshape(1, 1), B.reshape(1, 1), C.reshape(1, 1), D.reshape(1, 1)))
+    for tf in transfers(cfg, "filter"):
+        out = _series(out, _tf_ss(*tf))
     return out
 
 

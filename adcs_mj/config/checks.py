@@ -136,7 +136,7 @@ def _validate(cfg: DriveConfig) -> None:
     """Check every range and cross-field constraint; raise ConfigError on the first failure."""
     # the sections in DriveConfig's order (the order of adcs_mj.config.sections._SECTIONS)
     parts = [(f.name, getattr(cfg, f.name)) for f in fields(cfg)
-             if f.name != "sections"]  # issue 18's parsed tables: config_sections
+             if f.name not in ("sections", "sensor_terms")]  # issue 18's; the plug-ins
     parts += [(_FLEX, cfg.hda.flexible)]
     for sec, part in parts:
         if not dataclasses.is_dataclass(part):
@@ -239,6 +239,10 @@ def _validate(cfg: DriveConfig) -> None:
     from adcs_mj import physical_ranges
 
     physical_ranges.check(cfg)  # beyond any real part, or beyond what h integrates
+    if cfg.sensor_terms:
+        from adcs_mj import sensor_terms
+
+        sensor_terms.validate(cfg)  # each registered term's fields and its own rules
     se = cfg.sensor
     for name in ("gain_error_a", "gain_error_b"):
         if getattr(se, name) <= -1:

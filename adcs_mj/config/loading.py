@@ -16,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from adcs_mj import config_sections, config_servo  # issue 18's sections; servo.kind
+from adcs_mj import config_sections, config_servo, sensor_terms  # issue 18; servo.kind; terms
 from adcs_mj.config.checks import _FLEX, _coerce
 from adcs_mj.config.sections import (
     _SECTIONS,
@@ -76,6 +76,7 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
         raise ConfigError("<config>", data, "a table of sections")
     parts = {}
     changed: dict[str, Any] = {}  # what the data changes from base: what the user set
+    terms = {n: dict(v) for n, v in base.sensor_terms}
     for sec, table in data.items():
         if sec not in _SECTIONS:
             config_sections.refuse_unparsed(sec, table)
@@ -97,6 +98,10 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
                                 if getattr(updates[key], f.name) != getattr(current.flexible,
                                                                             f.name)})
                 continue
+            if sec == "sensor" and key not in known and sensor_terms.term_named(key):
+                terms[key] = sensor_terms.parse_table(key, value, terms.get(key))
+                changed.update({f"{name}.{k}": v for k, v in terms[key].items()})
+                continue
             if key not in known:
                 config_sections.refuse_unparsed(name, value)
                 raise ConfigError(name, value, f"a known field of [{sec}], one of {sorted(known)}")
@@ -104,6 +109,8 @@ def config_from_dict(data: Mapping[str, Any], *, base: DriveConfig | None = None
             if updates[key] != getattr(current, key):
                 changed[name] = updates[key]
         parts[sec] = replace(current, **updates)
+    if terms or base.sensor_terms:
+        parts["sensor_terms"] = sensor_terms.frozen(terms)
     try:
         return replace(base, **parts)
     except ConfigError as err:
@@ -170,6 +177,10 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
         if name.startswith(_FLEX + "."):
             nested.setdefault("hda", {}).setdefault("flexible", {})[key.partition(".")[2]] = value
             continue
+        term, dot, field_ = key.partition(".")
+        if sec == "sensor" and dot and sensor_terms.term_named(term):  # sensor.<term>.<f>
+            nested.setdefault(sec, {}).setdefault(term, {})[field_] = value
+            continue
         nested.setdefault(sec, {})[key] = value
     return config_from_dict(nested, base=cfg)
 
@@ -192,6 +203,7 @@ def config_to_dict(cfg: DriveConfig) -> dict[str, dict[str, Any]]:
     if cfg.actuator.current_loop_bandwidth_hz == math.inf:
         del out["actuator"]["current_loop_bandwidth_hz"]
     config_servo.drop_defaults(out["servo"])
+    out["sensor"].update(sensor_terms.to_tables(cfg))  # only the terms the drive sets
     return out
 
 

@@ -12,7 +12,7 @@ import functools
 import math
 from dataclasses import dataclass, field, fields
 
-from adcs_mj import config_sections, config_servo  # issue 18's sections; servo.kind
+from adcs_mj import config_sections, config_servo, sensor_terms  # issue 18; servo.kind; terms
 from adcs_mj.config.checks import _FLEX, _validate
 
 __all__ = [
@@ -536,6 +536,9 @@ class DriveConfig:
     #: Issue 18's sections of the file ([[actuator.modes]], [microactuator], the
     #: multirate servo fields, [benchmark]), or None (adcs_mj.config_sections)
     sections: config_sections.DriveSections | None = field(default=None, hash=False)
+    #: The registered sensor-chain terms this drive sets (``[sensor.<term>]``), as
+    #: ``((term, ((field, value), ...)), ...)``; () for none (adcs_mj.sensor_terms)
+    sensor_terms: tuple = ()
 
     def __post_init__(self):
         _validate(self)
@@ -566,6 +569,8 @@ class DriveConfig:
         total = int(round(self.sensor.delay_s / self.simulation.timestep_s))
         return divmod(total, self.steps_per_sample)
 
+
+sensor_terms.RESERVED.update(f.name for f in fields(SensorConfig))
 
 _SECTIONS = {
     "hda": HDAConfig,

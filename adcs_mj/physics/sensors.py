@@ -31,6 +31,7 @@ from collections import deque
 
 import numpy as np
 
+from adcs_mj import sensor_terms
 from adcs_mj.accel_pair import angular_acceleration  # noqa: F401 (defined there)
 from adcs_mj.config import DriveConfig
 from adcs_mj.constants import STANDARD_GRAVITY_M_S2
@@ -117,6 +118,9 @@ class AccelerometerChannel:
         x = clip(x + sigma z, +-range)                  noise, measuring range
         x = q_adc * round(x / q_adc)                    converter
 
+    and the registered plug-in terms (:mod:`adcs_mj.sensor_terms`) that a drive sets, at
+    their stage: ``"input"`` before the resonance, ``"filter"`` before the delay line,
+    ``"output"`` after the converter.
     with the scheduled faults of ``sensor.faults`` (:mod:`adcs_mj.physics.faults`) on
     the delayed reading (transducer faults) and on the output (output faults).
 
@@ -141,7 +145,7 @@ class AccelerometerChannel:
     __slots__ = ("n_worlds", "delay_periods", "seeds", "needs_transverse", "_fifo",
                  "_unit", "_noisy", "_rngs", "_noise", "_j", "_ga", "_gb", "_t",
                  "_res", "_rc", "_rs", "_hp", "_hc", "_hs", "_clip", "_range", "_quant",
-                 "_q", "_qsafe", "_sigma", "_faults")
+                 "_q", "_qsafe", "_sigma", "_faults", "_input", "_after", "_output")
 
     def __init__(self, cfgs, seeds=0):
         single = isinstance(cfgs, DriveConfig)
@@ -189,13 +193,16 @@ class AccelerometerChannel:
         # scheduled faults (docs/faults.md): none, and nothing per sample, by default
         faults = FaultInjector(cfgs, self.seeds, not single)
         self._faults = faults if faults.any else None
+        # plug-in terms (adcs_mj.sensor_terms): a pair of filters (A, B) per term set
+        self._input, self._after, self._output = _term_stages(cfgs, single)
 
     @property
     def passthrough(self) -> bool:
         """No term of the chain is on: the servo sees the raw readings."""
         return (self.delay_periods == 0 and self._unit and not self._noisy
                 and not self.needs_transverse and not self._res and not self._hp
-                and not self._clip and not self._quant and self._faults is None)
+                and not self._clip and not self._quant and self._faults is None
+                and not (self._input or self._after or self._output))
 
     def reset(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
         """Start a run from the readings at t = 0 (the drive at rest before it).
@@ -207,6 +214,8 @@ class AccelerometerChannel:
         self._rs = [zero, zero, zero, zero]  # resonance states: s1, s2 of A, then of B
         self._hs = [zero, zero]              # high-pass states of A and B
         xa, xb = self._sense(accel_a_m_s2, accel_b_m_s2, perp_a_m_s2, perp_b_m_s2)
+        sa, sb = xa, xb  # the input terms' own input; the built-ins start on their output
+        xa, xb = _reset_pairs(self._input, xa, xb)
         if self._res:
             b0, b1, b2, a1, a2 = self._rc
             # steady state of DF2T for a constant input x: y = x (unity DC gain)
@@ -215,7 +224,8 @@ class AccelerometerChannel:
             b0, b1, a1 = self._hc
             # the coupled amplifier at rest has discharged: a constant input gives 0
             self._hs = [-b0 * xa, -b0 * xb]
-        first = self._filters(xa, xb)
+        first = _reset_pairs(self._after, *self._filters(sa, sb, after=False))
+        _reset_pairs(self._output, *first)  # at rest on the noise-free first reading
         self._fifo = deque([first] * (self.delay_periods + 1))
         if self._noisy:
             self._rngs = [np.random.default_rng(x) for x in self.seeds]
@@ -230,7 +240,9 @@ class AccelerometerChannel:
             a, b = self._ga * a, self._gb * b
         return a, b
 
-    def _filters(self, a, b):
+    def _filters(self, a, b, after=True):
+        if self._input:
+            a, b = _run_pairs(self._input, a, b)
         if self._res:
             b0, b1, b2, a1, a2 = self._rc
             s = self._rs
@@ -249,6 +261,8 @@ class AccelerometerChannel:
             yb = s[1] + b0 * b
             s[1] = b * b1 - yb * a1
             a, b = ya, yb
+        if after and self._after:
+            a, b = _run_pairs(self._after, a, b)
         return a, b
 
     def push(self, accel_a_m_s2, accel_b_m_s2, perp_a_m_s2=0.0, perp_b_m_s2=0.0) -> None:
@@ -295,6 +309,8 @@ class AccelerometerChannel:
             else:
                 a = np.where(q > 0, np.rint(a / qs) * qs, a)
                 b = np.where(q > 0, np.rint(b / qs) * qs, b)
+        if self._output:
+            a, b = _run_pairs(self._output, a, b)
         if faults is not None:  # the output's faults (stuck, dropout, rail, intermittent)
             a, b = faults.after(a, b)
         return a, b
@@ -309,6 +325,45 @@ class AccelerometerChannel:
             z = np.stack([g.standard_normal(2 * _NOISE_BLOCK) for g in self._rngs], axis=1)
             self._noise = list(sigma[None, :] * z)  # rows: (N,) arrays, one per reading
         self._j = 0
+
+
+def _term_stages(cfgs, single: bool):
+    """The plug-in terms any world sets, as (A, B) filter pairs per stage.
+
+    A world that does not set a term runs it at the term's defaults (off: the identity).
+    Returns three tuples (``"input"``, ``"filter"``, ``"output"``), empty when no world
+    sets a term: then nothing runs per sample.
+    """
+    names = {n for c in cfgs for n, _ in c.sensor_terms}
+    stages = {s: [] for s in sensor_terms.STAGES}
+    if not names:
+        return (), (), ()
+    period = {c.servo.sample_period_s for c in cfgs}
+    if len(period) != 1:
+        raise ValueError("worlds of one accelerometer channel must share the servo rate")
+    period_s = period.pop()
+    for term in sensor_terms.registered_terms():
+        if term.name not in names:
+            continue
+        rows = [sensor_terms.term_values(c, term.name) or {} for c in cfgs]
+        values = {}
+        for f in term.fields:
+            col = [r.get(f.name, float(f.default)) for r in rows]
+            values[f.name] = float(col[0]) if single else np.array(col, dtype=float)
+        stages[term.stage].append((term.build(values, period_s), term.build(values, period_s)))
+    return tuple(tuple(stages[s]) for s in sensor_terms.STAGES)
+
+
+def _run_pairs(pairs, a, b):
+    for fa, fb in pairs:
+        a, b = fa(a), fb(b)
+    return a, b
+
+
+def _reset_pairs(pairs, a, b):
+    for fa, fb in pairs:
+        a, b = fa.reset(a), fb.reset(b)
+    return a, b
 
 
 def sensor_levers(cfg: DriveConfig) -> np.ndarray | None:
