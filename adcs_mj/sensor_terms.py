@@ -37,7 +37,13 @@ __all__ = ["STAGES", "TermField", "SensorTerm", "register_term", "unregister_ter
 #: on the reading the servo sees, after the converter (before the output faults).
 STAGES = ("input", "filter", "output")
 
+#: The shipped terms: ``"name": "module:Class"``, imported on first use of the registry
+#: (a term's module, ``adcs_mj/physics/sensor_<name>.py``, is of the drive-model layer;
+#: a user's own term calls :func:`register_term` instead). None yet.
+_BUILTIN: dict[str, str] = {}
+
 _REGISTRY: dict[str, SensorTerm] = {}
+_LOADED: list[bool] = [False]
 #: Names a term may not take: the fields of ``[sensor]`` (filled in by the configuration,
 #: which imports this module, not the other way round).
 RESERVED: set[str] = set()
@@ -158,6 +164,18 @@ class SensorTerm:
         return None
 
 
+def _registry() -> dict[str, SensorTerm]:
+    """The registry, the shipped terms of :data:`_BUILTIN` loaded on the first call."""
+    if not _LOADED[0]:
+        _LOADED[0] = True
+        import importlib
+
+        for where in _BUILTIN.values():
+            module, _, cls = where.partition(":")
+            register_term(getattr(importlib.import_module(module), cls)())
+    return _REGISTRY
+
+
 def register_term(term: SensorTerm) -> SensorTerm:
     """Add ``term`` (an instance) to the chain; returns it (usable as a decorator's body).
 
@@ -170,7 +188,7 @@ def register_term(term: SensorTerm) -> SensorTerm:
     name = term.name
     if not isinstance(name, str) or not name.isidentifier():
         raise ValueError(f"sensor term name {name!r}: a Python identifier")
-    if name in _REGISTRY or name in RESERVED:
+    if name in _registry() or name in RESERVED:
         raise ValueError(f"sensor term name {name!r}: taken; allowed: a name that is not "
                          "a registered term or a field of [sensor]")
     if term.stage not in STAGES:
@@ -190,12 +208,12 @@ def unregister_term(name: str) -> None:
 
 def registered_terms() -> tuple[SensorTerm, ...]:
     """The registered terms, in their order of registration."""
-    return tuple(_REGISTRY.values())
+    return tuple(_registry().values())
 
 
 def term_named(name: str) -> SensorTerm | None:
     """The registered term ``name``, or None."""
-    return _REGISTRY.get(name)
+    return _registry().get(name)
 
 
 def parse_table(name: str, table: Any, current: Mapping[str, float] | None) -> dict:
@@ -207,7 +225,7 @@ def parse_table(name: str, table: Any, current: Mapping[str, float] | None) -> d
         Naming ``sensor.<name>.<field>`` (or the table) on an unknown field, a wrong
         type or a value out of range.
     """
-    term = _REGISTRY[name]
+    term = _registry()[name]
     if not isinstance(table, Mapping):
         raise ConfigError(f"sensor.{name}", table, "a table of fields")
     out = dict(current) if current else {f.name: float(f.default) for f in term.fields}
@@ -223,10 +241,10 @@ def parse_table(name: str, table: Any, current: Mapping[str, float] | None) -> d
 def validate(cfg) -> None:
     """Check every term ``cfg`` sets: registered, each field in range, the term's rules."""
     for name, items in cfg.sensor_terms:
-        term = _REGISTRY.get(name)
+        term = _registry().get(name)
         if term is None:
             raise ConfigError(f"sensor.{name}", "<its table>",
-                              f"a registered sensor term, one of {sorted(_REGISTRY)}")
+                              f"a registered sensor term, one of {sorted(_registry())}")
         values = dict(items)
         for f in term.fields:
             f.check(f"sensor.{name}.{f.name}", values.get(f.name, f.default))
@@ -254,7 +272,7 @@ def to_tables(cfg) -> dict[str, dict[str, float]]:
 def document_tables(cfg) -> dict[str, dict[str, float]]:
     """Every registered term's fields, ``cfg``'s values or the defaults (``config --dump``)."""
     out = {}
-    for term in _REGISTRY.values():
+    for term in _registry().values():
         values = term_values(cfg, term.name) or {}
         out[term.name] = {f.name: values.get(f.name, float(f.default)) for f in term.fields}
     return out
@@ -263,7 +281,7 @@ def document_tables(cfg) -> dict[str, dict[str, float]]:
 def transfers(cfg, stage: str) -> list:
     """``(num, den)`` of each term of ``stage`` that ``cfg`` sets and that gives one."""
     out = []
-    for term in _REGISTRY.values():
+    for term in _registry().values():
         values = term_values(cfg, term.name)
         if values is not None and term.stage == stage:
             tf = term.discrete_tf(values, cfg.servo.sample_period_s)
@@ -277,4 +295,4 @@ def range_rows() -> list[tuple[str, str]]:
     return [(f"sensor.{t.name}.{f.name}",
              f"{f.allowed()} {f.unit}; default {f.default:g}"
              + (f" ({f.doc})" if f.doc else "") + f"; stage `{t.stage}`")
-            for t in _REGISTRY.values() for f in t.fields]
+            for t in _registry().values() for f in t.fields]
