@@ -246,6 +246,11 @@ def validate(cfg) -> None:
             raise ConfigError(f"sensor.{name}", "<its table>",
                               f"a registered sensor term, one of {sorted(_registry())}")
         values = dict(items)
+        if cfg.adcs.path == "analog":  # adcs_mj.config.checks._validate_analog's rule
+            raise ConfigError(f"sensor.{name}", values,
+                              "absent with adcs.path = 'analog' (it reads the accelerometers "
+                              "continuously, not through the sampled channel's terms)",
+                              related=("adcs.path",))
         for f in term.fields:
             f.check(f"sensor.{name}.{f.name}", values.get(f.name, f.default))
         term.check(values, cfg)

@@ -150,6 +150,11 @@ def test_unknown_field_and_unregistered_term_are_refused():
     register_term(RollOff())
 
 
+def test_refused_with_the_analog_path_which_has_no_sampled_channel():
+    with pytest.raises(ConfigError, match="sensor.rolloff .*absent with adcs.path = 'analog'"):
+        with_overrides(CFG, {"adcs.path": "analog", "sensor.rolloff.corner_hz": F_C})
+
+
 def test_a_name_of_sensor_cannot_be_taken():
     class Shadow(RollOff):
         name = "filter"
