@@ -6,11 +6,9 @@ command now runs, with its cheapest options, on each ``models/*.toml``: it must 
 with its documented status, print one strict JSON object, and every configuration it
 records must carry the model file's HDA (not the shipped drive's).
 
-Three explicit exceptions, all named here:
+Two explicit exceptions, both named here (every model file now loads: the last one the
+loader refused, the IEEJ 2022 drive, moved into :data:`BENCHMARK_DRIVES`):
 
-- a file listed in :data:`PENDING` is not in the matrix while the loader refuses it:
-  a test checks that it is refused in one short line, and fails once it loads, so that
-  its rows join the others (none today);
 - a file listed in :data:`BENCHMARK_DRIVES` loads (issue 18's sections, parsed by
   ``adcs_mj.config_sections``) but describes a drive the thesis commands do not model
   (the IEEJ 2022 benchmark drive: a modal dual-stage actuator and a multirate
@@ -35,12 +33,10 @@ import pytest
 from numpy.testing import assert_allclose
 
 from adcs_mj.cli import main
-from adcs_mj.config import ConfigError, config_to_dict, load_config
+from adcs_mj.config import config_to_dict, load_config
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = sorted((ROOT / "models").glob("*.toml"))
-#: model files the loader may not accept yet, and why (skipped only while refused)
-PENDING: dict[str, str] = {}
 #: model files the thesis loader reads whose drive the thesis commands refuse, with the
 #: expected (status, word of the one-line refusal) per command (``*``: the others). The
 #: benchmark drive's arm is modal with two actuators: the MuJoCo and analytic models of
@@ -99,20 +95,6 @@ def _readme_commands() -> set[str]:
 OWN_INPUT_CASES = ["score ieej-2022 --case 2", "identify --shaker x=x.csv --out FIT.toml"]
 
 
-@pytest.mark.parametrize("name", sorted(PENDING))
-def test_pending_files_are_refused_in_one_short_line(name, capsys):
-    """A model file the thesis loader does not read yet is refused before any work, in
-    one short line naming its first foreign field (when the loader reads it, this fails:
-    move the file from PENDING into the matrix above)."""
-    with pytest.raises(ConfigError) as info:
-        load_config(ROOT / "models" / name)
-    msg = str(info.value)
-    assert "\n" not in msg and len(msg) < 400 and info.value.field.split(".")[0] in msg
-    assert main(["analyze", "--config", str(ROOT / "models" / name)]) == 2
-    err = capsys.readouterr().err
-    assert len(err.strip().splitlines()) == 1 and err.startswith("adcs-mj analyze: error:")
-
-
 def _benchmark_expected(name: str, case: str) -> tuple[int, str]:
     table = BENCHMARK_DRIVES[name]
     keys = [k for k in table if k != "*" and case.startswith(k)]
@@ -152,8 +134,6 @@ def test_every_readme_command_has_a_case():
 
 def _params():
     for model in MODELS:
-        if model.name in PENDING:  # refused in one line: test_pending_files_are_refused
-            continue
         if model.name in BENCHMARK_DRIVES:  # test_benchmark_drive_status_per_command
             continue
         for case in CASES:
@@ -225,8 +205,7 @@ def test_score_runs_on_its_benchmark_drive(capsys):
     assert case["case"] == 2 and abs(case["three_sigma_percent_track"] - 13.17) < 0.03
 
 
-@pytest.mark.parametrize("model", [m for m in MODELS if m.name not in PENDING
-                                   and m.name not in BENCHMARK_DRIVES
+@pytest.mark.parametrize("model", [m for m in MODELS if m.name not in BENCHMARK_DRIVES
                                    and not load_config(m).hda.flexible.enabled],
                          ids=lambda m: m.stem)
 def test_identify_runs_on_measurements_of_a_model(model, tmp_path, monkeypatch, capsys):
