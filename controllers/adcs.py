@@ -41,14 +41,15 @@ scalar run with world i's parameters. Gain and filter can be given per world.
 from __future__ import annotations
 
 import math
-from numbers import Integral, Real
+from numbers import Integral
 
 import numpy as np
 
 from adcs_mj.accel_pair import angular_acceleration
 from adcs_mj.adcs_paths import path_strategy
-from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
+from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
+from adcs_mj.filter_value import Filter
 
 from .discretize import tustin
 from .gain import Gain
@@ -85,25 +86,6 @@ def resolve_gain(cfg: DriveConfig, gain) -> float | np.ndarray:
     return Gain.resolve(cfg, gain).value
 
 
-def _filter_allowed(cfg: DriveConfig) -> str:
-    nyq = 0.5 * cfg.servo.sample_rate_hz
-    return (f"one of {list(FILTER_CORNERS_HZ)}, a corner frequency in Hz with "
-            f"0 < f < {nyq:g} (half the servo rate), or a sequence of these (one per world)")
-
-
-def _one_filter(cfg: DriveConfig, spec) -> float | None:
-    """Corner frequency in Hz of one filter spec, or None for no filter."""
-    if isinstance(spec, str):
-        if spec in FILTER_CORNERS_HZ:
-            return FILTER_CORNERS_HZ[spec]
-        raise ScenarioError("filter", spec, _filter_allowed(cfg))
-    if isinstance(spec, Real) and not isinstance(spec, bool):
-        f = float(spec)
-        if math.isfinite(f) and 0 < f < 0.5 * cfg.servo.sample_rate_hz:
-            return f
-    raise ScenarioError("filter", spec, _filter_allowed(cfg))
-
-
 def resolve_filter_corners(cfg: DriveConfig, filter=None) -> float | None | list:
     """Corner frequency of the servo's sensor low-pass (or one per world).
 
@@ -129,16 +111,7 @@ def resolve_filter_corners(cfg: DriveConfig, filter=None) -> float | None | list
         On an unknown name, a corner <= 0 or at/above half the servo rate, or an
         empty or nested sequence.
     """
-    if filter is None:
-        filter = cfg.sensor.filter
-    if isinstance(filter, (str, Real)) and not isinstance(filter, bool):
-        return _one_filter(cfg, filter)
-    if isinstance(filter, (list, tuple, np.ndarray)):
-        items = list(filter)
-        if not items or isinstance(filter, np.ndarray) and filter.ndim != 1:
-            raise ScenarioError("filter", filter, _filter_allowed(cfg))
-        return [_one_filter(cfg, f) for f in items]
-    raise ScenarioError("filter", filter, _filter_allowed(cfg))
+    return Filter.resolve(cfg, filter).corners
 
 
 def sensor_filter_coefficients(cfg: DriveConfig, corner_hz: float | None):
@@ -268,7 +241,7 @@ class AdcsPath:
     """
 
     __slots__ = (
-        "cfg", "gain", "corner_hz", "filter_b", "filter_a", "decoupled", "coupling",
+        "cfg", "gain", "filter", "corner_hz", "filter_b", "filter_a", "decoupled", "coupling",
         "n_worlds", "_per_world", "_who", "sample", "scaled_gain", "separation_m",
         "_b0", "_b1", "_b2", "_a1", "_a2", "_s1", "_s2", "_zero",
         "_c", "_i_prev", "_theta", "_q",
@@ -317,7 +290,8 @@ class AdcsPath:
     def __init__(self, cfg: DriveConfig, *, gain="opt", filter=None):
         self.cfg = cfg
         self.gain = resolve_gain(cfg, gain)
-        self.corner_hz = resolve_filter_corners(cfg, filter)
+        self.filter = Filter.resolve(cfg, filter)
+        self.corner_hz = self.filter.corners
         self._per_world, self._who = _per_world_len(gain=self.gain, filter=self.corner_hz)
         if isinstance(self.corner_hz, list):
             bs, as_ = zip(*(sensor_filter_coefficients(cfg, c) for c in self.corner_hz),

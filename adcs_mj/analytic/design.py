@@ -66,8 +66,8 @@ from adcs_mj.analytic.hda import FRAME_STATE_SLICE
 from adcs_mj.analytic.loop import LOOP_INPUTS
 from adcs_mj.analytic.response import freqresp
 from adcs_mj.config import DriveConfig, with_overrides
-from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj.errors import OptionError
+from adcs_mj.filter_value import Filter
 
 __all__ = [
     "DesignTargets",
@@ -369,7 +369,7 @@ def _initial_guess(cfg: DriveConfig, filter: str, order: int, band_top_hz: float
     """``C0 = F_fc / F`` (model matching), padded or cut to ``order``."""
     from adcs_mj.controllers.adcs import sensor_filter_coefficients
 
-    corner = FILTER_CORNERS_HZ.get(filter)
+    corner = Filter.named(filter, error=OptionError).corners
     fc = min(12.0 * band_top_hz, 0.35 * cfg.servo.sample_rate_hz)
     if corner is None:  # unfiltered: start from the identity
         num, den = np.array([1.0, 0.0, 0.0]), np.array([1.0, 0.0, 0.0])
@@ -460,8 +460,7 @@ def _check_options(cfg: DriveConfig, targets: DesignTargets, order, filter):
                           f"a frequency in Hz from the band's top {hi:g} to below {nyq:g}")
     if isinstance(order, bool) or not isinstance(order, int) or not 1 <= order <= 8:
         raise OptionError("order", order, "a whole number of poles from 1 to 8")
-    if filter not in FILTER_CORNERS_HZ:
-        raise OptionError("filter", filter, f"one of {list(FILTER_CORNERS_HZ)}")
+    Filter.named(filter, error=OptionError)
 
 
 def design_compensator(cfg: DriveConfig, *, filter: str = "lp400", path: str = "decoupled",
@@ -504,7 +503,7 @@ def design_compensator(cfg: DriveConfig, *, filter: str = "lp400", path: str = "
     mdata = loop_data(base, fm)
     from adcs_mj.controllers.adcs import sensor_filter_coefficients
 
-    corner = FILTER_CORNERS_HZ[filter]
+    corner = Filter.named(filter, error=OptionError).corners
     if corner is None:
         fresp = np.ones_like(mdata.z)
     else:

@@ -37,8 +37,9 @@ from adcs_mj.analytic.hda import (
     hda_matrices,
 )
 from adcs_mj.analytic.response import check_freqs, freqresp
-from adcs_mj.config import FILTER_CORNERS_HZ, DriveConfig
+from adcs_mj.config import DriveConfig
 from adcs_mj.errors import ScenarioError
+from adcs_mj.filter_value import FILTER_NAMES, Filter
 
 __all__ = [
     "coil_coupling",
@@ -128,21 +129,14 @@ def resolve_filter(filter, *, damping_ratio: float = 0.7) -> SensorFilter:
     """
     if isinstance(filter, SensorFilter):
         return filter
-    if isinstance(filter, str):
-        if filter not in FILTER_CORNERS_HZ:
-            raise ScenarioError("filter", filter,
-                                f"one of {list(FILTER_CORNERS_HZ)}, a corner frequency in Hz, "
-                                "or a continuous SISO control system")
-        corner = FILTER_CORNERS_HZ[filter]
-        if corner is None:
+    if isinstance(filter, (str, Real)) and not isinstance(filter, bool):
+        f = Filter.resolve(None, filter, continuous=True)
+        if f.corners is None:
             z1 = np.zeros((0, 0))
             return SensorFilter("none", (1.0,), (1.0,), z1, np.zeros((0, 1)), np.zeros((1, 0)),
                                 np.ones((1, 1)))
-        return _lowpass(corner, damping_ratio, filter)
-    if isinstance(filter, Real) and not isinstance(filter, bool):
-        if not (math.isfinite(filter) and filter > 0):
-            raise ScenarioError("filter", filter, "a corner frequency in Hz, finite and > 0")
-        return _lowpass(float(filter), damping_ratio, f"lp{float(filter):g}hz")
+        return _lowpass(f.corners, damping_ratio,
+                        filter if f.kind == "name" else f"lp{f.corners:g}hz")
     if isinstance(filter, (control.StateSpace, control.TransferFunction)):
         if filter.ninputs != 1 or filter.noutputs != 1 or not filter.isctime():
             raise ScenarioError("filter", filter, "a continuous-time SISO system")
@@ -165,7 +159,7 @@ def resolve_filter(filter, *, damping_ratio: float = 0.7) -> SensorFilter:
         A, B, C = A.reshape(n, n), B.reshape(n, 1), C.reshape(1, n)
         return SensorFilter("user", tuple(map(float, num)), tuple(map(float, den)), A, B, C,
                             D.reshape(1, 1))
-    raise ScenarioError("filter", filter, f"one of {list(FILTER_CORNERS_HZ)}, a corner frequency "
+    raise ScenarioError("filter", filter, f"one of {list(FILTER_NAMES)}, a corner frequency "
                         "in Hz, or a continuous SISO control.StateSpace/TransferFunction")
 
 

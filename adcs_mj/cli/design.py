@@ -14,9 +14,9 @@ from pathlib import Path
 
 from adcs_mj.analytic.design import METHOD, DesignTargets, design_compensator
 from adcs_mj.config import DriveConfig, config_to_dict
-from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj.controllers.paths import sampled_path_names
 from adcs_mj.errors import OptionError
+from adcs_mj.filter_value import FILTER_NAMES, Filter
 from adcs_mj.provenance import package_versions
 from adcs_mj.simulation.results import atomic_write
 
@@ -44,7 +44,7 @@ def parse_band(text: str) -> tuple[float, float]:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--filter", default="lp400", metavar="NAME",
                    help=f"sensor low-pass the design sits behind, one of "
-                        f"{list(FILTER_CORNERS_HZ)} (default lp400)")
+                        f"{list(FILTER_NAMES)} (default lp400)")
     p.add_argument("--band", default="20,200", metavar="LO,HI",
                    help="band of the 10x target, Hz (default 20,200)")
     p.add_argument("--extend-to", type=float, default=300.0, metavar="HZ",
@@ -81,8 +81,7 @@ def design_toml(cfg: DriveConfig, header: list[str]) -> str:
 def run(args: argparse.Namespace, cfg: DriveConfig) -> dict:
     """Design, write ``--out``, return the record (see ``docs/design.md``)."""
     band = parse_band(args.band)
-    if args.filter not in FILTER_CORNERS_HZ:
-        raise OptionError("filter", args.filter, f"one of {list(FILTER_CORNERS_HZ)}")
+    Filter.named(args.filter, error=OptionError)
     targets = DesignTargets(band_hz=band, extend_to_hz=args.extend_to)
     out = Path(args.out)  # checked by outputs() before any work
     d = design_compensator(cfg, filter=args.filter, path=args.adcs_path, targets=targets,

@@ -16,8 +16,8 @@ from typing import TYPE_CHECKING, Any
 
 from adcs_mj import config_servo  # servo.kind, servo.controller_file
 from adcs_mj.adcs_paths import PATH_NAMES  # the registered ADCS paths (a live view)
-from adcs_mj.constants import FILTER_CORNERS_HZ
 from adcs_mj.errors import ConfigError
+from adcs_mj.filter_value import FILTER_NAMES
 
 if TYPE_CHECKING:
     from adcs_mj.config.sections import AdcsConfig, DriveConfig
@@ -36,7 +36,7 @@ _FLEX = "hda.flexible"
 _CHOICES = {
     "hda.frequency_convention": ("damped", "natural", "modal"),
     "hda.flexible.carries": ("arm", "sensors"),
-    "sensor.filter": tuple(FILTER_CORNERS_HZ),
+    "sensor.filter": FILTER_NAMES,
     "simulation.integrator": ("Euler", "implicitfast", "implicit", "RK4"),
     "adcs.path": PATH_NAMES,
     "adcs.supervisor": ("off", "on"),

@@ -409,7 +409,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ------
     ConfigError, ScenarioError
     """
-    from adcs_mj.controllers.adcs import resolve_filter_corners
+    from adcs_mj.filter_value import Filter
     from adcs_mj.simulation.analog import check_analog_run
     from adcs_mj.simulation.simulator import resolve_gain
 
@@ -436,7 +436,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
             if cfg.adcs.path == "analog":  # the analog path runs on the engine's steppers only
                 check_analog_run(rack=own is not None, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
-            resolve_filter_corners(cfg, filt)
+            Filter.resolve(cfg, filt)
         except ConfigError as exc:
             raise ConfigError(exc.field, exc.value, exc.allowed + where, exc.related,
                               exc.set_by) from None

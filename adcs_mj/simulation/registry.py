@@ -65,6 +65,7 @@ from typing import Any
 
 from adcs_mj.adcs_paths import PATH_NAMES
 from adcs_mj.errors import ScenarioError
+from adcs_mj.filter_value import FILTER_NAMES
 from adcs_mj.simulation.scenario_data import ScenarioDef
 from adcs_mj.simulation.schema import Metric, Option, with_default  # noqa: F401 (re-exported)
 
@@ -264,7 +265,7 @@ RUN_OPTIONS = (
     (Option("gain", str, "opt", metavar="{0,opt,adaptive,FLOAT}",
             help="ADCS gain L (opt = L_opt of the configured drive; adaptive = start at "
                  "L_opt and calibrate L online, see docs/adaptive.md)"), True),
-    (Option("filter", str, None, choices=("none", "lp200", "lp400"),
+    (Option("filter", str, None, choices=FILTER_NAMES,
             help="ADCS sensor filter (default: the configuration's sensor.filter)"), True),
     (Option("sample_rate", float, None, metavar="HZ",
             help="servo sample rate, Hz (default 20000)"), False),

@@ -33,7 +33,7 @@ from adcs_mj.analytic import (
     track_error_response,
 )
 from adcs_mj.config import DriveConfig, config_to_dict
-from adcs_mj.constants import FILTER_CORNERS_HZ, FILTER_NAMES
+from adcs_mj.filter_value import FILTER_NAMES, Filter
 from adcs_mj.progress import Progress
 
 __all__ = ["analysis_report", "FREQS_HZ", "GAIN_ERRORS"]
@@ -86,7 +86,7 @@ def analysis_report(cfg: DriveConfig, *, quiet: bool = True) -> dict:
         lstar = optimal_gain_vs_frequency(cfg, name, freqs)
         impr = improvement_at_lopt(cfg, name, freqs)
         filters[name] = {
-            "corner_hz": FILTER_CORNERS_HZ[name],
+            "corner_hz": Filter.named(name).corners,
             "stability_limit": _finite_or_none(limit),
             "stability_limit_over_L_opt": _finite_or_none(limit / lopt),
             # the same loop run by the digital servo (one-sample-late accelerometer)
