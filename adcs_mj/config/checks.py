@@ -15,7 +15,7 @@ from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
 from adcs_mj import config_servo  # servo.kind, servo.controller_file
-from adcs_mj.adcs_paths import PATH_NAMES  # the registered ADCS paths (a live view)
+from adcs_mj.adcs_paths import PATH_NAMES, path_strategy  # the registered paths (a live view)
 from adcs_mj.errors import ConfigError
 from adcs_mj.filter_value import FILTER_NAMES
 
@@ -276,7 +276,7 @@ def _validate(cfg: DriveConfig) -> None:
                           f"<= adcs.supervisor_worse_ratio = {cfg.adcs.supervisor_worse_ratio}"
                           " (the hysteresis between fading out and back in)",
                           related=("adcs.supervisor_worse_ratio",))
-    if se.faults and cfg.adcs.path == "analog":
+    if se.faults and path_strategy(cfg.adcs.path).runs_in_amplifier:
         raise ConfigError("sensor.faults", [f.to_dict() for f in se.faults],
                           "none with adcs.path = 'analog' (faults act on the sampled "
                           "channel; the analog path reads the sensors continuously)",
@@ -337,7 +337,7 @@ def _validate_analog(cfg: DriveConfig) -> None:
     loop is modelled in the analog path's hybrid loop only.
     """
     se, bw = cfg.sensor, cfg.actuator.current_loop_bandwidth_hz
-    if cfg.adcs.path != "analog":
+    if not path_strategy(cfg.adcs.path).runs_in_amplifier:
         if bw != math.inf:
             raise ConfigError("actuator.current_loop_bandwidth_hz", bw,
                               f"inf with adcs.path = {cfg.adcs.path!r} (a finite current "

@@ -82,6 +82,7 @@ import time
 import mujoco
 import numpy as np
 
+from adcs_mj.adcs_paths import path_strategy
 from adcs_mj.config import DriveConfig, default_config, with_overrides
 from adcs_mj.errors import OptionError
 from adcs_mj.provenance import machine_info, package_versions
@@ -234,7 +235,7 @@ def run_bench(cfg: DriveConfig | None = None, *, duration_s: float = 0.1, worlds
 
     wall0 = time.perf_counter()
     cfg = cfg or default_config()
-    if cfg.adcs.path == "analog":  # before any timing: its rack would refuse it last
+    if path_strategy(cfg.adcs.path).runs_in_amplifier:  # before timing: its rack refuses it
         check_analog_run(rack=True)
     repeats = _positive_int("repeats", repeats)
     batched_repeats = _positive_int("batched_repeats", batched_repeats)

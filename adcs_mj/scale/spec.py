@@ -409,6 +409,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ------
     ConfigError, ScenarioError
     """
+    from adcs_mj.adcs_paths import path_strategy
     from adcs_mj.filter_value import Filter
     from adcs_mj.simulation.analog import check_analog_run
     from adcs_mj.simulation.simulator import resolve_gain
@@ -433,7 +434,7 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
             own = stepper_of(spec.scenario)
             if own is not None:
                 own.check(spec, opts, cfg, row.seed, g)
-            if cfg.adcs.path == "analog":  # the analog path runs on the engine's steppers only
+            if path_strategy(cfg.adcs.path).runs_in_amplifier:  # the engine's steppers only
                 check_analog_run(rack=own is not None, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
             Filter.resolve(cfg, filt)
