@@ -425,6 +425,11 @@ class AdaptiveDriveServo(DriveServo):
         """Start a run: as :meth:`DriveServo.reset`, with L back at ``L_0`` and held
         for ``hold_s`` (the power estimate starts at zero)."""
         super().reset(target_tracks=target_tracks, n_worlds=n_worlds)
+        if not self.adcs.unit_gain_is_exact():  # it adapts the unit-gain output, not sample
+            raise ScenarioError("gain", "adaptive", "'opt' or a number with adcs.path = "
+                                f"{self.cfg.adcs.path!r} (the self-calibrating gain adapts "
+                                "the unit-gain output of a path that keeps AdcsPath's own "
+                                "sample, free and commit; docs/adaptive.md)")
         n = self.n_worlds
         if self.secondary is None or (n is not None) != isinstance(self.secondary, tuple):
             self._build([self.cfg] * (1 if n is None else n))

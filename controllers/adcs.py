@@ -472,6 +472,19 @@ class AdcsPath:
         self._i_prev = current_a
         return self._low_pass(self._q * (self._theta - self._c * current_a))
 
+    def unit_gain_is_exact(self) -> bool:
+        """Whether :meth:`unit` / :meth:`unit_free` / :meth:`unit_commit` are this path at
+        ``L = 1``: true unless the instance's ``sample`` (after :meth:`reset`), ``free`` or
+        ``commit`` is not this class's own (a path that rewrites them, as a delayed one
+        does, is not what the unit-gain methods compute; the adaptive gain refuses it).
+        """
+        cls = type(self)
+        if cls.free is not AdcsPath.free or cls.commit is not AdcsPath.commit:
+            return False
+        own = (AdcsPath._plain, AdcsPath._filtered, AdcsPath._plain_comp,
+               AdcsPath._filtered_comp)
+        return getattr(self.sample, "__func__", None) in own
+
     def _low_pass(self, x):
         """One sample of the sensor low-pass (the identity unfiltered), advancing its state.
 
