@@ -39,6 +39,7 @@ from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.controllers.gain import Gain
 from adcs_mj.errors import ScenarioError
 from adcs_mj.fault_table import check_faults_for_run
+from adcs_mj.filter_value import Filter
 from adcs_mj.physics.model import physics_model
 from adcs_mj.physics.plant import DrivePlant, hammer_direction
 from adcs_mj.physics.sensors import AccelerometerChannel
@@ -285,7 +286,7 @@ def prepare(index: int, world: World, plants: _PlantCache) -> _Prepared:
     cfg = run_config(world.cfg, world.scenario)
     scn = check_for_drive(world.scenario, cfg)  # what the CLI checks, the library checks
     gain = resolve_gain(cfg, world.gain)
-    filt = cfg.sensor.filter if world.filter is None else world.filter
+    filt = Filter.resolve(cfg, world.filter).given  # checked here; the spec, as given
     n = sample_count(cfg, scn)
     t_s = np.arange(n) * cfg.servo.sample_period_s
     check_faults_for_run(cfg.sensor.faults, duration_s=scn.duration_s,  # never silent
