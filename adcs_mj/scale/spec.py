@@ -409,7 +409,8 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
     ------
     ConfigError, ScenarioError
     """
-    from adcs_mj.controllers.adcs import resolve_filter_corners
+    from adcs_mj.adcs_paths import path_strategy
+    from adcs_mj.filter_value import Filter
     from adcs_mj.simulation.analog import check_analog_run
     from adcs_mj.simulation.simulator import resolve_gain
 
@@ -433,10 +434,10 @@ def validate_rows(spec: SweepSpec, rows: list[Row]) -> None:
             own = stepper_of(spec.scenario)
             if own is not None:
                 own.check(spec, opts, cfg, row.seed, g)
-            if cfg.adcs.path == "analog":  # the analog path runs on the engine's steppers only
+            if path_strategy(cfg.adcs.path).runs_in_amplifier:  # the engine's steppers only
                 check_analog_run(rack=own is not None, adaptive=g == "adaptive")
             resolve_gain(cfg, g)
-            resolve_filter_corners(cfg, filt)
+            Filter.resolve(cfg, filt)
         except ConfigError as exc:
             raise ConfigError(exc.field, exc.value, exc.allowed + where, exc.related,
                               exc.set_by) from None
