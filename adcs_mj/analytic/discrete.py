@@ -51,18 +51,12 @@ from adcs_mj.config import DriveConfig, with_overrides
 from adcs_mj.errors import ScenarioError
 
 __all__ = [
-    "sampled_stability_limit",
-    "SAMPLED_OUTPUTS",
-    "SampledRun",
-    "sampled_config",
-    "sampled_closed_loop",
-    "sampled_closed_loop_matrices",
-    "sampled_closed_loop_poles",
-    "sampled_track_error_response",
-    "simulate_sampled_loop",
-    "sampled_vs_continuous",
+    "sampled_stability_limit", "SAMPLED_OUTPUTS", "SampledRun", "sampled_config",
+    "sampled_closed_loop", "sampled_closed_loop_matrices", "sampled_closed_loop_poles",
+    "sampled_track_error_response", "simulate_sampled_loop", "sampled_vs_continuous",
     "sampled_voltage_path",
 ]
+
 
 def sampled_config(cfg: DriveConfig, *, sample_rate_hz: float | None = None,
                    timestep_s: float | None = None) -> DriveConfig:
