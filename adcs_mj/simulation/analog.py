@@ -50,14 +50,14 @@ from adcs_mj.errors import ScenarioError
 from adcs_mj.simulation.stepper import (
     FULLPHYSICS,
     NO_SENSORS,
+    STAGE_VEL,
     DriveIO,
-    step_from_forward,
     warning_text,
 )
 from adcs_mj.simulation.worlds import BatchWorlds
 
 __all__ = ["AnalogWorld", "AnalogBatch", "ScalarAsVector", "analog_step_coefficients",
-           "analog_stepper", "check_analog_run", "measured_coupling"]
+           "analog_stepper", "check_analog_run", "measured_coupling", "step_functions"]
 
 
 
@@ -213,7 +213,8 @@ class _AnalogDrive:
         self.P, self.K, self.C0 = analog_step_coefficients(cfg, gain, p.filter, self.c,
                                                            self.h)
         self.nz = len(self.P)
-        self.z = [0.0] * self.nz
+        self.z = (0.0,) * self.nz
+        self.advance, self.first = step_functions(self.P, self.K, self.C0)
         self.lim = cfg.servo.current_limit_a
         self.ivcm = plant.vcm_ctrl_adr
         self.i = float(p.ctrl0[self.ivcm])       # the coil current held now
@@ -225,51 +226,75 @@ class _AnalogDrive:
     def period(self) -> None:
         """Advance one servo period (``d`` holds a full forward at ``t_k``, old inputs)."""
         d, m, ms, h = self.d, self.m, self.ms, self.h
-        P, K, c, scale = self.P, self.K, self.c, self.scale
+        c, scale = self.c, self.scale
         sa, sb, ivcm, lim, s = self.sa, self.sb, self.ivcm, self.lim, self.s
         # memoryviews: Python floats out and in, no numpy scalar per physics step
         sens, ctrl = memoryview(d.sensordata), memoryview(d.ctrl)
-        C0, forward = self.C0, mujoco.mj_forward
+        forward, skip, rk4, vel = (mujoco.mj_forward, mujoco.mj_forwardSkip,
+                                   mujoco.mj_RungeKutta, STAGE_VEL)
+        advance = self.advance
         i = self.i
-        a = _reading(sens, sa, sb, scale) + c * i
+        a = (sens[sa] - sens[sb]) * scale + c * i
         sigma = 0.0 if self.a_prev is None else (a - self.a_prev) / h
         if self.changed:  # new frame drive, hammer force or an impulse: the value anew
             forward(m, d)
-            a = _reading(sens, sa, sb, scale) + c * i
+            a = (sens[sa] - sens[sb]) * scale + c * i
             self.changed = False
         z = self.z
+        # the coil current at the sample instant, for the record
+        i0 = self.first(z, a, sigma, s)
+        self.i_first = min(max(i0, -lim), lim)
         for step in range(self.nstep):
             if step:
                 forward(m, d)
-                a_new = _reading(sens, sa, sb, scale) + c * i
+                a_new = (sens[sa] - sens[sb]) * scale + c * i
                 sigma = (a_new - a) / h
                 a = a_new
-            w = z + [a, sigma, s]
-            if not step:  # the coil current at the sample instant, for the record
-                i0 = 0.0
-                for kc, wv in zip(C0, w, strict=True):
-                    i0 += kc * wv
-                self.i_first = min(max(i0, -lim), lim)
-            i = 0.0
-            for kc, wv in zip(K, w, strict=True):
-                i += kc * wv
-            # each new state summed from 0.0 in column order (as the batch does)
-            zn = []
-            for row in P:
-                acc = 0.0
-                for pc, wv in zip(row, w, strict=True):
-                    acc += pc * wv
-                zn.append(acc)
-            z = zn
+            i, z = advance(z, a, sigma, s)
             if i > lim:
                 i = lim
             elif i < -lim:
                 i = -lim
             ctrl[ivcm] = i
-            step_from_forward(ms, d)
+            # step_from_forward, inlined: two C calls, no Python frame per step
+            skip(ms, d, vel, 1)
+            rk4(ms, d, 4)
         self.z, self.i, self.a_prev = z, i, a
         # the readings at the next sample instant, this period's inputs still held
-        mujoco.mj_forward(m, d)
+        forward(m, d)
+
+
+def _dot(coeffs, names) -> str:
+    """``0.0 + k0*w0 + k1*w1 ...`` as Python source: summed from 0.0 left to right,
+    the order of the batch's column loop (``0.0 +`` keeps a ``-0.0`` term's sign as
+    there)."""
+    return "(0.0" + "".join(f" + {k}*{w}" for k, w in zip(coeffs, names, strict=True)) + ")"
+
+
+def step_functions(P, K, C0):
+    """The step's arithmetic as two compiled Python functions of ``(z, a, sigma, s)``.
+
+    ``advance(z, a, sigma, s) -> (i_mean, z')`` and ``first(z, a, sigma, s) -> i(t_n)``,
+    ``z`` a tuple of the ``nz`` states: every product and sum of the column loops over
+    ``P``, ``K``, ``C0`` in their order (bit-identical), without a loop, a list or a
+    ``zip`` per physics step. The coefficients are closure cells, not literals.
+    """
+    nz = len(P)
+    cols = [f"z{j}" for j in range(nz)] + ["a", "sigma", "s"]
+    kn = [f"k{j}" for j in range(nz + 3)]
+    cn = [f"c{j}" for j in range(nz + 3)]
+    pn = [[f"p{r}_{j}" for j in range(nz + 3)] for r in range(nz)]
+    unpack = f"    ({', '.join(cols[:nz])},) = z\n" if nz else ""
+    rows = "".join(_dot(row, cols) + ", " for row in pn)
+    src = (f"def make({', '.join(kn + cn + [n for row in pn for n in row])}):\n"
+           f"  def advance(z, a, sigma, s):\n{unpack}"
+           f"    return {_dot(kn, cols)}, ({rows})\n"
+           f"  def first(z, a, sigma, s):\n{unpack}"
+           f"    return {_dot(cn, cols)}\n"
+           f"  return advance, first\n")
+    scope: dict = {}
+    exec(compile(src, "<analog step>", "exec"), scope)  # noqa: S102 - our own source
+    return scope["make"](*K, *C0, *(x for row in P for x in row))
 
 
 class AnalogWorld(DriveIO):
@@ -375,8 +400,10 @@ class AnalogBatch(BatchWorlds):
         for j, w in enumerate(drives):
             for r, row in enumerate(w.P):
                 P[r, :, j] = pad(row, len(w.P))
-        self.P = P
-        self.z = [np.zeros(nw) for _ in range(nz)]
+        # the step's arithmetic, the single world's with (N,) coefficient columns
+        self.step_advance, self.step_first = step_functions(
+            [list(P[r]) for r in range(nz)], list(self.K), list(self.C0))
+        self.z = tuple(np.zeros(nw) for _ in range(nz))
         self.h = np.array([w.h for w in drives])
         self.scale = np.array([w.scale for w in drives])
         self.c = np.array([w.c for w in drives])
@@ -419,7 +446,7 @@ class AnalogBatch(BatchWorlds):
 
     def advance(self) -> None:
         ids = self.live_ids()
-        nz, K, C0, P, h, lim = self.nz, self.K, self.C0, self.P, self.h, self.lim
+        h, lim, adv = self.h, self.lim, self.step_advance
         i, s, ctrl, ivcm = self.i, self.s, self.ctrl, self.ivcm
         with np.errstate(invalid="ignore", over="ignore"):  # a diverging world's NaN
             a = self._reading(i)
@@ -431,28 +458,16 @@ class AnalogBatch(BatchWorlds):
                 a = self._reading(i)
                 self.changed[:] = False
             z = self.z
-            for step in range(self.nstep):
-                if step:
+            # the coil current at the sample instant, for the record
+            i0 = self.step_first(z, a, sigma, s)
+            self._coil.append(np.minimum(np.maximum(i0, -lim), lim))
+            for n in range(self.nstep):
+                if n:
                     self._forward(ids)
                     a_new = self._reading(i)
                     sigma = (a_new - a) / h
                     a = a_new
-                w = z + [a, sigma, s]
-                if not step:  # the coil current at the sample instant, for the record
-                    i0 = 0.0
-                    for col, wv in enumerate(w):
-                        i0 = i0 + C0[col] * wv
-                    self._coil.append(np.minimum(np.maximum(i0, -lim), lim))
-                i = 0.0
-                for col, wv in enumerate(w):
-                    i = i + K[col] * wv
-                znew = []
-                for r in range(nz):
-                    acc = 0.0
-                    for col, wv in enumerate(w):
-                        acc = acc + P[r, col] * wv
-                    znew.append(acc)
-                z = znew
+                i, z = adv(z, a, sigma, s)
                 i = np.where(i > lim, lim, np.where(i < -lim, -lim, i))
                 ctrl[:, ivcm] = i
                 self._step(ids)
