@@ -122,9 +122,9 @@ def test_the_analog_batch_advances_its_worlds_together():
         def __getattr__(self, name):
             return getattr(batch, name)
 
-        def step(self, ids=None, nstep=1):
+        def step(self, ids=None, nstep=1, *stage):
             calls["step"] += 1
-            batch.step(ids, nstep=nstep)
+            batch.step(ids, nstep, *stage)
 
         def forward(self, ids=None):
             calls["forward"] += 1
@@ -134,9 +134,12 @@ def test_the_analog_batch_advances_its_worlds_together():
     sp.command(0, np.zeros(3))
     sp.advance()
     n = CFG.steps_per_sample
-    # one step call per physics step over all worlds, one forward per reading
+    # one batch call per physics step over all worlds: each step call closes with the
+    # forward pass that gives the next step's readings (and, after the last, the next
+    # sample instant's); a forward call of its own only when the period's inputs changed
+    # (here the new command)
     assert calls["step"] == n
-    assert calls["forward"] == n + 1  # the period's N - 1 readings, the sample's, the drive's
+    assert calls["forward"] == 1
 
 
 def test_a_batched_analog_world_that_diverges_leaves_the_others_bit_for_bit():

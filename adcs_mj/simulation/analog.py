@@ -56,6 +56,8 @@ from adcs_mj.simulation.stepper import (
 )
 from adcs_mj.simulation.worlds import BatchWorlds
 
+ACC = int(mujoco.mjtStage.mjSTAGE_ACC)  # an int: pybind converts an enum per call
+
 __all__ = ["AnalogWorld", "AnalogBatch", "ScalarAsVector", "analog_step_coefficients",
            "analog_stepper", "check_analog_run", "measured_coupling", "step_functions"]
 
@@ -440,13 +442,9 @@ class AnalogBatch(BatchWorlds):
         self.sensors(True)
         self.batch.forward(ids)
 
-    def _step(self, ids) -> None:
-        self.sensors(False)
-        self.batch.step(ids, nstep=1)
-
     def advance(self) -> None:
         ids = self.live_ids()
-        h, lim, adv = self.h, self.lim, self.step_advance
+        h, lim, adv, step, acc = self.h, self.lim, self.step_advance, self.batch.step, ACC
         i, s, ctrl, ivcm = self.i, self.s, self.ctrl, self.ivcm
         with np.errstate(invalid="ignore", over="ignore"):  # a diverging world's NaN
             a = self._reading(i)
@@ -461,19 +459,20 @@ class AnalogBatch(BatchWorlds):
             # the coil current at the sample instant, for the record
             i0 = self.step_first(z, a, sigma, s)
             self._coil.append(np.minimum(np.maximum(i0, -lim), lim))
+            self.sensors(True)
             for n in range(self.nstep):
-                if n:
-                    self._forward(ids)
+                if n:  # the readings of the step before's closing forward pass
                     a_new = self._reading(i)
                     sigma = (a_new - a) / h
                     a = a_new
                 i, z = adv(z, a, sigma, s)
                 i = np.where(i > lim, lim, np.where(i < -lim, -lim, i))
                 ctrl[:, ivcm] = i
-                self._step(ids)
+                # mj_step, then mj_forward at the new state with this step's current
+                # held: the next step's readings (and, after the last, the next sample
+                # instant's) in the same call, one batch call per physics step
+                step(ids, 1, acc)
         self.z, self.i, self.a_prev = z, i, a
-        # the readings at the next sample instant, this period's inputs still held
-        self._forward(ids)
         if not self.pass_through:
             self.push_channel()
 
