@@ -198,17 +198,19 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
 #: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
 #: raise sites do; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
-    "adcs_mj/benchmarks/ieej_2022/adcs.py": 1,
-    # resolve_gain's "--gain" and a tap's "--contact-ms": pinned by tests/test_simulator.py
-    # (Simulator(gain="best")) and tests/test_hammer.py
-    "adcs_mj/simulation/engine.py": 2,
+    "adcs_mj/benchmarks/ieej_2022/adcs.py": 2,
+    # a tap's "--contact-ms": pinned by tests/test_hammer.py
+    "adcs_mj/simulation/engine.py": 1,
     "adcs_mj/fault_table.py": 8,
     "adcs_mj/identify/mounts.py": 2,
-    "adcs_mj/scale/spec.py": 20,
+    "adcs_mj/scale/factors.py": 15,
+    "adcs_mj/scale/spec.py": 5,
     "adcs_mj/scale/sweep.py": 6,
     "adcs_mj/simulation/rack.py": 4,
     # its tests pin them (tests/test_random_vibration.py: err.value.option == "--psd")
     "adcs_mj/simulation/random_vibration.py": 15,
+    # Gain.resolve's "--gain": pinned by tests/test_simulator.py (Simulator(gain="best"))
+    "controllers/gain.py": 1,
 }
 _ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
 
