@@ -26,6 +26,7 @@ __all__ = ["Gain", "GAIN_KINDS"]
 GAIN_KINDS = ("opt", "number", "adaptive", "nominal")
 
 _ALLOWED = "'opt', a finite number >= 0, or a 1-D sequence of them (one per world)"
+_ONE_ALLOWED = "'opt', 0 or a finite number >= 0"
 _TEXT_ALLOWED = "'opt', 'adaptive', 0 or a finite number >= 0"
 
 
@@ -61,7 +62,7 @@ class Gain:
 
     @classmethod
     def resolve(cls, cfg: DriveConfig, given, *, text: bool = False, adaptive: bool = False,
-                nominal_cfg: DriveConfig | None = None) -> Gain:
+                nominal_cfg: DriveConfig | None = None, per_world: bool = True) -> Gain:
         """Read a gain in any of its forms (module docstring).
 
         Parameters
@@ -76,6 +77,8 @@ class Gain:
             Accept ``"adaptive"``.
         nominal_cfg : DriveConfig, optional
             The base drive of a sweep; accepts ``"nominal"`` (its ``l_opt``).
+        per_world : bool
+            Accept a 1-D sequence (one gain per world); ``False`` for one drive.
 
         Returns
         -------
@@ -84,8 +87,7 @@ class Gain:
         Raises
         ------
         ScenarioError
-            Naming ``gain`` (``--gain`` for a text that is no number, as the command
-            line gives it) and what is allowed.
+            Naming ``gain`` and what is allowed (the command line names its flag).
         """
         if isinstance(given, Gain):
             return given
@@ -101,12 +103,15 @@ class Gain:
             try:
                 number = float(given)
             except ValueError:
-                raise ScenarioError("--gain", given, _TEXT_ALLOWED) from None
+                raise ScenarioError("gain", given, _TEXT_ALLOWED) from None
             return cls(_number(number), "number", given)
         if isinstance(given, bool):
             raise ScenarioError("gain", given, _ALLOWED)
         if isinstance(given, Real):
             return cls(_number(given), "number", given)
+        if not per_world:  # one drive has one gain: a sequence is no form of it
+            raise ScenarioError("gain", given, f"{_TEXT_ALLOWED if text else _ONE_ALLOWED} "
+                                "(one drive: one gain, not a sequence)")
         try:
             arr = np.asarray(given, dtype=float)
         except (TypeError, ValueError):

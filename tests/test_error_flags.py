@@ -76,6 +76,27 @@ def _welch_nperseg():
     frf_from_time(t, np.sin(300 * t), {"hda_x_dd": np.cos(300 * t)}, "x", nperseg=4096)
 
 
+def _simulator_gain():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.seek(10), gain="best")
+
+
+def _simulator_seed():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.seek(10), seed=-1)
+
+
+def _tap_contact():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.impulse("theta", 1e-4, contact_ms=60.0, duration_s=0.02))
+
+
 #: (library call that raises, the parameter it names, commands passing it, their flag)
 LIBRARY_ERRORS = [
     (_engine_duration, "duration_s", ("simulate", "render", "bench", "rack"), "--duration"),
@@ -85,6 +106,9 @@ LIBRARY_ERRORS = [
     (_predicted_axis, "axis", ("simulate",), "--axis"),
     (_actuator_modes, "modes", ("identify",), "--modes"),
     (_welch_nperseg, "nperseg", ("identify",), "--nperseg"),
+    (_simulator_gain, "gain", ("simulate", "render", "seek-stats"), "--gain"),
+    (_simulator_seed, "seed", ("simulate",), "--seed"),
+    (_tap_contact, "contact_ms", ("simulate",), "--contact-ms"),
 ]
 
 
@@ -178,6 +202,15 @@ CLI_MESSAGES = [
      "--modes = 3 is not allowed: expected at most 2 for 8 frequencies (four per mode)"),
     ("bench --duration 0.00001",
      "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+    ("simulate vibration --gain 1,2",
+     "--gain = '1,2' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
+    # a run flag's field named by its flag, nan too (nan != nan hid it before)
+    ("simulate vibration --sample-rate nan",
+     "--sample-rate = nan is not allowed: expected a finite number"),
+    ("render vibration --sample-rate nan --out v.mp4",
+     "--sample-rate = nan is not allowed: expected a finite number"),
+    ("simulate vibration --sample-rate 0",
+     "--sample-rate = 0.0 is not allowed: expected a finite number > 0"),
 ]
 
 
@@ -199,8 +232,6 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
 #: raise sites do; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
     "adcs_mj/benchmarks/ieej_2022/adcs.py": 2,
-    # a tap's "--contact-ms": pinned by tests/test_hammer.py
-    "adcs_mj/simulation/engine.py": 1,
     "adcs_mj/fault_table.py": 8,
     "adcs_mj/identify/mounts.py": 2,
     "adcs_mj/scale/factors.py": 15,
@@ -209,8 +240,6 @@ STILL_FLAGS = {
     "adcs_mj/simulation/rack.py": 4,
     # its tests pin them (tests/test_random_vibration.py: err.value.option == "--psd")
     "adcs_mj/simulation/random_vibration.py": 15,
-    # Gain.resolve's "--gain": pinned by tests/test_simulator.py (Simulator(gain="best"))
-    "controllers/gain.py": 1,
 }
 _ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
 
@@ -232,6 +261,17 @@ def _flag_raises() -> dict[str, int]:
                     and isinstance(first.value, str) and first.value.startswith("--"):
                 found[rel] = found.get(rel, 0) + 1
     return found
+
+
+def test_overrides_keyed_by_no_text_name_the_key():
+    from adcs_mj.config import with_overrides
+    from adcs_mj.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:  # an AttributeError ('int'.partition) before
+        with_overrides(CFG, {5: 1})
+    assert info.value.field == "5" and info.value.value == 1
+    assert str(info.value) == ("5 = 1 is not allowed: expected a dotted field name (str) "
+                               "such as 'hda.mass_kg'")
 
 
 def test_the_library_raises_naming_no_new_flag():

@@ -192,7 +192,7 @@ def test_bad_contact_in_the_scenario(kwargs, match):
     (CFG, 0.0999, r"contact_ms = 0\.0999 .*>= 0\.1 ms"),
     (with_overrides(CFG, {"servo.sample_rate_hz": 10000.0, "simulation.timestep_s": 2e-5}),
      0.15, r"contact_ms = 0\.15 .*>= 0\.2 ms at 10000 Hz"),
-    (CFG, 60.0, r"--contact-ms = 60\.0 .*a contact that ends within the run"),
+    (CFG, 60.0, r"contact_ms = 60\.0 .*a contact that ends within the run"),
 ])
 def test_bad_contact_fails_before_the_run(cfg, contact_ms, match):
     with pytest.raises(ScenarioError, match=match):
@@ -209,6 +209,8 @@ def test_the_shortest_contact_is_two_periods():
     ("nan", r"--contact-ms = nan is not allowed"),
     ("0.05", r"--contact-ms = 0\.05 is not allowed: .*>= 0\.1 ms at 20000 Hz"),
     ("99", r"--contact-ms = 99\.0 is not allowed: .*ends within the run"),
+    ("60", r"^adcs-mj simulate: error: --contact-ms = 60\.0 is not allowed: expected a "
+           r"contact that ends within the run \(the tap at 0\.002 s, run length 0\.02 s\)$"),
     ("abc", r"argument --contact-ms: invalid float value: 'abc'"),
 ])
 def test_cli_bad_contact_exits_2_with_one_line(value, match, capsys):

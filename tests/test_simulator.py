@@ -105,15 +105,37 @@ def test_digital_stability_limit_holds_in_mujoco():
     (lambda: scenarios.shock("x", 5, 0), "^duration_ms = "),
     (lambda: scenarios.seek(0), "^tracks = "),
     (lambda: scenarios.windup(-1), "^seek_ms = "),
-    (lambda: Simulator(CFG, scenarios.seek(10), gain="best"), "--gain"),
+    (lambda: Simulator(CFG, scenarios.seek(10), gain="best"), "^gain = "),
     (lambda: Simulator(CFG, scenarios.seek(10), gain=-1e-4), "gain"),
-    (lambda: Simulator(CFG, scenarios.seek(10), seed=-1), "--seed"),
+    (lambda: Simulator(CFG, scenarios.seek(10), seed=-1), "^seed = "),
     (lambda: scenarios.Scenario("x", 0.01, frame="rigid",
                                 frame_motion=(scenarios.FrameSine("x", 80, 1.0),)), "^frame = "),
 ])
 def test_bad_scenario_arguments_are_named(make, match):
     with pytest.raises(ScenarioError, match=match):
         make()
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "seek", "--gain", "best"], "--gain = 'best' is not allowed: expected "
+     "'opt', 'adaptive', 0 or a finite number >= 0"),
+    (["simulate", "seek", "--seed", "-1"], "--seed = -1 is not allowed: expected an "
+     "integer >= 0"),
+])
+def test_the_command_line_names_the_flag_of_the_parameter(argv, message, capsys):
+    """The library names ``gain`` / ``seed`` (above); the command line its flag."""
+    from adcs_mj.cli import main
+
+    assert main([*argv, "--quiet"]) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj simulate: error: {message}"
+
+
+def test_one_drive_refuses_a_sequence_of_gains():
+    with pytest.raises(ScenarioError) as info:
+        Simulator(CFG, scenarios.seek(10), gain=[1.0])
+    assert info.value.option == "gain"
+    assert str(info.value) == ("gain = [1.0] is not allowed: expected 'opt', 'adaptive', 0 or "
+                               "a finite number >= 0 (one drive: one gain, not a sequence)")
 
 
 def test_seek_during_vibration_composes_and_adcs_rejects_both():

@@ -36,6 +36,12 @@ RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
                    "adcs.supervisor": "--supervisor"}
 
 
+def _same(a, b) -> bool:
+    """Whether a field's refused value is the one a flag gave (``nan`` is, though
+    ``nan != nan``)."""
+    return a == b or (isinstance(a, float) and isinstance(b, float) and a != a and b != b)
+
+
 class FlagParser(argparse.ArgumentParser):
     """An argument parser that records its flags by destination, and its subcommands.
 
@@ -154,6 +160,6 @@ def config_in_flag_terms(build: Callable[[], Any], over: Mapping[str, Any]):
             raise ScenarioError(RUN_FLAG_FIELDS[by[0]], over[by[0]],
                                 f"a value for which {exc.field} = {exc.value!r} is "
                                 f"{exc.allowed}") from None
-        if option is None or exc.field not in over or exc.value != over[exc.field]:
+        if option is None or exc.field not in over or not _same(exc.value, over[exc.field]):
             raise  # not the flag's value: the file's own
         raise ScenarioError(option, exc.value, exc.allowed) from None

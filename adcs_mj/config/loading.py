@@ -163,6 +163,9 @@ def with_overrides(cfg: DriveConfig, overrides: Mapping[str, Any]) -> DriveConfi
     require_mapping("overrides", overrides, "{'hda.mass_kg': 2.6}")
     nested: dict[str, dict[str, Any]] = {}
     for name, value in overrides.items():
+        if not isinstance(name, str):  # a key that is no text cannot be a field's name
+            raise ConfigError(repr(name), value, "a dotted field name (str) such as "
+                              "'hda.mass_kg'")
         sec, _, key = name.partition(".")
         if not key:
             raise ConfigError(name, value, "a dotted field name such as 'hda.mass_kg'; "

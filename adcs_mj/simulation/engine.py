@@ -136,7 +136,7 @@ def resolve_gain(cfg: DriveConfig, gain) -> float:
     ScenarioError
         Naming ``gain`` if it is neither ``"opt"``, ``"adaptive"`` nor a finite number >= 0.
     """
-    return Gain.resolve(cfg, gain, text=True, adaptive=True).value
+    return Gain.resolve(cfg, gain, text=True, adaptive=True, per_world=False).value
 
 
 def is_adaptive(gain) -> bool:
@@ -226,7 +226,7 @@ def _hammer_forces(cfg: DriveConfig, scenario: Scenario, n_samples: int) -> np.n
         k = _impulse_sample(cfg, scenario, imp, n_samples)
         f = imp.force_samples(period)
         if k + len(f) > n_samples:
-            raise ScenarioError("--contact-ms", imp.contact_s * 1e3,
+            raise ScenarioError("contact_ms", imp.contact_s * 1e3,
                                 f"a contact that ends within the run (the tap at "
                                 f"{k * period:g} s, run length {scenario.duration_s:g} s)")
         out[k:k + len(f)] += np.outer(f, hammer_direction(imp.axis, imp.at_m))

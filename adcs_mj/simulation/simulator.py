@@ -79,7 +79,7 @@ class Simulator:
 
         require_config("cfg", cfg)  # a TypeError naming it, not an AttributeError inside
         require_scenario("scenario", scenario)
-        seed = _check_seed("--seed", seed)
+        seed = _check_seed("seed", seed)
         self.world = World(cfg, scenario, gain, filter, seed)
         # set-up is checked here, before any work (gain, filter, taps, durations)
         self._prep = prepare(0, self.world, _PlantCache())
