@@ -238,8 +238,6 @@ STILL_FLAGS = {
     "adcs_mj/scale/spec.py": 5,
     "adcs_mj/scale/sweep.py": 6,
     "adcs_mj/simulation/rack.py": 4,
-    # its tests pin them (tests/test_random_vibration.py: err.value.option == "--psd")
-    "adcs_mj/simulation/random_vibration.py": 15,
 }
 _ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
 

@@ -97,7 +97,7 @@ def test_builtin_profiles():
 def test_profile_of_non_numbers_is_refused():
     with pytest.raises(ScenarioError) as err:
         RandomProfile("custom", (10.0, "x"), (1.0, 1.0))
-    assert err.value.option == "--psd"
+    assert err.value.option == "psd"
 
 
 def test_parse_psd_round_trip():
@@ -114,39 +114,63 @@ def test_parse_psd_round_trip():
 def test_bad_psd_strings_name_the_option(text):
     with pytest.raises(ScenarioError) as err:
         parse_psd(text)
-    assert err.value.option == "--psd" and err.value.value == text
-    assert "--psd" in str(err.value) and "expected" in str(err.value)
+    assert err.value.option == "psd" and err.value.value == text
+    assert "psd = " in str(err.value) and "expected" in str(err.value)
     if ":" in text:  # the scenario factory takes a --psd string too
         with pytest.raises(ScenarioError) as err:
             random_vibration(text, duration_s=0.2)
-        assert err.value.option == "--psd"
+        assert err.value.option == "psd"
 
 
 @pytest.mark.parametrize("text", ["20:0.1,10000:0.1", "20:0.1,12000:0.1"])
 def test_psd_at_or_above_nyquist_is_refused(text):
     with pytest.raises(ScenarioError, match="Nyquist") as err:
         random_vibration(text, duration_s=0.2, sample_rate_hz=FS)
-    assert err.value.option == "--psd"
+    assert err.value.option == "psd"
     # at a higher servo rate the same profile is fine
     random_vibration(text, duration_s=0.01, discard_s=0.0, sample_rate_hz=4 * FS)
 
 
 @pytest.mark.parametrize("kwargs, option", [
-    ({"profile": "rv-consumer"}, "--profile"),
-    ({"profile": "btx", "axis": "theta"}, "--axis"),
-    ({"profile": "rv-enterprise", "axis": "x"}, "--axis"),
-    ({"profile": "btx", "axis": "z"}, "--axis"),
-    ({"profile": "btx", "seed": -1}, "--seed"),
-    ({"profile": "btx", "seed": 1.5}, "--seed"),
-    ({"profile": "btx", "discard_s": 0.2}, "--discard"),
-    ({"profile": "btx", "discard_s": -0.01}, "--discard"),
-    ({"profile": "btx", "duration_s": 0.0}, "--duration"),
+    ({"profile": "rv-consumer"}, "profile"),
+    ({"profile": "btx", "axis": "theta"}, "axis"),
+    ({"profile": "rv-enterprise", "axis": "x"}, "axis"),
+    ({"profile": "btx", "axis": "z"}, "axis"),
+    ({"profile": "btx", "seed": -1}, "seed"),
+    ({"profile": "btx", "seed": 1.5}, "seed"),
+    ({"profile": "btx", "discard_s": 0.2}, "discard_s"),
+    ({"profile": "btx", "discard_s": -0.01}, "discard_s"),
+    ({"profile": "btx", "duration_s": 0.0}, "duration_s"),
 ])
 def test_bad_scenario_options_name_the_option(kwargs, option):
     kwargs = {"duration_s": 0.2, **kwargs}
     with pytest.raises(ScenarioError) as err:
         random_vibration(**kwargs)
     assert err.value.option == option
+
+
+@pytest.mark.parametrize("args, message", [
+    ("--duration 0.1 --psd abc", "--psd = 'abc' is not allowed: expected breakpoints "
+     "'F1:S1,F2:S2,...' (Hz:level); breakpoint 1, 'abc', is not two numbers F:S"),
+    ("--duration 0.3 --psd 10:0.01,20000:0.01", "--psd = '10:0.01,20000:0.01' is not "
+     "allowed: expected breakpoint frequencies below the servo's Nyquist frequency, 10000 Hz"),
+    ("--duration 0.1 --profile btx --axis theta", "--axis = 'theta' is not allowed: "
+     "expected one of ['x', 'y'] for profile 'btx' (in g^2/Hz)"),
+    ("--duration 0.1 --profile btx --seed -1",
+     "--seed = -1 is not allowed: expected an integer >= 0"),
+    ("--duration 0.1 --profile btx --discard 0.1", "--discard = 0.1 is not allowed: "
+     "expected a start-up time >= 0 s and below --duration (0.1 s)"),
+    ("--duration -1 --profile btx",
+     "--duration = -1.0 is not allowed: expected a simulated time > 0 s"),
+    ("--duration 0.3 --write-fault-tracks 0",
+     "--write-fault-tracks = 0.0 is not allowed: expected a number > 0 tracks"),
+])
+def test_the_command_line_names_the_flags_of_those_options(args, message, capsys):
+    """The library names the parameter (above); ``simulate random`` its flag."""
+    from adcs_mj.cli import main
+
+    assert main(["simulate", "random", "--quiet", *args.split()]) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj simulate: error: {message}"
 
 
 def test_scenario_shape_and_record():
@@ -341,7 +365,7 @@ def test_offtrack_fraction_counts_track_following_samples_only():
     with pytest.raises(ScenarioError) as err:
         random_metrics({"time_s": t, "pes_tracks": pes, "mode": mode}, 0.0,
                        write_fault_tracks=0.0)
-    assert err.value.option == "--write-fault-tracks"
+    assert err.value.option == "write_fault_tracks"
 
 
 def test_single_world_and_batch_are_bit_identical():

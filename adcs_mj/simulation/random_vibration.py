@@ -150,7 +150,7 @@ class RandomProfile:
                                 "(log-log interpolation; the PSD is zero outside the "
                                 "breakpoints)")
         if self.axis is not None and self.axis not in AXES:
-            raise ScenarioError("--axis", self.axis, f"one of {list(AXES)}")
+            raise ScenarioError("axis", self.axis, f"one of {list(AXES)}")
         top = MAX_FRAME_AMP / 3.0  # its 3-sigma peaks within the other scenarios' range
         if not self.rms <= top:
             raise ScenarioError(opt, self.text, f"a PSD of at most {top:.4g} rms (g or "
@@ -161,8 +161,9 @@ class RandomProfile:
     # -- description ---------------------------------------------------------------
     @property
     def option(self) -> str:
-        """The command-line option the profile came from (for error messages)."""
-        return "--psd" if self.name == "custom" else "--profile"
+        """The parameter the profile came from (``psd`` or ``profile``; the command line
+        names its flag)."""
+        return "psd" if self.name == "custom" else "profile"
 
     @property
     def text(self) -> str:
@@ -252,16 +253,16 @@ class RandomProfile:
         Raises
         ------
         ScenarioError
-            Naming ``--axis`` if it is unknown or its unit does not match the profile's
+            Naming ``axis`` if it is unknown or its unit does not match the profile's
             (a g^2/Hz profile drives x or y, a (rad/s^2)^2/Hz one theta).
         """
         if axis is None:
             return self.axis or "x"
         if axis not in AXES:
-            raise ScenarioError("--axis", axis, f"one of {list(AXES)}")
+            raise ScenarioError("axis", axis, f"one of {list(AXES)}")
         if self.axis is not None and _unit(axis) != _unit(self.axis):
             ok = list(_G_AXES) if self.axis in _G_AXES else ["theta"]
-            raise ScenarioError("--axis", axis, f"one of {ok} for profile {self.name!r} "
+            raise ScenarioError("axis", axis, f"one of {ok} for profile {self.name!r} "
                                 f"(in {_unit(self.axis)}^2/Hz)")
         return axis
 
@@ -271,7 +272,7 @@ class RandomProfile:
         Raises
         ------
         ScenarioError
-            Naming ``--psd`` (or ``--profile``), the highest breakpoint and the limit.
+            Naming ``psd`` (or ``profile``), the highest breakpoint and the limit.
         """
         nyq = 0.5 * float(sample_rate_hz)
         if self.f_max_hz >= nyq:
@@ -294,12 +295,12 @@ def get_profile(name: str) -> RandomProfile:
     Raises
     ------
     ScenarioError
-        Naming ``--profile`` and the known names.
+        Naming ``profile`` and the known names.
     """
     try:
         return PROFILES[name]
     except (KeyError, TypeError):
-        raise ScenarioError("--profile", name, f"one of {sorted(PROFILES)} "
+        raise ScenarioError("profile", name, f"one of {sorted(PROFILES)} "
                             "(or --psd F1:S1,F2:S2,...)") from None
 
 
@@ -309,7 +310,7 @@ def parse_psd(text: str) -> RandomProfile:
     Raises
     ------
     ScenarioError
-        Naming ``--psd``, the string and what is wrong (a malformed breakpoint, fewer than
+        Naming ``psd``, the string and what is wrong (a malformed breakpoint, fewer than
         two, frequencies not strictly increasing or not > 0, levels not > 0).
 
     Examples
@@ -319,7 +320,7 @@ def parse_psd(text: str) -> RandomProfile:
     """
     form = "breakpoints 'F1:S1,F2:S2,...' (Hz:level)"
     if not isinstance(text, str) or not text.strip():
-        raise ScenarioError("--psd", text, form)
+        raise ScenarioError("psd", text, form)
     freqs, levels = [], []
     for i, item in enumerate(text.split(","), start=1):
         parts = item.split(":")
@@ -328,14 +329,14 @@ def parse_psd(text: str) -> RandomProfile:
                 raise ValueError
             f, s = float(parts[0]), float(parts[1])
         except ValueError:
-            raise ScenarioError("--psd", text, f"{form}; breakpoint {i}, {item.strip()!r}, "
+            raise ScenarioError("psd", text, f"{form}; breakpoint {i}, {item.strip()!r}, "
                                 "is not two numbers F:S") from None
         freqs.append(f)
         levels.append(s)
     try:
         return RandomProfile("custom", tuple(freqs), tuple(levels))
     except ScenarioError as err:  # name the string as the user typed it
-        raise ScenarioError("--psd", text, err.allowed) from None
+        raise ScenarioError("psd", text, err.allowed) from None
 
 
 def _resolve_profile(profile) -> RandomProfile:
@@ -412,7 +413,7 @@ def _cached_sequence_si(profile, axis, seed, n_samples, sample_rate_hz) -> np.nd
 
 def _check_seed(seed) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ScenarioError("--seed", seed, "an integer >= 0")
+        raise ScenarioError("seed", seed, "an integer >= 0")
     return int(seed)
 
 
@@ -442,7 +443,7 @@ class FrameRandom:
 
     def __post_init__(self):
         if self.axis not in AXES:
-            raise ScenarioError("--axis", self.axis, f"one of {list(AXES)}")
+            raise ScenarioError("axis", self.axis, f"one of {list(AXES)}")
         _check_seed(self.seed)
         if isinstance(self.n_samples, bool) or not isinstance(self.n_samples, (int, np.integer)) \
                 or self.n_samples < 1:
@@ -527,10 +528,10 @@ def random_vibration(profile="rv-enterprise", axis: str | None = None, *, durati
     seed = _check_seed(seed)
     if isinstance(duration_s, bool) or not isinstance(duration_s, (int, float)) \
             or not math.isfinite(duration_s) or duration_s <= 0:
-        raise ScenarioError("--duration", duration_s, "a simulated time > 0 s")
+        raise ScenarioError("duration_s", duration_s, "a simulated time > 0 s")
     if isinstance(discard_s, bool) or not isinstance(discard_s, (int, float)) \
             or not math.isfinite(discard_s) or not 0 <= discard_s < duration_s:
-        raise ScenarioError("--discard", discard_s,
+        raise ScenarioError("discard_s", discard_s,
                             f"a start-up time >= 0 s and below --duration ({duration_s:g} s)")
     fs = float(ServoConfig().sample_rate_hz if sample_rate_hz is None else sample_rate_hz)
     n = int(round(duration_s * fs))  # as the run kernel's sample_count
@@ -583,10 +584,10 @@ def random_metrics(signals: dict, discard_s: float = DEFAULT_DISCARD_S,
     mode = np.asarray(signals["mode"], dtype=float)
     if not (isinstance(write_fault_tracks, (int, float)) and math.isfinite(write_fault_tracks)
             and write_fault_tracks > 0):
-        raise ScenarioError("--write-fault-tracks", write_fault_tracks, "a number > 0 tracks")
+        raise ScenarioError("write_fault_tracks", write_fault_tracks, "a number > 0 tracks")
     window = t >= discard_s - 1e-12
     if window.sum() < 2:
-        raise ScenarioError("--discard", discard_s,
+        raise ScenarioError("discard_s", discard_s,
                             f"a start-up shorter than the record ({t[-1]:g} s)")
     x = pes[window]
     fs = 1.0 / float(t[1] - t[0])
@@ -652,9 +653,9 @@ def _definition() -> ScenarioDef:
 
     def build(o, cfg):
         if o["profile"] is not None and o["psd"] is not None:
-            raise ScenarioError("--psd", o["psd"], "either --profile or --psd, not both")
+            raise ScenarioError("psd", o["psd"], "either --profile or --psd, not both")
         if o["duration"] is None:
-            raise ScenarioError("--duration", None, "a simulated time > 0 s (the record's "
+            raise ScenarioError("duration_s", None, "a simulated time > 0 s (the record's "
                                 "length; random vibration has no default)")
         prof = o["psd"] if o["psd"] is not None else (o["profile"] or "rv-enterprise")
         if o["psd"] is not None:  # always a table: 'abc' is a bad --psd, not a profile name
