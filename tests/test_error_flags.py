@@ -56,6 +56,20 @@ def _rack_seed():
                      sample_rate_hz=20000.0, seed=-1)
 
 
+def _rack_victim():
+    from adcs_mj.simulation.rack import workload_targets
+
+    workload_targets("idle-victim", 2, seek_rate_hz=10.0, max_tracks=5, duration_s=0.1,
+                     sample_rate_hz=2e4, seed=0, victim=2)
+
+
+def _rack_max_tracks():
+    from adcs_mj.simulation.rack import workload_targets
+
+    workload_targets("idle-victim", 2, seek_rate_hz=10.0, max_tracks=0, duration_s=0.1,
+                     sample_rate_hz=2e4, seed=0)
+
+
 def _predicted_axis():
     from adcs_mj.analytic.random_vibration import pes_sigma_prediction
 
@@ -109,6 +123,8 @@ LIBRARY_ERRORS = [
     (_simulator_gain, "gain", ("simulate", "render", "seek-stats"), "--gain"),
     (_simulator_seed, "seed", ("simulate",), "--seed"),
     (_tap_contact, "contact_ms", ("simulate",), "--contact-ms"),
+    (_rack_victim, "victim", ("rack", "render"), "--victim"),
+    (_rack_max_tracks, "max_tracks", ("rack", "render"), "--max-tracks"),
 ]
 
 
@@ -202,6 +218,14 @@ CLI_MESSAGES = [
      "--modes = 3 is not allowed: expected at most 2 for 8 frequencies (four per mode)"),
     ("bench --duration 0.00001",
      "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+    ("rack --max-tracks 0", "--max-tracks = 0 is not allowed: expected an integer >= 1"),
+    ("render rack --max-tracks 0 --out v.mp4",
+     "--max-tracks = 0 is not allowed: expected an integer >= 1"),
+    ("rack --seek-rate 0", "--seek-rate = 0.0 is not allowed: expected a finite rate > 0 Hz, "
+     "at most the servo rate (20000 Hz)"),
+    ("sweep --scenario rack --grid seek_rate=0 --out sw",
+     "--seek-rate = 0.0 is not allowed: expected a finite rate > 0 Hz, at most the servo "
+     "rate (20000 Hz) (row 0: {'seek_rate': 0.0})"),
     ("simulate vibration --gain 1,2",
      "--gain = '1,2' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
     # a run flag's field named by its flag, nan too (nan != nan hid it before)
@@ -237,7 +261,10 @@ STILL_FLAGS = {
     "adcs_mj/scale/factors.py": 15,
     "adcs_mj/scale/spec.py": 5,
     "adcs_mj/scale/sweep.py": 6,
-    "adcs_mj/simulation/rack.py": 4,
+    # "--workload" and "--seek-rate" reach `sweep --scenario rack` as they are, and the
+    # sweep's rack factors declare no flag to map them to (cli=False) until the rack is a
+    # registered scenario whose options carry their flags
+    "adcs_mj/simulation/rack.py": 2,
 }
 _ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
 

@@ -115,7 +115,7 @@ def test_rack_config_errors():
         RackConfig(drives=2, positions_m=((0, 0, 0),))
     with pytest.raises(ConfigError, match="rack.colour"):
         rack_from_dict({"colour": 1})
-    with pytest.raises(ScenarioError, match="--victim"):
+    with pytest.raises(ScenarioError, match="^victim = "):
         workload_targets("idle-victim", 2, seek_rate_hz=10, max_tracks=5, duration_s=0.1,
                          sample_rate_hz=2e4, seed=0, victim=2)
     assert build_rack_model(RackConfig(drives=2), CFG).model.nu == 2

@@ -99,9 +99,11 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
     Raises
     ------
     ScenarioError
-        Naming ``--workload``, ``--seed``, ``--duration`` (not a finite time > 0, or a
+        Naming ``--workload``, ``seed``, ``duration_s`` (not a finite time > 0, or a
         run of ``n_drives`` that cannot fit in memory: :func:`check_rack_memory`),
-        ``--seek-rate``, ``--max-tracks`` or ``--victim``.
+        ``--seek-rate``, ``max_tracks`` or ``victim`` (the command line names their flags;
+        the two flags are named here because ``sweep --scenario rack`` reports them too,
+        and its rack factors have no flag to map to yet).
     """
     if workload not in WORKLOADS:
         raise ScenarioError("--workload", workload, f"one of {list(WORKLOADS)}")
@@ -113,9 +115,9 @@ def workload_targets(workload: str, n_drives: int, *, seek_rate_hz: float,
         raise ScenarioError("--seek-rate", seek_rate_hz, f"a finite rate > 0 Hz, at most the "
                             f"servo rate ({sample_rate_hz:g} Hz)")
     if isinstance(max_tracks, bool) or int(max_tracks) != max_tracks or max_tracks < 1:
-        raise ScenarioError("--max-tracks", max_tracks, "an integer >= 1")
+        raise ScenarioError("max_tracks", max_tracks, "an integer >= 1")
     if workload != "random-seeks" and not 0 <= victim < n_drives:
-        raise ScenarioError("--victim", victim, f"a drive index from 0 to {n_drives - 1}")
+        raise ScenarioError("victim", victim, f"a drive index from 0 to {n_drives - 1}")
 
     n_samples = int(round(duration_s * sample_rate_hz))
 
