@@ -111,6 +111,29 @@ def _tap_contact():
     Simulator(CFG, scenarios.impulse("theta", 1e-4, contact_ms=60.0, duration_s=0.02))
 
 
+def _mounts_twice():
+    from adcs_mj.identify.measurements import MeasuredFRF
+    from adcs_mj.identify.mounts import fit_mounts
+
+    f = np.array([10.0, 20.0])
+    m = MeasuredFRF("x", f, ("hda_theta_dd",), np.ones((2, 1), dtype=complex),
+                    source="--shaker x=F")
+    fit_mounts([m, m], CFG)
+
+
+def _sensor_file_faults():
+    import tempfile
+
+    from adcs_mj.benchmarks.ieej_2022.adcs import sensor_from_file
+    from adcs_mj.benchmarks.ieej_2022.drive import default_drive_path, load_benchmark_drive
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "faulty.toml"
+        path.write_text('[sensor]\n[[sensor.faults]]\nsensor = "a"\nkind = "stuck"\n'
+                        'start_s = 0.01\n')
+        sensor_from_file(load_benchmark_drive(default_drive_path()), path)
+
+
 #: (library call that raises, the parameter it names, commands passing it, their flag)
 LIBRARY_ERRORS = [
     (_engine_duration, "duration_s", ("simulate", "render", "bench", "rack"), "--duration"),
@@ -125,6 +148,8 @@ LIBRARY_ERRORS = [
     (_tap_contact, "contact_ms", ("simulate",), "--contact-ms"),
     (_rack_victim, "victim", ("rack", "render"), "--victim"),
     (_rack_max_tracks, "max_tracks", ("rack", "render"), "--max-tracks"),
+    (_mounts_twice, "measurements", ("identify",), "--shaker"),
+    (_sensor_file_faults, "sensor_file", ("score",), "--sensor-config"),
 ]
 
 
@@ -255,9 +280,7 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
 #: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
 #: raise sites do; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
-    "adcs_mj/benchmarks/ieej_2022/adcs.py": 2,
     "adcs_mj/fault_table.py": 8,
-    "adcs_mj/identify/mounts.py": 2,
     "adcs_mj/scale/factors.py": 15,
     "adcs_mj/scale/spec.py": 5,
     "adcs_mj/scale/sweep.py": 6,
@@ -286,6 +309,43 @@ def _flag_raises() -> dict[str, int]:
                     and isinstance(first.value, str) and first.value.startswith("--"):
                 found[rel] = found.get(rel, 0) + 1
     return found
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ("--shaker x=two.csv --shaker x=two.csv",
+     "--shaker = 'x' is not allowed: expected one test per frame axis"),
+    ("--shaker x=two.csv",
+     "--shaker = '2 complex points' is not allowed: expected at least 8 (one per fitted "
+     "field)"),
+])
+def test_identify_names_the_shaker_flag_as_before(args, message, tmp_path, monkeypatch,
+                                                  capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "two.csv").write_text("freq_hz,hda_theta_dd_re,hda_theta_dd_im\n"
+                                      "10,1,0\n20,1,0\n")
+    assert main(["identify", "--quiet", *args.split(), "--out", "new/F.toml"]) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj identify: error: {message}"
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('[sensor]\n[[sensor.faults]]\nsensor = "a"\nkind = "stuck"\nstart_s = 0.01\n',
+     "--sensor-config = 'f.toml' is not allowed: expected a [sensor] without "
+     "[[sensor.faults]] (the benchmark scores healthy sensors; faults run in simulate and "
+     "sweep, docs/faults.md)"),
+    ("[hda]\nmass_kg = 2.5\n",
+     "--sensor-config = 'f.toml' is not allowed: expected a drive file with a [sensor] "
+     "table (the accelerometer chain to use; without one the pair is ideal: --adcs ideal)"),
+])
+def test_score_names_the_sensor_config_flag_as_before(text, message, tmp_path, monkeypatch,
+                                                      capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "f.toml").write_text(text)
+    argv = ["score", "--quiet", "ieej-2022", "--case", "1", "--adcs", "accelerometer",
+            "--sensor-config", "f.toml", "--out", "o"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj score: error: {message}"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.toml"]
 
 
 def test_overrides_keyed_by_no_text_name_the_key():

@@ -107,7 +107,7 @@ def test_the_ieej_score_refuses_a_sensor_file_with_faults(tmp_path):
     drive = load_benchmark_drive(default_drive_path())
     with pytest.raises(OptionError) as exc:
         sensor_from_file(drive, path)
-    assert exc.value.option == "--sensor-config" and "[[sensor.faults]]" in str(exc.value)
+    assert exc.value.option == "sensor_file" and "[[sensor.faults]]" in str(exc.value)
     path.write_text('[sensor]\nnoise_rms_g = 0.001\n')  # the same file without: scored
     assert sensor_from_file(drive, path).sensor.noise_rms_g == 0.001
 

@@ -25,7 +25,7 @@ from typing import Any
 
 from adcs_mj.errors import ConfigError, ScenarioError
 
-__all__ = ["FlagParser", "RUN_FLAG_FIELDS", "flag_for", "in_flag_terms",
+__all__ = ["FlagParser", "RUN_FLAG_FIELDS", "PARAMETER_DESTS", "flag_for", "in_flag_terms",
            "config_in_flag_terms"]
 
 #: The configuration fields the run flags set, and the flag of each.
@@ -40,6 +40,13 @@ def _same(a, b) -> bool:
     """Whether a field's refused value is the one a flag gave (``nan`` is, though
     ``nan != nan``)."""
     return a == b or (isinstance(a, float) and isinstance(b, float) and a != a and b != b)
+
+
+#: Library parameters a command passes under another destination: (command, parameter)
+#: -> the destination of the flag that gave it (the runner's ``sensor_file`` is
+#: ``score --sensor-config``; the fit's ``measurements`` come from ``identify --shaker``).
+PARAMETER_DESTS = {("score", "sensor_file"): "sensor_config",
+                   ("identify", "measurements"): "shaker"}
 
 
 class FlagParser(argparse.ArgumentParser):
@@ -93,7 +100,8 @@ def flag_for(parser: argparse.ArgumentParser, command: str, name: str, *,
             return flag
     sub = getattr(parser, "commands", {}).get(command)
     flags = getattr(sub, "flags", {})
-    return flags.get(name.replace("-", "_"))
+    dest = name.replace("-", "_")
+    return flags.get(PARAMETER_DESTS.get((command, dest), dest))
 
 
 def in_flag_terms(exc: Exception, parser: argparse.ArgumentParser, command: str) -> Exception:

@@ -163,10 +163,10 @@ def fit_mounts(measurements: list[MeasuredFRF], base: DriveConfig) -> MountFit:
     axes = [m.axis for m in measurements]
     if len(set(axes)) != len(axes):
         dup = next(a for a in axes if axes.count(a) > 1)
-        raise OptionError("--shaker", dup, "one test per frame axis")
+        raise OptionError("measurements", dup, "one test per frame axis")
     npts = sum(m.response.size for m in measurements)
     if npts < len(MOUNT_FIELDS):
-        raise OptionError("--shaker", f"{npts} complex points",
+        raise OptionError("measurements", f"{npts} complex points",
                           f"at least {len(MOUNT_FIELDS)} (one per fitted field)")
     what = ", ".join(m.source.split(" ", 1)[-1] for m in measurements)  # AXIS=FILE
     # the option the files came with, for the messages below

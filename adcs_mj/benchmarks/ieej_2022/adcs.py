@@ -87,13 +87,13 @@ def sensor_from_file(drive, path):
 
     # checked as --sensor-config's file first, so a bad file names the option it came from
     if "sensor" not in load_toml(path, "--sensor-config"):
-        raise OptionError("--sensor-config", str(path), "a drive file with a [sensor] table "
+        raise OptionError("sensor_file", str(path), "a drive file with a [sensor] table "
                           "(the accelerometer chain to use; without one the pair is ideal: "
                           "--adcs ideal)")
     table = config_to_dict(load_config(path))["sensor"]
     table.pop("filter", None)  # the benchmark's ADCS path has no analog filter
     if table.get("faults"):  # a score is of healthy sensors, comparable with the paper's
-        raise OptionError("--sensor-config", str(path), "a [sensor] without "
+        raise OptionError("sensor_file", str(path), "a [sensor] without "
                           "[[sensor.faults]] (the benchmark scores healthy sensors; faults "
                           "run in simulate and sweep, docs/faults.md)")
     return sensor_config(drive, {f"sensor.{k}": v for k, v in table.items()})
