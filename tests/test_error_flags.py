@@ -283,7 +283,6 @@ STILL_FLAGS = {
     "adcs_mj/fault_table.py": 8,
     "adcs_mj/scale/factors.py": 15,
     "adcs_mj/scale/spec.py": 5,
-    "adcs_mj/scale/sweep.py": 6,
     # "--workload" and "--seek-rate" reach `sweep --scenario rack` as they are, and the
     # sweep's rack factors declare no flag to map them to (cli=False) until the rack is a
     # registered scenario whose options carry their flags

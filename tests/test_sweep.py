@@ -363,15 +363,32 @@ def test_another_sweep_in_the_same_directory_needs_restart(reference, tmp_path):
     ex = InProcessExecutor(1)
     Sweep(_spec(mc=1, grid=(), fixed={"duration": DUR}), tmp_path, executor=ex,
           plots=False, quiet=True).run()
-    with pytest.raises(ScenarioError, match="--out .*another sweep.*--restart"):
+    with pytest.raises(ScenarioError, match="out_dir .*another sweep.*--restart"):
         Sweep(_spec(mc=1, grid=(), fixed={"duration": DUR}, seed=3), tmp_path,
               executor=ex).run()
     summary = Sweep(_spec(mc=1, grid=(), fixed={"duration": DUR}, seed=3), tmp_path,
                     executor=ex, restart=True, plots=False, quiet=True).run()
     ex.close()
     assert summary["chunks_reused"] == 0 and summary["ok"] == 1
-    with pytest.raises(ScenarioError, match="--resume"):
+    with pytest.raises(ScenarioError, match="resume"):
         Sweep(_spec(), tmp_path / "empty", resume=True).run()
+
+
+def test_the_command_line_names_the_sweeps_flags(tmp_path, monkeypatch, capsys):
+    """The library names ``out_dir`` / ``resume`` (above); ``sweep`` its flags."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "sweep.json").write_text('{"fingerprint": "another"}')
+    base = ["sweep", "--quiet", "--scenario", "vibration", "--set", f"duration={DUR}"]
+    assert main([*base, "--out", "."]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "adcs-mj sweep: error: --out = '.' is not allowed: expected an empty directory or "
+        "one holding this same sweep (it holds another sweep's results; add --restart to "
+        "discard them, or choose another --out)")
+    assert main([*base, "--resume", "--out", "empty"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "adcs-mj sweep: error: --resume = 'empty' is not allowed: expected a directory "
+        "holding an interrupted run of this sweep (no sweep.json found)")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["sweep.json"]
 
 
 # -- the command line --------------------------------------------------------------------

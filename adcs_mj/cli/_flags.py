@@ -44,9 +44,11 @@ def _same(a, b) -> bool:
 
 #: Library parameters a command passes under another destination: (command, parameter)
 #: -> the destination of the flag that gave it (the runner's ``sensor_file`` is
-#: ``score --sensor-config``; the fit's ``measurements`` come from ``identify --shaker``).
+#: ``score --sensor-config``; the fit's ``measurements`` come from ``identify --shaker``;
+#: a sweep's ``out_dir`` is ``sweep --out``).
 PARAMETER_DESTS = {("score", "sensor_file"): "sensor_config",
-                   ("identify", "measurements"): "shaker"}
+                   ("identify", "measurements"): "shaker",
+                   ("sweep", "out_dir"): "out"}
 
 
 class FlagParser(argparse.ArgumentParser):

@@ -134,9 +134,9 @@ class Sweep:
                  plots: bool = True, quiet: bool = False):
         if chunk_size is not None and (isinstance(chunk_size, bool)
                                        or not isinstance(chunk_size, int) or chunk_size < 1):
-            raise ScenarioError("--chunk-size", chunk_size, "an integer >= 1")
+            raise ScenarioError("chunk_size", chunk_size, "an integer >= 1")
         if restart and resume:
-            raise ScenarioError("--resume", True, "not together with --restart")
+            raise ScenarioError("resume", True, "not together with --restart")
         if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
             # checked here, not only by run_tasks: a refused sweep writes nothing
             raise OptionError("retries", retries, "an integer >= 0")
@@ -155,7 +155,7 @@ class Sweep:
     def _prepare_dir(self) -> None:
         rec = self.out / "sweep.json"
         if self.out.exists() and not self.out.is_dir():
-            raise ScenarioError("--out", str(self.out), "a directory")
+            raise ScenarioError("out_dir", str(self.out), "a directory")
         if rec.exists():
             try:
                 old = json.loads(rec.read_text()).get("fingerprint")
@@ -163,11 +163,11 @@ class Sweep:
                 old = None
             if old != self.fingerprint and not self.restart:
                 raise ScenarioError(
-                    "--out", str(self.out),
+                    "out_dir", str(self.out),
                     "an empty directory or one holding this same sweep (it holds another "
                     "sweep's results; add --restart to discard them, or choose another --out)")
         elif self.resume:
-            raise ScenarioError("--resume", str(self.out),
+            raise ScenarioError("resume", str(self.out),
                                 "a directory holding an interrupted run of this sweep "
                                 "(no sweep.json found)")
         if self.restart:
@@ -509,7 +509,7 @@ def study_tolerances(cfg=None, *, mc: int = 1000, seed: int = 0, out_dir, execut
     st = TOLERANCE_STUDY
     thr = float(st["threshold"] if threshold is None else threshold)
     if not (math.isfinite(thr) and thr > 0):
-        raise ScenarioError("--threshold", threshold, "an improvement factor > 0")
+        raise ScenarioError("threshold", threshold, "an improvement factor > 0")
     out = Path(out_dir)
     own = executor is None
     cases, specs = {}, {}
