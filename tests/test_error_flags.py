@@ -281,8 +281,9 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
 #: raise sites do; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
     "adcs_mj/fault_table.py": 8,
-    "adcs_mj/scale/factors.py": 15,
-    "adcs_mj/scale/spec.py": 5,
+    # a duplicate factor names the three options together ("--grid/--vary/--set"): no
+    # one parameter or flag is at fault
+    "adcs_mj/scale/spec.py": 1,
     # "--workload" and "--seek-rate" reach `sweep --scenario rack` as they are, and the
     # sweep's rack factors declare no flag to map them to (cli=False) until the rack is a
     # registered scenario whose options carry their flags

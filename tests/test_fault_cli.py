@@ -68,7 +68,7 @@ def test_the_fault_factor_of_a_sweep_sets_each_rows_fault_table():
     assert faults[0] == ()
     assert faults[1][0].kind == "stuck" and faults[1][0].start_s == 0.05
     assert faults[2][0].param("factor") == 3.0 and faults[2][0].end_s == 0.06
-    with pytest.raises(ScenarioError, match="--grid"):
+    with pytest.raises(ScenarioError, match="^grid = "):
         parse_grid("fault=none,stuck:q@0.05", "vibration")
 
 

@@ -86,23 +86,23 @@ def test_grid_syntax(text, name, values):
 
 
 @pytest.mark.parametrize("parse, text, match", [
-    (parse_grid, "freq", r"--grid = 'freq' .*NAME=VALUE"),
-    (parse_grid, "nosuch=1,2", r"--grid = 'nosuch' .*configuration field \(hda\.mass_kg"),
-    (parse_grid, "freq=40,abc", r"--grid = 'freq=40,abc' .*a number for freq"),
+    (parse_grid, "freq", r"^grid = 'freq' .*NAME=VALUE"),
+    (parse_grid, "nosuch=1,2", r"^grid = 'nosuch' .*configuration field \(hda\.mass_kg"),
+    (parse_grid, "freq=40,abc", r"^grid = 'freq=40,abc' .*a number for freq"),
     (parse_grid, "freq=1:2", r"START:STOP:N"),
     (parse_grid, "freq=1:2:1", r"START:STOP:N"),
     (parse_grid, "freq=40,40", r"distinct values"),
     (parse_grid, "servo.detent_lead_num=1,2", r"scalar field"),
     (parse_grid, "gain=best", r"'opt', 'nominal', 'adaptive' or a number"),
-    (parse_vary, "K_t=gauss:0:1", r"--vary = 'K_t=gauss:0:1' .*normal:MEAN:SD"),
+    (parse_vary, "K_t=gauss:0:1", r"^vary = 'K_t=gauss:0:1' .*normal:MEAN:SD"),
     (parse_vary, "K_t=normal:0", r"normal:MEAN:SD"),
     (parse_vary, "K_t=normal:0:-1", r"SD > 0"),
     (parse_vary, "K_t=uniform:2:1", r"LO < HI"),
     (parse_vary, "K_t=tol:1.5", r"0 < T < 1"),
     (parse_vary, "K_t=tol:0.1:lognormal", r"tol:T or tol:T:uniform"),
     (parse_vary, "axis=uniform:0:1", r"choice:V1,V2"),
-    (parse_vary, "freq=choice:", r"--vary"),
-    (parse_set, "freq:80", r"--set .*NAME=VALUE"),
+    (parse_vary, "freq=choice:", r"^vary"),
+    (parse_set, "freq:80", r"^set .*NAME=VALUE"),
 ])
 def test_bad_syntax_names_option_value_and_what_is_allowed(parse, text, match):
     with pytest.raises(ScenarioError, match=match):
@@ -127,9 +127,9 @@ def test_bad_values_fail_before_anything_runs(make, error, match):
 
 
 def test_spec_checks_its_own_fields():
-    with pytest.raises(ScenarioError, match="--scenario"):
+    with pytest.raises(ScenarioError, match="^scenario = "):
         SweepSpec("windup", config_to_dict(CFG))
-    with pytest.raises(ScenarioError, match="--mc"):
+    with pytest.raises(ScenarioError, match="^mc = "):
         _spec(mc=0)
     with pytest.raises(ScenarioError, match="one --grid, --vary or --set"):
         _spec(fixed={"freq": 80.0})
@@ -372,6 +372,32 @@ def test_another_sweep_in_the_same_directory_needs_restart(reference, tmp_path):
     assert summary["chunks_reused"] == 0 and summary["ok"] == 1
     with pytest.raises(ScenarioError, match="resume"):
         Sweep(_spec(), tmp_path / "empty", resume=True).run()
+
+
+@pytest.mark.parametrize("args, message", [
+    ("--scenario vibration --mc 0 --vary hda.mass_kg=tol:5%",
+     "--mc = 0 is not allowed: expected an integer >= 1"),
+    ("--scenario vibration --seed -1 --grid gain=0",
+     "--seed = -1 is not allowed: expected an integer >= 0"),
+    ("--scenario vibration --grid gain", "--grid = 'gain' is not allowed: expected "
+     "NAME=VALUE..., e.g. freq=40,80 or gain=0,opt"),
+    ("--scenario vibration --grid hda.mass_kg=1,1",
+     "--grid = 'hda.mass_kg=1,1' is not allowed: expected distinct values"),
+    ("--scenario vibration --set hda.mass_kg=abc", "--set = 'hda.mass_kg=abc' is not "
+     "allowed: expected a number for hda.mass_kg (fractions such as 0.05/3 allowed)"),
+    ("--scenario vibration --mc 2 --vary hda.mass_kg=uniform:2:1",
+     "--vary = 'hda.mass_kg=uniform:2:1' is not allowed: expected LO < HI"),
+    ("--scenario vibration --mc 2 --vary hda.mass_kg=normal:1:1:5:6",
+     "--vary = 'normal:1:1:5:6' is not allowed: expected a truncation interval holding "
+     "some probability"),
+])
+def test_the_command_line_names_the_spec_flags(args, message, tmp_path, monkeypatch, capsys):
+    """The spec and its factors name ``mc``, ``seed``, ``grid``, ``set``, ``vary``; the
+    command line the flags, word for word as when the library wrote them."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["sweep", "--quiet", *args.split(), "--out", "sw"]) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj sweep: error: {message}"
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_the_command_line_names_the_sweeps_flags(tmp_path, monkeypatch, capsys):

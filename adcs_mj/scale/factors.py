@@ -172,40 +172,40 @@ def parse_assignment(text: str, option: str) -> tuple[str, str]:
 
 def parse_grid(text: str, scenario: str) -> tuple[str, tuple]:
     """``NAME=V1,V2,...`` or ``NAME=START:STOP:N`` -> (canonical name, values)."""
-    name, rest = parse_assignment(text, "--grid")
-    name = canonical_name(name, scenario, "--grid")
+    name, rest = parse_assignment(text, "grid")
+    name = canonical_name(name, scenario, "grid")
     if ":" in rest and "," not in rest and name != "fault":  # a fault's text has colons
         parts = rest.split(":")
         allowed = "START:STOP:N with numbers START, STOP and a whole N >= 2"
         if len(parts) != 3 or _is_word(name, scenario):
-            raise ScenarioError("--grid", text, allowed)
-        lo, hi = (_number(p, "--grid", allowed) for p in parts[:2])
-        count = _number(parts[2], "--grid", allowed)
+            raise ScenarioError("grid", text, allowed)
+        lo, hi = (_number(p, "grid", allowed) for p in parts[:2])
+        count = _number(parts[2], "grid", allowed)
         if count != int(count) or count < 2:
-            raise ScenarioError("--grid", text, allowed)
+            raise ScenarioError("grid", text, allowed)
         from adcs_mj.budget import MAX_SWEEP_ROWS
 
         if count > MAX_SWEEP_ROWS:  # before np.linspace materialises it
-            raise ScenarioError("--grid", text, f"START:STOP:N with N <= {MAX_SWEEP_ROWS} "
+            raise ScenarioError("grid", text, f"START:STOP:N with N <= {MAX_SWEEP_ROWS} "
                                 f"(the most rows a sweep plans; N = {count:.3g})")
         return name, tuple(float(v) for v in np.linspace(lo, hi, int(count)))
     try:
-        values = tuple(_value(name, v, scenario, "--grid") for v in rest.split(","))
+        values = tuple(_value(name, v, scenario, "grid") for v in rest.split(","))
     except ScenarioError as exc:
-        raise ScenarioError("--grid", text, f"{exc.allowed} ({exc.value!r} is not)") from None
+        raise ScenarioError("grid", text, f"{exc.allowed} ({exc.value!r} is not)") from None
     if len(set(map(repr, values))) != len(values):
-        raise ScenarioError("--grid", text, "distinct values")
+        raise ScenarioError("grid", text, "distinct values")
     return name, values
 
 
 def parse_set(text: str, scenario: str) -> tuple[str, Any]:
     """``NAME=VALUE`` -> (canonical name, value): a fixed setting, not a factor."""
-    name, rest = parse_assignment(text, "--set")
-    name = canonical_name(name, scenario, "--set")
+    name, rest = parse_assignment(text, "set")
+    name = canonical_name(name, scenario, "set")
     try:
-        return name, _value(name, rest, scenario, "--set")
+        return name, _value(name, rest, scenario, "set")
     except ScenarioError as exc:
-        raise ScenarioError("--set", text, exc.allowed) from None
+        raise ScenarioError("set", text, exc.allowed) from None
 
 
 @dataclass(frozen=True)
@@ -262,7 +262,7 @@ def _truncated_normal(rng, mean, sd, lo, hi, text) -> float:
         x = float(rng.normal(mean, sd))
         if lo <= x <= hi:
             return x
-    raise ScenarioError("--vary", text, "a truncation interval holding some probability")
+    raise ScenarioError("vary", text, "a truncation interval holding some probability")
 
 
 _DIST_ALLOWED = ("normal:MEAN:SD[:LO:HI], uniform:LO:HI, tol:T[:normal|:uniform] or "
@@ -271,41 +271,41 @@ _DIST_ALLOWED = ("normal:MEAN:SD[:LO:HI], uniform:LO:HI, tol:T[:normal|:uniform]
 
 def parse_vary(text: str, scenario: str) -> tuple[str, Distribution]:
     """``NAME=DIST`` -> (canonical name, distribution); see the module docstring."""
-    name, rest = parse_assignment(text, "--vary")
-    name = canonical_name(name, scenario, "--vary")
+    name, rest = parse_assignment(text, "vary")
+    name = canonical_name(name, scenario, "vary")
     kind, _, args = rest.partition(":")
     if kind == "choice":
         if not args:
-            raise ScenarioError("--vary", text, _DIST_ALLOWED)
-        values = tuple(_value(name, v, scenario, "--vary") for v in args.split(","))
+            raise ScenarioError("vary", text, _DIST_ALLOWED)
+        values = tuple(_value(name, v, scenario, "vary") for v in args.split(","))
         return name, Distribution("choice", values, rest)
     if _is_word(name, scenario) or name == "filter":
-        raise ScenarioError("--vary", text, "choice:V1,V2,... (a word-valued factor)")
+        raise ScenarioError("vary", text, "choice:V1,V2,... (a word-valued factor)")
     parts = args.split(":") if args else []
 
     def numbers(items):
         try:
-            return tuple(_number(v, "--vary", _DIST_ALLOWED) for v in items)
+            return tuple(_number(v, "vary", _DIST_ALLOWED) for v in items)
         except ScenarioError:
-            raise ScenarioError("--vary", text, _DIST_ALLOWED) from None
+            raise ScenarioError("vary", text, _DIST_ALLOWED) from None
 
     if kind == "normal" and len(parts) in (2, 4):
         nums = numbers(parts)
         if nums[1] <= 0 or (len(nums) == 4 and not nums[2] < nums[3]):
-            raise ScenarioError("--vary", text, "SD > 0 and LO < HI")
+            raise ScenarioError("vary", text, "SD > 0 and LO < HI")
         return name, Distribution("normal", nums, rest)
     if kind == "uniform" and len(parts) == 2:
         nums = numbers(parts)
         if not nums[0] < nums[1]:
-            raise ScenarioError("--vary", text, "LO < HI")
+            raise ScenarioError("vary", text, "LO < HI")
         return name, Distribution("uniform", nums, rest)
     if kind == "tol" and len(parts) in (1, 2):
         allowed = "tol:T or tol:T:uniform with a relative tolerance 0 < T < 1"
         shape = parts[1] if len(parts) == 2 else "normal"
         if shape not in ("normal", "uniform"):
-            raise ScenarioError("--vary", text, allowed)
+            raise ScenarioError("vary", text, allowed)
         (t,) = numbers(parts[:1])
         if not 0 < t < 1:
-            raise ScenarioError("--vary", text, allowed)
+            raise ScenarioError("vary", text, allowed)
         return name, Distribution(f"tol-{shape}", (t,), rest)
-    raise ScenarioError("--vary", text, _DIST_ALLOWED)
+    raise ScenarioError("vary", text, _DIST_ALLOWED)

@@ -216,11 +216,11 @@ class SweepSpec:
 
     def __post_init__(self):
         if self.scenario not in SWEEP_SCENARIOS:
-            raise ScenarioError("--scenario", self.scenario, f"one of {list(SWEEP_SCENARIOS)}")
+            raise ScenarioError("scenario", self.scenario, f"one of {list(SWEEP_SCENARIOS)}")
         if isinstance(self.mc, bool) or not isinstance(self.mc, int) or self.mc < 1:
-            raise ScenarioError("--mc", self.mc, "a whole number of samples >= 1")
+            raise ScenarioError("mc", self.mc, "a whole number of samples >= 1")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ScenarioError("--seed", self.seed, "an integer >= 0")
+            raise ScenarioError("seed", self.seed, "an integer >= 0")
         _check_rows(self.n_grid, self.mc)  # before any row is built
         names = [n for n, _ in self.grid] + [n for n, _ in self.vary]
         dup = sorted({n for n in names if names.count(n) > 1} | (set(names) & set(self.fixed)))
@@ -340,7 +340,7 @@ def plan_rows(spec: SweepSpec) -> list[Row]:
     for (n, d) in spec.vary:
         if d.kind.startswith("tol") and not (isinstance(nominal[n], (int, float))
                                              and nominal[n] != 0):
-            raise ScenarioError("--vary", f"{n}={d.text}",
+            raise ScenarioError("vary", f"{n}={d.text}",
                                 f"a factor with a non-zero nominal value for tol (nominal "
                                 f"{nominal[n]!r}); use normal:MEAN:SD[:LO:HI] instead")
     draws = []
