@@ -72,7 +72,7 @@ PARAMETER_BOUNDS = {
 
 def _err(where: str, field: str, value, allowed: str, cli: bool):
     if cli:
-        return ScenarioError("--fault", where, f"{field} {allowed} (got {value!r})")
+        return ScenarioError("fault", where, f"{field} {allowed} (got {value!r})")
     return ConfigError(f"{where}.{field}", value, allowed)
 
 
@@ -185,7 +185,7 @@ def fault_from_dict(table, where: str = "sensor.faults[0]", cli: bool = False) -
         check_fault(table, where, cli)
         return table
     if not isinstance(table, Mapping):
-        raise (ScenarioError("--fault", table, "KIND:SENSOR@START[-END][,param=value]")
+        raise (ScenarioError("fault", table, "KIND:SENSOR@START[-END][,param=value]")
                if cli else ConfigError(where, table, "a table with sensor, kind and start_s"))
     for key in ("sensor", "kind", "start_s"):
         if key not in table:
@@ -239,7 +239,7 @@ def parse_fault(text: str) -> SensorFault:
         Naming ``--fault``, the text and what is allowed.
     """
     if not isinstance(text, str):
-        raise ScenarioError("--fault", text, _CLI_FORM)
+        raise ScenarioError("fault", text, _CLI_FORM)
     # parameters after commas, or after '+' (a sweep's grid separates values by commas)
     head, *rest = re.split(r",|(?<![eE])\+", text.strip())
     m = _CLI.match(head)
@@ -252,10 +252,10 @@ def parse_fault(text: str) -> SensorFault:
                 except ValueError:
                     continue
                 if not (math.isfinite(number) and number >= 0):
-                    raise ScenarioError("--fault", text,
+                    raise ScenarioError("fault", text,
                                         f"{field} a finite time >= 0 s (got {value}); "
                                         f"{_CLI_FORM}")
-        raise ScenarioError("--fault", text, _CLI_FORM)
+        raise ScenarioError("fault", text, _CLI_FORM)
     table: dict = {"kind": m["kind"], "sensor": m["sensor"], "start_s": float(m["start"])}
     if m["end"] is not None:
         table["end_s"] = float(m["end"])
@@ -263,14 +263,14 @@ def parse_fault(text: str) -> SensorFault:
         key, eq, val = item.partition("=")
         key = key.strip()
         if key in table and key not in _KEYS:
-            raise ScenarioError("--fault", text, f"each parameter once ({key} is given twice)")
+            raise ScenarioError("fault", text, f"each parameter once ({key} is given twice)")
         if not eq or not key or key in _KEYS:
-            raise ScenarioError("--fault", text, f"parameters as param=value after the "
+            raise ScenarioError("fault", text, f"parameters as param=value after the "
                                 f"times; {_CLI_FORM}")
         try:
             table[key] = float(val)
         except ValueError:
-            raise ScenarioError("--fault", text,
+            raise ScenarioError("fault", text,
                                 f"{key} a number (got {val.strip()!r})") from None
     return fault_from_dict(table, text, cli=True)
 

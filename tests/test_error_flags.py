@@ -280,7 +280,6 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
 #: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
 #: raise sites do; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
-    "adcs_mj/fault_table.py": 8,
     # a duplicate factor names the three options together ("--grid/--vary/--set"): no
     # one parameter or flag is at fault
     "adcs_mj/scale/spec.py": 1,

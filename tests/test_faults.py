@@ -239,7 +239,23 @@ def test_every_bad_fault_field_is_one_error_naming_it(row, field):
 def test_bad_cli_faults_name_the_flag(text, word):
     with pytest.raises(ScenarioError, match=word) as exc:
         parse_fault(text)
-    assert exc.value.option == "--fault"
+    assert exc.value.option == "fault"
+
+
+@pytest.mark.parametrize("command", ["simulate vibration", "render vibration", "seek-stats"])
+def test_the_command_line_names_the_fault_flag(command, tmp_path, monkeypatch, capsys):
+    """parse_fault names ``fault`` (above); each command with ``--fault`` its flag."""
+    from adcs_mj.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    out = {"simulate": ["--out", "new/o.npz"], "render": ["--out", "new/o.mp4"]}
+    argv = [*command.split(), "--quiet", "--fault", "stuck:c@0.1",
+            *out.get(command.split()[0], [])]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip() == (
+        f"adcs-mj {argv[0]}: error: --fault = 'stuck:c@0.1' is not allowed: expected sensor "
+        "one of ['a', 'b', 'both'] (got 'c')")
+    assert not (tmp_path / "new").exists()
 
 
 def test_analog_path_refuses_faults():
