@@ -7,8 +7,8 @@ Three tables:
   passes it (:func:`adcs_mj.cli._flags.flag_for`);
 - ``CLI_MESSAGES``: the command line's one-line errors for those values, word for word
   as they were when the library still wrote the flags itself;
-- ``STILL_FLAGS``: the library modules that still raise naming a flag (a new one fails,
-  and one that is gone must leave the table).
+- ``STILL_FLAGS``: the library raise sites that still name a flag, each with why (a new
+  one fails, and one that is gone must leave the table).
 """
 
 from __future__ import annotations
@@ -277,8 +277,8 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
     assert [p.name for p in tmp_path.iterdir()] in ([], ["act.csv"])  # nothing written
 
 
-#: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
-#: raise sites do; the flags they name are the command line's, passed through as they are.
+#: Library modules (outside adcs_mj/cli/) whose errors still name a flag, how many raise
+#: sites do, and why; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
     # a duplicate factor names the three options together ("--grid/--vary/--set"): no
     # one parameter or flag is at fault
