@@ -7,8 +7,8 @@ Three tables:
   passes it (:func:`adcs_mj.cli._flags.flag_for`);
 - ``CLI_MESSAGES``: the command line's one-line errors for those values, word for word
   as they were when the library still wrote the flags itself;
-- ``STILL_FLAGS``: the library modules that still raise naming a flag (a new one fails,
-  and one that is gone must leave the table).
+- ``STILL_FLAGS``: the library raise sites that still name a flag, each with why (a new
+  one fails, and one that is gone must leave the table).
 """
 
 from __future__ import annotations
@@ -56,6 +56,20 @@ def _rack_seed():
                      sample_rate_hz=20000.0, seed=-1)
 
 
+def _rack_victim():
+    from adcs_mj.simulation.rack import workload_targets
+
+    workload_targets("idle-victim", 2, seek_rate_hz=10.0, max_tracks=5, duration_s=0.1,
+                     sample_rate_hz=2e4, seed=0, victim=2)
+
+
+def _rack_max_tracks():
+    from adcs_mj.simulation.rack import workload_targets
+
+    workload_targets("idle-victim", 2, seek_rate_hz=10.0, max_tracks=0, duration_s=0.1,
+                     sample_rate_hz=2e4, seed=0)
+
+
 def _predicted_axis():
     from adcs_mj.analytic.random_vibration import pes_sigma_prediction
 
@@ -76,6 +90,50 @@ def _welch_nperseg():
     frf_from_time(t, np.sin(300 * t), {"hda_x_dd": np.cos(300 * t)}, "x", nperseg=4096)
 
 
+def _simulator_gain():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.seek(10), gain="best")
+
+
+def _simulator_seed():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.seek(10), seed=-1)
+
+
+def _tap_contact():
+    from adcs_mj.simulation import scenarios
+    from adcs_mj.simulation.simulator import Simulator
+
+    Simulator(CFG, scenarios.impulse("theta", 1e-4, contact_ms=60.0, duration_s=0.02))
+
+
+def _mounts_twice():
+    from adcs_mj.identify.measurements import MeasuredFRF
+    from adcs_mj.identify.mounts import fit_mounts
+
+    f = np.array([10.0, 20.0])
+    m = MeasuredFRF("x", f, ("hda_theta_dd",), np.ones((2, 1), dtype=complex),
+                    source="--shaker x=F")
+    fit_mounts([m, m], CFG)
+
+
+def _sensor_file_faults():
+    import tempfile
+
+    from adcs_mj.benchmarks.ieej_2022.adcs import sensor_from_file
+    from adcs_mj.benchmarks.ieej_2022.drive import default_drive_path, load_benchmark_drive
+
+    with tempfile.TemporaryDirectory() as d:
+        path = Path(d) / "faulty.toml"
+        path.write_text('[sensor]\n[[sensor.faults]]\nsensor = "a"\nkind = "stuck"\n'
+                        'start_s = 0.01\n')
+        sensor_from_file(load_benchmark_drive(default_drive_path()), path)
+
+
 #: (library call that raises, the parameter it names, commands passing it, their flag)
 LIBRARY_ERRORS = [
     (_engine_duration, "duration_s", ("simulate", "render", "bench", "rack"), "--duration"),
@@ -85,6 +143,13 @@ LIBRARY_ERRORS = [
     (_predicted_axis, "axis", ("simulate",), "--axis"),
     (_actuator_modes, "modes", ("identify",), "--modes"),
     (_welch_nperseg, "nperseg", ("identify",), "--nperseg"),
+    (_simulator_gain, "gain", ("simulate", "render", "seek-stats"), "--gain"),
+    (_simulator_seed, "seed", ("simulate",), "--seed"),
+    (_tap_contact, "contact_ms", ("simulate",), "--contact-ms"),
+    (_rack_victim, "victim", ("rack", "render"), "--victim"),
+    (_rack_max_tracks, "max_tracks", ("rack", "render"), "--max-tracks"),
+    (_mounts_twice, "measurements", ("identify",), "--shaker"),
+    (_sensor_file_faults, "sensor_file", ("score",), "--sensor-config"),
 ]
 
 
@@ -178,6 +243,23 @@ CLI_MESSAGES = [
      "--modes = 3 is not allowed: expected at most 2 for 8 frequencies (four per mode)"),
     ("bench --duration 0.00001",
      "--duration = 1e-05 is not allowed: expected at least one servo period (5e-05 s)"),
+    ("rack --max-tracks 0", "--max-tracks = 0 is not allowed: expected an integer >= 1"),
+    ("render rack --max-tracks 0 --out v.mp4",
+     "--max-tracks = 0 is not allowed: expected an integer >= 1"),
+    ("rack --seek-rate 0", "--seek-rate = 0.0 is not allowed: expected a finite rate > 0 Hz, "
+     "at most the servo rate (20000 Hz)"),
+    ("sweep --scenario rack --grid seek_rate=0 --out sw",
+     "--seek-rate = 0.0 is not allowed: expected a finite rate > 0 Hz, at most the servo "
+     "rate (20000 Hz) (row 0: {'seek_rate': 0.0})"),
+    ("simulate vibration --gain 1,2",
+     "--gain = '1,2' is not allowed: expected 'opt', 'adaptive', 0 or a finite number >= 0"),
+    # a run flag's field named by its flag, nan too (nan != nan hid it before)
+    ("simulate vibration --sample-rate nan",
+     "--sample-rate = nan is not allowed: expected a finite number"),
+    ("render vibration --sample-rate nan --out v.mp4",
+     "--sample-rate = nan is not allowed: expected a finite number"),
+    ("simulate vibration --sample-rate 0",
+     "--sample-rate = 0.0 is not allowed: expected a finite number > 0"),
 ]
 
 
@@ -195,20 +277,16 @@ def test_cli_messages_name_the_flag_as_before(line, message, tmp_path, monkeypat
     assert [p.name for p in tmp_path.iterdir()] in ([], ["act.csv"])  # nothing written
 
 
-#: Library modules (outside adcs_mj/cli/) whose errors still name a flag, and how many
-#: raise sites do; the flags they name are the command line's, passed through as they are.
+#: Library modules (outside adcs_mj/cli/) whose errors still name a flag, how many raise
+#: sites do, and why; the flags they name are the command line's, passed through as they are.
 STILL_FLAGS = {
-    "adcs_mj/benchmarks/ieej_2022/adcs.py": 1,
-    # resolve_gain's "--gain" and a tap's "--contact-ms": pinned by tests/test_simulator.py
-    # (Simulator(gain="best")) and tests/test_hammer.py
-    "adcs_mj/simulation/engine.py": 2,
-    "adcs_mj/fault_table.py": 8,
-    "adcs_mj/identify/mounts.py": 2,
-    "adcs_mj/scale/spec.py": 20,
-    "adcs_mj/scale/sweep.py": 6,
-    "adcs_mj/simulation/rack.py": 4,
-    # its tests pin them (tests/test_random_vibration.py: err.value.option == "--psd")
-    "adcs_mj/simulation/random_vibration.py": 15,
+    # a duplicate factor names the three options together ("--grid/--vary/--set"): no
+    # one parameter or flag is at fault
+    "adcs_mj/scale/spec.py": 1,
+    # "--workload" and "--seek-rate" reach `sweep --scenario rack` as they are, and the
+    # sweep's rack factors declare no flag to map them to (cli=False) until the rack is a
+    # registered scenario whose options carry their flags
+    "adcs_mj/simulation/rack.py": 2,
 }
 _ERRORS = {"ScenarioError", "OptionError", "ConfigError"}
 
@@ -230,6 +308,54 @@ def _flag_raises() -> dict[str, int]:
                     and isinstance(first.value, str) and first.value.startswith("--"):
                 found[rel] = found.get(rel, 0) + 1
     return found
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    ("--shaker x=two.csv --shaker x=two.csv",
+     "--shaker = 'x' is not allowed: expected one test per frame axis"),
+    ("--shaker x=two.csv",
+     "--shaker = '2 complex points' is not allowed: expected at least 8 (one per fitted "
+     "field)"),
+])
+def test_identify_names_the_shaker_flag_as_before(args, message, tmp_path, monkeypatch,
+                                                  capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "two.csv").write_text("freq_hz,hda_theta_dd_re,hda_theta_dd_im\n"
+                                      "10,1,0\n20,1,0\n")
+    assert main(["identify", "--quiet", *args.split(), "--out", "new/F.toml"]) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj identify: error: {message}"
+    assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('[sensor]\n[[sensor.faults]]\nsensor = "a"\nkind = "stuck"\nstart_s = 0.01\n',
+     "--sensor-config = 'f.toml' is not allowed: expected a [sensor] without "
+     "[[sensor.faults]] (the benchmark scores healthy sensors; faults run in simulate and "
+     "sweep, docs/faults.md)"),
+    ("[hda]\nmass_kg = 2.5\n",
+     "--sensor-config = 'f.toml' is not allowed: expected a drive file with a [sensor] "
+     "table (the accelerometer chain to use; without one the pair is ideal: --adcs ideal)"),
+])
+def test_score_names_the_sensor_config_flag_as_before(text, message, tmp_path, monkeypatch,
+                                                      capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "f.toml").write_text(text)
+    argv = ["score", "--quiet", "ieej-2022", "--case", "1", "--adcs", "accelerometer",
+            "--sensor-config", "f.toml", "--out", "o"]
+    assert main(argv) == 2
+    assert capsys.readouterr().err.strip() == f"adcs-mj score: error: {message}"
+    assert [p.name for p in tmp_path.iterdir()] == ["f.toml"]
+
+
+def test_overrides_keyed_by_no_text_name_the_key():
+    from adcs_mj.config import with_overrides
+    from adcs_mj.errors import ConfigError
+
+    with pytest.raises(ConfigError) as info:  # an AttributeError ('int'.partition) before
+        with_overrides(CFG, {5: 1})
+    assert info.value.field == "5" and info.value.value == 1
+    assert str(info.value) == ("5 = 1 is not allowed: expected a dotted field name (str) "
+                               "such as 'hda.mass_kg'")
 
 
 def test_the_library_raises_naming_no_new_flag():

@@ -25,7 +25,7 @@ from typing import Any
 
 from adcs_mj.errors import ConfigError, ScenarioError
 
-__all__ = ["FlagParser", "RUN_FLAG_FIELDS", "flag_for", "in_flag_terms",
+__all__ = ["FlagParser", "RUN_FLAG_FIELDS", "PARAMETER_DESTS", "flag_for", "in_flag_terms",
            "config_in_flag_terms"]
 
 #: The configuration fields the run flags set, and the flag of each.
@@ -34,6 +34,21 @@ RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
                    "adcs.path": "--adcs-path",
                    "sensor.faults": "--fault",
                    "adcs.supervisor": "--supervisor"}
+
+
+def _same(a, b) -> bool:
+    """Whether a field's refused value is the one a flag gave (``nan`` is, though
+    ``nan != nan``)."""
+    return a == b or (isinstance(a, float) and isinstance(b, float) and a != a and b != b)
+
+
+#: Library parameters a command passes under another destination: (command, parameter)
+#: -> the destination of the flag that gave it (the runner's ``sensor_file`` is
+#: ``score --sensor-config``; the fit's ``measurements`` come from ``identify --shaker``;
+#: a sweep's ``out_dir`` is ``sweep --out``).
+PARAMETER_DESTS = {("score", "sensor_file"): "sensor_config",
+                   ("identify", "measurements"): "shaker",
+                   ("sweep", "out_dir"): "out"}
 
 
 class FlagParser(argparse.ArgumentParser):
@@ -87,7 +102,8 @@ def flag_for(parser: argparse.ArgumentParser, command: str, name: str, *,
             return flag
     sub = getattr(parser, "commands", {}).get(command)
     flags = getattr(sub, "flags", {})
-    return flags.get(name.replace("-", "_"))
+    dest = name.replace("-", "_")
+    return flags.get(PARAMETER_DESTS.get((command, dest), dest))
 
 
 def in_flag_terms(exc: Exception, parser: argparse.ArgumentParser, command: str) -> Exception:
@@ -154,6 +170,6 @@ def config_in_flag_terms(build: Callable[[], Any], over: Mapping[str, Any]):
             raise ScenarioError(RUN_FLAG_FIELDS[by[0]], over[by[0]],
                                 f"a value for which {exc.field} = {exc.value!r} is "
                                 f"{exc.allowed}") from None
-        if option is None or exc.field not in over or exc.value != over[exc.field]:
+        if option is None or exc.field not in over or not _same(exc.value, over[exc.field]):
             raise  # not the flag's value: the file's own
         raise ScenarioError(option, exc.value, exc.allowed) from None
