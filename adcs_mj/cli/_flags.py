@@ -33,7 +33,8 @@ RUN_FLAG_FIELDS = {"servo.sample_rate_hz": "--sample-rate",
                    "simulation.timestep_s": "--timestep",
                    "adcs.path": "--adcs-path",
                    "sensor.faults": "--fault",
-                   "adcs.supervisor": "--supervisor"}
+                   "adcs.supervisor": "--supervisor",
+                   "rack.drives": "--drives"}
 
 
 def _same(a, b) -> bool:

@@ -85,7 +85,11 @@ def run(args, cfg: DriveConfig) -> dict:
 
     _, rack = load_rack(args.config)
     if args.drives is not None and args.drives != rack.drives:
-        rack = rack.with_drives(args.drives)  # the default layout for that many
+        from adcs_mj.cli._flags import config_in_flag_terms
+
+        # the default layout for that many; a refusal names --drives, which set it
+        rack = config_in_flag_terms(lambda: rack.with_drives(args.drives),
+                                    {"rack.drives": args.drives})
     if args.cage is not None:
         rack = replace(rack, cage=args.cage)
     _check_options(args)
