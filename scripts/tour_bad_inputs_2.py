@@ -325,8 +325,9 @@ CASES = [
      "a.scenarios.seek(50), gain='abc')", r"gain = 'abc'"),
     ("py: import adcs_mj as a; a.Simulator(a.default_config(), "
      "a.scenarios.seek(50), gain=[1.0])", r"gain = \[1\.0\]"),
+    # filter=5 is a documented form (a 5 Hz corner) and runs; a corner <= 0 is not
     ("py: import adcs_mj as a; a.Simulator(a.default_config(), "
-     "a.scenarios.seek(50), filter=5)", r"filter"),
+     "a.scenarios.seek(50), filter=-5)", r"filter = -5"),
     ("py: import adcs_mj as a; a.Simulator(a.default_config(), "
      "a.scenarios.seek(50), filter='lp999')", r"filter = 'lp999'"),
     ("py: import adcs_mj as a; a.Simulator(a.default_config(), "
