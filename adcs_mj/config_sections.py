@@ -34,7 +34,8 @@ from adcs_mj.errors import ConfigError
 from adcs_mj.modal_tables import Mode, check_int, check_keys, check_number, parse_modes
 
 __all__ = ["DriveSections", "parse_sections", "split_sections", "SERVO_KEYS", "CASE_FIELDS",
-           "RV_FIELDS", "MAX_DURATION_S", "file_field"]
+           "RV_FIELDS", "MAX_DURATION_S", "file_field",
+           "drive_relative"]
 
 #: Longest run a benchmark drive file may ask for, s (memory: ~0.25 GB per second a case).
 MAX_DURATION_S = 10.0
@@ -112,12 +113,17 @@ def _positive(field: str, table, key: str) -> float:
     return check_number(f"{field}.{key}", table[key], low=0.0, low_open=True)
 
 
+def drive_relative(name: str, base_dir: Path) -> Path:
+    """A file name as a drive file means it: absolute as given, else in ``base_dir``."""
+    p = Path(name)
+    return p if p.is_absolute() else base_dir / p
+
+
 def file_field(field: str, value: Any, base_dir: Path) -> Path:
     """An existing file named relative to the drive file, or a ConfigError naming ``field``."""
     if not isinstance(value, str) or not value:
         raise ConfigError(field, value, "a file name (relative to the drive file)")
-    p = Path(value)
-    p = p if p.is_absolute() else base_dir / p
+    p = drive_relative(value, base_dir)
     if not p.is_file():
         raise ConfigError(field, value, f"an existing file (looked for {p})")
     return p

@@ -140,9 +140,11 @@ def resolve_files(data: Mapping[str, Any], path) -> None:
     servo = data.get("servo") if isinstance(data, Mapping) else None
     if path is None or not isinstance(servo, dict):
         return
+    from adcs_mj.config_sections import drive_relative  # the one rule for drive files
+
     file = servo.get("controller_file")
     if isinstance(file, str) and file and not Path(file).is_absolute():
-        servo["controller_file"] = str(Path(path).resolve().parent / file)
+        servo["controller_file"] = str(drive_relative(file, Path(path).resolve().parent))
 
 
 def require_source(cfg, what: str) -> None:

@@ -17,8 +17,10 @@ judges it by. From that one definition:
 - :func:`~adcs_mj.simulation.results.compute_metrics` adds the scenario's metrics.
 
 Library code raises :class:`~adcs_mj.errors.ScenarioError` naming the *parameter*
-(``freq_hz``); the command line shows the flag the user typed (``--freq``) through the
-one mapping :func:`cli_error`.
+(``freq_hz``); the command line shows the flag the user typed (``--freq``) through
+``adcs_mj.cli._flags``, which reads each scenario option's flag here (:func:`flag_of`).
+:func:`cli_error` is that renaming for a scenario's parameters alone, for callers of the
+library that show flags without the command line.
 
 The data types (:class:`~adcs_mj.simulation.scenario_data.Scenario`,
 :class:`ScenarioDef`) and the schema (:class:`Option`, :class:`Metric`) sit below this
